@@ -1,0 +1,137 @@
+"""FALCON's five layers as free functions of the parameter arrays: forward pass and
+analytic gradients.
+
+These are what the supervised learner (:class:`rulebase.SkillLearner`) and the
+reinforcement learner (:func:`planner.refine`) backpropagate through.  They work on the
+:class:`~rulebase.SkillArrays` of a skill, in whatever coordinates the caller chooses
+(the learners use normalised ones), for ``or_op="sum"`` (see :mod:`rulebase.skill`).
+
+With ``z_ki = (x_i - m_ki) / sigma_ki`` and the log firing ``L_k = -sum_i z_ki^2``
+(product AND) or ``L_k = -max_i z_ki^2`` (min AND), rescaled strengths
+``w_k = exp(L_k - max_j L_j)``, ``S_o = sum_k s_ko w_k`` and ``y_o = sum_k c_ko s_ko w_k / S_o``:
+
+- ``dy_o/dc_ko = s_ko w_k / S_o``
+- ``dy_o/ds_ko = w_k (c_ko - y_o) / S_o``
+- ``dy_o/dL_k = s_ko w_k (c_ko - y_o) / S_o``
+- ``dL_k/dm_ki = 2 z_ki / sigma_ki`` and ``dL_k/dsigma_ki = 2 z_ki^2 / sigma_ki``, for min AND
+  only at the stimulus that attains the minimum membership (FALCON's rule: the derivative
+  of min is 1 at the minimum, 0 elsewhere).
+
+Multiplying ``dy/dL`` by ``phi = exp(L)`` gives falcon.md's ``delta`` form; the log-domain
+form is the same gradient and stays finite far from every rule.
+"""
+
+from __future__ import annotations
+
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from .skill import AND_OPS, SkillArrays
+from .types import FloatArray, IntArray
+
+__all__ = ["Forward", "forward", "gradients"]
+
+
+class Forward(NamedTuple):
+    """Activations of one forward pass over ``n`` samples and ``K`` SRUs.
+
+    Attributes
+    ----------
+    z : ndarray of shape (n, K, p)
+        Standardised distances ``(x - m) / sigma``.
+    log_firing : ndarray of shape (n, K)
+        ``L = log phi`` (layer 3).
+    weights : ndarray of shape (n, K)
+        ``exp(L - max L)`` per sample.
+    winner_stimulus : ndarray of shape (n, K) or None
+        For min AND, the stimulus attaining each SRU's minimum membership.
+    S : ndarray of shape (n, q)
+        Denominators ``sum_k s_ko w_k``.
+    y : ndarray of shape (n, q)
+        Outputs (layer 5).
+    """
+
+    z: FloatArray
+    log_firing: FloatArray
+    weights: FloatArray
+    winner_stimulus: IntArray | None
+    S: FloatArray
+    y: FloatArray
+
+
+def forward(arrays: SkillArrays, X: Any, and_op: str = "min") -> Forward:
+    """Forward pass of the five-layer network with ``or_op="sum"``.
+
+    Parameters
+    ----------
+    arrays : SkillArrays
+        ``premise_mean``/``premise_sigma`` of shape (K, p), ``consequent_mean``/
+        ``consequent_sigma`` of shape (K, q).
+    X : ndarray of shape (n, p)
+    and_op : {"min", "product"}
+
+    Returns
+    -------
+    Forward
+    """
+    if and_op not in AND_OPS:
+        raise ValueError(f"and_op: expected one of {AND_OPS}, but got {and_op!r}")
+    pm, ps, cm, cs = arrays
+    X = np.asarray(X, dtype=np.float64)
+    z = (X[:, None, :] - pm[None, :, :]) / ps[None, :, :]
+    z2 = z * z
+    if and_op == "min":
+        win = np.argmax(z2, axis=2)
+        L = -np.take_along_axis(z2, win[:, :, None], axis=2)[:, :, 0]
+    else:
+        win = None
+        L = -z2.sum(axis=2)
+    W = np.exp(L - L.max(axis=1, keepdims=True))
+    S = W @ cs
+    y = (W @ (cm * cs)) / S
+    return Forward(z, L, W, win, S, y)
+
+
+def gradients(arrays: SkillArrays, X: Any, dY: Any, and_op: str = "min",
+              fwd: Forward | None = None) -> SkillArrays:
+    """Gradient of a loss with respect to every set's mean and width, summed over samples.
+
+    Parameters
+    ----------
+    arrays : SkillArrays
+    X : ndarray of shape (n, p)
+        Stimuli.
+    dY : ndarray of shape (n, q)
+        ``dE/dy`` at each sample; for the squared error ``E = 1/2 sum (y - y*)^2`` this is
+        ``y - y*``.  The reinforcement learner passes ``-e`` for its pseudo-error ``e``.
+    and_op : {"min", "product"}
+    fwd : Forward, optional
+        A forward pass already computed on ``X`` with ``arrays``.
+
+    Returns
+    -------
+    SkillArrays
+        ``dE/d premise_mean``, ``dE/d premise_sigma`` of shape (K, p) and
+        ``dE/d consequent_mean``, ``dE/d consequent_sigma`` of shape (K, q).
+    """
+    pm, ps, cm, cs = arrays
+    f = fwd if fwd is not None else forward(arrays, X, and_op)
+    dY = np.asarray(dY, dtype=np.float64).reshape(f.y.shape)
+    G = dY / f.S                                             # (n, q)
+    # consequents
+    g_cm = cs * (f.weights.T @ G)                            # sum_n w_nk G_no s_ko
+    diff = cm[None, :, :] - f.y[:, None, :]                  # (n, K, q)
+    WG = f.weights[:, :, None] * G[:, None, :]               # (n, K, q)
+    g_cs = (WG * diff).sum(axis=0)
+    # back to the log firing: dE/dL_k = sum_o G_o s_ko w_k (c_ko - y_o)
+    dL = (WG * diff * cs[None, :, :]).sum(axis=2)            # (n, K)
+    # premises
+    coef = dL[:, :, None] * (2.0 / ps[None, :, :])           # (n, K, p)
+    if f.winner_stimulus is not None:
+        mask = np.zeros_like(f.z)
+        np.put_along_axis(mask, f.winner_stimulus[:, :, None], 1.0, axis=2)
+        coef = coef * mask
+    g_pm = (coef * f.z).sum(axis=0)
+    g_ps = (coef * f.z * f.z).sum(axis=0)
+    return SkillArrays(g_pm, g_ps, g_cm, g_cs)
