@@ -1,0 +1,482 @@
+"""Reinforcement refinement of a skill with the fuzzy adaptive heuristic critic (AHC).
+
+The third stage of the paper's skill decomposition (Lin & Lee, section 3.3; research
+falcon.md section 3): a skill's SRUs are tuned on a task by trial and error, driven only by
+a binary critic (0 on every step, -1 on failure).
+
+Two subnets share the SRUs:
+
+Critic subnet (an ACE in the manner of Barto, Sutton and Anderson 1983, with the SRUs as
+its features)
+    ``p(t) = sum_k v_k phibar_k(t)``, where ``phibar_k = phi_k / sum_j phi_j`` are the
+    normalised firing strengths of the SRUs at the state of step ``t``.  The internal
+    reinforcement is ``rhat(t) = r(t) + gamma p(t) - p(t-1)`` with ``p(t) = 0`` at the end of
+    an episode that terminated (failure or success) and the bootstrapped ``p(t)`` on a
+    timeout.  Traces ``xbar <- lambda xbar + (1 - lambda) phibar(t-1)`` and weights
+    ``v <- v + beta rhat(t) xbar`` (the order of Sutton and Anderson's pole.c: the trace takes
+    the state of the step before the update).  ``p(t)`` in ``rhat`` is computed with the
+    network and critic before the update of step ``t``; the prediction that steers the next
+    action (and becomes ``p(t-1)`` of the next step) is recomputed after it.  The traces are
+    zeroed at the start of every trial; the weights start at 0 and carry over between the
+    trials of one test.
+
+Action subnet (the skill with Gaussian exploration)
+    The applied response is ``yhat_o(t) ~ N(y_o(t), sigma_e(t)^2)``, independent noise per
+    response, ``sigma_e(t) = k / (1 + exp(2 p(t)))`` with ``k = omega`` in normalised response
+    units (so the physical noise of response ``o`` is ``sigma_e * (high_o - low_o)``), then
+    clipped to the environment's action space.  After each step the means and widths of the
+    premise and consequent sets are moved by backpropagating the pseudo-error
+    ``e_o = rhat(t) (yhat_o(t-1) - y_o(t-1)) / sigma_e(t-1)`` through the network on the
+    activations stored at ``t-1`` (:func:`rulebase.network.gradients` with ``dY = -e``):
+    ``theta <- theta - alpha_theta dE/dtheta``.  ``yhat`` is the action actually applied
+    (after clipping), normalised.
+
+Everything inside works on the skill's parameter arrays in normalised coordinates
+``(x - low) / (high - low)`` of each variable, where the paper's rates act; the tuned skill
+is built once, in physical units, at the end.
+
+Readings chosen here (see also :class:`RefineParams`):
+
+- A *trial* is one episode; a *test* is up to ``max_trials`` trials from the given skill,
+  parameters and critic weights carrying over between trials.  The test stops at the first
+  successful trial; ``trials_used`` is its 1-based index (the paper's "trials to finish the
+  task").
+- Every trial is a learning trial with exploration on, the successful one included: the
+  robot finishes the task while it is still learning, as in the paper's Fig. 13 where the
+  trial that passes is a trial of the reinforcement stage.  :func:`evaluate` runs one greedy
+  episode without learning for "does it pass on the first trial".
+- Outcome of an episode: ``"success"`` if the final ``info["success"]`` is true,
+  ``"failure"`` if ``terminated`` without success, ``"timeout"`` if ``truncated`` (or
+  ``max_steps`` reached) without success.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, fields
+from typing import Any
+
+import numpy as np
+
+from rulebase.network import Forward, forward, gradients
+from rulebase.skill import Skill, SkillArrays
+
+__all__ = ["OUTCOMES", "FuzzyAHC", "RefineParams", "RefineResult", "evaluate", "exploration_sigma",
+           "refine"]
+
+log = logging.getLogger(__name__)
+
+OUTCOMES = ("success", "failure", "timeout")
+
+
+@dataclass(frozen=True, slots=True)
+class RefineParams:
+    """Parameters of the fuzzy AHC; the defaults are the paper's (falcon.md section 3.2).
+
+    Parameters
+    ----------
+    rate_response_mean, rate_response_sigma : float
+        ``alpha_m^r``, ``alpha_sigma^r``: learning rates of the consequent (response) sets'
+        means and widths, in normalised units.  Paper: 0.3, 0.3.
+    rate_stimulus_mean, rate_stimulus_sigma : float
+        ``alpha_m^s``, ``alpha_sigma^s``: rates of the premise (stimulus) sets.  Paper: 0.3.
+    exploration : float
+        ``omega``, read as the exploration scale ``k`` of ``sigma_e = k / (1 + exp(2 p))``
+        in normalised response units.  Paper: 0.1.
+    gamma : float
+        Discount of the internal reinforcement.  Paper: 0.95.
+    beta : float
+        Critic learning rate.  Paper: 0.1.
+    lam : float
+        Critic trace decay ``lambda``.  Paper: 0.1 (the OCR also shows BSA's 0.8).
+    min_sigma : float
+        Floor of every set's width after an update, in normalised units.
+    """
+
+    rate_response_mean: float = 0.3
+    rate_response_sigma: float = 0.3
+    rate_stimulus_mean: float = 0.3
+    rate_stimulus_sigma: float = 0.3
+    exploration: float = 0.1
+    gamma: float = 0.95
+    beta: float = 0.1
+    lam: float = 0.1
+    min_sigma: float = 1e-3
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                    or not math.isfinite(value):
+                raise ValueError(
+                    f"RefineParams {f.name}: expected a finite number, but got {value!r}")
+            object.__setattr__(self, f.name, float(value))
+            if value < 0:
+                raise ValueError(
+                    f"RefineParams {f.name}: expected a number >= 0, but got {value!r}")
+        for name in ("gamma", "lam"):
+            if getattr(self, name) > 1:
+                raise ValueError(f"RefineParams {name}: expected a number in [0, 1], "
+                                 f"but got {getattr(self, name)!r}")
+        if self.min_sigma <= 0:
+            raise ValueError(
+                f"RefineParams min_sigma: expected a number > 0, but got {self.min_sigma!r}")
+
+
+@dataclass(frozen=True, slots=True)
+class RefineResult:
+    """The outcome of one test of :func:`refine`.
+
+    Attributes
+    ----------
+    skill : Skill or None
+        The tuned skill, in physical units, with the same names as the given one
+        (:func:`planner.run_tests` keeps it only for test 0 and sets None elsewhere).
+    success : bool
+        Whether a trial succeeded within ``max_trials``.
+    trials_used : int
+        1-based index of the first successful trial, or the number of trials run (=
+        ``max_trials``) if none succeeded.
+    steps : tuple of int
+        Control steps of each trial.
+    outcomes : tuple of str
+        ``"success"``, ``"failure"`` or ``"timeout"`` for each trial.
+    seed : int
+        The seed of the test (the entropy drawn when ``refine`` was given ``seed=None``);
+        ``refine(skill, env, seed=result.seed, ...)`` repeats it.
+    critic : tuple of float
+        The critic weights ``v_k`` at the end, one per SRU.
+    """
+
+    skill: Skill | None
+    success: bool
+    trials_used: int
+    steps: tuple[int, ...]
+    outcomes: tuple[str, ...]
+    seed: int
+    critic: tuple[float, ...] = ()
+
+    @property
+    def total_steps(self) -> int:
+        """Control steps over all trials."""
+        return sum(self.steps)
+
+
+def exploration_sigma(p: float, k: float) -> float:
+    """Exploration width ``sigma_e = k / (1 + exp(2 p))`` for the critic prediction ``p``.
+
+    With ``p`` in ``[-1, 0]`` it shrinks from ``0.88 k`` (failure predicted) to ``0.5 k``.
+
+    Examples
+    --------
+    >>> exploration_sigma(0.0, 0.1)
+    0.05
+    """
+    z = 2.0 * p
+    if z > 700.0:  # exp overflow: sigma_e -> 0
+        return 0.0
+    return k / (1.0 + math.exp(z))
+
+
+# --------------------------------------------------------------------------- helpers
+
+class _Spaces:
+    """Checks an environment against a skill and holds the normalisation constants."""
+
+    __slots__ = ("act_high", "act_low", "r_low", "r_span", "s_low", "s_span")
+
+    def __init__(self, skill: Skill, env: Any) -> None:
+        from gymnasium import spaces
+
+        p, q = len(skill.stimuli), len(skill.responses)
+        obs, act = getattr(env, "observation_space", None), getattr(env, "action_space", None)
+        if not isinstance(obs, spaces.Box):
+            raise ValueError(
+                f"environment observation_space: expected a gymnasium Box of shape ({p},) "
+                f"(the skill's stimuli {list(skill.stimulus_names)}), but got {obs!r}")
+        if not isinstance(act, spaces.Box):
+            raise ValueError(
+                f"environment action_space: expected a gymnasium Box of shape ({q},) "
+                f"(the skill's responses {list(skill.response_names)}), but got {act!r}")
+        if obs.shape != (p,):
+            raise ValueError(
+                f"environment observation_space: expected shape ({p},) for the skill's "
+                f"stimuli {list(skill.stimulus_names)}, but got shape {obs.shape}")
+        if act.shape != (q,):
+            raise ValueError(
+                f"environment action_space: expected shape ({q},) for the skill's "
+                f"responses {list(skill.response_names)}, but got shape {act.shape}")
+        if skill.or_op != "sum":
+            raise ValueError(f"Skill {skill.name!r} or_op: expected 'sum' (the network that refine "
+                             f"backpropagates through), but got {skill.or_op!r}")
+        self.s_low = np.array([v.low for v in skill.stimuli])
+        self.s_span = np.array([v.span for v in skill.stimuli])
+        self.r_low = np.array([v.low for v in skill.responses])
+        self.r_span = np.array([v.span for v in skill.responses])
+        self.act_low = np.asarray(act.low, dtype=np.float64)
+        self.act_high = np.asarray(act.high, dtype=np.float64)
+
+    def to_normalised(self, a: SkillArrays) -> list[np.ndarray]:
+        pm, ps, cm, cs = a
+        return [(pm - self.s_low) / self.s_span, ps / self.s_span,
+                (cm - self.r_low) / self.r_span, cs / self.r_span]
+
+    def to_physical(self, a: list[np.ndarray]) -> SkillArrays:
+        pm, ps, cm, cs = a
+        return SkillArrays(self.s_low + pm * self.s_span, ps * self.s_span,
+                           self.r_low + cm * self.r_span, cs * self.r_span)
+
+    def stimuli(self, obs: Any) -> np.ndarray:
+        x = (np.asarray(obs, dtype=np.float64).reshape(-1) - self.s_low) / self.s_span
+        if not np.all(np.isfinite(x)):
+            raise ValueError(f"environment observation: expected finite values, but got {obs!r}")
+        return x[None, :]
+
+    def action(self, y_norm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Physical action clipped to the action space, and the same action normalised."""
+        a = np.clip(self.r_low + y_norm * self.r_span, self.act_low, self.act_high)
+        return a, (a - self.r_low) / self.r_span
+
+
+def _seed_sequence(seed: Any) -> tuple[np.random.SeedSequence, int]:
+    if seed is None:
+        ss = np.random.SeedSequence()
+        return ss, int(ss.entropy)  # type: ignore[arg-type]
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed: expected None or an integer >= 0, but got {seed!r}")
+    return np.random.SeedSequence(int(seed)), int(seed)
+
+
+def _outcome(terminated: bool, info: dict[str, Any]) -> str:
+    if info.get("success"):
+        return "success"
+    return "failure" if terminated else "timeout"
+
+
+def _check_max(value: Any, what: str, allow_none: bool) -> int | None:
+    if value is None and allow_none:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError(f"{what}: expected an integer >= 1, but got {value!r}")
+    return int(value)
+
+
+class FuzzyAHC:
+    """The learner state of one test: the SRU network's arrays, critic weights and traces.
+
+    Works in normalised coordinates; :func:`refine` drives it and is the public entry point.
+    The methods are the AHC's steps, in the order :func:`refine` calls them at each control
+    step.
+
+    Parameters
+    ----------
+    arrays : sequence of 4 ndarray
+        Normalised premise means/widths ``(K, p)`` and consequent means/widths ``(K, q)``;
+        updated in place.
+    and_op : {"min", "product"}
+    params : RefineParams
+
+    Attributes
+    ----------
+    arrays : list of ndarray
+    v : ndarray of shape (K,)
+        Critic weights, starting at 0.
+    xbar : ndarray of shape (K,)
+        Critic eligibility traces.
+    """
+
+    __slots__ = ("and_op", "arrays", "floor", "params", "rates", "v", "xbar")
+
+    def __init__(self, arrays: Any, and_op: str, params: RefineParams) -> None:
+        self.arrays = [np.array(a, dtype=np.float64) for a in arrays]
+        self.and_op = and_op
+        self.params = params
+        self.rates = (params.rate_stimulus_mean, params.rate_stimulus_sigma,
+                      params.rate_response_mean, params.rate_response_sigma)
+        self.floor = params.min_sigma
+        k = self.arrays[0].shape[0]
+        self.v = np.zeros(k)
+        self.xbar = np.zeros(k)
+
+    def forward(self, x: np.ndarray) -> tuple[Forward, np.ndarray, float]:
+        """Forward pass on one sample ``x`` of shape (1, p).
+
+        Returns the activations, the normalised firing strengths ``phibar`` of shape (K,)
+        and the critic prediction ``p = v . phibar``.
+        """
+        f = forward(SkillArrays(*self.arrays), x, self.and_op)
+        w = f.weights[0]
+        phibar = w / w.sum()
+        return f, phibar, float(self.v @ phibar)
+
+    def reset_traces(self) -> None:
+        """Zero the critic traces (start of a trial)."""
+        self.xbar[:] = 0.0
+
+    def trace(self, phibar: np.ndarray) -> None:
+        """Add the state of the step being taken: ``xbar <- lambda xbar + (1 - lambda) phibar``."""
+        lam = self.params.lam
+        self.xbar *= lam
+        self.xbar += (1.0 - lam) * phibar
+
+    def critic(self, r: float, p_new: float, p_old: float) -> float:
+        """Internal reinforcement ``rhat = r + gamma p_new - p_old``; ``v += beta rhat xbar``.
+
+        Pass ``p_new = 0`` at the end of a terminated episode.
+        """
+        rhat = r + self.params.gamma * p_new - p_old
+        self.v += self.params.beta * rhat * self.xbar
+        return rhat
+
+    def actor(self, x: np.ndarray, fwd: Forward, yhat: np.ndarray, y: np.ndarray, sigma: float,
+              rhat: float) -> None:
+        """Move every set by the pseudo-error ``e = rhat (yhat - y) / sigma``.
+
+        ``x`` (1, p), ``fwd``, ``y`` (q,) and ``sigma`` are those of the previous step,
+        ``yhat`` (q,) the action applied then (normalised).  Each array moves by
+        ``-rate * gradients(..., dY=-e)``; widths are floored at ``params.min_sigma``.
+        """
+        if sigma <= 0.0:
+            return
+        e = rhat * (yhat - y) / sigma
+        g = gradients(SkillArrays(*self.arrays), x, -e[None, :], self.and_op, fwd)
+        for i, (a, ga, rate) in enumerate(zip(self.arrays, g, self.rates, strict=True)):
+            if rate:
+                a -= rate * ga
+                if i % 2:  # widths
+                    np.maximum(a, self.floor, out=a)
+
+
+def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParams | None = None,
+           seed: Any = None, options: dict[str, Any] | None = None, max_steps: int | None = None,
+           callback: Callable[[int, str, int], Any] | None = None) -> RefineResult:
+    """Tune a skill on a task with the fuzzy adaptive heuristic critic (one test).
+
+    Parameters
+    ----------
+    skill : Skill
+        The skill to refine (``or_op="sum"``); its stimuli are the environment's
+        observations in order, its responses the actions in order.
+    env : gymnasium.Env
+        Any environment with a Box observation space of shape ``(n_stimuli,)`` and a Box
+        action space of shape ``(n_responses,)``, reporting failure as ``terminated`` without
+        ``info["success"]``.
+    max_trials : int
+        Upper limit of trials (the paper: 100).
+    params : RefineParams, optional
+        The AHC's rates; default the paper's.
+    seed : int, optional
+        Seed of the test (an integer >= 0): ``SeedSequence(seed)`` spawns one stream for the
+        exploration noise and one that draws the reset seed of every trial.  None draws
+        fresh entropy (kept in the result).
+    options : dict, optional
+        Passed to every ``env.reset`` (e.g. ``{"start_angle_deg": 30}``).
+    max_steps : int, optional
+        Cap on the control steps of a trial (a timeout), on top of the environment's own.
+    callback : callable, optional
+        Called as ``callback(trial, outcome, steps)`` after each trial (``trial`` 1-based).
+
+    Returns
+    -------
+    RefineResult
+
+    Raises
+    ------
+    ValueError
+        If the spaces do not match the skill, or an argument is out of range.
+    """
+    params = RefineParams() if params is None else params
+    if not isinstance(params, RefineParams):
+        raise TypeError(f"params: expected RefineParams, but got {params!r}")
+    if not isinstance(skill, Skill):
+        raise TypeError(f"skill: expected a rulebase.Skill, but got {skill!r}")
+    max_trials = _check_max(max_trials, "max_trials", False)  # type: ignore[assignment]
+    max_steps = _check_max(max_steps, "max_steps", True)
+    spaces = _Spaces(skill, env)
+    ss, seed_value = _seed_sequence(seed)
+    noise_ss, env_ss = ss.spawn(2)
+    rng = np.random.default_rng(noise_ss)
+    env_seeds = np.random.default_rng(env_ss).integers(0, 2**31 - 1, size=max_trials)
+    ahc = FuzzyAHC(spaces.to_normalised(skill.arrays()), skill.and_op, params)
+    k = params.exploration
+    dtype = env.action_space.dtype
+
+    steps: list[int] = []
+    outcomes: list[str] = []
+    for trial in range(max_trials):
+        obs, _ = env.reset(seed=int(env_seeds[trial]), options=options)
+        ahc.reset_traces()
+        x = spaces.stimuli(obs)
+        fwd, phibar, p = ahc.forward(x)
+        n = 0
+        while True:
+            sig = exploration_sigma(p, k)
+            y = fwd.y[0]
+            a, yhat = spaces.action(y + sig * rng.standard_normal(y.shape[0]))
+            ahc.trace(phibar)
+            obs, _, terminated, truncated, info = env.step(a.astype(dtype))
+            n += 1
+            done = terminated or truncated or (max_steps is not None and n >= max_steps)
+            failed = bool(terminated) and not info.get("success")
+            if terminated:
+                p_new = 0.0
+            else:
+                x_new = spaces.stimuli(obs)
+                _, _, p_new = ahc.forward(x_new)
+            rhat = ahc.critic(-1.0 if failed else 0.0, p_new, p)
+            ahc.actor(x, fwd, yhat, y, sig, rhat)
+            if done:
+                outcome = _outcome(bool(terminated), info)
+                break
+            x = x_new
+            fwd, phibar, p = ahc.forward(x)  # with the updated sets and critic
+        steps.append(n)
+        outcomes.append(outcome)
+        log.debug("refine %s trial %d: %s after %d steps", skill.name, trial + 1, outcome, n)
+        if callback is not None:
+            callback(trial + 1, outcome, n)
+        if outcome == "success":
+            break
+    tuned = skill.with_arrays(spaces.to_physical(ahc.arrays))
+    return RefineResult(tuned, outcomes[-1] == "success", len(outcomes), tuple(steps),
+                        tuple(outcomes), seed_value, tuple(float(v) for v in ahc.v))
+
+
+def evaluate(skill: Skill, env: Any, options: dict[str, Any] | None = None, seed: Any = None,
+             max_steps: int | None = None) -> tuple[str, int]:
+    """Run one greedy episode of ``skill`` (no exploration, no learning).
+
+    Parameters
+    ----------
+    skill : Skill
+    env : gymnasium.Env
+        As for :func:`refine`.
+    options : dict, optional
+        Passed to ``env.reset``.
+    seed : int, optional
+        Passed to ``env.reset``.
+    max_steps : int, optional
+        Cap on the control steps (a timeout).
+
+    Returns
+    -------
+    outcome : str
+        ``"success"``, ``"failure"`` or ``"timeout"``.
+    steps : int
+    """
+    spaces = _Spaces(skill, env)
+    max_steps = _check_max(max_steps, "max_steps", True)
+    if seed is not None:
+        seed = int(_seed_sequence(seed)[1])
+    obs, _ = env.reset(seed=seed, options=options)
+    dtype = env.action_space.dtype
+    n = 0
+    while True:
+        y = skill.act(np.asarray(obs, dtype=np.float64).reshape(-1))
+        a = np.clip(y, spaces.act_low, spaces.act_high).astype(dtype)
+        obs, _, terminated, truncated, info = env.step(a)
+        n += 1
+        if terminated or truncated or (max_steps is not None and n >= max_steps):
+            return _outcome(bool(terminated), info), n

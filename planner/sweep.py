@@ -1,0 +1,292 @@
+"""Sweeps of independent seeded tests of :func:`planner.refine` over any Executor.
+
+A *test* is one call of :func:`~planner.ahc.refine` from the given skill with its own seed;
+:func:`run_tests` runs ``n_tests`` of them over a :class:`concurrent.futures.Executor` and
+reports the paper's statistics (achievement rate, mean and variance of the trials used).
+
+Seeds.  Test ``i`` of a sweep with seed ``s`` uses the integer
+``SeedSequence(s).spawn(n_tests)[i].generate_state(1, numpy.uint64)[0]`` (see
+:func:`test_seeds`), so a result depends only on ``(s, i)``, never on the executor, the
+number of workers or the chunking; each test also builds its own environment.
+
+Executors.  :func:`make_executor` gives a local process pool (the default), an in-process
+serial executor (``workers=0``), or a Dask cluster's executor when a scheduler address is
+named (the optional ``dask`` extra; ``"local"`` starts a ``LocalCluster``).  Dask's traps
+(research/ecosystem.md section 5) are handled here: the executor is made with
+``pure=False`` (with the default ``pure=True`` identical calls would be computed once), the
+local cluster has no dashboard, and the workers must be able to import the module of the
+environment factory (install the project on every node).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import math
+import os
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from rulebase.skill import Skill
+
+from .ahc import RefineParams, RefineResult, refine
+
+__all__ = ["InlineExecutor", "TestStats", "make_executor", "run_tests", "test_seeds"]
+
+
+@dataclass(frozen=True, slots=True)
+class TestStats:
+    """Statistics of a sweep of independent tests.
+
+    Attributes
+    ----------
+    results : tuple of RefineResult
+        One per test, in test order.  Only the first keeps its tuned skill (``skill`` of the
+        others is None) to keep the results small.
+    achievement_rate : float
+        Fraction of tests that succeeded within ``max_trials``.
+    trials_mean : float
+        Mean of ``trials_used`` over the successful tests (NaN if none succeeded).
+    trials_var : float
+        Population variance (``ddof=0``) of ``trials_used`` over the successful tests (NaN if
+        none succeeded; 0 for one).  The paper's "variance" is not defined further; its
+        square root is :attr:`trials_std`.
+    n_tests : int
+    max_trials : int
+    seed : int
+        The sweep's seed.
+    """
+
+    __test__ = False  # not a pytest class
+
+    results: tuple[RefineResult, ...]
+    achievement_rate: float
+    trials_mean: float
+    trials_var: float
+    n_tests: int
+    max_trials: int
+    seed: int
+
+    @property
+    def trials_std(self) -> float:
+        """Square root of :attr:`trials_var`."""
+        return math.sqrt(self.trials_var)
+
+    @property
+    def skill(self) -> Skill | None:
+        """The tuned skill of test 0."""
+        return self.results[0].skill if self.results else None
+
+    def figures(self) -> dict[str, Any]:
+        """The figures as plain JSON-ready values (NaN becomes None)."""
+        def num(v: float) -> float | None:
+            return None if math.isnan(v) else float(v)
+
+        return {"tests": self.n_tests, "max_trials": self.max_trials,
+                "achievement_rate": float(self.achievement_rate),
+                "trials_mean": num(self.trials_mean), "trials_var": num(self.trials_var),
+                "trials_used": [r.trials_used for r in self.results],
+                "success": [bool(r.success) for r in self.results], "seed": self.seed}
+
+
+class InlineExecutor(cf.Executor):
+    """An Executor that runs every call at once in the calling thread (serial sweeps)."""
+
+    def __init__(self) -> None:
+        self._shutdown = False
+
+    def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> cf.Future:
+        if self._shutdown:
+            raise RuntimeError("cannot schedule new futures after shutdown")
+        future: cf.Future = cf.Future()
+        try:
+            future.set_result(fn(*args, **kwargs))
+        except BaseException as exc:  # delivered through the future, as a pool does
+            future.set_exception(exc)
+        return future
+
+    def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        self._shutdown = True
+
+
+class _DaskExecutor(cf.Executor):
+    """A Dask ``ClientExecutor`` that also closes its client (and local cluster) on shutdown."""
+
+    def __init__(self, client: Any, cluster: Any = None) -> None:
+        self._client = client
+        self._cluster = cluster
+        self._executor = client.get_executor(pure=False)
+
+    def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> cf.Future:
+        return self._executor.submit(fn, *args, **kwargs)
+
+    def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        self._executor.shutdown(wait=wait)
+        self._client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+
+def make_executor(workers: int | None = None, scheduler: str | None = None) -> cf.Executor:
+    """An Executor for :func:`run_tests`; use it as a context manager.
+
+    Parameters
+    ----------
+    workers : int, optional
+        Number of worker processes (default: the number of CPUs); ``0`` runs serially in
+        this process.  With ``scheduler="local"``, the local cluster's worker count.
+    scheduler : str, optional
+        None: a local :class:`~concurrent.futures.ProcessPoolExecutor`.  ``"local"``: a Dask
+        ``LocalCluster(n_workers=workers, threads_per_worker=1, dashboard_address=None)``.
+        Anything else: the address of a running Dask scheduler (``"tcp://host:8786"``).
+
+    Returns
+    -------
+    concurrent.futures.Executor
+
+    Raises
+    ------
+    ImportError
+        If a scheduler is named and dask.distributed is not installed.
+    """
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or workers < 0):
+        raise ValueError(f"workers: expected None or an integer >= 0, but got {workers!r}")
+    if scheduler is None:
+        if workers == 0:
+            return InlineExecutor()
+        return cf.ProcessPoolExecutor(max_workers=workers)
+    if not isinstance(scheduler, str) or not scheduler:
+        raise ValueError(f"scheduler: expected 'local' or a Dask scheduler address, "
+                         f"but got {scheduler!r}")
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError as exc:
+        raise ImportError(
+            "a Dask scheduler was named, but dask.distributed is not installed: "
+            "pip install 'fuzzy-skills[dask]' (or 'dask[distributed]')"
+        ) from exc
+    if scheduler == "local":
+        n = workers or os.cpu_count() or 1
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, dashboard_address=None,
+                               processes=True)
+        return _DaskExecutor(Client(cluster), cluster)
+    return _DaskExecutor(Client(scheduler))
+
+
+def test_seeds(seed: int, n_tests: int) -> list[int]:
+    """The seed of each test of a sweep: ``SeedSequence(seed).spawn(n_tests)[i]`` as an int.
+
+    Examples
+    --------
+    >>> test_seeds(0, 3) == test_seeds(0, 5)[:3]
+    True
+    """
+    return [int(c.generate_state(1, np.uint64)[0])
+            for c in np.random.SeedSequence(seed).spawn(n_tests)]
+
+
+test_seeds.__test__ = False  # type: ignore[attr-defined]  # not a pytest test
+
+
+def _run_chunk(skill: Skill, env_factory: Callable[[], Any], indices: Sequence[int],
+               seeds: Sequence[int], kwargs: dict[str, Any]) -> list[RefineResult]:
+    """Run the tests ``indices`` (one fresh environment each); drop skills but test 0's."""
+    out = []
+    for i, s in zip(indices, seeds, strict=True):
+        env = env_factory()
+        try:
+            r = refine(skill, env, seed=s, **kwargs)
+        finally:
+            close = getattr(env, "close", None)
+            if close is not None:
+                close()
+        out.append(r if i == 0 else replace(r, skill=None))
+    return out
+
+
+def _chunks(n: int, size: int) -> Iterable[range]:
+    return (range(i, min(n, i + size)) for i in range(0, n, size))
+
+
+def run_tests(skill: Skill, env_factory: Callable[[], Any], *, n_tests: int, seed: int,
+              max_trials: int = 100, options: dict[str, Any] | None = None,
+              params: RefineParams | None = None, max_steps: int | None = None,
+              executor: cf.Executor | None = None, workers: int | None = None,
+              chunk_size: int | None = None,
+              progress: Callable[[int], Any] | None = None) -> TestStats:
+    """Run ``n_tests`` independent seeded tests of :func:`~planner.ahc.refine`.
+
+    Parameters
+    ----------
+    skill : Skill
+        The skill every test starts from.
+    env_factory : callable
+        ``env_factory()`` builds a fresh environment; must be picklable for process pools
+        and Dask (a module-level function, or ``functools.partial(gymnasium.make, "id")``).
+    n_tests : int
+        Number of tests (the paper: 100).
+    seed : int
+        Seed of the sweep; test ``i`` uses ``test_seeds(seed, n_tests)[i]``.
+    max_trials, options, params, max_steps
+        Passed to :func:`~planner.ahc.refine`.
+    executor : concurrent.futures.Executor, optional
+        Where to run; it is not shut down.  Default: ``make_executor(workers)`` for the
+        duration of the call (a process pool; ``workers=0`` is serial).
+    workers : int, optional
+        Worker count of the default executor.
+    chunk_size : int, optional
+        Tests per task (default: about four tasks per worker); does not change the results.
+    progress : callable, optional
+        Called as ``progress(k)`` when a chunk of ``k`` tests has finished.
+
+    Returns
+    -------
+    TestStats
+    """
+    for value, what in ((n_tests, "n_tests"), (max_trials, "max_trials")):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+            raise ValueError(f"{what}: expected an integer >= 1, but got {value!r}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed: expected an integer >= 0, but got {seed!r}")
+    if not callable(env_factory):
+        raise TypeError(f"env_factory: expected a callable that builds an environment, "
+                        f"but got {env_factory!r}")
+    # fail early and clearly in this process on a mismatching environment
+    from .ahc import _Spaces
+
+    probe = env_factory()
+    try:
+        _Spaces(skill, probe)
+    finally:
+        if hasattr(probe, "close"):
+            probe.close()
+    seeds = test_seeds(int(seed), int(n_tests))
+    kwargs = {"max_trials": int(max_trials), "options": options, "params": params,
+              "max_steps": max_steps}
+    own = executor is None
+    ex = make_executor(workers) if own else executor
+    try:
+        if chunk_size is None:
+            n_workers = workers or getattr(ex, "_max_workers", None) or os.cpu_count() or 1
+            chunk_size = max(1, math.ceil(n_tests / (4 * n_workers)))
+        futures = {ex.submit(_run_chunk, skill, env_factory, list(c), [seeds[i] for i in c],
+                             kwargs): c for c in _chunks(int(n_tests), int(chunk_size))}
+        results: dict[int, RefineResult] = {}
+        for fut in cf.as_completed(futures):
+            c = futures[fut]
+            for i, r in zip(c, fut.result(), strict=True):
+                results[i] = r
+            if progress is not None:
+                progress(len(c))
+    finally:
+        if own:
+            ex.shutdown(wait=True, cancel_futures=True)
+    ordered = tuple(results[i] for i in range(int(n_tests)))
+    used = np.array([r.trials_used for r in ordered if r.success], dtype=np.float64)
+    rate = used.size / len(ordered)
+    mean = float(used.mean()) if used.size else math.nan
+    var = float(used.var(ddof=0)) if used.size else math.nan
+    return TestStats(ordered, rate, mean, var, int(n_tests), int(max_trials), int(seed))

@@ -1,0 +1,275 @@
+"""The fuzzy AHC: its pieces, and refinement of a failing skill on a toy task."""
+
+from __future__ import annotations
+
+import math
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium import spaces
+from gymnasium.wrappers import TimeLimit
+from toyenv import BandEnv, drifting_skill
+
+from planner import OUTCOMES, RefineParams, evaluate, exploration_sigma, refine
+from planner.ahc import FuzzyAHC
+from rulebase import SRU, Gaussian, Skill, Variable
+from rulebase.network import forward
+
+# ------------------------------------------------------------------ the pieces
+
+
+def test_exploration_sigma_follows_the_formula():
+    k = 0.1
+    for p in (-1.0, -0.5, 0.0, 0.3):
+        assert exploration_sigma(p, k) == pytest.approx(k / (1.0 + math.exp(2.0 * p)))
+    assert exploration_sigma(0.0, k) == pytest.approx(0.05)
+    assert exploration_sigma(-1.0, k) == pytest.approx(0.0880797, rel=1e-6)
+    # a more pessimistic critic explores more
+    assert exploration_sigma(-1.0, k) > exploration_sigma(-0.2, k) > exploration_sigma(0.0, k)
+    assert exploration_sigma(1e6, k) == 0.0
+
+
+def test_params_default_to_the_papers():
+    p = RefineParams()
+    assert (p.rate_response_mean, p.rate_response_sigma) == (0.3, 0.3)
+    assert (p.rate_stimulus_mean, p.rate_stimulus_sigma) == (0.3, 0.3)
+    assert (p.exploration, p.gamma, p.beta, p.lam) == (0.1, 0.95, 0.1, 0.1)
+
+
+@pytest.mark.parametrize("kw", [{"gamma": 1.5}, {"beta": -0.1}, {"lam": float("nan")},
+                                {"exploration": "0.1"}, {"min_sigma": 0.0}])
+def test_params_reject_bad_values(kw):
+    with pytest.raises(ValueError, match="expected"):
+        RefineParams(**kw)
+
+
+def _one_rule_ahc(params: RefineParams, k: int = 3) -> FuzzyAHC:
+    pm = np.linspace(0.0, 1.0, k)[:, None]
+    arrays = (pm, np.full((k, 1), 0.4), np.linspace(0.2, 0.8, k)[:, None], np.full((k, 1), 0.2))
+    return FuzzyAHC(arrays, "min", params)
+
+
+def test_critic_traces_and_weights_follow_ace():
+    params = RefineParams(beta=0.5, lam=0.8, gamma=0.9)
+    ahc = _one_rule_ahc(params)
+    phi1 = np.array([1.0, 0.0, 0.0])
+    phi2 = np.array([0.0, 0.5, 0.5])
+    ahc.trace(phi1)
+    np.testing.assert_allclose(ahc.xbar, 0.2 * phi1)
+    # r = 0, p_new = 0.3, p_old = 0.1: rhat = 0.9 * 0.3 - 0.1
+    rhat = ahc.critic(0.0, 0.3, 0.1)
+    assert rhat == pytest.approx(0.17)
+    np.testing.assert_allclose(ahc.v, 0.5 * 0.17 * 0.2 * phi1)
+    v1 = ahc.v.copy()
+    ahc.trace(phi2)
+    np.testing.assert_allclose(ahc.xbar, 0.8 * 0.2 * phi1 + 0.2 * phi2)
+    # failure: r = -1, p_new = 0
+    rhat = ahc.critic(-1.0, 0.0, 0.05)
+    assert rhat == pytest.approx(-1.05)
+    np.testing.assert_allclose(ahc.v, v1 + 0.5 * -1.05 * (0.16 * phi1 + 0.2 * phi2))
+    ahc.reset_traces()
+    assert not ahc.xbar.any()
+
+
+def test_critic_prediction_uses_normalised_firing():
+    ahc = _one_rule_ahc(RefineParams())
+    ahc.v[:] = [-1.0, 0.0, 1.0]
+    x = np.array([[0.1]])
+    f, phibar, p = ahc.forward(x)
+    phi = np.exp(f.log_firing[0])
+    np.testing.assert_allclose(phibar, phi / phi.sum())
+    assert p == pytest.approx(float(ahc.v @ phibar))
+    assert phibar.sum() == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("rhat, sign", [(0.5, 1.0), (-0.5, -1.0)])
+def test_pseudo_error_moves_the_output_toward_rewarded_actions(rhat, sign):
+    ahc = _one_rule_ahc(RefineParams(rate_stimulus_mean=0.05, rate_stimulus_sigma=0.05,
+                                     rate_response_mean=0.05, rate_response_sigma=0.05))
+    before = [a.copy() for a in ahc.arrays]
+    x = np.array([[0.3]])
+    f, _, _ = ahc.forward(x)
+    y = f.y[0].copy()
+    yhat = y + 0.1  # the explored action was above the network's output
+    ahc.actor(x, f, yhat, y, 0.05, rhat)
+    y_after = forward(tuple(ahc.arrays), x, "min").y[0]
+    # rewarded (rhat > 0): toward yhat; punished: away from it
+    assert sign * (y_after[0] - y[0]) > 0
+    # premise and consequent means and widths all moved
+    for a, b in zip(ahc.arrays, before, strict=True):
+        assert not np.allclose(a, b)
+
+
+def test_actor_floors_the_widths():
+    params = RefineParams(min_sigma=0.05, rate_response_sigma=1e4, rate_stimulus_sigma=1e4)
+    ahc = _one_rule_ahc(params)
+    x = np.array([[0.3]])
+    f, _, _ = ahc.forward(x)
+    y = f.y[0].copy()
+    for rhat in (5.0, -5.0):
+        ahc.actor(x, f, y + 0.1, y, 0.05, rhat)
+    assert ahc.arrays[1].min() >= 0.05 and ahc.arrays[3].min() >= 0.05
+
+
+# ------------------------------------------------------------------ refine on the toy task
+
+
+def test_refine_turns_a_failing_skill_into_a_succeeding_one():
+    skill = drifting_skill(1)
+    env = BandEnv(1)
+    assert evaluate(skill, env, seed=0)[0] == "failure"
+    result = refine(skill, env, max_trials=100, seed=0)
+    assert result.success
+    assert result.outcomes[-1] == "success"
+    assert set(result.outcomes[:-1]) <= {"failure"}
+    assert result.trials_used == len(result.steps) == len(result.outcomes) >= 2
+    assert result.steps[-1] == env.horizon
+    tuned = result.skill
+    assert tuned.stimulus_names == skill.stimulus_names
+    assert [s.name for s in tuned.srus] == [s.name for s in skill.srus]
+    # it learned to push against the drift where the drift leads to failure (x near +1)
+    assert tuned.act(np.array([0.8]))[0] < skill.act(np.array([0.8]))[0] - 0.2
+
+
+def test_refine_succeeds_in_most_tests():
+    skill = drifting_skill(1)
+    env = BandEnv(1)
+    wins = [refine(skill, env, max_trials=60, seed=s).success for s in range(10)]
+    assert sum(wins) >= 7
+
+
+def test_refine_is_deterministic_for_a_seed():
+    skill = drifting_skill(1)
+    a = refine(skill, BandEnv(1), max_trials=20, seed=7)
+    b = refine(skill, BandEnv(1), max_trials=20, seed=7)
+    c = refine(skill, BandEnv(1), max_trials=20, seed=8)
+    assert a == b
+    assert a.skill.arrays().consequent_mean.tolist() == b.skill.arrays().consequent_mean.tolist()
+    assert (a.steps, a.skill) != (c.steps, c.skill)
+    assert a.seed == 7
+
+
+def test_refine_with_no_seed_records_one_that_repeats():
+    skill = drifting_skill(1)
+    a = refine(skill, BandEnv(1), max_trials=5)
+    b = refine(skill, BandEnv(1), max_trials=5, seed=a.seed)
+    assert a == b
+
+
+def test_callback_sees_every_trial_and_the_test_stops_at_the_first_success():
+    seen: list[tuple[int, str, int]] = []
+    result = refine(drifting_skill(1), BandEnv(1), max_trials=100, seed=0,
+                    callback=lambda *t: seen.append(t))
+    assert seen == [(i + 1, o, n) for i, (o, n) in
+                    enumerate(zip(result.outcomes, result.steps, strict=True))]
+    assert [o for _, o, _ in seen].count("success") == 1
+
+
+def test_max_trials_bounds_a_hopeless_test():
+    # a start outside the band fails at once, every time
+    result = refine(drifting_skill(1), BandEnv(1), max_trials=4, seed=0,
+                    options={"start": 1.5})
+    assert not result.success
+    assert result.trials_used == 4
+    assert result.outcomes == ("failure",) * 4
+
+
+def test_timeouts_from_the_env_and_from_max_steps():
+    skill = drifting_skill(1, push=-0.4)  # cancels the drift: never fails, never succeeds soon
+    env = TimeLimit(BandEnv(1, horizon=10**6), max_episode_steps=15)
+    result = refine(skill, env, max_trials=3, seed=0, params=RefineParams(exploration=0.0))
+    assert result.outcomes == ("timeout",) * 3 and result.steps == (15, 15, 15)
+    result = refine(skill, BandEnv(1, horizon=10**6), max_trials=2, seed=0, max_steps=7,
+                    params=RefineParams(exploration=0.0))
+    assert result.outcomes == ("timeout", "timeout") and result.steps == (7, 7)
+    assert evaluate(skill, env, seed=0) == ("timeout", 15)
+    assert evaluate(skill, BandEnv(1, horizon=10**6), max_steps=9) == ("timeout", 9)
+    assert set(result.outcomes) <= set(OUTCOMES)
+
+
+class _Recorder(gym.Env):
+    """Never ends by itself; records the actions it receives."""
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
+
+    def __init__(self) -> None:
+        self.observation_space = spaces.Box(0.0, 1.0, (1,), np.float64)
+        self.action_space = spaces.Box(-10.0, 10.0, (2,), np.float64)
+        self.actions: list[np.ndarray] = []
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        return np.array([0.5]), {}
+
+    def step(self, action):
+        self.actions.append(np.array(action, dtype=np.float64))
+        return np.array([0.5]), 0.0, False, False, {}
+
+
+def test_exploration_is_independent_per_response_and_scaled_by_its_range():
+    x = Variable("x", 0.0, 1.0)
+    u0, u1 = Variable("u0", -1.0, 1.0), Variable("u1", 0.0, 10.0)  # spans 2 and 10
+    skill = Skill("const", (x,), (u0, u1),
+                  (SRU((Gaussian(0.5, 0.3),), (Gaussian(0.0, 0.2), Gaussian(5.0, 1.0)), "only"),))
+    # no learning at all: sigma_e stays k / 2 (the critic stays at 0)
+    frozen = RefineParams(rate_response_mean=0, rate_response_sigma=0, rate_stimulus_mean=0,
+                          rate_stimulus_sigma=0, beta=0, exploration=0.1)
+    env = _Recorder()
+    result = refine(skill, env, max_trials=1, max_steps=4000, seed=1, params=frozen)
+    assert result.skill == skill
+    noise = np.array(env.actions) - np.array([0.0, 5.0])
+    np.testing.assert_allclose(noise.mean(axis=0), [0.0, 0.0], atol=0.03)
+    np.testing.assert_allclose(noise.std(axis=0), [0.05 * 2, 0.05 * 10], rtol=0.05)
+    assert abs(np.corrcoef(noise.T)[0, 1]) < 0.06
+
+
+def test_actions_are_clipped_to_the_action_space():
+    skill = drifting_skill(1, push=5.0)  # outside the action space [-1, 1]
+    seen = []
+
+    class Clipcheck(BandEnv):
+        def step(self, action):
+            seen.append(float(action[0]))
+            return super().step(action)
+
+    refine(skill, Clipcheck(1), max_trials=2, seed=0)
+    assert max(seen) <= 1.0 and min(seen) >= -1.0
+
+
+# ------------------------------------------------------------------ bad input
+
+
+def test_mismatched_spaces_are_a_clear_error():
+    with pytest.raises(ValueError, match=r"observation_space: expected shape \(1,\).*\(2,\)"):
+        refine(drifting_skill(1), BandEnv(2), max_trials=1, seed=0)
+    env = BandEnv(1)
+    env.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
+    with pytest.raises(ValueError, match=r"action_space: expected shape \(1,\).*\(3,\)"):
+        refine(drifting_skill(1), env, max_trials=1, seed=0)
+    env.action_space = spaces.Discrete(3)
+    with pytest.raises(ValueError, match="expected a gymnasium Box"):
+        evaluate(drifting_skill(1), env)
+
+
+def test_bad_arguments():
+    skill, env = drifting_skill(1), BandEnv(1)
+    with pytest.raises(ValueError, match="max_trials"):
+        refine(skill, env, max_trials=0)
+    with pytest.raises(ValueError, match="seed"):
+        refine(skill, env, seed=-1)
+    with pytest.raises(ValueError, match="max_steps"):
+        refine(skill, env, max_steps=0)
+    with pytest.raises(TypeError, match="RefineParams"):
+        refine(skill, env, params={"beta": 0.1})
+    maxed = Skill(skill.name, skill.stimuli, skill.responses, skill.srus, or_op="max")
+    with pytest.raises(ValueError, match="or_op"):
+        refine(maxed, env)
+
+
+def test_two_stimuli_two_responses_run():
+    result = refine(drifting_skill(2), BandEnv(2), max_trials=5, seed=0)
+    assert result.trials_used == len(result.steps) <= 5
+    assert result.skill.arrays().premise_mean.shape == (4, 2)
+    assert len(result.critic) == 4

@@ -1,0 +1,125 @@
+"""Sweeps of seeded tests: statistics, and independence of the executor."""
+
+from __future__ import annotations
+
+import functools
+import math
+import sys
+
+import numpy as np
+import pytest
+from toyenv import BandEnv, drifting_skill, make_band, make_band_2d
+
+from planner import InlineExecutor, make_executor, refine, run_tests, test_seeds
+
+SKILL = drifting_skill(1)
+KW = {"n_tests": 12, "seed": 5, "max_trials": 30}
+
+
+def _key(stats):
+    return (stats.figures(), [r.steps for r in stats.results],
+            [r.outcomes for r in stats.results], stats.skill)
+
+
+@pytest.fixture(scope="module")
+def serial():
+    return run_tests(SKILL, make_band, workers=0, **KW)
+
+
+def test_test_seeds_depend_only_on_seed_and_index():
+    assert test_seeds(0, 3) == test_seeds(0, 7)[:3]
+    assert test_seeds(0, 3) != test_seeds(1, 3)
+    assert len(set(test_seeds(0, 50))) == 50
+
+
+def test_statistics_are_the_papers(serial):
+    assert serial.n_tests == 12 and serial.max_trials == 30 and len(serial.results) == 12
+    used = [r.trials_used for r in serial.results if r.success]
+    assert serial.achievement_rate == pytest.approx(len(used) / 12)
+    assert serial.achievement_rate > 0.5
+    assert serial.trials_mean == pytest.approx(np.mean(used))
+    assert serial.trials_var == pytest.approx(np.var(used))  # population variance
+    assert serial.trials_std == pytest.approx(math.sqrt(np.var(used)))
+    fig = serial.figures()
+    assert fig["achievement_rate"] == serial.achievement_rate and fig["tests"] == 12
+
+
+def test_each_test_is_refine_with_its_seed(serial):
+    seeds = test_seeds(5, 12)
+    for i in (0, 3):
+        r = refine(SKILL, BandEnv(1), max_trials=30, seed=seeds[i])
+        assert serial.results[i].seed == seeds[i]
+        assert serial.results[i].steps == r.steps
+    assert serial.skill == refine(SKILL, BandEnv(1), max_trials=30, seed=seeds[0]).skill
+    assert all(r.skill is None for r in serial.results[1:])
+
+
+def test_serial_one_and_two_workers_agree(serial):
+    one = run_tests(SKILL, make_band, workers=1, **KW)
+    two = run_tests(SKILL, make_band, workers=2, **KW)
+    assert _key(one) == _key(serial) == _key(two)
+
+
+def test_chunking_and_a_given_executor_do_not_change_results(serial):
+    with make_executor(2) as ex:
+        a = run_tests(SKILL, make_band, executor=ex, chunk_size=1, **KW)
+        b = run_tests(SKILL, make_band, executor=ex, chunk_size=5, **KW)
+    c = run_tests(SKILL, make_band, executor=InlineExecutor(), chunk_size=12, **KW)
+    assert _key(a) == _key(b) == _key(c) == _key(serial)
+
+
+def test_progress_counts_every_test():
+    done = []
+    run_tests(SKILL, make_band, n_tests=5, seed=0, max_trials=3, workers=0, chunk_size=2,
+              progress=done.append)
+    assert sorted(done) == [1, 2, 2]
+
+
+def test_no_success_gives_nan_statistics():
+    stats = run_tests(SKILL, make_band, n_tests=3, seed=0, max_trials=2, workers=0,
+                      options={"start": 1.5})
+    assert stats.achievement_rate == 0.0
+    assert math.isnan(stats.trials_mean) and math.isnan(stats.trials_var)
+    assert stats.figures()["trials_mean"] is None
+
+
+def test_partial_of_a_class_is_a_valid_factory(serial):
+    stats = run_tests(SKILL, functools.partial(BandEnv, 1), workers=2, **KW)
+    assert _key(stats) == _key(serial)
+
+
+def test_dask_local_cluster_agrees(serial):
+    pytest.importorskip("distributed")
+    with make_executor(2, scheduler="local") as ex:
+        stats = run_tests(SKILL, make_band, executor=ex, **KW)
+    assert _key(stats) == _key(serial)
+
+
+def test_missing_dask_is_a_clear_error(monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)
+    with pytest.raises(ImportError, match=r"dask\[distributed\]"):
+        make_executor(2, scheduler="tcp://127.0.0.1:8786")
+
+
+def test_bad_arguments_fail_early():
+    with pytest.raises(ValueError, match=r"observation_space: expected shape \(1,\)"):
+        run_tests(SKILL, make_band_2d, n_tests=2, seed=0, workers=0)
+    with pytest.raises(ValueError, match="n_tests"):
+        run_tests(SKILL, make_band, n_tests=0, seed=0)
+    with pytest.raises(ValueError, match="seed"):
+        run_tests(SKILL, make_band, n_tests=1, seed=-3)
+    with pytest.raises(TypeError, match="env_factory"):
+        run_tests(SKILL, "fuzzy_skills/HallwayPass-v0", n_tests=1, seed=0)
+    with pytest.raises(ValueError, match="workers"):
+        make_executor(-1)
+    with pytest.raises(ValueError, match="scheduler"):
+        make_executor(1, scheduler="")
+
+
+def test_errors_in_a_worker_keep_their_type():
+    class Broken(BandEnv):
+        def step(self, action):
+            raise RuntimeError("broken actuator")
+
+    with pytest.raises(RuntimeError, match="broken actuator"):
+        run_tests(SKILL, Broken, n_tests=2, seed=0, workers=0)
