@@ -1,0 +1,655 @@
+"""The skill graph: learned skills, their SRUs, shared SRUs, provenance and transitions.
+
+A :class:`SkillGraph` is a small immutable value around a frozen networkx ``DiGraph``.
+Transforms (:meth:`SkillGraph.add_skill`, :meth:`SkillGraph.with_transitions`,
+:func:`rulebase.resolution.resolution_provenance`, :func:`rulebase.common.merge_common`)
+are graph-first functions that return a new graph and never touch their input.
+
+Node and edge attributes
+------------------------
+Every attribute is a ``str``, ``int``, ``float`` or ``bool`` (containers are JSON strings),
+so GraphML and node-link JSON store the graph as it is and read it back equal.
+
+Skill nodes, id = the skill's name:
+
+``kind="skill"``, ``name`` (str), ``stimuli`` and ``responses`` (JSON lists of
+``{"name", "low", "high", "unit", "labels": [[word, value], ...], "description"}``),
+``and_op`` and ``or_op`` (str).
+
+SRU nodes, id = ``"<skill>/<sru name>"`` (a common SRU of skills ``a`` and ``b``:
+``"a+b/<name>"``; ``/`` and ``+`` cannot occur in names, so ids never clash):
+
+``kind="sru"``, ``name`` (the SRU's name inside its skills), ``origin`` (the skill, or
+``"a+b"``, it was made for), ``premise`` and ``consequent`` (JSON ``[[mean, sigma], ...]``
+in the variables' physical units, one pair per stimulus/response; floats are written with
+``repr``, so the SRU is rebuilt exactly); resolution-tree nodes also carry ``rbt_level``
+(int, the number of nodes at their depth of the tree).
+
+Edges:
+
+- ``kind="has"``, skill -> SRU, ``order`` (int): the SRU's index in the skill.  A common
+  SRU has two incoming ``has`` edges.  The *pool* is the set of SRUs some skill has.
+- ``kind="merged_from"``, merged SRU -> each SRU it was merged from, with either
+  ``rbt_level`` (int; resolution control, the level of the merged SRU) or ``threshold``
+  and ``similarity`` (floats; common SRUs, the S_rule threshold of the search and the
+  pair's S_rule).
+- ``kind="transition"``, any node -> any node, ``q`` (float) and optional scalar
+  attributes: the Q-values that the SOS planner learns (e.g. state SRU -> skill).
+
+Examples
+--------
+>>> from rulebase import Gaussian, Variable, SRU, Skill
+>>> x, y = Variable("x", 0.0, 1.0), Variable("y", -1.0, 1.0)
+>>> sk = Skill("demo", (x,), (y,), (SRU((Gaussian(0.0, 0.3),), (Gaussian(-1.0, 0.2),), "low"),
+...                                  SRU((Gaussian(1.0, 0.3),), (Gaussian(1.0, 0.2),), "high")))
+>>> g = SkillGraph.from_skills(sk)
+>>> g.skills(), g.srus("demo"), g.pool_size()
+(('demo',), ('demo/low', 'demo/high'), 2)
+>>> g.skill("demo") == sk
+True
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import networkx as nx
+import numpy as np
+
+from .errors import FormatError
+from .sets import Gaussian, Variable
+from .skill import SRU, Skill
+
+__all__ = ["EDGE_KINDS", "NODE_KINDS", "SkillGraph", "sru_node_id"]
+
+NODE_KINDS = ("skill", "sru")
+EDGE_KINDS = ("has", "merged_from", "transition")
+FORMAT = "fuzzy-skills-graph"
+VERSION = 1
+
+
+def sru_node_id(owner: str, sru_name: str) -> str:
+    """The node id of an SRU: ``"<owner>/<sru name>"`` (owner: a skill, or ``"a+b"``)."""
+    return f"{owner}/{sru_name}"
+
+
+# ----------------------------------------------------------------- attributes
+def _scalar(value: Any, what: str) -> str | int | float | bool:
+    """A GraphML-storable value: numpy scalars unwrapped, None and containers refused."""
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, (bool, int, str)):
+        return value
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            raise ValueError(f"{what}: expected a finite number, but got {value!r}")
+        return value
+    raise TypeError(f"{what}: expected a str, int, float or bool, but got {value!r}")
+
+
+def _variable_json(vs: tuple[Variable, ...]) -> str:
+    return json.dumps(
+        [
+            {
+                "name": v.name,
+                "low": v.low,
+                "high": v.high,
+                "unit": v.unit,
+                "labels": [[w, x] for w, x in v.labels],
+                "description": v.description,
+            }
+            for v in vs
+        ]
+    )
+
+
+def _variables(text: str, what: str) -> tuple[Variable, ...]:
+    try:
+        items = json.loads(text)
+        return tuple(
+            Variable(
+                d["name"],
+                d["low"],
+                d["high"],
+                d.get("unit", ""),
+                tuple((w, x) for w, x in d.get("labels", ())),
+                d.get("description", ""),
+            )
+            for d in items
+        )
+    except (TypeError, ValueError, KeyError, AttributeError) as exc:
+        raise FormatError(
+            f"{what}: expected a JSON list of variables, but got {text!r}: {exc}"
+        ) from None
+
+
+def _sets_json(sets: tuple[Gaussian, ...]) -> str:
+    return json.dumps([[g.mean, g.sigma] for g in sets])
+
+
+def _sets(text: str, what: str) -> tuple[Gaussian, ...]:
+    try:
+        return tuple(Gaussian(float(m), float(s)) for m, s in json.loads(text))
+    except (TypeError, ValueError) as exc:
+        raise FormatError(
+            f"{what}: expected a JSON list of [mean, sigma] pairs, but got {text!r}: {exc}"
+        ) from None
+
+
+def sru_attributes(sru: SRU, origin: str, **extra: Any) -> dict[str, Any]:
+    """The node attributes of an SRU node (see the module docstring)."""
+    attrs = {
+        "kind": "sru",
+        "name": sru.name,
+        "origin": origin,
+        "premise": _sets_json(sru.premise),
+        "consequent": _sets_json(sru.consequent),
+    }
+    for k, v in extra.items():
+        attrs[k] = _scalar(v, f"SRU node attribute {k!r}")
+    return attrs
+
+
+def sru_from_attributes(attrs: Mapping[str, Any], node: str = "?") -> SRU:
+    """Rebuild the :class:`SRU` stored in an SRU node's attributes."""
+    return SRU(
+        _sets(attrs["premise"], f"SRU node {node!r} premise"),
+        _sets(attrs["consequent"], f"SRU node {node!r} consequent"),
+        attrs["name"],
+    )
+
+
+def _skill_attributes(skill: Skill) -> dict[str, Any]:
+    return {
+        "kind": "skill",
+        "name": skill.name,
+        "stimuli": _variable_json(skill.stimuli),
+        "responses": _variable_json(skill.responses),
+        "and_op": skill.and_op,
+        "or_op": skill.or_op,
+    }
+
+
+def _validate(G: nx.DiGraph) -> None:
+    """Raise :class:`FormatError` unless ``G`` follows the documented schema."""
+    for n, d in G.nodes(data=True):
+        kind = d.get("kind")
+        if kind not in NODE_KINDS:
+            raise FormatError(
+                f"skill graph node {n!r}: expected kind in {NODE_KINDS}, but got {kind!r}"
+            )
+        need = (
+            ("name", "stimuli", "responses", "and_op", "or_op")
+            if kind == "skill"
+            else ("name", "origin", "premise", "consequent")
+        )
+        missing = [k for k in need if not isinstance(d.get(k), str)]
+        if missing:
+            raise FormatError(
+                f"skill graph {kind} node {n!r}: expected string attributes {missing}, "
+                "but they are missing"
+            )
+        if kind == "skill" and d["name"] != n:
+            raise FormatError(
+                f"skill graph skill node {n!r}: expected its id to be its name, "
+                f"but got name {d['name']!r}"
+            )
+    for u, v, d in G.edges(data=True):
+        kind = d.get("kind")
+        if kind not in EDGE_KINDS:
+            raise FormatError(
+                f"skill graph edge {u!r} -> {v!r}: expected kind in {EDGE_KINDS}, but got {kind!r}"
+            )
+        ku, kv = G.nodes[u].get("kind"), G.nodes[v].get("kind")
+        if kind == "has":
+            if (ku, kv) != ("skill", "sru"):
+                raise FormatError(
+                    f"skill graph 'has' edge {u!r} -> {v!r}: expected skill -> sru, "
+                    f"but got {ku} -> {kv}"
+                )
+            if isinstance(d.get("order"), bool) or not isinstance(d.get("order"), int):
+                raise FormatError(
+                    f"skill graph 'has' edge {u!r} -> {v!r}: expected an int order, "
+                    f"but got {d.get('order')!r}"
+                )
+        elif kind == "merged_from" and (ku, kv) != ("sru", "sru"):
+            raise FormatError(
+                f"skill graph 'merged_from' edge {u!r} -> {v!r}: expected sru -> sru, "
+                f"but got {ku} -> {kv}"
+            )
+        elif kind == "transition":
+            q = d.get("q")
+            if isinstance(q, bool) or not isinstance(q, (int, float)):
+                raise FormatError(
+                    f"skill graph transition {u!r} -> {v!r}: expected a numeric q, but got {q!r}"
+                )
+    for n, d in G.nodes(data=True):
+        if d["kind"] != "skill":
+            continue
+        has = [
+            (e["order"], G.nodes[v]["name"])
+            for _, v, e in G.out_edges(n, data=True)
+            if e["kind"] == "has"
+        ]
+        orders = [o for o, _ in has]
+        names = [m for _, m in has]
+        if len(set(orders)) != len(orders) or len(set(names)) != len(names):
+            raise FormatError(
+                f"skill graph skill {n!r}: expected unique SRU orders and names, "
+                f"but got {sorted(has)}"
+            )
+
+
+# ------------------------------------------------------------------ the value
+@dataclass(frozen=True, slots=True, eq=False)
+class SkillGraph:
+    """An immutable skill graph (see the module docstring for its attributes).
+
+    Parameters
+    ----------
+    graph : networkx.DiGraph, optional
+        A graph following the documented schema; it is copied and frozen, so later
+        changes to the argument do not reach the value.  Default: empty.
+
+    Notes
+    -----
+    ``SkillGraph(G).graph`` is frozen (no nodes or edges can be added); its attribute
+    dictionaries are shared with the value, so do not edit them: take
+    :meth:`to_networkx` for a mutable copy.  Two skill graphs are equal when they have the
+    same nodes and edges with the same attributes.
+    """
+
+    graph: nx.DiGraph = None  # type: ignore[assignment]
+
+    def __post_init__(self) -> None:
+        G = nx.DiGraph() if self.graph is None else self.graph
+        if not isinstance(G, nx.DiGraph) or G.is_multigraph():
+            raise TypeError(f"SkillGraph: expected a networkx DiGraph, but got {type(G).__name__}")
+        H = nx.DiGraph()
+        H.graph.update({"format": FORMAT, "version": VERSION})
+        H.add_nodes_from((n, dict(d)) for n, d in G.nodes(data=True))
+        H.add_edges_from((u, v, dict(d)) for u, v, d in G.edges(data=True))
+        _validate(H)
+        object.__setattr__(self, "graph", nx.freeze(H))
+
+    # ------------------------------------------------------------ construction
+    @classmethod
+    def from_skills(cls, *skills: Skill) -> SkillGraph:
+        """A graph holding ``skills`` (each SRU its own node, nothing shared yet)."""
+        out = cls()
+        for sk in skills:
+            out = out.add_skill(sk)
+        return out
+
+    def add_skill(self, skill: Skill) -> SkillGraph:
+        """A new graph with ``skill`` added: a skill node, its SRU nodes and ``has`` edges.
+
+        Raises ``ValueError`` if a skill of that name is already in the graph.
+        """
+        if not isinstance(skill, Skill):
+            raise TypeError(f"add_skill: expected a Skill, but got {type(skill).__name__}")
+        if skill.name in self.graph:
+            raise ValueError(
+                f"add_skill: expected a new skill name, but {skill.name!r} is already in the graph"
+            )
+        H = self.to_networkx()
+        H.add_node(skill.name, **_skill_attributes(skill))
+        for i, sru in enumerate(skill.srus):
+            node = sru_node_id(skill.name, sru.name)
+            if node in H:
+                raise ValueError(
+                    f"add_skill: expected a new SRU node id, but {node!r} already exists"
+                )
+            H.add_node(node, **sru_attributes(sru, skill.name))
+            H.add_edge(skill.name, node, kind="has", order=i)
+        return SkillGraph(H)
+
+    def with_transitions(self, transitions: Iterable[tuple[Any, ...]]) -> SkillGraph:
+        """A new graph with ``transition`` edges added or their Q-values replaced.
+
+        Parameters
+        ----------
+        transitions : iterable of (u, v, q) or (u, v, q, attrs)
+            ``u`` and ``v`` existing node ids, ``q`` a finite number, ``attrs`` a mapping of
+            further scalar attributes (str, int, float, bool).
+
+        Raises ``KeyError`` for an unknown node and ``ValueError`` where another kind of
+        edge already joins ``u`` to ``v``.
+        """
+        H = self.to_networkx()
+        for item in transitions:
+            if len(item) not in (3, 4):
+                raise ValueError(
+                    f"with_transitions: expected (u, v, q) or (u, v, q, attrs), but got {item!r}"
+                )
+            u, v, q = item[:3]
+            attrs = dict(item[3]) if len(item) == 4 else {}
+            for n in (u, v):
+                if n not in H:
+                    raise KeyError(f"with_transitions: expected an existing node, but got {n!r}")
+            if H.has_edge(u, v) and H.edges[u, v]["kind"] != "transition":
+                raise ValueError(
+                    f"with_transitions: expected no other edge {u!r} -> {v!r}, but a "
+                    f"{H.edges[u, v]['kind']!r} edge is there"
+                )
+            qv = _scalar(q, "transition q")
+            if isinstance(qv, (bool, str)):
+                raise TypeError(f"transition q: expected a number, but got {q!r}")
+            data = {k: _scalar(x, f"transition attribute {k!r}") for k, x in attrs.items()}
+            data.update(kind="transition", q=float(qv))
+            H.add_edge(u, v, **data)
+        return SkillGraph(H)
+
+    def with_resolution(self, tree: nx.DiGraph) -> SkillGraph:
+        """Add a resolution tree's merges as provenance.
+
+        See :func:`rulebase.resolution.resolution_provenance`.
+        """
+        from .resolution import resolution_provenance
+
+        return resolution_provenance(self, tree)
+
+    def to_networkx(self) -> nx.DiGraph:
+        """A mutable copy of the underlying graph."""
+        H = nx.DiGraph()
+        H.graph.update(self.graph.graph)
+        H.add_nodes_from((n, dict(d)) for n, d in self.graph.nodes(data=True))
+        H.add_edges_from((u, v, dict(d)) for u, v, d in self.graph.edges(data=True))
+        return H
+
+    # ----------------------------------------------------------------- queries
+    def skills(self) -> tuple[str, ...]:
+        """Names of the skills, in the order they were added."""
+        return tuple(n for n, d in self.graph.nodes(data=True) if d["kind"] == "skill")
+
+    def _check_skill(self, name: str) -> None:
+        if name not in self.graph or self.graph.nodes[name]["kind"] != "skill":
+            raise KeyError(
+                f"skill graph: expected one of the skills {list(self.skills())}, but got {name!r}"
+            )
+
+    def srus(self, skill_name: str) -> tuple[str, ...]:
+        """Node ids of a skill's SRUs, in the skill's order."""
+        self._check_skill(skill_name)
+        edges = [
+            (d["order"], v)
+            for _, v, d in self.graph.out_edges(skill_name, data=True)
+            if d["kind"] == "has"
+        ]
+        return tuple(v for _, v in sorted(edges))
+
+    def owners(self, node: str) -> tuple[str, ...]:
+        """The skills that have the SRU ``node`` (two for a common SRU, none for provenance)."""
+        if node not in self.graph:
+            raise KeyError(f"skill graph: expected a node id, but got {node!r}")
+        return tuple(
+            sorted(u for u, _, d in self.graph.in_edges(node, data=True) if d["kind"] == "has")
+        )
+
+    def shared_srus(self, a: str, b: str) -> tuple[str, ...]:
+        """Node ids of the SRUs that both skills have, in ``a``'s order."""
+        theirs = set(self.srus(b))
+        return tuple(n for n in self.srus(a) if n in theirs)
+
+    def pool(self) -> tuple[str, ...]:
+        """Node ids of every SRU some skill has (each common SRU once), sorted."""
+        return tuple(sorted({v for _, v, d in self.graph.edges(data=True) if d["kind"] == "has"}))
+
+    def pool_size(self) -> int:
+        """Number of distinct SRUs the skills have (a common SRU counts once)."""
+        return len(self.pool())
+
+    def sru(self, node: str) -> SRU:
+        """The :class:`SRU` stored at SRU node ``node``."""
+        if node not in self.graph or self.graph.nodes[node]["kind"] != "sru":
+            raise KeyError(f"skill graph: expected an SRU node id, but got {node!r}")
+        return sru_from_attributes(self.graph.nodes[node], node)
+
+    def skill(self, name: str) -> Skill:
+        """Rebuild the :class:`Skill` called ``name`` from its node and its SRUs."""
+        self._check_skill(name)
+        d = self.graph.nodes[name]
+        return Skill(
+            name,
+            _variables(d["stimuli"], f"skill {name!r} stimuli"),
+            _variables(d["responses"], f"skill {name!r} responses"),
+            tuple(self.sru(n) for n in self.srus(name)),
+            d["and_op"],
+            d["or_op"],
+        )
+
+    def transitions(self) -> tuple[tuple[str, str, float], ...]:
+        """The ``transition`` edges as ``(u, v, q)``, sorted."""
+        return tuple(
+            sorted(
+                (u, v, d["q"])
+                for u, v, d in self.graph.edges(data=True)
+                if d["kind"] == "transition"
+            )
+        )
+
+    def provenance(self, node: str) -> tuple[str, ...]:
+        """The SRUs that ``node`` was merged from (``merged_from`` targets), sorted."""
+        if node not in self.graph:
+            raise KeyError(f"skill graph: expected a node id, but got {node!r}")
+        return tuple(
+            sorted(
+                v for _, v, d in self.graph.out_edges(node, data=True) if d["kind"] == "merged_from"
+            )
+        )
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, SkillGraph):
+            return NotImplemented
+        a, b = self.graph, other.graph
+        return dict(a.nodes(data=True)) == dict(b.nodes(data=True)) and {
+            (u, v): d for u, v, d in a.edges(data=True)
+        } == {(u, v): d for u, v, d in b.edges(data=True)}
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        return (
+            f"<SkillGraph: {len(self.skills())} skills, {self.pool_size()} SRUs in the pool, "
+            f"{self.graph.number_of_nodes()} nodes, {self.graph.number_of_edges()} edges>"
+        )
+
+    # ----------------------------------------------------------------- export
+    def to_graphml(self, path: str | Path) -> None:
+        """Write GraphML (every attribute is a scalar; read back with :meth:`read_graphml`)."""
+        nx.write_graphml(self.to_networkx(), str(path))
+
+    @classmethod
+    def read_graphml(cls, path: str | Path) -> SkillGraph:
+        """Read a graph written by :meth:`to_graphml`; ``FormatError`` if it is not one."""
+        try:
+            G = nx.read_graphml(str(path))
+        except (nx.NetworkXError, ValueError, KeyError) as exc:
+            raise FormatError(
+                f"{path}: expected a GraphML skill graph, but reading failed: {exc}"
+            ) from None
+        if G.graph.get("format") != FORMAT:
+            raise FormatError(
+                f"{path}: expected a {FORMAT!r} GraphML file, "
+                f"but got format {G.graph.get('format')!r}"
+            )
+        if not isinstance(G, nx.DiGraph) or G.is_multigraph():
+            raise FormatError(f"{path}: expected a directed simple graph")
+        return cls(G)
+
+    def to_node_link(self, path: str | Path | None = None) -> dict[str, Any]:
+        """networkx node-link data (``edges="edges"``), also written as JSON to ``path``."""
+        data = nx.node_link_data(self.to_networkx(), edges="edges")
+        if path is not None:
+            Path(path).write_text(json.dumps(data, indent=1) + "\n", encoding="utf-8")
+        return data
+
+    @classmethod
+    def from_node_link(cls, data: Mapping[str, Any] | str | Path) -> SkillGraph:
+        """Read node-link data: a mapping, or the path of a JSON file from :meth:`to_node_link`."""
+        if not isinstance(data, Mapping):
+            try:
+                data = json.loads(Path(data).read_text(encoding="utf-8"))
+            except json.JSONDecodeError as exc:
+                raise FormatError(f"{data}: expected node-link JSON, but got: {exc}") from None
+        if not isinstance(data, Mapping) or data.get("graph", {}).get("format") != FORMAT:
+            raise FormatError(
+                f"node-link data: expected a {FORMAT!r} graph, but got {str(data)[:80]!r}"
+            )
+        try:
+            G = nx.node_link_graph(dict(data), directed=True, multigraph=False, edges="edges")
+        except (nx.NetworkXError, KeyError, TypeError) as exc:
+            raise FormatError(
+                f"node-link data: expected networkx node-link data, but got: {exc}"
+            ) from None
+        return cls(G)
+
+    # ---------------------------------------------------------------- drawing
+    def _layout(self) -> dict[str, tuple[float, float]]:
+        """Skills on top, the pool in the middle (grouped by owners), provenance below."""
+        G = self.graph
+        skills = self.skills()
+        rank = {s: i for i, s in enumerate(skills)}
+        pool = set(self.pool())
+        pooled = sorted(
+            pool,
+            key=lambda n: (
+                sorted(rank[s] for s in self.owners(n)),
+                len(self.owners(n)),
+                min(G.edges[s, n]["order"] for s in self.owners(n)),
+                n,
+            ),
+        )
+        pos: dict[str, tuple[float, float]] = {}
+        width = max(len(pooled) - 1, 1)
+        for i, n in enumerate(pooled):
+            pos[n] = (i / width, 0.0)
+        for s in skills:
+            xs = [pos[n][0] for n in self.srus(s)]
+            pos[s] = (float(np.mean(xs)) if xs else 0.5, 1.0)
+        rest = [n for n, d in G.nodes(data=True) if d["kind"] == "sru" and n not in pool]
+        by_level: dict[int, list[str]] = {}
+        for n in rest:
+            by_level.setdefault(int(G.nodes[n].get("rbt_level", 0)), []).append(n)
+        U = G.to_undirected(as_view=True)
+
+        def placed(ns: list[str]) -> int:
+            return sum(1 for n in ns for m in U[n] if m in pos)
+
+        todo = dict(by_level)
+        row = 0
+        while todo:  # the row most tied to what is placed goes next, each ordered by barycentre
+            level = max(sorted(todo, reverse=True), key=lambda lv: placed(todo[lv]))
+            ns = todo.pop(level)
+
+            def bary(n: str) -> tuple[float, str]:
+                xs = [pos[m][0] for m in U[n] if m in pos]
+                return (float(np.mean(xs)) if xs else 0.5, n)
+
+            keyed = sorted((bary(n), n) for n in ns)
+            lo, hi = keyed[0][0][0], keyed[-1][0][0]
+            for x, (_, n) in zip(np.linspace(lo, hi, len(keyed)), keyed, strict=True):
+                pos[n] = (float(x), -1.0 - row)
+            row += 1
+        return pos
+
+    def draw(self, ax: Any = None, labels: bool | None = None) -> Any:
+        """Draw the graph with matplotlib and return the axes.
+
+        Skills are squares on top; the pool of SRUs is the middle row (common SRUs in
+        orange, between their skills); SRUs that only provenance reaches (merged-away
+        pairs, resolution-tree nodes) are small grey dots below.  ``has`` edges are solid,
+        ``merged_from`` dashed grey, ``transition`` edges red arrows.  ``labels``: show SRU
+        names (default: when the pool has at most 40 SRUs).
+        """
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            _, ax = plt.subplots(figsize=(9, 4.5))
+        G = self.graph
+        pos = self._layout()
+        pool = set(self.pool())
+        skills = list(self.skills())
+        shared = [n for n in pool if len(self.owners(n)) > 1]
+        own = [n for n in pool if len(self.owners(n)) == 1]
+        rest = [n for n in G if n not in pool and n not in skills]
+        by_kind: dict[str, list[tuple[str, str]]] = {k: [] for k in EDGE_KINDS}
+        for u, v, d in G.edges(data=True):
+            by_kind[d["kind"]].append((u, v))
+        nx.draw_networkx_edges(
+            G,
+            pos,
+            edgelist=by_kind["merged_from"],
+            ax=ax,
+            edge_color="0.7",
+            style="dashed",
+            arrows=False,
+            width=0.6,
+        )
+        nx.draw_networkx_edges(
+            G, pos, edgelist=by_kind["has"], ax=ax, edge_color="0.35", arrows=False, width=0.8
+        )
+        nx.draw_networkx_edges(
+            G,
+            pos,
+            edgelist=by_kind["transition"],
+            ax=ax,
+            edge_color="tab:red",
+            arrows=True,
+            connectionstyle="arc3,rad=0.2",
+            width=1.0,
+        )
+        nx.draw_networkx_nodes(G, pos, nodelist=rest, ax=ax, node_size=12, node_color="0.75")
+        nx.draw_networkx_nodes(G, pos, nodelist=own, ax=ax, node_size=60, node_color="tab:blue")
+        nx.draw_networkx_nodes(
+            G, pos, nodelist=shared, ax=ax, node_size=90, node_color="tab:orange"
+        )
+        nx.draw_networkx_nodes(
+            G, pos, nodelist=skills, ax=ax, node_size=500, node_shape="s", node_color="tab:green"
+        )
+        nx.draw_networkx_labels(
+            G, pos, labels={s: s for s in skills}, ax=ax, font_size=9, verticalalignment="bottom"
+        )
+        if labels if labels is not None else len(pool) <= 40:
+            nx.draw_networkx_labels(
+                G,
+                {n: (x, y - 0.08) for n, (x, y) in pos.items()},
+                labels={n: G.nodes[n]["name"] for n in pool},
+                ax=ax,
+                font_size=6,
+                verticalalignment="top",
+            )
+        ax.set_title(f"{len(skills)} skills, {len(pool)} SRUs in the pool, {len(shared)} shared")
+        ax.set_axis_off()
+        return ax
+
+    def _repr_png_(self) -> bytes:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+
+        fig = Figure(figsize=(9, 4.5))
+        FigureCanvasAgg(fig)
+        self.draw(ax=fig.add_subplot())
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=80, bbox_inches="tight")
+        return buf.getvalue()
+
+    def _repr_html_(self) -> str:
+        from html import escape
+
+        rows = "".join(
+            f"<tr><td>{escape(s)}</td><td>{len(self.srus(s))}</td>"
+            f"<td>{sum(len(self.owners(n)) > 1 for n in self.srus(s))}</td></tr>"
+            for s in self.skills()
+        )
+        return (
+            f"<table><caption>SkillGraph: {self.pool_size()} SRUs in the pool, "
+            f"{len(self.transitions())} transitions</caption>"
+            f"<tr><th>skill</th><th>SRUs</th><th>shared</th></tr>{rows}</table>"
+        )
