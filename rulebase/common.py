@@ -199,7 +199,6 @@ def merge_common(graph: SkillGraph, a: str | Skill, b: str | Skill, pairs: Any) 
     pairs = list(pairs)
     ids_a = dict(zip((s.name for s in skill_a.srus), graph.srus(na), strict=True))
     ids_b = dict(zip((s.name for s in skill_b.srus), graph.srus(nb), strict=True))
-    taken = set(ids_a) | set(ids_b)
     seen_a: set[str] = set()
     seen_b: set[str] = set()
     for p in pairs:
@@ -218,6 +217,8 @@ def merge_common(graph: SkillGraph, a: str | Skill, b: str | Skill, pairs: Any) 
             raise ValueError(
                 f"merge_common: {ids_a[p.name_a]!r} is already shared by {na!r} and {nb!r}"
             )
+    # names the merged SRUs must avoid: those that stay in either skill, and earlier merges
+    taken = (set(ids_a) - seen_a) | (set(ids_b) - seen_b)
     H = graph.to_networkx()
     owner = f"{na}+{nb}"
     for p in pairs:
