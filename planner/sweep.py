@@ -238,7 +238,7 @@ def run_tests(skill: Skill, env_factory: Callable[[], Any], *, n_tests: int, see
     workers : int, optional
         Worker count of the default executor.
     chunk_size : int, optional
-        Tests per task (default: about four tasks per worker); does not change the results.
+        Tests per task (default: about 16 tasks per worker); does not change the results.
     progress : callable, optional
         Called as ``progress(k)`` when a chunk of ``k`` tests has finished.
 
@@ -271,7 +271,9 @@ def run_tests(skill: Skill, env_factory: Callable[[], Any], *, n_tests: int, see
     try:
         if chunk_size is None:
             n_workers = workers or getattr(ex, "_max_workers", None) or os.cpu_count() or 1
-            chunk_size = max(1, math.ceil(n_tests / (4 * n_workers)))
+            # ~16 tasks per worker: balances tests of very different lengths (1 to max_trials
+            # trials) while keeping Dask's few ms of overhead per task negligible
+            chunk_size = max(1, math.ceil(n_tests / (16 * n_workers)))
         futures = {ex.submit(_run_chunk, skill, env_factory, list(c), [seeds[i] for i in c],
                              kwargs): c for c in _chunks(int(n_tests), int(chunk_size))}
         results: dict[int, RefineResult] = {}
