@@ -6,9 +6,10 @@ import functools
 import math
 import sys
 
+import gymnasium as gym
 import numpy as np
 import pytest
-from toyenv import BandEnv, drifting_skill, make_band, make_band_2d
+from toyenv import BAND_ID, BandEnv, drifting_skill, make_band, make_band_2d
 
 from planner import InlineExecutor, make_executor, refine, run_tests, test_seeds
 
@@ -85,6 +86,13 @@ def test_no_success_gives_nan_statistics():
 
 def test_partial_of_a_class_is_a_valid_factory(serial):
     stats = run_tests(SKILL, functools.partial(BandEnv, 1), workers=2, **KW)
+    assert _key(stats) == _key(serial)
+
+
+def test_partial_of_gymnasium_make_is_a_valid_factory(serial):
+    # "module:id" imports the module that registers the id, also in a fresh worker
+    factory = functools.partial(gym.make, "toyenv:" + BAND_ID)
+    stats = run_tests(SKILL, factory, workers=2, **KW)
     assert _key(stats) == _key(serial)
 
 

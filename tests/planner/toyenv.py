@@ -17,7 +17,11 @@ from gymnasium import spaces
 
 from rulebase import SRU, Gaussian, Skill, Variable
 
-__all__ = ["BandEnv", "drifting_skill", "make_band", "make_band_2d"]
+__all__ = ["BAND_ID", "BandEnv", "drifting_skill", "make_band", "make_band_2d"]
+
+#: Registered id; ``gymnasium.make("toyenv:" + BAND_ID)`` imports this module first, so the
+#: id also resolves in a fresh worker process.
+BAND_ID = "planner_tests/Band-v0"
 
 
 class BandEnv(gym.Env):
@@ -79,3 +83,7 @@ def drifting_skill(dim: int = 1, push: float = 0.0) -> Skill:
         for j, corner in enumerate(corners)
     )
     return Skill("band", xs, us, srus)
+
+
+if BAND_ID not in gym.registry:
+    gym.register(BAND_ID, entry_point=BandEnv, kwargs={"dim": 1})
