@@ -1,0 +1,201 @@
+"""The skill graph: queries, exact rebuilds, GraphML and node-link round trips, immutability."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import matplotlib
+import networkx as nx
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from skill_strategies import random_skill, skills
+
+from rulebase import SRU, FormatError, Gaussian, Skill, SkillGraph, Variable
+from rulebase.common import common_sru_candidates, merge_common
+from rulebase.resolution import reduce, resolution_tree
+
+matplotlib.use("Agg")
+
+
+def labelled_skill() -> Skill:
+    st = (Variable("right", 0.0, 4.0, "m", (("near", 0.3), ("far", 2.0)), "the right wall"),
+          Variable("theta", -90.0, 90.0, "µdeg\r"))
+    rs = (Variable("turn", -1.0, 1.0, "rad/s"),)
+    srus = (SRU((Gaussian(0.1 + 0.2, 1e-9), Gaussian(-0.0, 1.0 / 3.0)), (Gaussian(5e-324, 1e100),),
+                "a.1"),
+            SRU((Gaussian(3.0, 0.5), Gaussian(45.0, 10.0)), (Gaussian(-0.5, 0.2),), "b-2"))
+    return Skill("wall_follow", st, rs, srus, and_op="product", or_op="max")
+
+
+def two_skill_graph() -> SkillGraph:
+    a = replace(random_skill(1, p=2, q=2, k=6), name="circle")
+    b = replace(random_skill(2, p=2, q=2, k=9), name="ellipse")
+    g = SkillGraph.from_skills(a, b)
+    g = merge_common(g, "circle", "ellipse", common_sru_candidates(a, b, 0.1)[:3])
+    return g.with_transitions([
+        ("circle/r0", "ellipse", 0.25),
+        ("ellipse/r3", "circle", np.float64(-1.5), {"visits": np.int64(4), "note": "x"}),
+    ])
+
+
+def graph_data(G: nx.DiGraph):
+    return (dict(G.nodes(data=True)), {(u, v): d for u, v, d in G.edges(data=True)})
+
+
+def test_queries_and_exact_rebuild():
+    sk = labelled_skill()
+    other = replace(random_skill(0, p=2, q=1, k=3), name="other")
+    g = SkillGraph.from_skills(sk, other)
+    assert g.skills() == ("wall_follow", "other")
+    assert g.srus("wall_follow") == ("wall_follow/a.1", "wall_follow/b-2")
+    assert g.srus("other") == ("other/r0", "other/r1", "other/r2")
+    assert g.pool_size() == 5 and g.shared_srus("wall_follow", "other") == ()
+    assert g.skill("wall_follow") == sk and g.skill("other") == other
+    assert g.sru("wall_follow/a.1") == sk.srus[0]
+    assert g.owners("other/r1") == ("other",)
+    n = g.graph.nodes["wall_follow/a.1"]
+    assert (n["kind"], n["name"], n["origin"]) == ("sru", "a.1", "wall_follow")
+    assert json.loads(n["premise"]) == [[0.1 + 0.2, 1e-9], [-0.0, 1.0 / 3.0]]
+    assert g.graph.edges["wall_follow", "wall_follow/b-2"] == {"kind": "has", "order": 1}
+    with pytest.raises(KeyError, match="expected one of the skills"):
+        g.skill("nope")
+    with pytest.raises(KeyError, match="SRU node id"):
+        g.sru("wall_follow")
+
+
+def test_sru_ids_are_unique_across_skills_with_the_same_sru_names():
+    a = replace(random_skill(1, k=4), name="a")
+    b = replace(random_skill(2, k=4), name="b")  # both name their SRUs r0..r3
+    g = SkillGraph.from_skills(a, b)
+    assert g.pool_size() == 8 and set(g.srus("a")).isdisjoint(g.srus("b"))
+
+
+def test_add_skill_returns_a_new_graph_and_leaves_the_input():
+    g = SkillGraph.from_skills(labelled_skill())
+    before = graph_data(g.graph)
+    h = g.add_skill(replace(random_skill(3), name="new"))
+    assert graph_data(g.graph) == before and g.skills() == ("wall_follow",)
+    assert h.skills() == ("wall_follow", "new")
+    with pytest.raises(ValueError, match="already in the graph"):
+        h.add_skill(labelled_skill())
+    with pytest.raises(TypeError, match="expected a Skill"):
+        g.add_skill("skill")
+
+
+def test_graph_is_frozen_and_constructor_copies():
+    G = SkillGraph.from_skills(labelled_skill()).to_networkx()
+    g = SkillGraph(G)
+    with pytest.raises(nx.NetworkXError):
+        g.graph.add_node("x", kind="skill")
+    G.remove_node("wall_follow/a.1")
+    assert "wall_follow/a.1" in g.graph and g.skill("wall_follow") == labelled_skill()
+    assert SkillGraph() == SkillGraph(nx.DiGraph()) and SkillGraph().skills() == ()
+
+
+def test_graphml_reads_back_with_networkx_and_as_a_skill_graph(tmp_path):
+    g = two_skill_graph().add_skill(labelled_skill())
+    path = tmp_path / "g.graphml"
+    g.to_graphml(path)
+    G = nx.read_graphml(path)
+    assert graph_data(G) == graph_data(g.graph)
+    back = SkillGraph.read_graphml(path)
+    assert back == g
+    for name in g.skills():
+        assert back.skill(name) == g.skill(name)
+    assert back.transitions() == g.transitions()
+
+
+def test_node_link_reads_back_with_networkx_and_as_a_skill_graph(tmp_path):
+    g = two_skill_graph().add_skill(labelled_skill())
+    path = tmp_path / "g.json"
+    data = g.to_node_link(path)
+    G = nx.node_link_graph(json.loads(path.read_text()), edges="edges")
+    assert graph_data(G) == graph_data(g.graph)
+    assert SkillGraph.from_node_link(path) == g == SkillGraph.from_node_link(data)
+    assert SkillGraph.from_node_link(path).skill("wall_follow") == labelled_skill()
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(sk=skills(max_srus=6))
+def test_any_skill_survives_both_exports(tmp_path_factory, sk):
+    g = SkillGraph.from_skills(sk)
+    d = tmp_path_factory.mktemp("rt")
+    g.to_graphml(d / "g.graphml")
+    g.to_node_link(d / "g.json")
+    assert SkillGraph.read_graphml(d / "g.graphml").skill(sk.name) == sk
+    assert SkillGraph.from_node_link(d / "g.json").skill(sk.name) == sk
+
+
+def test_transitions_are_sanitised_and_checked():
+    g = two_skill_graph()
+    e = g.graph.edges["ellipse/r3", "circle"]
+    assert e == {"kind": "transition", "q": -1.5, "visits": 4, "note": "x"}
+    assert type(e["q"]) is float and type(e["visits"]) is int
+    before = graph_data(g.graph)
+    h = g.with_transitions([("circle/r0", "ellipse", 0.75)])  # replaces the Q-value
+    assert dict(((u, v), q) for u, v, q in h.transitions())[("circle/r0", "ellipse")] == 0.75
+    assert graph_data(g.graph) == before
+    with pytest.raises(KeyError, match="existing node"):
+        g.with_transitions([("circle/r0", "nowhere", 0.1)])
+    with pytest.raises(ValueError, match="'has' edge"):
+        g.with_transitions([("circle", "circle/r1", 0.1)])
+    with pytest.raises(TypeError, match="str, int, float or bool"):
+        g.with_transitions([("circle/r0", "ellipse", 0.1, {"path": [1, 2]})])
+    with pytest.raises(TypeError, match="str, int, float or bool"):
+        g.with_transitions([("circle/r0", "ellipse", None)])
+    with pytest.raises(ValueError, match="finite"):
+        g.with_transitions([("circle/r0", "ellipse", float("nan"))])
+    with pytest.raises(ValueError, match=r"\(u, v, q\)"):
+        g.with_transitions([("circle/r0", "ellipse")])
+
+
+def test_shared_srus_after_merging():
+    g = two_skill_graph()
+    shared = g.shared_srus("circle", "ellipse")
+    assert len(shared) == 3 and g.pool_size() == 15 - 3
+    for n in shared:
+        assert n.startswith("circle+ellipse/") and g.owners(n) == ("circle", "ellipse")
+        assert len(g.provenance(n)) == 2
+
+
+def test_foreign_or_broken_graphs_are_refused(tmp_path):
+    G = nx.DiGraph()
+    G.add_node("x", kind="robot")
+    with pytest.raises(FormatError, match="kind"):
+        SkillGraph(G)
+    G = SkillGraph.from_skills(labelled_skill()).to_networkx()
+    G.edges["wall_follow", "wall_follow/a.1"]["order"] = 1  # two SRUs at order 1
+    with pytest.raises(FormatError, match="unique SRU orders"):
+        SkillGraph(G)
+    G = SkillGraph.from_skills(labelled_skill()).to_networkx()
+    G.add_edge("wall_follow/a.1", "wall_follow", kind="has", order=5)
+    with pytest.raises(FormatError, match="skill -> sru"):
+        SkillGraph(G)
+    H = nx.path_graph(3, create_using=nx.DiGraph)
+    nx.write_graphml(H, tmp_path / "plain.graphml")
+    with pytest.raises(FormatError, match="fuzzy-skills-graph"):
+        SkillGraph.read_graphml(tmp_path / "plain.graphml")
+    (tmp_path / "bad.json").write_text("{not json")
+    with pytest.raises(FormatError, match="node-link"):
+        SkillGraph.from_node_link(tmp_path / "bad.json")
+    with pytest.raises(TypeError, match="DiGraph"):
+        SkillGraph(nx.Graph())
+
+
+def test_draw_and_notebook_reprs():
+    sk = random_skill(4, p=3, k=20)
+    T = resolution_tree(sk, seed=0)
+    g = SkillGraph.from_skills(reduce(sk, 8, seed=0)).with_resolution(T)
+    g = g.add_skill(replace(random_skill(5, p=3, k=5), name="other"))
+    from matplotlib.figure import Figure
+
+    ax = Figure().add_subplot()
+    assert g.draw(ax=ax) is ax
+    assert "2 skills, 13 SRUs in the pool" in ax.get_title()
+    png = g._repr_png_()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    html = g._repr_html_()
+    assert "random" in html and "other" in html
+    assert "13 SRUs in the pool" in repr(g)
