@@ -398,7 +398,8 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
     ss, seed_value = _seed_sequence(seed)
     noise_ss, env_ss = ss.spawn(2)
     rng = np.random.default_rng(noise_ss)
-    env_seeds = np.random.default_rng(env_ss).integers(0, 2**31 - 1, size=max_trials)
+    env_rng = np.random.default_rng(env_ss)  # one draw per trial: trial i's seed is the same
+    # whatever max_trials is
     ahc = FuzzyAHC(spaces.to_normalised(skill.arrays()), skill.and_op, params)
     k = params.exploration
     dtype = env.action_space.dtype
@@ -406,7 +407,7 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
     steps: list[int] = []
     outcomes: list[str] = []
     for trial in range(max_trials):
-        obs, _ = env.reset(seed=int(env_seeds[trial]), options=options)
+        obs, _ = env.reset(seed=int(env_rng.integers(2**31 - 1)), options=options)
         ahc.reset_traces()
         x = spaces.stimuli(obs)
         fwd, phibar, p = ahc.forward(x)

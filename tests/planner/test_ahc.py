@@ -273,3 +273,12 @@ def test_two_stimuli_two_responses_run():
     assert result.trials_used == len(result.steps) <= 5
     assert result.skill.arrays().premise_mean.shape == (4, 2)
     assert len(result.critic) == 4
+
+
+def test_trials_do_not_depend_on_max_trials():
+    skill = drifting_skill(1)
+    short = refine(skill, BandEnv(1), max_trials=3, seed=0)
+    long = refine(skill, BandEnv(1), max_trials=100, seed=0)
+    assert short.trials_used == 3 and long.trials_used > 3
+    assert long.steps[:3] == short.steps[:3]
+    assert long.outcomes[:3] == short.outcomes[:3]
