@@ -131,3 +131,11 @@ def test_errors_in_a_worker_keep_their_type():
 
     with pytest.raises(RuntimeError, match="broken actuator"):
         run_tests(SKILL, Broken, n_tests=2, seed=0, workers=0)
+
+
+@pytest.mark.slow
+def test_two_responses_are_learned_in_most_tests():
+    stats = run_tests(drifting_skill(2), make_band_2d, n_tests=20, seed=1, max_trials=100,
+                      workers=2)
+    assert stats.achievement_rate >= 0.5
+    assert stats.trials_mean > 1.0
