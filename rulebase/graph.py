@@ -530,9 +530,8 @@ class SkillGraph:
         width = max(len(pooled) - 1, 1)
         for i, n in enumerate(pooled):
             pos[n] = (i / width, 0.0)
-        for s in skills:
-            xs = [pos[n][0] for n in self.srus(s)]
-            pos[s] = (float(np.mean(xs)) if xs else 0.5, 1.0)
+        for i, s in enumerate(skills):  # evenly spaced, in the order they were added
+            pos[s] = ((i + 0.5) / len(skills), 1.0)
         rest = [n for n, d in G.nodes(data=True) if d["kind"] == "sru" and n not in pool]
         by_level: dict[int, list[str]] = {}
         for n in rest:
@@ -555,7 +554,7 @@ class SkillGraph:
             keyed = sorted((bary(n), n) for n in ns)
             lo, hi = keyed[0][0][0], keyed[-1][0][0]
             for x, (_, n) in zip(np.linspace(lo, hi, len(keyed)), keyed, strict=True):
-                pos[n] = (float(x), -1.0 - row)
+                pos[n] = (float(x), -0.8 - 0.4 * row)
             row += 1
         return pos
 
@@ -617,14 +616,16 @@ class SkillGraph:
             G, pos, labels={s: s for s in skills}, ax=ax, font_size=9, verticalalignment="bottom"
         )
         if labels if labels is not None else len(pool) <= 40:
-            nx.draw_networkx_labels(
+            texts = nx.draw_networkx_labels(
                 G,
-                {n: (x, y - 0.08) for n, (x, y) in pos.items()},
+                {n: (x, y - 0.06) for n, (x, y) in pos.items()},
                 labels={n: G.nodes[n]["name"] for n in pool},
                 ax=ax,
                 font_size=6,
                 verticalalignment="top",
             )
+            for t in texts.values():
+                t.set_rotation(90)
         ax.set_title(f"{len(skills)} skills, {len(pool)} SRUs in the pool, {len(shared)} shared")
         ax.set_axis_off()
         return ax
