@@ -1,0 +1,246 @@
+"""Demonstrators that play the paper's human, and the recording of demonstrations.
+
+- :class:`HallwayDemonstrator`: "when the robot nears a wall, it turns toward the other
+  side".  Near a wall it turns away until its heading is ``swing_deg`` past the corridor's
+  axis, then goes straight across, so that it zig-zags down the hallway like the paper's
+  Fig. 11a.  When the way ahead closes (the end wall) it turns toward the more open side,
+  which makes the right turn at the end; past 45 degrees to the right it takes the turn
+  leg's axis as its reference.
+- :class:`OrbitFollower`: keeps the obstacle on its right at about ``distance`` m, with
+  human-like noise: a slowly varying (Ornstein-Uhlenbeck) error on the turn rate and the
+  speed, and a reaction delay of one control step.
+
+Both are callables ``policy(obs) -> action`` (``action = [turn_rate, speed]``) with a seed
+and ``reset(seed=None)``; they are functions of the stimuli (plus their noise), so a
+network learned from their recordings can reproduce them.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from rulebase.types import FloatArray
+
+__all__ = [
+    "DEFAULT_START_ANGLES",
+    "HallwayDemonstrator",
+    "OrbitFollower",
+    "make_demonstrator",
+    "record_demonstrations",
+]
+
+DEFAULT_START_ANGLES: dict[str, tuple[float, ...]] = {
+    "hallway": (0.0, 30.0, 60.0, -30.0, -45.0, -60.0, 45.0),
+    "circle": (0.0, 20.0, -20.0),
+    "ellipse": (0.0, 20.0, -20.0),
+}
+
+
+class HallwayDemonstrator:
+    """The hallway rule, as a stimulus -> response policy with a little human noise.
+
+    Parameters
+    ----------
+    seed : int or None
+        Seed of the noise.
+    near : float
+        A wall closer than this (m, minimum laser range on that side) makes it turn away.
+    swing_deg : float
+        It turns away until the heading is this far past the axis (degrees).
+    front : float
+        When the centre range is below this (m) it turns toward the more open side.
+    turn_rate : float
+        Turn rate while turning away (rad/s).
+    speed, turn_speed : float
+        Speed when going straight and when turning (m/s).
+    noise : float
+        Standard deviation of the turn-rate noise (rad/s) per step.
+    """
+
+    def __init__(self, seed: int | None = 0, near: float = 0.7, swing_deg: float = 22.0,
+                 front: float = 1.4, turn_rate: float = 1.0, speed: float = 0.5,
+                 turn_speed: float = 0.3, noise: float = 0.03) -> None:
+        self.seed = seed
+        self.near = float(near)
+        self.swing = math.radians(swing_deg)
+        self.front = float(front)
+        self.turn_rate = float(turn_rate)
+        self.speed = float(speed)
+        self.turn_speed = float(turn_speed)
+        self.noise = float(noise)
+        self.reset(seed)
+
+    def reset(self, seed: int | None = None) -> None:
+        """Restart the noise (from ``seed``, or the constructor's seed)."""
+        self._rng = np.random.default_rng(self.seed if seed is None else seed)
+
+    def __call__(self, obs: Any) -> FloatArray:
+        right, left, centre, heading = (float(v) for v in np.asarray(obs, dtype=np.float64)[:4])
+        if heading < -0.25 * math.pi:  # past the right turn: the leg's axis is -90 degrees
+            heading += 0.5 * math.pi
+        turn, speed = 0.0, self.speed
+        if centre < self.front and (right > 1.5 * self.near or left > 1.5 * self.near):
+            # the way ahead closes: turn toward the more open side
+            turn = -self.turn_rate if right >= left else self.turn_rate
+            speed = self.turn_speed
+        elif right < self.near and heading < self.swing and right <= left:
+            turn, speed = self.turn_rate, self.turn_speed
+        elif left < self.near and heading > -self.swing:
+            turn, speed = -self.turn_rate, self.turn_speed
+        elif right < self.near and heading < self.swing:
+            turn, speed = self.turn_rate, self.turn_speed
+        turn += float(self._rng.normal(0.0, self.noise))
+        return np.array([turn, speed])
+
+
+class OrbitFollower:
+    """Travel around an obstacle kept on the right, at about ``distance`` m, like a person.
+
+    Parameters
+    ----------
+    seed : int or None
+    distance : float
+        Wanted distance to the obstacle's edge (m).
+    speed : float
+        Mean speed (m/s).
+    k_distance, k_heading : float
+        Turn-rate gains on the distance error (rad/s per m) and on the heading relative
+        to the edge (rad/s per rad).
+    noise : float
+        Stationary standard deviation of the turn-rate error (rad/s).
+    tau : float
+        Correlation time of that error (s).
+    dt : float
+        Control period (s).
+    max_turn : float
+        Largest turn rate it commands (rad/s).
+    """
+
+    def __init__(self, seed: int | None = 0, distance: float = 0.8, speed: float = 0.45,
+                 k_distance: float = 1.2, k_heading: float = 1.6, noise: float = 0.2,
+                 tau: float = 1.5, dt: float = 0.1, max_turn: float = 1.2) -> None:
+        self.seed = seed
+        self.distance = float(distance)
+        self.speed = float(speed)
+        self.k_distance = float(k_distance)
+        self.k_heading = float(k_heading)
+        self.noise = float(noise)
+        self.tau = float(tau)
+        self.dt = float(dt)
+        self.max_turn = float(max_turn)
+        self.reset(seed)
+
+    def reset(self, seed: int | None = None) -> None:
+        """Restart the noise (from ``seed``, or the constructor's seed)."""
+        self._rng = np.random.default_rng(self.seed if seed is None else seed)
+        self._err = 0.0
+        self._speed_err = 0.0
+        self._last: FloatArray | None = None
+
+    def __call__(self, obs: Any) -> FloatArray:
+        o = np.asarray(obs, dtype=np.float64)
+        dist, rel = float(o[-2]), float(o[-1])
+        a = math.exp(-self.dt / self.tau)
+        s = math.sqrt(1.0 - a * a)
+        self._err = a * self._err + s * self.noise * float(self._rng.normal())
+        self._speed_err = a * self._speed_err + s * 0.05 * float(self._rng.normal())
+        # obstacle on the right: too far -> turn right (negative); turned away (rel > 0) -> right
+        turn = -self.k_distance * (dist - self.distance) - self.k_heading * rel + self._err
+        turn = min(max(turn, -self.max_turn), self.max_turn)
+        now = np.array([turn, max(0.05, self.speed + self._speed_err)])
+        out = now if self._last is None else self._last  # one step of reaction time
+        self._last = now
+        return out
+
+
+def make_demonstrator(task: str, seed: int | None = 0, **params: Any) -> Any:
+    """The demonstrator of ``task`` (``hallway``, ``circle``, ``ellipse``)."""
+    if task == "hallway":
+        return HallwayDemonstrator(seed=seed, **params)
+    if task in ("circle", "ellipse"):
+        return OrbitFollower(seed=seed, **params)
+    raise ValueError(f"demonstrator task: expected 'hallway', 'circle' or 'ellipse', but got {task!r}")
+
+
+def record_demonstrations(task: str, seconds: float = 120.0, seed: int = 0,
+                          start_angles: tuple[float, ...] | None = None,
+                          env_kwargs: dict[str, Any] | None = None,
+                          demonstrator: Any = None
+                          ) -> tuple[FloatArray, FloatArray, tuple[str, ...]]:
+    """Record ``seconds`` of demonstrations at 10 Hz.
+
+    Episodes start from each of ``start_angles`` in turn (degrees; see the envs' reset
+    options) until enough samples are recorded; episode ``k`` uses seed ``seed + k``.  An
+    episode that ends in failure is dropped (a person's demonstration does not crash), with a
+    warning; the last episode is cut at the wanted length.
+
+    Parameters
+    ----------
+    task : {"hallway", "circle", "ellipse"}
+    seconds : float
+        Total demonstration time (s).
+    seed : int
+    start_angles : tuple of float, optional
+        Default: :data:`DEFAULT_START_ANGLES` of the task.
+    env_kwargs : dict, optional
+        Passed to the environment (e.g. ``{"scale": 0.6}``).
+    demonstrator : callable, optional
+        A policy with ``reset(seed)``; default :func:`make_demonstrator`.
+
+    Returns
+    -------
+    X : ndarray of shape (n, p)
+        Stimuli, in the environment's stimulus order.
+    Y : ndarray of shape (n, 2)
+        The commands (``turn_rate, speed``) given in response.
+    names : tuple of str
+        The ``p + 2`` column names, stimuli first.
+    """
+    import warnings
+
+    from .envs import make_env
+
+    if not (isinstance(seconds, (int, float)) and math.isfinite(seconds) and seconds > 0):
+        raise ValueError(f"seconds: expected a number > 0, but got {seconds!r}")
+    angles = DEFAULT_START_ANGLES.get(task, (0.0,)) if start_angles is None else tuple(start_angles)
+    if not angles:
+        raise ValueError("start_angles: expected at least one angle, but got none")
+    env = make_env(task, **(env_kwargs or {}))
+    policy = demonstrator if demonstrator is not None else make_demonstrator(task, seed)
+    n_wanted = int(round(seconds / env.dt))
+    xs: list[FloatArray] = []
+    ys: list[FloatArray] = []
+    total = 0
+    k = 0
+    failures = 0
+    while total < n_wanted:
+        if failures > 20 and not xs:
+            raise RuntimeError(f"record_demonstrations: the {task} demonstrator failed 20 times in a row")
+        obs, _ = env.reset(seed=seed + k, options={"start_angle_deg": angles[k % len(angles)]})
+        policy.reset(seed + k)
+        ex, ey = [], []
+        while True:
+            a = np.clip(np.asarray(policy(obs), dtype=np.float64), env._alo, env._ahi)
+            ex.append(obs.astype(np.float64))
+            ey.append(a)
+            obs, _r, term, trunc, info = env.step(a)
+            if term or trunc:
+                break
+            if total + len(ex) >= n_wanted:
+                break
+        k += 1
+        if info.get("failure"):
+            failures += 1
+            warnings.warn(f"demonstration episode {k - 1} of {task} ended in failure "
+                          f"({info['reason']}); dropped", RuntimeWarning, stacklevel=2)
+            continue
+        failures = 0
+        take = min(len(ex), n_wanted - total)
+        xs.append(np.array(ex[:take]))
+        ys.append(np.array(ey[:take]))
+        total += take
+    names = tuple(v.name for v in env.stimuli) + tuple(v.name for v in env.responses)
+    return np.vstack(xs), np.vstack(ys), names

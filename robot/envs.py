@@ -1,0 +1,463 @@
+"""The paper's four tasks as Gymnasium environments.
+
+=====================================  =============================================
+id                                     task
+=====================================  =============================================
+``fuzzy_skills/HallwayPass-v0``        pass a 2 m x 20 m hallway that ends in a right turn
+``fuzzy_skills/CircleTravel-v0``       travel around a circle (one lap, clockwise)
+``fuzzy_skills/EllipseTravel-v0``      travel around an ellipse (one lap, clockwise)
+``fuzzy_skills/HallwayObstacle-v0``    pass the hallway with a round obstacle in it
+=====================================  =============================================
+
+Observation: the task's stimuli (float32 Box; ``env.unwrapped.stimuli`` names them as
+:class:`rulebase.Variable` with ranges, units and reference labels).  Action:
+``(turn_rate, speed)`` in rad/s and m/s (``env.unwrapped.responses``).  The control period
+is 0.1 s.  Reward: -1 on failure, else 0 (the paper's critic).  ``info["success"]`` and
+``info["failure"]`` say how the episode ended, ``info["reason"]`` why.
+
+The start pose comes from ``reset(options=...)``:
+
+- hallway tasks: ``start_angle_deg`` (heading relative to the corridor, + = left),
+  ``start_x``, ``start_y``, or ``start_pose`` = ``(x, y, theta_rad)``;
+- orbit tasks: ``start_angle_deg`` (heading relative to the direction of travel),
+  ``start_distance`` (m from the obstacle's edge), ``start_polar_deg`` (where around the
+  obstacle, 0 = +x side), or ``start_pose``.
+
+Options not given take their defaults (hallway: ``x = 1``, ``y = 0``, angle 0; orbit:
+the task's distance, polar angle -90, angle 0).  Without any options the start is drawn
+from the seeded ``np_random`` (hallway: ``y`` in [-0.3, 0.3] m and angle in [-45, 45] deg;
+orbit: anywhere around, distance +-0.15 m, angle in [-20, 20] deg).
+
+Examples
+--------
+>>> import gymnasium, robot
+>>> env = gymnasium.make("fuzzy_skills/HallwayPass-v0")
+>>> obs, info = env.reset(seed=0, options={"start_angle_deg": 30})
+>>> [v.name for v in env.unwrapped.stimuli]
+['right_wall', 'left_wall', 'centre', 'heading']
+>>> obs.dtype, round(float(obs[3]), 4)
+(dtype('float32'), 0.5236)
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, ClassVar
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+
+from rulebase.sets import Variable
+from rulebase.types import FloatArray
+
+from ._registry import ENV_IDS, register_envs
+from .laser import HALLWAY_STIMULI, ORBIT_STIMULI, LaserSpec, RayCaster, hallway_stimuli, orbit_stimuli
+from .pioneer import PioneerSpec, Simulator, responses_for
+from .trajectory import Trajectory, TrajectoryRecorder
+from .world import World, circle_world, ellipse_world, hallway_obstacle_world, hallway_world
+
+__all__ = [
+    "ENV_IDS",
+    "CircleTravelEnv",
+    "EllipseTravelEnv",
+    "HallwayObstacleEnv",
+    "HallwayPassEnv",
+    "RobotEnv",
+    "make_env",
+    "register_envs",
+]
+
+_DEG = math.pi / 180.0
+
+
+class RobotEnv(gymnasium.Env):
+    """Common machinery: a :class:`~robot.pioneer.Simulator`, a laser, stimuli, judging.
+
+    Parameters
+    ----------
+    world : World
+    render_mode : {"rgb_array", None}
+    time_limit : float
+        Seconds after which the episode is truncated.
+    pioneer : PioneerSpec
+    laser : LaserSpec
+    heading_noise : float
+        Standard deviation (rad) of the noise on perceived headings.
+    clockwise : bool
+        Direction of travel around the target obstacle (its stimuli).
+
+    Attributes
+    ----------
+    stimuli, responses : tuple of Variable
+        Names, ranges and units of the observation and action columns.
+    pose : (x, y, theta)
+    ranges : ndarray of shape (n_beams,)
+        The last (noisy) scan.
+    trajectory : Trajectory
+        The run since the last reset.
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 10}
+    task: ClassVar[str] = ""
+    stimuli: tuple[Variable, ...]
+    responses: tuple[Variable, ...]
+
+    def __init__(self, world: World, render_mode: str | None = None, time_limit: float = 120.0,
+                 pioneer: PioneerSpec | None = None, laser: LaserSpec | None = None,
+                 heading_noise: float = 0.005, clockwise: bool = True) -> None:
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode: expected None or 'rgb_array', but got {render_mode!r}")
+        if not (isinstance(time_limit, (int, float)) and math.isfinite(time_limit) and time_limit > 0):
+            raise ValueError(f"time_limit: expected seconds > 0, but got {time_limit!r}")
+        self.world = world
+        self.render_mode = render_mode
+        self.time_limit = float(time_limit)
+        self.sim = Simulator(world, pioneer)
+        self.caster = RayCaster(world, laser)
+        self.heading_noise = float(heading_noise)
+        self.clockwise = bool(clockwise)
+        self.responses = responses_for(self.sim.spec)
+        self.stimuli = self._stimulus_variables()
+        lo = np.array([v.low for v in self.stimuli], dtype=np.float32)
+        hi = np.array([v.high for v in self.stimuli], dtype=np.float32)
+        self.observation_space = spaces.Box(lo, hi, dtype=np.float32)
+        alo = np.array([v.low for v in self.responses], dtype=np.float32)
+        ahi = np.array([v.high for v in self.responses], dtype=np.float32)
+        self.action_space = spaces.Box(alo, ahi, dtype=np.float32)
+        self._alo, self._ahi = alo.astype(np.float64), ahi.astype(np.float64)
+        self._recorder = TrajectoryRecorder(tuple(v.name for v in self.stimuli),
+                                            tuple(v.name for v in self.responses))
+        self.ranges = np.full(self.caster.n_beams, self.caster.spec.max_range)
+        self._obs = np.zeros(len(self.stimuli), dtype=np.float32)
+        self._done = False
+        self._progress = 0.0
+
+    # ----------------------------------------------------------- task hooks
+    def _stimulus_variables(self) -> tuple[Variable, ...]:
+        raise NotImplementedError
+
+    def _raw_stimuli(self, x: float, y: float, theta: float) -> FloatArray:
+        raise NotImplementedError
+
+    def _start_pose(self, options: dict[str, Any]) -> tuple[float, float, float]:
+        raise NotImplementedError
+
+    def _judge(self, x: float, y: float, theta: float) -> tuple[bool, bool, str]:
+        """(success, failure, reason) for the current pose (collisions are judged apart)."""
+        raise NotImplementedError
+
+    _option_keys: ClassVar[frozenset[str]] = frozenset()
+
+    # ----------------------------------------------------------- properties
+    @property
+    def pose(self) -> tuple[float, float, float]:
+        return self.sim.pose
+
+    @property
+    def trajectory(self) -> Trajectory:
+        return self._recorder.build()
+
+    @property
+    def default_action(self) -> FloatArray:
+        """A command for responses a policy does not give: straight at 0.4 m/s."""
+        return np.array([0.0, min(0.4, self.sim.spec.max_speed)])
+
+    @property
+    def dt(self) -> float:
+        return self.sim.dt
+
+    # ----------------------------------------------------------- gym API
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
+              ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        opts = dict(options or {})
+        unknown = sorted(set(opts) - self._option_keys)
+        if unknown:
+            raise ValueError(
+                f"{type(self).__name__}.reset options: expected keys among "
+                f"{sorted(self._option_keys)}, but got {unknown}"
+            )
+        if "start_pose" in opts:
+            try:
+                x, y, th = (float(v) for v in opts["start_pose"])
+            except (TypeError, ValueError):
+                raise ValueError(
+                    f"start_pose: expected (x, y, theta), but got {opts['start_pose']!r}"
+                ) from None
+        else:
+            x, y, th = self._start_pose(opts)
+        self.sim.reset(x, y, th)
+        self._done = False
+        self._reset_task(x, y, th)
+        obs = self._observe()
+        self._recorder.start(0.0, self.sim.pose, obs.astype(np.float64))
+        return obs, self._info(False, False, "")
+
+    def _reset_task(self, x: float, y: float, theta: float) -> None:
+        self._progress = 0.0
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        if a.shape != (2,) or not np.isfinite(a).all():
+            raise ValueError(f"action: expected 2 finite numbers (turn_rate, speed), but got {action!r}")
+        a = np.minimum(np.maximum(a, self._alo), self._ahi)
+        hit = self.sim.step(a[0], a[1])
+        x, y, th = self.sim.pose
+        obs = self._observe()
+        self._recorder.add((float(a[0]), float(a[1])), self.sim.time, (x, y, th), obs.astype(np.float64))
+        if hit:
+            success, failure, reason = False, True, "collision"
+        else:
+            success, failure, reason = self._judge(x, y, th)
+        terminated = success or failure
+        truncated = not terminated and self.sim.time >= self.time_limit - 1e-9
+        if truncated:
+            reason = "time limit"
+        self._done = terminated or truncated
+        return obs, (-1.0 if failure else 0.0), terminated, truncated, self._info(success, failure, reason)
+
+    def _observe(self) -> np.ndarray:
+        x, y, th = self.sim.pose
+        self.ranges = self.caster.scan(x, y, th, self.np_random)
+        raw = self._raw_stimuli(x, y, th)
+        obs = raw.astype(np.float32)
+        np.clip(obs, self.observation_space.low, self.observation_space.high, out=obs)
+        self._obs = obs
+        return obs
+
+    def _info(self, success: bool, failure: bool, reason: str) -> dict[str, Any]:
+        return {"success": bool(success), "failure": bool(failure), "reason": reason,
+                "time": self.sim.time, "pose": self.sim.pose, "progress": self._progress}
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode != "rgb_array":
+            return None
+        from .plotting import render_frame
+
+        x, y, th = self.sim.pose
+        return render_frame(self.world, self.sim.pose, self.caster.hit_points(x, y, th, self.ranges),
+                            self.trajectory.pose[:, :2], self.sim.spec)
+
+    # ----------------------------------------------------------- helpers
+    def _noisy_heading(self) -> float:
+        return float(self.np_random.normal(0.0, self.heading_noise)) if self.heading_noise > 0 else 0.0
+
+
+class _HallwayBase(RobotEnv):
+    _option_keys = frozenset({"start_angle_deg", "start_x", "start_y", "start_pose"})
+
+    def _start_pose(self, options: dict[str, Any]) -> tuple[float, float, float]:
+        if not options:  # a random start from the seeded generator
+            rng = self.np_random
+            return 1.0, float(rng.uniform(-0.3, 0.3)), float(rng.uniform(-45.0, 45.0)) * _DEG
+        angle = float(options.get("start_angle_deg", 0.0))
+        return float(options.get("start_x", 1.0)), float(options.get("start_y", 0.0)), angle * _DEG
+
+    def _hallway_stimuli(self, theta: float) -> FloatArray:
+        return hallway_stimuli(self.ranges, theta + self._noisy_heading(), 0.0,
+                               self.caster.spec.max_range)
+
+    def _judge(self, x: float, y: float, theta: float) -> tuple[bool, bool, str]:
+        h = self.world.hallway
+        assert h is not None
+        self._progress = h.progress(x, y)
+        if h.passed(x, y):
+            return True, False, "passed the turn"
+        if not h.inside(x, y):
+            return False, True, "left the hallway"
+        return False, False, ""
+
+
+class HallwayPassEnv(_HallwayBase):
+    """Pass the hallway (paper, experiment 1).  Stimuli: ``right_wall, left_wall, centre, heading``.
+
+    Parameters
+    ----------
+    render_mode : {"rgb_array", None}
+    time_limit : float
+        Seconds (default 120).
+    **world : Any
+        Passed to :func:`robot.world.hallway_world` (length, width, doors, ...).
+    """
+
+    task = "hallway"
+
+    def __init__(self, render_mode: str | None = None, time_limit: float = 120.0,
+                 pioneer: PioneerSpec | None = None, laser: LaserSpec | None = None,
+                 heading_noise: float = 0.005, **world: Any) -> None:
+        super().__init__(hallway_world(**world), render_mode, time_limit, pioneer, laser, heading_noise)
+
+    def _stimulus_variables(self) -> tuple[Variable, ...]:
+        return HALLWAY_STIMULI
+
+    def _raw_stimuli(self, x: float, y: float, theta: float) -> FloatArray:
+        return self._hallway_stimuli(theta)
+
+
+class HallwayObstacleEnv(_HallwayBase):
+    """The hallway with a round obstacle (experiment 3).
+
+    Stimuli: the hallway's four, then the orbit skills' two about the obstacle
+    (``obstacle_distance, obstacle_heading``), so that both learned skills can run on it.
+    ``**world`` goes to :func:`robot.world.hallway_obstacle_world`.
+    """
+
+    task = "hallway-obstacle"
+
+    def __init__(self, render_mode: str | None = None, time_limit: float = 150.0,
+                 pioneer: PioneerSpec | None = None, laser: LaserSpec | None = None,
+                 heading_noise: float = 0.005, clockwise: bool = True, **world: Any) -> None:
+        super().__init__(hallway_obstacle_world(**world), render_mode, time_limit, pioneer, laser,
+                         heading_noise, clockwise)
+
+    def _stimulus_variables(self) -> tuple[Variable, ...]:
+        return HALLWAY_STIMULI + ORBIT_STIMULI
+
+    def _raw_stimuli(self, x: float, y: float, theta: float) -> FloatArray:
+        out = np.empty(6)
+        out[:4] = self._hallway_stimuli(theta)
+        out[4:] = self._orbit(x, y, theta)
+        return out
+
+    def _orbit(self, x: float, y: float, theta: float) -> FloatArray:
+        s = orbit_stimuli(self.world, x, y, theta, self.clockwise, self.caster.spec.max_range)
+        sigma = self.caster.spec.noise_sigma
+        if sigma > 0.0:
+            s[0] = max(0.0, s[0] + float(self.np_random.normal(0.0, sigma)))
+        s[1] += self._noisy_heading()
+        return s
+
+
+class _OrbitBase(RobotEnv):
+    """Travel around the world's target obstacle: success after ``laps`` laps."""
+
+    _option_keys = frozenset({"start_angle_deg", "start_distance", "start_polar_deg", "start_pose"})
+
+    def __init__(self, world: World, render_mode: str | None, time_limit: float | None,
+                 pioneer: PioneerSpec | None, laser: LaserSpec | None, heading_noise: float,
+                 clockwise: bool, laps: float, band: float, distance: float) -> None:
+        if not (isinstance(laps, (int, float)) and laps > 0):
+            raise ValueError(f"laps: expected a number > 0, but got {laps!r}")
+        if not (isinstance(band, (int, float)) and band > 0):
+            raise ValueError(f"band: expected metres > 0, but got {band!r}")
+        self.laps = float(laps)
+        self.band = float(band)
+        self.distance = float(distance)
+        super().__init__(world, render_mode, 90.0 * self.laps if time_limit is None else time_limit,
+                         pioneer, laser, heading_noise, clockwise)
+        self._centre = world.target_centre()
+        self._polar = 0.0
+
+    def _stimulus_variables(self) -> tuple[Variable, ...]:
+        return ORBIT_STIMULI
+
+    _orbit = HallwayObstacleEnv._orbit
+
+    def _raw_stimuli(self, x: float, y: float, theta: float) -> FloatArray:
+        return self._orbit(x, y, theta)
+
+    def _start_pose(self, options: dict[str, Any]) -> tuple[float, float, float]:
+        if not options:  # a random start from the seeded generator
+            rng = self.np_random
+            polar = float(rng.uniform(-180.0, 180.0))
+            dist = self.distance + float(rng.uniform(-0.15, 0.15))
+            angle = float(rng.uniform(-20.0, 20.0))
+        else:
+            polar = float(options.get("start_polar_deg", -90.0))
+            dist = float(options.get("start_distance", self.distance))
+            angle = float(options.get("start_angle_deg", 0.0))
+        cx, cy = self._centre_of(self.world)
+        # walk out from the centre along the polar direction to the wanted edge distance
+        ux, uy = math.cos(polar * _DEG), math.sin(polar * _DEG)
+        lo, hi = 0.0, 50.0
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            d, _t = self.world.target_distance(cx + mid * ux, cy + mid * uy)
+            lo, hi = (mid, hi) if d < dist else (lo, mid)
+        x, y = cx + hi * ux, cy + hi * uy
+        _, tangent = self.world.target_distance(x, y)
+        if self.clockwise:
+            tangent += math.pi
+        return x, y, tangent + angle * _DEG
+
+    @staticmethod
+    def _centre_of(world: World) -> tuple[float, float]:
+        return world.target_centre()
+
+    def _reset_task(self, x: float, y: float, theta: float) -> None:
+        self._progress = 0.0
+        self._polar = math.atan2(y - self._centre[1], x - self._centre[0])
+
+    def _judge(self, x: float, y: float, theta: float) -> tuple[bool, bool, str]:
+        polar = math.atan2(y - self._centre[1], x - self._centre[0])
+        d = (polar - self._polar + math.pi) % (2.0 * math.pi) - math.pi
+        self._polar = polar
+        self._progress += (-d if self.clockwise else d) / (2.0 * math.pi)
+        dist, _ = self.world.target_distance(x, y)
+        if dist > self.band:
+            return False, True, "left the band"
+        if self._progress >= self.laps:
+            return True, False, f"{self.laps:g} lap(s)"
+        return False, False, ""
+
+
+class CircleTravelEnv(_OrbitBase):
+    """Travel around a circle (experiment 2).  Stimuli: ``obstacle_distance, obstacle_heading``.
+
+    Parameters
+    ----------
+    radius, scale : float
+        The circle's radius is ``radius * scale`` (m): ``scale=0.6`` gives the paper's
+        "smaller circle".
+    laps : float
+        Laps to succeed (clockwise).
+    band : float
+        Failure when farther than this from the obstacle's edge (m).
+    distance : float
+        Typical start distance from the edge (m).
+    """
+
+    task = "circle"
+
+    def __init__(self, render_mode: str | None = None, time_limit: float | None = None,
+                 radius: float = 1.0, scale: float = 1.0, laps: float = 1.0, band: float = 2.0,
+                 distance: float = 0.8, pioneer: PioneerSpec | None = None,
+                 laser: LaserSpec | None = None, heading_noise: float = 0.005,
+                 clockwise: bool = True) -> None:
+        super().__init__(circle_world(radius=radius, scale=scale), render_mode, time_limit, pioneer,
+                         laser, heading_noise, clockwise, laps, band, distance)
+
+
+class EllipseTravelEnv(_OrbitBase):
+    """Travel around an ellipse (experiment 2); ``a, b`` semi-axes times ``scale``.
+
+    See :class:`CircleTravelEnv` for the other parameters.
+    """
+
+    task = "ellipse"
+
+    def __init__(self, render_mode: str | None = None, time_limit: float | None = None,
+                 a: float = 2.0, b: float = 1.0, scale: float = 1.0, laps: float = 1.0,
+                 band: float = 2.0, distance: float = 0.8, pioneer: PioneerSpec | None = None,
+                 laser: LaserSpec | None = None, heading_noise: float = 0.005,
+                 clockwise: bool = True) -> None:
+        super().__init__(ellipse_world(a=a, b=b, scale=scale), render_mode, time_limit, pioneer,
+                         laser, heading_noise, clockwise, laps, band, distance)
+
+
+_TASKS: dict[str, type[RobotEnv]] = {
+    "hallway": HallwayPassEnv,
+    "circle": CircleTravelEnv,
+    "ellipse": EllipseTravelEnv,
+    "hallway-obstacle": HallwayObstacleEnv,
+}
+
+
+def make_env(task: str, **kwargs: Any) -> RobotEnv:
+    """The unwrapped environment of a task: ``hallway``, ``circle``, ``ellipse``, ``hallway-obstacle``."""
+    try:
+        cls = _TASKS[task.replace("_", "-")]
+    except (KeyError, AttributeError):
+        raise ValueError(f"task: expected one of {sorted(_TASKS)}, but got {task!r}") from None
+    return cls(**kwargs)

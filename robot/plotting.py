@@ -1,0 +1,182 @@
+"""Pictures of runs: trajectories over the map (matplotlib, Agg) and fast RGB frames (numpy).
+
+:func:`plot_trajectories` draws in the manner of the paper's figures: the map's walls and
+obstacles in black, the robot's footprint every couple of seconds along its path, start
+and end marked.  It uses a bare :class:`matplotlib.figure.Figure` with the Agg canvas, so
+it never touches pyplot's global state or the user's backend.
+
+:func:`render_frame` rasterises a frame with numpy only (for ``render_mode="rgb_array"``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rulebase.types import FloatArray
+
+from .pioneer import PioneerSpec
+from .trajectory import Trajectory
+from .world import World
+
+__all__ = ["plot_trajectories", "render_frame", "robot_outline"]
+
+
+def robot_outline(x: float, y: float, theta: float, spec: PioneerSpec | None = None) -> FloatArray:
+    """Corners of the robot's footprint, shape (5, 2) (closed)."""
+    s = spec or PioneerSpec()
+    hl, hw = 0.5 * s.length, 0.5 * s.width
+    c = np.array([[hl, hw], [-hl, hw], [-hl, -hw], [hl, -hw], [hl, hw]])
+    ct, st = math.cos(theta), math.sin(theta)
+    return np.column_stack([x + c[:, 0] * ct - c[:, 1] * st, y + c[:, 0] * st + c[:, 1] * ct])
+
+
+def _world_polylines(world: World) -> list[FloatArray]:
+    lines = [np.array([[a, b], [c, d]]) for a, b, c, d in world.segments]
+    for cx, cy, r in world.circles:
+        t = np.linspace(0.0, 2.0 * math.pi, 73)
+        lines.append(np.column_stack([cx + r * np.cos(t), cy + r * np.sin(t)]))
+    for verts in world.polygons:
+        v = np.array(verts)
+        lines.append(np.vstack([v, v[:1]]))
+    return lines
+
+
+def plot_trajectories(world: World, trajectories: Trajectory | Sequence[Trajectory],
+                      path: str | Path | None = None, labels: Sequence[str] | None = None,
+                      title: str | None = None, robot_every: float = 2.0,
+                      spec: PioneerSpec | None = None, dpi: int = 120) -> Any:
+    """Draw trajectories over the map.
+
+    Parameters
+    ----------
+    world : World
+    trajectories : Trajectory or sequence of Trajectory
+    path : str or Path, optional
+        Write the figure there (format by suffix, e.g. ``.png``).
+    labels : sequence of str, optional
+        Legend entries, one per trajectory.
+    title : str, optional
+    robot_every : float
+        Seconds between drawn footprints (0: none).
+    spec : PioneerSpec, optional
+        The robot's size for the footprints.
+    dpi : int
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    trajs = [trajectories] if isinstance(trajectories, Trajectory) else list(trajectories)
+    xmin, ymin, xmax, ymax = world.bounds
+    w, h = xmax - xmin, ymax - ymin
+    width = 10.0 if w >= h else 6.0
+    fig = Figure(figsize=(width, max(2.5, min(8.0, width * h / w + 0.8))), dpi=dpi)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 1, 1)
+    for line in _world_polylines(world):
+        ax.plot(line[:, 0], line[:, 1], color="black", lw=1.5)
+    if world.hallway is not None:
+        hw = world.hallway
+        yf = -0.5 * hw.width - hw.finish_depth
+        ax.plot([hw.length - hw.width, hw.length], [yf, yf], color="0.5", lw=1, ls="--")
+    colors = ["tab:blue", "tab:red", "tab:green", "tab:orange", "tab:purple", "tab:brown"]
+    for k, tr in enumerate(trajs):
+        col = colors[k % len(colors)]
+        lab = labels[k] if labels is not None and k < len(labels) else None
+        ax.plot(tr.x, tr.y, color=col, lw=1.2, label=lab)
+        if robot_every > 0 and tr.t.size:
+            nxt = 0.0
+            for i in range(tr.t.size):
+                if tr.t[i] + 1e-9 >= nxt:
+                    o = robot_outline(tr.x[i], tr.y[i], tr.theta[i], spec)
+                    ax.plot(o[:, 0], o[:, 1], color=col, lw=0.6, alpha=0.6)
+                    nxt = tr.t[i] + robot_every
+        ax.plot(tr.x[:1], tr.y[:1], "o", color=col, ms=4)
+        ax.plot(tr.x[-1:], tr.y[-1:], "s", color=col, ms=4)
+    ax.set_aspect("equal")
+    ax.set_xlim(xmin - 0.3, xmax + 0.3)
+    ax.set_ylim(ymin - 0.3, ymax + 0.3)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    if title:
+        ax.set_title(title)
+    if labels:
+        ax.legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(path)
+    return fig
+
+
+def _draw_polyline(img: np.ndarray, pts: FloatArray, color: tuple[int, int, int],
+                   to_px: Any, step: float) -> None:
+    if pts.shape[0] < 2:
+        return
+    seg = np.diff(pts, axis=0)
+    length = np.hypot(seg[:, 0], seg[:, 1])
+    samples = [pts[:1]]
+    for i in range(seg.shape[0]):
+        k = max(2, int(length[i] / step) + 2)
+        u = np.linspace(0.0, 1.0, k)[:, None]
+        samples.append(pts[i] + u * seg[i])
+    p = np.vstack(samples)
+    c, r = to_px(p)
+    ok = (r >= 0) & (r < img.shape[0]) & (c >= 0) & (c < img.shape[1])
+    img[r[ok], c[ok]] = color
+
+
+def render_frame(world: World, pose: tuple[float, float, float], hits: FloatArray | None = None,
+                 path: FloatArray | None = None, spec: PioneerSpec | None = None,
+                 scale: float = 40.0) -> np.ndarray:
+    """An RGB frame of the world, the robot, its laser hits and its path.
+
+    Parameters
+    ----------
+    world : World
+    pose : (x, y, theta)
+    hits : ndarray of shape (n_beams, 2), optional
+        Laser end points.
+    path : ndarray of shape (n, 2), optional
+        The path so far.
+    spec : PioneerSpec, optional
+    scale : float
+        Pixels per metre.
+
+    Returns
+    -------
+    ndarray of shape (H, W, 3), dtype uint8
+    """
+    xmin, ymin, xmax, ymax = world.bounds
+    pad = 0.3
+    W = int(math.ceil((xmax - xmin + 2 * pad) * scale))
+    H = int(math.ceil((ymax - ymin + 2 * pad) * scale))
+    img = np.full((H, W, 3), 255, dtype=np.uint8)
+
+    def to_px(p: FloatArray) -> tuple[np.ndarray, np.ndarray]:
+        c = np.floor((p[:, 0] - xmin + pad) * scale).astype(np.intp)
+        r = np.floor((ymax + pad - p[:, 1]) * scale).astype(np.intp)
+        return c, r
+
+    step = 0.5 / scale
+    for line in _world_polylines(world):
+        _draw_polyline(img, line, (0, 0, 0), to_px, step)
+    if path is not None and len(path) > 1:
+        _draw_polyline(img, np.asarray(path, dtype=np.float64), (31, 119, 180), to_px, step)
+    if hits is not None:
+        c, r = to_px(np.asarray(hits, dtype=np.float64))
+        ok = (r >= 0) & (r < H) & (c >= 0) & (c < W)
+        img[r[ok], c[ok]] = (214, 39, 40)
+    x, y, th = pose
+    _draw_polyline(img, robot_outline(x, y, th, spec), (44, 160, 44), to_px, step)
+    s = spec or PioneerSpec()
+    nose = np.array([[x, y], [x + 0.5 * s.length * math.cos(th), y + 0.5 * s.length * math.sin(th)]])
+    _draw_polyline(img, nose, (44, 160, 44), to_px, step)
+    return img

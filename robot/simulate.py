@@ -1,0 +1,204 @@
+"""Running a controller on a task: episodes, their results, and the zig-zag figure.
+
+A controller is any callable ``policy(obs) -> action`` or a :class:`rulebase.Skill`; a
+skill's stimuli are taken from the observation by name (so the hallway skill also runs
+in the hallway-with-obstacle task, whose observation has two more columns) and responses
+it does not have come from ``env.default_action``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from rulebase.types import FloatArray
+
+from .trajectory import Trajectory
+
+__all__ = ["EpisodeResult", "as_policy", "heading_reversals", "run_episode", "zigzag"]
+
+
+@dataclass(frozen=True, slots=True)
+class EpisodeResult:
+    """The outcome of one episode.
+
+    Attributes
+    ----------
+    success, failure : bool
+        How it ended (both False: truncated by the time limit).
+    reason : str
+        Why (``"collision"``, ``"passed the turn"``, ``"time limit"``, ...).
+    steps : int
+        Control steps taken.
+    time : float
+        Simulated seconds.
+    total_reward : float
+    progress : float
+        The task's progress measure at the end (m along the hallway, or laps).
+    trajectory : Trajectory
+    """
+
+    success: bool
+    failure: bool
+    reason: str
+    steps: int
+    time: float
+    total_reward: float
+    progress: float
+    trajectory: Trajectory
+
+    @property
+    def zigzag(self) -> float:
+        """:func:`zigzag` of the trajectory."""
+        return zigzag(self.trajectory)
+
+
+def as_policy(controller: Any, env: Any) -> Any:
+    """A callable ``obs -> action`` for ``env`` from a policy or a skill.
+
+    Returns the callable and, for a skill, the skill itself (for firing logs) as
+    ``(policy, skill_or_None, column_index)``.
+    """
+    from rulebase.skill import Skill
+
+    base = env.unwrapped
+    if isinstance(controller, Skill):
+        obs_names = [v.name for v in base.stimuli]
+        act_names = [v.name for v in base.responses]
+        missing = [n for n in controller.stimulus_names if n not in obs_names]
+        if missing:
+            raise ValueError(
+                f"skill {controller.name!r}: expected stimuli among the task's {obs_names}, but "
+                f"{missing} are not observed"
+            )
+        unknown = [n for n in controller.response_names if n not in act_names]
+        if unknown:
+            raise ValueError(
+                f"skill {controller.name!r}: expected responses among {act_names}, but got {unknown}"
+            )
+        cols = np.array([obs_names.index(n) for n in controller.stimulus_names])
+        outs = np.array([act_names.index(n) for n in controller.response_names])
+        default = np.asarray(base.default_action, dtype=np.float64)
+
+        def policy(obs: Any) -> FloatArray:
+            x = np.asarray(obs, dtype=np.float64)[cols]
+            a = default.copy()
+            a[outs] = controller.act(x)
+            return a
+
+        return policy, controller, cols
+    if not callable(controller):
+        raise TypeError(f"controller: expected a callable policy or a Skill, but got {controller!r}")
+    return controller, None, None
+
+
+def run_episode(controller: Any, env: Any, seed: int | None = None,
+                options: dict[str, Any] | None = None, logger: Any = None,
+                max_steps: int | None = None) -> EpisodeResult:
+    """Run one episode of ``controller`` on ``env`` (a Gymnasium env of this package).
+
+    Parameters
+    ----------
+    controller : callable or Skill
+        ``policy(obs) -> action``; a policy with ``reset(seed)`` is reset first.
+    env : gymnasium.Env
+    seed : int, optional
+        Passed to ``env.reset``.
+    options : dict, optional
+        Reset options (``{"start_angle_deg": 30}``).
+    logger : McapLogger, optional
+        Receives every step (scan, pose, stimuli, responses and, for a skill, SRU firing).
+    max_steps : int, optional
+        Stop earlier than the environment's time limit.
+
+    Returns
+    -------
+    EpisodeResult
+    """
+    policy, skill, cols = as_policy(controller, env)
+    if hasattr(controller, "reset") and callable(controller.reset) and skill is None:
+        controller.reset(seed)
+    base = env.unwrapped
+    obs, info = env.reset(seed=seed, options=options)
+    if logger is not None:
+        logger.start_episode(base, options or {})
+    total = 0.0
+    steps = 0
+    success = failure = False
+    reason = ""
+    while True:
+        action = np.asarray(policy(obs), dtype=np.float64)
+        firing = skill.firing(np.asarray(obs, dtype=np.float64)[cols]) if (
+            logger is not None and skill is not None) else None
+        obs, reward, term, trunc, info = env.step(action)
+        steps += 1
+        total += float(reward)
+        if logger is not None:
+            logger.log_step(base, action, firing=firing, skill=skill)
+        if term or trunc or (max_steps is not None and steps >= max_steps):
+            success, failure = bool(info["success"]), bool(info["failure"])
+            reason = info["reason"] or ("step limit" if not (term or trunc) else "")
+            break
+    if logger is not None:
+        logger.end_episode(base, success, failure, reason)
+    return EpisodeResult(success, failure, reason, steps, float(info["time"]), total,
+                         float(info["progress"]), base.trajectory)
+
+
+def heading_reversals(trajectory: Trajectory, threshold_deg: float = 5.0) -> int:
+    """Number of reversals of the turning direction, with hysteresis.
+
+    The heading's running extreme is followed; a reversal is counted when the heading
+    comes back from it by more than ``threshold_deg`` (so sensor-noise wiggles do not count).
+    """
+    th = np.asarray(trajectory.theta, dtype=np.float64)
+    if th.size < 3:
+        return 0
+    thr = math.radians(threshold_deg)
+    count = 0
+    direction = 0  # +1 turning left, -1 turning right, 0 not yet known
+    hi = lo = ext = float(th[0])
+    for v in th[1:].tolist():
+        if direction == 0:
+            hi, lo = max(hi, v), min(lo, v)
+            if v - lo > thr:
+                direction, ext = 1, v
+            elif hi - v > thr:
+                direction, ext = -1, v
+        elif direction == 1:
+            if v > ext:
+                ext = v
+            elif ext - v > thr:
+                count, direction, ext = count + 1, -1, v
+        elif v < ext:
+            ext = v
+        elif v - ext > thr:
+            count, direction, ext = count + 1, 1, v
+    return count
+
+
+def zigzag(trajectory: Trajectory, threshold_deg: float = 5.0) -> float:
+    """The zig-zag figure: heading reversals per metre of path.
+
+    A controller that sweeps from wall to wall reverses its turning direction at every
+    sweep; a straight, smooth pass has none (a single turn, such as the hallway's right
+    turn, adds none either).  See :func:`heading_reversals` for the counting.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+    threshold_deg : float
+        Smallest swing (degrees) that counts.
+
+    Returns
+    -------
+    float
+        Reversals per metre (0 for a path shorter than 1 cm).
+    """
+    length = trajectory.path_length
+    if length < 0.01:
+        return 0.0
+    return heading_reversals(trajectory, threshold_deg) / length
