@@ -16,7 +16,8 @@ Readings of the paper (research/falcon.md §5 items 5-9, with the details they l
   ``np.random.default_rng(seed)``; the 2-means runs from ``restarts`` (10) such draws and
   keeps the lowest error ``E`` (the first on ties; repeated draws are computed once).  One
   generator serves the whole tree, consumed in depth-first order, so a seed gives one tree.
-  ``seed=None`` draws fresh entropy (a different tree each call).
+  ``seed=None`` draws fresh entropy (a different tree each call).  A cluster of two SRUs
+  is split without drawing (every 2-means parts them): the lower index goes left.
 - *T2-T4*.  Ties of distance go to cluster(1).  Centres are the mean of their members; a
   cluster left empty keeps its centre.  ``E`` is the sum of the (unsquared) distances of
   the SRUs to their centres, computed after the centre update, as T4 writes it.
@@ -86,26 +87,41 @@ def level_sizes(n_srus: int) -> tuple[int, ...]:
     return tuple(2**d for d in range(depth, -1, -1))
 
 
+def _distances(X: FloatArray, centres: FloatArray) -> FloatArray:
+    """Euclidean distances of the rows of ``X`` (n, p) to two centres (2, p): (n, 2)."""
+    diff0 = X - centres[0]
+    diff1 = X - centres[1]
+    return np.sqrt(np.stack([np.einsum("ij,ij->i", diff0, diff0),
+                             np.einsum("ij,ij->i", diff1, diff1)], axis=1))
+
+
 def _two_means(
     X: FloatArray, i: int, j: int, max_iter: int, tol: float
 ) -> tuple[IntArray, float, FloatArray]:
     """T2-T5 from the initial centres ``X[i]``, ``X[j]``: labels (0/1), error E, centres."""
+    n = len(X)
+    rows = np.arange(n)
     centres = X[[i, j]].copy()
-    prev: IntArray | None = None
+    d = _distances(X, centres)
+    labels: IntArray | None = None
     e_prev = math.inf
-    labels = np.zeros(len(X), dtype=np.intp)
     e = 0.0
     for _ in range(max_iter):
-        d = np.sqrt(((X[:, None, :] - centres[None, :, :]) ** 2).sum(axis=2))  # (n, 2)
-        labels = (d[:, 1] < d[:, 0]).astype(np.intp)  # ties: cluster(1)
-        for w in (0, 1):
-            mask = labels == w
-            if mask.any():
-                centres[w] = X[mask].mean(axis=0)
-        e = float(np.sqrt(((X - centres[labels]) ** 2).sum(axis=1)).sum())
-        if (prev is not None and np.array_equal(labels, prev)) or abs(e - e_prev) <= tol:
+        new = (d[:, 1] < d[:, 0]).astype(np.intp)  # T2, ties: cluster(1)
+        changed = labels is None or not np.array_equal(new, labels)
+        labels = new
+        w = labels.astype(np.float64)
+        k1 = float(w.sum())
+        if k1 < n:  # T3; an empty cluster keeps its centre
+            centres[0] = ((1.0 - w) @ X) / (n - k1)
+        if k1 > 0:
+            centres[1] = (w @ X) / k1
+        d = _distances(X, centres)
+        e = float(d[rows, labels].sum())  # T4
+        if not changed or abs(e - e_prev) <= tol:  # T5
             break
-        prev, e_prev = labels, e
+        e_prev = e
+    assert labels is not None  # max_iter >= 1 is checked by the caller
     return labels, e, centres
 
 
@@ -114,10 +130,14 @@ def _split(
 ) -> tuple[IntArray, IntArray]:
     """T1-T7 on the rows of ``X``: local indices of cluster(1) and cluster(2)."""
     n = len(X)
+    if n == 2:  # every 2-means of two SRUs parts them; no need to draw
+        return np.array([0]), np.array([1])
     cache: dict[tuple[int, int], tuple[IntArray, float, FloatArray]] = {}
     best: tuple[IntArray, float, FloatArray] | None = None
     for _ in range(restarts):
-        i, j = (int(k) for k in rng.choice(n, size=2, replace=False))
+        i = int(rng.integers(n))  # T1: two distinct SRUs
+        j = int(rng.integers(n - 1))
+        j += j >= i
         if (i, j) not in cache:
             cache[(i, j)] = _two_means(X, i, j, max_iter, tol)
         if best is None or cache[(i, j)][1] < best[1]:
