@@ -451,6 +451,7 @@ _TASKS: dict[str, type[RobotEnv]] = {
     "circle": CircleTravelEnv,
     "ellipse": EllipseTravelEnv,
     "hallway-obstacle": HallwayObstacleEnv,
+    "obstacle": HallwayObstacleEnv,
 }
 
 
