@@ -178,7 +178,7 @@ def merge_srus(a: SRU, b: SRU, name: str | None = None) -> SRU:
     return SRU(
         tuple(merge_sets(x, y) for x, y in zip(a.premise, b.premise)),
         tuple(merge_sets(x, y) for x, y in zip(a.consequent, b.consequent)),
-        name if name is not None else f"{a.name}+{b.name}",
+        name if name is not None else f"{a.name}-{b.name}",
     )
 
 
