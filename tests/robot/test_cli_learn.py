@@ -1,0 +1,97 @@
+"""``fuzzy-skills learn``: demonstrations file in, rule file out, one-line summary."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from robot.cli import main
+from rulebase import SRU, Gaussian, Skill, Variable
+
+
+def _skill() -> Skill:
+    stim = (Variable("right", 0.0, 4.0, "m"), Variable("left", 0.0, 4.0, "m"))
+    resp = (Variable("turn", -1.0, 1.0, "rad/s"), Variable("speed", 0.0, 1.2, "m/s"))
+    G = Gaussian
+    srus = (
+        SRU((G(0.5, 0.4), G(3.0, 0.4)), (G(0.8, 0.1), G(0.3, 0.1)), "a"),
+        SRU((G(3.0, 0.4), G(0.5, 0.4)), (G(-0.8, 0.1), G(0.3, 0.1)), "b"),
+        SRU((G(2.0, 0.4), G(2.0, 0.4)), (G(0.0, 0.1), G(1.0, 0.1)), "c"),
+    )
+    return Skill("demo", stim, resp, srus)
+
+
+@pytest.fixture
+def demos_csv(tmp_path):
+    sk = _skill()
+    rng = np.random.default_rng(0)
+    X = rng.uniform(0.0, 4.0, (400, 2))
+    Y = sk.act(X)
+    path = tmp_path / "demos.csv"
+    rows = ["right,left,turn,speed,extra"]
+    rows += [",".join(repr(float(v)) for v in (*x, *y, 0.0)) for x, y in zip(X, Y, strict=True)]
+    path.write_text("\n".join(rows) + "\n")
+    return path, X, Y
+
+
+def test_learn_writes_a_readable_skill_and_summary(demos_csv, tmp_path, capsys):
+    from rulebase.io import load_skill
+
+    path, X, Y = demos_csv
+    out = tmp_path / "skill.rules"
+    code = main(["learn", str(path), "--stimuli", "right,left", "--responses", "turn,speed",
+                 "-o", str(out), "--terms", "3", "--response-terms", "4", "--epochs", "30",
+                 "--seed", "1", "--no-progress"])
+    assert code == 0
+    line = capsys.readouterr().out.strip()
+    assert line.startswith("learned ") and "SRUs" in line and "of 9 candidates" in line
+    assert "turn" in line and "speed" in line and "% of range" in line and str(out) in line
+    skill = load_skill(out)
+    assert skill.stimulus_names == ("right", "left")
+    assert skill.response_names == ("turn", "speed")
+    assert 1 <= skill.n_srus <= 9
+    err = skill.act(X) - Y
+    assert np.sqrt(np.mean(err**2, axis=0))[0] < 0.2  # turn rate on [-1, 1]
+    # the same seed gives the same file
+    out2 = tmp_path / "again.rules"
+    main(["learn", str(path), "--stimuli", "right,left", "--responses", "turn,speed", "-o",
+          str(out2), "--terms", "3", "--response-terms", "4", "--epochs", "30", "--seed", "1",
+          "--no-progress"])
+    assert out.read_text() == out2.read_text()
+
+
+def test_learn_npz_with_lbfgs_and_product(tmp_path, capsys):
+    sk = _skill()
+    rng = np.random.default_rng(1)
+    X = rng.uniform(0.0, 4.0, (300, 2))
+    Y = sk.act(X)
+    path = tmp_path / "demos.npz"
+    np.savez(path, right=X[:, 0], left=X[:, 1], turn=Y[:, 0], speed=Y[:, 1])
+    out = tmp_path / "skill.json"
+    code = main(["learn", str(path), "--stimuli", "right,left", "--responses", "turn,speed",
+                 "-o", str(out), "--terms", "3", "--response-terms", "4", "--epochs", "15",
+                 "--method", "lbfgs", "--and", "product", "--no-progress"])
+    assert code == 0
+    assert out.exists()
+    assert "learned" in capsys.readouterr().out
+
+
+def test_learn_errors_are_one_line(demos_csv, tmp_path, capsys):
+    path, _, _ = demos_csv
+    out = tmp_path / "s.rules"
+    code = main(["learn", str(path), "--stimuli", "right,middle", "--responses", "turn",
+                 "-o", str(out), "--no-progress"])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "fuzzy-skills learn: error:" in err and "'middle'" in err and "'extra'" in err
+    bad = tmp_path / "bad.csv"
+    bad.write_text("right,left,turn\n1,2,3\n1,x,3\n")
+    code = main(["learn", str(bad), "--stimuli", "right,left", "--responses", "turn",
+                 "-o", str(out), "--no-progress"])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "line 3, column 'left': expected a number, but got 'x'" in err
+    code = main(["learn", str(path), "-o", str(out), "--no-progress"])
+    assert code == 2
+    assert "expected --stimuli and --responses" in capsys.readouterr().err
+    assert not out.exists()
