@@ -10,13 +10,14 @@ Tasks measured:
 - ``null-8``: the example hallway skill (8 SRUs, 4 stimuli, 2 responses:
   rulebase/examples/hallway_example.rules) on an environment that returns random stimuli
   and never ends (200-step trials): the AHC's per-step cost at the paper's size.
-- ``hallway``: ``fuzzy_skills/HallwayPass-v0`` from the robot package with the example
-  skill, if that environment exists and its spaces match the skill.
+- ``hallway``: ``fuzzy_skills/HallwayPass-v0`` from the robot package, from 60 degrees,
+  with the example skill moved onto the environment's variables (heading in radians).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import functools
 import os
 import sys
@@ -69,9 +70,19 @@ def make_null(skill_path: str) -> NullEnv:
 
 
 def make_hallway() -> Any:
-    import robot  # noqa: F401  (registers the environments)
+    return gym.make("robot:fuzzy_skills/HallwayPass-v0")  # "robot:" registers the ids
 
-    return gym.make("fuzzy_skills/HallwayPass-v0")
+
+def hallway_skill(env: Any) -> Any:
+    """The example skill on the environment's own variables (heading in rad, not deg)."""
+    example = load_skill(EXAMPLE)
+    pm, ps, cm, cs = example.arrays()
+    col = example.stimulus_names.index("heading")
+    pm[:, col] = np.deg2rad(pm[:, col])
+    ps[:, col] = np.deg2rad(ps[:, col])
+    base = dataclasses.replace(example, stimuli=tuple(env.unwrapped.stimuli),
+                               responses=tuple(env.unwrapped.responses))
+    return base.with_arrays((pm, ps, cm, cs))
 
 
 def one_core(name: str, skill: Any, factory: Any, n_tests: int, max_trials: int, seed: int,
@@ -127,14 +138,16 @@ def main() -> None:
 
     try:
         env = make_hallway()
-        planner.evaluate(example, env, options={"start_angle_deg": 30}, seed=0, max_steps=5)
-    except Exception as exc:  # the robot package may not have the environment yet
+        skill = hallway_skill(env)
+    except Exception as exc:  # the robot package may not have the environment
         print(f"hallway  skipped: {type(exc).__name__}: {exc}")
         return
-    opts = {"start_angle_deg": 30}
-    one_core("hallway", example, make_hallway, max(2, args.tests // 10), 10, args.seed, opts)
-    speedup("hallway", example, make_hallway, max(4, args.tests // 4), 10, args.seed, opts)
-
+    for angle in (30, 60):
+        outcome, steps = planner.evaluate(skill, env, {"start_angle_deg": angle}, seed=0)
+        print(f"hallway  greedy example skill from {angle} deg: {outcome} after {steps} steps")
+    opts = {"start_angle_deg": 60}
+    one_core("hallway", skill, make_hallway, max(2, args.tests // 10), 10, args.seed, opts)
+    speedup("hallway", skill, make_hallway, max(4, args.tests // 4), 10, args.seed, opts)
 
 if __name__ == "__main__":
     main()
