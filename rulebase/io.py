@@ -68,8 +68,14 @@ SQRT2 = math.sqrt(2.0)
 
 # ---------------------------------------------------------------------- JSON
 def _variable_json(v: Variable) -> dict[str, Any]:
-    return {"name": v.name, "low": v.low, "high": v.high, "unit": v.unit,
-            "labels": [[w, x] for w, x in v.labels], "description": v.description}
+    return {
+        "name": v.name,
+        "low": v.low,
+        "high": v.high,
+        "unit": v.unit,
+        "labels": [[w, x] for w, x in v.labels],
+        "description": v.description,
+    }
 
 
 def to_json(skill: Skill) -> dict[str, Any]:
@@ -86,28 +92,45 @@ def to_json(skill: Skill) -> dict[str, Any]:
         "or_op": skill.or_op,
         "stimuli": [_variable_json(v) for v in skill.stimuli],
         "responses": [_variable_json(v) for v in skill.responses],
-        "srus": [{"name": s.name,
-                  "premise": [[g.mean, g.sigma] for g in s.premise],
-                  "consequent": [[g.mean, g.sigma] for g in s.consequent]} for s in skill.srus],
+        "srus": [
+            {
+                "name": s.name,
+                "premise": [[g.mean, g.sigma] for g in s.premise],
+                "consequent": [[g.mean, g.sigma] for g in s.consequent],
+            }
+            for s in skill.srus
+        ],
     }
 
 
 def _kind(value: Any) -> str:
     if value is None:
         return "null"
-    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string",
-            list: "a list", dict: "an object"}.get(type(value), type(value).__name__)
+    return {
+        bool: "a boolean",
+        int: "an integer",
+        float: "a number",
+        str: "a string",
+        list: "a list",
+        dict: "an object",
+    }.get(type(value), type(value).__name__)
 
 
 def _get(obj: dict[str, Any], key: str, types: type | tuple[type, ...], where: str) -> Any:
     if key not in obj:
         raise FormatError(f"{where}: expected a key {key!r}, but it is missing")
     value = obj[key]
-    ok = isinstance(value, types) and not (isinstance(value, bool) and bool not in
-                                           (types if isinstance(types, tuple) else (types,)))
+    ok = isinstance(value, types) and not (
+        isinstance(value, bool) and bool not in (types if isinstance(types, tuple) else (types,))
+    )
     if not ok:
-        names = {str: "a string", list: "a list", dict: "an object", float: "a number",
-                 int: "a number"}
+        names = {
+            str: "a string",
+            list: "a list",
+            dict: "an object",
+            float: "a number",
+            int: "a number",
+        }
         want = names.get(types if isinstance(types, type) else types[0], str(types))
         raise FormatError(f"{where}.{key}: expected {want}, but got {_kind(value)} {value!r:.60}")
     return value
@@ -144,8 +167,9 @@ def _sets_from(obj: Any, where: str) -> tuple[Gaussian, ...]:
     for i, pair in enumerate(obj):
         if not (isinstance(pair, list) and len(pair) == 2):
             raise FormatError(f"{where}[{i}]: expected [mean, sigma], but got {pair!r:.60}")
-        out.append(Gaussian(_number(pair[0], f"{where}[{i}][0]"),
-                            _number(pair[1], f"{where}[{i}][1]")))
+        out.append(
+            Gaussian(_number(pair[0], f"{where}[{i}][0]"), _number(pair[1], f"{where}[{i}][1]"))
+        )
     return tuple(out)
 
 
@@ -159,29 +183,44 @@ def from_json(obj: Any) -> Skill:
         one the skill rejects (the message names the place, e.g. ``srus[2].premise[0]``).
     """
     if not isinstance(obj, dict):
-        raise FormatError(f"expected a JSON object with \"format\": {FORMAT!r}, but got {_kind(obj)}")
+        raise FormatError(f'expected a JSON object with "format": {FORMAT!r}, but got {_kind(obj)}')
     fmt = obj.get("format")
     if fmt != FORMAT:
-        raise FormatError(f"expected \"format\": {FORMAT!r}, but got {fmt!r} (not a fuzzy-skills skill file)")
+        raise FormatError(
+            f'expected "format": {FORMAT!r}, but got {fmt!r} (not a fuzzy-skills skill file)'
+        )
     version = obj.get("version")
     if version != VERSION or isinstance(version, bool):
-        raise FormatError(f"expected \"version\": {VERSION}, but got {version!r}")
+        raise FormatError(f'expected "version": {VERSION}, but got {version!r}')
     try:
-        stimuli = tuple(_variable_from(v, f"stimuli[{i}]")
-                        for i, v in enumerate(_get(obj, "stimuli", list, "skill")))
-        responses = tuple(_variable_from(v, f"responses[{i}]")
-                          for i, v in enumerate(_get(obj, "responses", list, "skill")))
+        stimuli = tuple(
+            _variable_from(v, f"stimuli[{i}]")
+            for i, v in enumerate(_get(obj, "stimuli", list, "skill"))
+        )
+        responses = tuple(
+            _variable_from(v, f"responses[{i}]")
+            for i, v in enumerate(_get(obj, "responses", list, "skill"))
+        )
         srus = []
         for i, s in enumerate(_get(obj, "srus", list, "skill")):
             where = f"srus[{i}]"
             if not isinstance(s, dict):
                 raise FormatError(f"{where}: expected an object, but got {_kind(s)}")
-            srus.append(SRU(_sets_from(_get(s, "premise", list, where), f"{where}.premise"),
-                            _sets_from(_get(s, "consequent", list, where), f"{where}.consequent"),
-                            _get(s, "name", str, where)))
-        return Skill(_get(obj, "name", str, "skill"), stimuli, responses, tuple(srus),
-                     and_op=_get(obj, "and_op", str, "skill") if "and_op" in obj else "min",
-                     or_op=_get(obj, "or_op", str, "skill") if "or_op" in obj else "sum")
+            srus.append(
+                SRU(
+                    _sets_from(_get(s, "premise", list, where), f"{where}.premise"),
+                    _sets_from(_get(s, "consequent", list, where), f"{where}.consequent"),
+                    _get(s, "name", str, where),
+                )
+            )
+        return Skill(
+            _get(obj, "name", str, "skill"),
+            stimuli,
+            responses,
+            tuple(srus),
+            and_op=_get(obj, "and_op", str, "skill") if "and_op" in obj else "min",
+            or_op=_get(obj, "or_op", str, "skill") if "or_op" in obj else "sum",
+        )
     except FormatError:
         raise
     except (ValueError, TypeError) as exc:
@@ -194,7 +233,8 @@ def _load_json(text: str) -> Skill:
     except json.JSONDecodeError as exc:
         raise FormatError(
             f"expected a complete JSON document, but it is truncated or malformed at line "
-            f"{exc.lineno}, column {exc.colno}: {exc.msg}") from None
+            f"{exc.lineno}, column {exc.colno}: {exc.msg}"
+        ) from None
     return from_json(obj)
 
 
@@ -203,13 +243,15 @@ def _save_json(skill: Skill) -> str:
 
 
 # ---------------------------------------------------------------------- FLL
-def _fll_terms(skill: Skill) -> tuple[list[dict[tuple[float, float], str]], list[dict[tuple[float, float], str]]]:
+def _fll_terms(
+    skill: Skill,
+) -> tuple[list[dict[tuple[float, float], str]], list[dict[tuple[float, float], str]]]:
     """Names of the distinct premise sets per stimulus and consequent sets per response."""
     ins: list[dict[tuple[float, float], str]] = [{} for _ in skill.stimuli]
     outs: list[dict[tuple[float, float], str]] = [{} for _ in skill.responses]
     for sru in skill.srus:
         for table, sets, prefix in ((ins, sru.premise, "t"), (outs, sru.consequent, "c")):
-            for d, g in zip(table, sets):
+            for d, g in zip(table, sets, strict=True):
                 d.setdefault((g.mean, g.sigma), f"{prefix}{len(d) + 1}")
     return ins, outs
 
@@ -219,41 +261,61 @@ def to_fll(skill: Skill) -> str:
     ins, outs = _fll_terms(skill)
     conj = "Minimum" if skill.and_op == "min" else "AlgebraicProduct"
     agg = "Maximum" if skill.or_op == "max" else "none"
-    lines = [f"# fuzzy-skills skill {skill.name}: Takagi-Sugeno weighted average, "
-             f"and={skill.and_op}, or={skill.or_op}",
-             f"Engine: {skill.name}"]
-    for v, terms in zip(skill.stimuli, ins):
+    lines = [
+        f"# fuzzy-skills skill {skill.name}: Takagi-Sugeno weighted average, "
+        f"and={skill.and_op}, or={skill.or_op}",
+        f"Engine: {skill.name}",
+    ]
+    for v, terms in zip(skill.stimuli, ins, strict=True):
         lines += [f"InputVariable: {v.name}"]
         if v.description:
             lines.append(f"  description: {v.description}")
         lines += ["  enabled: true", f"  range: {v.low!r} {v.high!r}", "  lock-range: false"]
         lines += [f"  term: {n} Gaussian {m!r} {s / SQRT2!r}" for (m, s), n in terms.items()]
-    for v, terms in zip(skill.responses, outs):
+    for v, terms in zip(skill.responses, outs, strict=True):
         lines += [f"OutputVariable: {v.name}"]
         if v.description:
             lines.append(f"  description: {v.description}")
-        lines += ["  enabled: true", f"  range: {v.low!r} {v.high!r}", "  lock-range: false",
-                  f"  aggregation: {agg}", "  defuzzifier: WeightedAverage", "  default: nan",
-                  "  lock-previous: false"]
+        lines += [
+            "  enabled: true",
+            f"  range: {v.low!r} {v.high!r}",
+            "  lock-range: false",
+            f"  aggregation: {agg}",
+            "  defuzzifier: WeightedAverage",
+            "  default: nan",
+            "  lock-previous: false",
+        ]
         lines += [f"  term: {n} Constant {m!r}" for (m, _), n in terms.items()]
     for o, v in enumerate(skill.responses):
         smax = max(s.consequent[o].sigma for s in skill.srus)
-        lines += [f"RuleBlock: {v.name}", f"  # fuzzy-skills sigma-scale: {smax!r}",
-                  "  enabled: true", f"  conjunction: {conj}",
-                  "  disjunction: none", "  implication: none", "  activation: General"]
+        lines += [
+            f"RuleBlock: {v.name}",
+            f"  # fuzzy-skills sigma-scale: {smax!r}",
+            "  enabled: true",
+            f"  conjunction: {conj}",
+            "  disjunction: none",
+            "  implication: none",
+            "  activation: General",
+        ]
         for sru in skill.srus:
-            ante = " and ".join(f"{x.name} is {ins[i][(g.mean, g.sigma)]}"
-                                for i, (x, g) in enumerate(zip(skill.stimuli, sru.premise)))
+            ante = " and ".join(
+                f"{x.name} is {ins[i][(g.mean, g.sigma)]}"
+                for i, (x, g) in enumerate(zip(skill.stimuli, sru.premise, strict=True))
+            )
             c = sru.consequent[o]
             w = c.sigma / smax
-            lines.append(f"  rule: if {ante} then {v.name} is {outs[o][(c.mean, c.sigma)]} with {w!r}"
-                         f"  # {sru.name}")
+            lines.append(
+                f"  rule: if {ante} then {v.name} is {outs[o][(c.mean, c.sigma)]} with {w!r}"
+                f"  # {sru.name}"
+            )
     return "\n".join(lines) + "\n"
 
 
 _FLL_SCALE = re.compile(r"^fuzzy-skills sigma-scale:\s*(\S+)$")
-_FLL_RULE = re.compile(r"^if\s+(?P<ante>.+?)\s+then\s+(?P<var>\S+)\s+is\s+(?P<term>\S+)"
-                       r"(?:\s+with\s+(?P<w>\S+))?$")
+_FLL_RULE = re.compile(
+    r"^if\s+(?P<ante>.+?)\s+then\s+(?P<var>\S+)\s+is\s+(?P<term>\S+)"
+    r"(?:\s+with\s+(?P<w>\S+))?$"
+)
 
 
 def from_fll(text: str) -> Skill:
@@ -286,7 +348,9 @@ def from_fll(text: str) -> Skill:
             blocks.append((key, value, ln, {"terms": {}, "rules": []}))
         elif not blocks:
             if key != "description":
-                raise FormatError(f"FLL line {ln}: expected 'Engine:' or a variable, but got {key!r}")
+                raise FormatError(
+                    f"FLL line {ln}: expected 'Engine:' or a variable, but got {key!r}"
+                )
         else:
             fields = blocks[-1][3]
             if key == "term":
@@ -295,12 +359,16 @@ def from_fll(text: str) -> Skill:
                 want = "Gaussian" if kind == "InputVariable" else "Constant"
                 n_args = 4 if want == "Gaussian" else 3
                 if len(parts) != n_args or parts[1] != want:
-                    raise FormatError(f"FLL line {ln}: expected 'term: NAME {want} ...' in an "
-                                      f"{kind}, but got {value!r:.80}")
+                    raise FormatError(
+                        f"FLL line {ln}: expected 'term: NAME {want} ...' in an "
+                        f"{kind}, but got {value!r:.80}"
+                    )
                 try:
                     fields["terms"][parts[0]] = tuple(float(p) for p in parts[2:])
                 except ValueError:
-                    raise FormatError(f"FLL line {ln}: expected numbers, but got {value!r:.80}") from None
+                    raise FormatError(
+                        f"FLL line {ln}: expected numbers, but got {value!r:.80}"
+                    ) from None
             elif key == "rule":
                 fields["rules"].append((ln, value, comment))
             else:
@@ -318,71 +386,117 @@ def from_fll(text: str) -> Skill:
                 continue
             rng = fields.get("range", "").split()
             if len(rng) != 2:
-                raise FormatError(f"FLL line {ln}: expected 'range: LOW HIGH' for {name!r}, but got "
-                                  f"{fields.get('range')!r}")
-            var = Variable(name, float(rng[0]), float(rng[1]), "", (), fields.get("description", ""))
+                raise FormatError(
+                    f"FLL line {ln}: expected 'range: LOW HIGH' for {name!r}, but got "
+                    f"{fields.get('range')!r}"
+                )
+            var = Variable(
+                name, float(rng[0]), float(rng[1]), "", (), fields.get("description", "")
+            )
             if kind == "InputVariable":
                 stimuli.append(var)
                 in_terms[name] = fields["terms"]
             else:
                 if fields.get("defuzzifier", "").split()[:1] != ["WeightedAverage"]:
-                    raise FormatError(f"FLL line {ln}: expected 'defuzzifier: WeightedAverage' for "
-                                      f"{name!r}, but got {fields.get('defuzzifier')!r}")
+                    raise FormatError(
+                        f"FLL line {ln}: expected 'defuzzifier: WeightedAverage' for "
+                        f"{name!r}, but got {fields.get('defuzzifier')!r}"
+                    )
                 responses.append(var)
                 out_terms[name] = fields["terms"]
-        aggs = {blocks_f.get("aggregation", "none") for k, _, _, blocks_f in blocks if k == "OutputVariable"}
+        aggs = {
+            blocks_f.get("aggregation", "none")
+            for k, _, _, blocks_f in blocks
+            if k == "OutputVariable"
+        }
         conjs = {f.get("conjunction", "none") for _, _, f in rule_blocks}
         if len(aggs) != 1 or not aggs <= {"none", "Maximum"}:
-            raise FormatError(f"FLL: expected one aggregation, none or Maximum, but got {sorted(aggs)}")
+            raise FormatError(
+                f"FLL: expected one aggregation, none or Maximum, but got {sorted(aggs)}"
+            )
         if len(conjs) != 1 or not conjs <= {"Minimum", "AlgebraicProduct"}:
-            raise FormatError(f"FLL: expected one conjunction, Minimum or AlgebraicProduct, but got "
-                              f"{sorted(conjs)}")
+            raise FormatError(
+                f"FLL: expected one conjunction, Minimum or AlgebraicProduct, but got "
+                f"{sorted(conjs)}"
+            )
         names_in = [v.name for v in stimuli]
         rules: list[list[tuple[tuple[str, ...], str, float]]] = []  # per response
         for v in responses:
             block = [b for b in rule_blocks if b[0] == v.name]
             if len(block) != 1:
-                raise FormatError(f"FLL: expected one RuleBlock named {v.name!r}, but got {len(block)}")
+                raise FormatError(
+                    f"FLL: expected one RuleBlock named {v.name!r}, but got {len(block)}"
+                )
             parsed = []
             scale = float(block[0][2].get("scale", 1.0))
             for ln, rule, comment in block[0][2]["rules"]:
                 m = _FLL_RULE.match(rule)
                 if not m or m["var"] != v.name or m["term"] not in out_terms[v.name]:
-                    raise FormatError(f"FLL line {ln}: expected 'if ... then {v.name} is TERM [with W]', "
-                                      f"but got {rule!r:.80}")
+                    raise FormatError(
+                        f"FLL line {ln}: expected 'if ... then {v.name} is TERM [with W]', "
+                        f"but got {rule!r:.80}"
+                    )
                 terms = {}
                 for clause in re.split(r"\s+and\s+", m["ante"]):
                     words = clause.split()
-                    if len(words) != 3 or words[1] != "is" or words[0] not in in_terms \
-                            or words[2] not in in_terms[words[0]] or words[0] in terms:
-                        raise FormatError(f"FLL line {ln}: expected 'INPUT is TERM' over the input "
-                                          f"variables {names_in}, but got {clause!r:.80}")
+                    if (
+                        len(words) != 3
+                        or words[1] != "is"
+                        or words[0] not in in_terms
+                        or words[2] not in in_terms[words[0]]
+                        or words[0] in terms
+                    ):
+                        raise FormatError(
+                            f"FLL line {ln}: expected 'INPUT is TERM' over the input "
+                            f"variables {names_in}, but got {clause!r:.80}"
+                        )
                     terms[words[0]] = words[2]
                 if set(terms) != set(names_in):
-                    raise FormatError(f"FLL line {ln}: expected every input variable {names_in} in "
-                                      f"the rule, but got {sorted(terms)}")
-                parsed.append((tuple(terms[n] for n in names_in), m["term"],
-                               (float(m["w"]) if m["w"] else 1.0) * scale, comment))
+                    raise FormatError(
+                        f"FLL line {ln}: expected every input variable {names_in} in "
+                        f"the rule, but got {sorted(terms)}"
+                    )
+                parsed.append(
+                    (
+                        tuple(terms[n] for n in names_in),
+                        m["term"],
+                        (float(m["w"]) if m["w"] else 1.0) * scale,
+                        comment,
+                    )
+                )
             rules.append(parsed)
         if not rules or len({len(r) for r in rules}) != 1:
-            raise FormatError("FLL: expected the same number of rules in every RuleBlock, but got "
-                              f"{[len(r) for r in rules]}")
+            raise FormatError(
+                "FLL: expected the same number of rules in every RuleBlock, but got "
+                f"{[len(r) for r in rules]}"
+            )
         srus = []
         for k in range(len(rules[0])):
             antes = {r[k][0] for r in rules}
             if len(antes) != 1:
-                raise FormatError(f"FLL: expected rule {k + 1} to have the same antecedent in every "
-                                  f"RuleBlock, but got {sorted(antes)}")
-            premise = tuple(Gaussian(in_terms[n][t][0], in_terms[n][t][1] * SQRT2)
-                            for n, t in zip(names_in, rules[0][k][0]))
-            consequent = tuple(Gaussian(out_terms[v.name][r[k][1]][0], r[k][2])
-                               for v, r in zip(responses, rules))
+                raise FormatError(
+                    f"FLL: expected rule {k + 1} to have the same antecedent in every "
+                    f"RuleBlock, but got {sorted(antes)}"
+                )
+            premise = tuple(
+                Gaussian(in_terms[n][t][0], in_terms[n][t][1] * SQRT2)
+                for n, t in zip(names_in, rules[0][k][0], strict=True)
+            )
+            consequent = tuple(
+                Gaussian(out_terms[v.name][r[k][1]][0], r[k][2])
+                for v, r in zip(responses, rules, strict=True)
+            )
             names = {r[k][3] for r in rules}
             name = names.pop() if len(names) == 1 else ""
             srus.append(SRU(premise, consequent, name or f"r{k + 1}"))
-        return Skill(engine, tuple(stimuli), tuple(responses), tuple(srus),
-                     and_op="min" if conjs == {"Minimum"} else "product",
-                     or_op="max" if aggs == {"Maximum"} else "sum")
+        return Skill(
+            engine,
+            tuple(stimuli),
+            tuple(responses),
+            tuple(srus),
+            and_op="min" if conjs == {"Minimum"} else "product",
+            or_op="max" if aggs == {"Maximum"} else "sum",
+        )
     except FormatError:
         raise
     except (ValueError, TypeError, KeyError, IndexError) as exc:
@@ -398,31 +512,52 @@ def to_fcl(skill: Skill) -> str:
     (for ``or=sum``; the normalisation cancels in COGS) or ``MAX``.
     """
     ins, outs = _fll_terms(skill)
-    lines = [f"(* fuzzy-skills skill {skill.name}: and={skill.and_op}, or={skill.or_op} *)",
-             f"FUNCTION_BLOCK {skill.name}", "", "VAR_INPUT"]
-    lines += [f"    {v.name} : REAL; (* RANGE({v.low!r} .. {v.high!r}) {v.unit} *)" for v in skill.stimuli]
+    lines = [
+        f"(* fuzzy-skills skill {skill.name}: and={skill.and_op}, or={skill.or_op} *)",
+        f"FUNCTION_BLOCK {skill.name}",
+        "",
+        "VAR_INPUT",
+    ]
+    lines += [
+        f"    {v.name} : REAL; (* RANGE({v.low!r} .. {v.high!r}) {v.unit} *)" for v in skill.stimuli
+    ]
     lines += ["END_VAR", "", "VAR_OUTPUT"]
-    lines += [f"    {v.name} : REAL; (* RANGE({v.low!r} .. {v.high!r}) {v.unit} *)" for v in skill.responses]
+    lines += [
+        f"    {v.name} : REAL; (* RANGE({v.low!r} .. {v.high!r}) {v.unit} *)"
+        for v in skill.responses
+    ]
     lines += ["END_VAR", ""]
-    for v, terms in zip(skill.stimuli, ins):
+    for v, terms in zip(skill.stimuli, ins, strict=True):
         lines.append(f"FUZZIFY {v.name}")
         lines += [f"    TERM {n} := gauss {m!r} {s / SQRT2!r};" for (m, s), n in terms.items()]
         lines += ["END_FUZZIFY", ""]
-    for v, terms in zip(skill.responses, outs):
+    for v, terms in zip(skill.responses, outs, strict=True):
         lines.append(f"DEFUZZIFY {v.name}")
         lines += [f"    TERM {n} := {m!r};" for (m, _), n in terms.items()]
-        lines += ["    METHOD : COGS;", f"    DEFAULT := {0.5 * (v.low + v.high)!r};",
-                  f"    RANGE := ({v.low!r} .. {v.high!r});", "END_DEFUZZIFY", ""]
+        lines += [
+            "    METHOD : COGS;",
+            f"    DEFAULT := {0.5 * (v.low + v.high)!r};",
+            f"    RANGE := ({v.low!r} .. {v.high!r});",
+            "END_DEFUZZIFY",
+            "",
+        ]
     for o, v in enumerate(skill.responses):
         smax = max(s.consequent[o].sigma for s in skill.srus)
-        lines += [f"RULEBLOCK {v.name}", f"    AND : {'MIN' if skill.and_op == 'min' else 'PROD'};",
-                  f"    ACCU : {'MAX' if skill.or_op == 'max' else 'NSUM'};"]
+        lines += [
+            f"RULEBLOCK {v.name}",
+            f"    AND : {'MIN' if skill.and_op == 'min' else 'PROD'};",
+            f"    ACCU : {'MAX' if skill.or_op == 'max' else 'NSUM'};",
+        ]
         for k, sru in enumerate(skill.srus, start=1):
-            ante = " AND ".join(f"{x.name} IS {ins[i][(g.mean, g.sigma)]}"
-                                for i, (x, g) in enumerate(zip(skill.stimuli, sru.premise)))
+            ante = " AND ".join(
+                f"{x.name} IS {ins[i][(g.mean, g.sigma)]}"
+                for i, (x, g) in enumerate(zip(skill.stimuli, sru.premise, strict=True))
+            )
             c = sru.consequent[o]
-            lines.append(f"    RULE {k} : IF {ante} THEN {v.name} IS {outs[o][(c.mean, c.sigma)]} "
-                         f"WITH {c.sigma / smax!r}; (* {sru.name} *)")
+            lines.append(
+                f"    RULE {k} : IF {ante} THEN {v.name} IS {outs[o][(c.mean, c.sigma)]} "
+                f"WITH {c.sigma / smax!r}; (* {sru.name} *)"
+            )
         lines += ["END_RULEBLOCK", ""]
     lines.append("END_FUNCTION_BLOCK")
     return "\n".join(lines) + "\n"
@@ -436,7 +571,10 @@ def _expressions(skill: Skill, evaluate: bool) -> tuple[tuple[Any, ...], dict[st
     with sp.evaluate(evaluate):
         firing = []
         for sru in skill.srus:
-            zs = [((x - sp.Float(g.mean)) / sp.Float(g.sigma)) ** 2 for x, g in zip(xs, sru.premise)]
+            zs = [
+                ((x - sp.Float(g.mean)) / sp.Float(g.sigma)) ** 2
+                for x, g in zip(xs, sru.premise, strict=True)
+            ]
             if skill.and_op == "product":
                 firing.append(sp.exp(-sp.Add(*zs)))
             else:
@@ -460,30 +598,45 @@ def skill_expressions(skill: Skill) -> tuple[tuple[Any, ...], dict[str, Any]]:
     return xs, out
 
 
+def _tex_escape(name: str) -> str:
+    return name.replace("_", r"\_")
+
+
+def _tex_name(name: str) -> str:
+    return rf"\mathit{{{_tex_escape(name)}}}"
+
+
 def to_latex(skill: Skill) -> str:
     """A LaTeX document: the firing strength of each SRU and each response in terms of them."""
     import sympy as sp
 
     xs, _, firing = _expressions(skill, evaluate=False)
-    names = {x: r"\mathit{%s}" % x.name.replace("_", r"\_") for x in xs}
+    names = {x: _tex_name(x.name) for x in xs}
     phis = [sp.Symbol(f"varphi_{k}") for k in range(1, skill.n_srus + 1)]
-    phi_names = {p: r"\varphi_{%d}" % k for k, p in enumerate(phis, start=1)}
-    lines = [r"\documentclass{article}", r"\usepackage{amsmath}", r"\begin{document}",
-             r"\section*{Skill \texttt{%s}}" % skill.name.replace("_", r"\_"),
-             "AND: %s, OR over rules sharing an output term: %s, centre of area weighted by "
-             r"the terms' widths.  $\mu(x) = e^{-((x - m)/\sigma)^2}$." % (skill.and_op, skill.or_op),
-             r"\begin{align*}"]
+    phi_names = {p: rf"\varphi_{{{k}}}" for k, p in enumerate(phis, start=1)}
+    lines = [
+        r"\documentclass{article}",
+        r"\usepackage{amsmath}",
+        r"\begin{document}",
+        rf"\section*{{Skill \texttt{{{_tex_escape(skill.name)}}}}}",
+        f"AND: {skill.and_op}, OR over rules sharing an output term: {skill.or_op}, centre of "
+        r"area weighted by the terms' widths.  $\mu(x) = e^{-((x - m)/\sigma)^2}$.",
+        r"\begin{align*}",
+    ]
     rows = []
-    for k, (sru, phi) in enumerate(zip(skill.srus, firing), start=1):
-        rows.append(r"\varphi_{%d} &= %s && \text{(%s)}" % (k, sp.latex(phi, symbol_names=names),
-                                                           sru.name.replace("_", r"\_")))
+    for k, (sru, phi) in enumerate(zip(skill.srus, firing, strict=True), start=1):
+        tex = sp.latex(phi, symbol_names=names)
+        rows.append(rf"\varphi_{{{k}}} &= {tex} && \text{{({_tex_escape(sru.name)})}}")
     lines.append(" \\\\\n".join(rows))
     lines.append(r"\end{align*}")
     sub = _responses(skill, phis, evaluate=False)
     for v in skill.responses:
-        name = r"\mathit{%s}" % v.name.replace("_", r"\_")
-        lines += [r"\begin{equation*}", f"{name} = {sp.latex(sub[v.name], symbol_names=phi_names)}",
-                  r"\end{equation*}"]
+        name = _tex_name(v.name)
+        lines += [
+            r"\begin{equation*}",
+            f"{name} = {sp.latex(sub[v.name], symbol_names=phi_names)}",
+            r"\end{equation*}",
+        ]
     lines.append(r"\end{document}")
     return "\n".join(lines) + "\n"
 
@@ -496,7 +649,7 @@ def _responses(skill: Skill, phis: list[Any], evaluate: bool) -> dict[str, Any]:
     with sp.evaluate(evaluate):
         for o, v in enumerate(skill.responses):
             groups: dict[tuple[float, float], list[Any]] = {}
-            for sru, phi in zip(skill.srus, phis):
+            for sru, phi in zip(skill.srus, phis, strict=True):
                 c = sru.consequent[o]
                 groups.setdefault((c.mean, c.sigma), []).append(phi)
             if skill.or_op == "max":
@@ -516,8 +669,11 @@ def _load_rules(text: str) -> Skill:
 
 def _export_only(suffix: str) -> Callable[[str], Skill]:
     def load(text: str) -> Skill:
-        raise ValueError(f"load_skill: expected a file to read back (.rules, .json, .fll), but "
-                         f"{suffix} is an export-only format")
+        raise ValueError(
+            f"load_skill: expected a file to read back (.rules, .json, .fll), but "
+            f"{suffix} is an export-only format"
+        )
+
     return load
 
 
@@ -533,8 +689,10 @@ SUFFIXES: dict[str, tuple[Callable[[Skill], str], Callable[[str], Skill]]] = {
 def _format(path: Path, what: str) -> tuple[Callable[[Skill], str], Callable[[str], Skill]]:
     suffix = path.suffix.lower()
     if suffix not in SUFFIXES:
-        raise ValueError(f"{what}: expected a file name ending in one of {', '.join(SUFFIXES)}, "
-                         f"but got {str(path)!r}")
+        raise ValueError(
+            f"{what}: expected a file name ending in one of {', '.join(SUFFIXES)}, "
+            f"but got {str(path)!r}"
+        )
     return SUFFIXES[suffix]
 
 
@@ -573,7 +731,9 @@ def load_skill(path: str | Path) -> Skill:
     try:
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError as exc:
-        raise FormatError(f"{path}: expected UTF-8 text, but got {exc.reason} at byte {exc.start}") from None
+        raise FormatError(
+            f"{path}: expected UTF-8 text, but got {exc.reason} at byte {exc.start}"
+        ) from None
     try:
         return load(text)
     except RuleSyntaxError as exc:

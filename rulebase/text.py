@@ -42,6 +42,7 @@ the offending line, and the parser raises nothing else, whatever the text.
 
 from __future__ import annotations
 
+import itertools
 import math
 import re
 from collections.abc import Iterator
@@ -53,8 +54,9 @@ from .skill import AND_OPS, OR_OPS, SRU, Skill
 
 __all__ = ["format_skill", "hedged_label", "parse_skill", "reading"]
 
-_KEYWORDS = frozenset({"skill", "stimulus", "response", "rule", "labels", "unit", "in",
-                       "if", "then", "and", "is"})
+_KEYWORDS = frozenset(
+    {"skill", "stimulus", "response", "rule", "labels", "unit", "in", "if", "then", "and", "is"}
+)
 _BARE_UNIT = re.compile(r'^[^\s"#\[\](),:=]+$')
 _NUMBER = re.compile(r"^[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?$")
 _PUNCT = "[](),:="
@@ -79,7 +81,9 @@ def _variable_line(kind: str, v: Variable) -> str:
 
 
 def _clauses(variables: tuple[Variable, ...], sets: tuple[Gaussian, ...]) -> str:
-    return " AND ".join(f"{v.name} is G({g.mean!r}, {g.sigma!r})" for v, g in zip(variables, sets))
+    return " AND ".join(
+        f"{v.name} is G({g.mean!r}, {g.sigma!r})" for v, g in zip(variables, sets, strict=True)
+    )
 
 
 def format_skill(skill: Skill) -> str:
@@ -218,11 +222,17 @@ def reading(skill: Skill, sru: SRU) -> str:
     >>> reading(sk, sk.srus[0])
     'IF the right wall is fairly near THEN turn fairly left at slow speed'
     """
-    premise = " AND ".join(_phrase(v, g)[0] for v, g in zip(skill.stimuli, sru.premise)
-                           if g.sigma < 0.5 * v.span) or "ALWAYS"
-    parts = [_phrase(v, g) for v, g in zip(skill.responses, sru.consequent)]
+    premise = (
+        " AND ".join(
+            _phrase(v, g)[0]
+            for v, g in zip(skill.stimuli, sru.premise, strict=True)
+            if g.sigma < 0.5 * v.span
+        )
+        or "ALWAYS"
+    )
+    parts = [_phrase(v, g) for v, g in zip(skill.responses, sru.consequent, strict=True)]
     then = parts[0][0]
-    for (_, prev_template), (text, template) in zip(parts, parts[1:]):
+    for (_, prev_template), (text, template) in itertools.pairwise(parts):
         then += (" " if prev_template and template else " AND ") + text
     return f"IF {premise} THEN {then}"
 
@@ -260,15 +270,23 @@ def _tokenize(text: str) -> Iterator[_Token]:
                 if j < 0:
                     raise RuleSyntaxError(
                         "expected a closing '\"' on the same line, but got the end of the line",
-                        ln, i + 1, line)
-                yield _Token("string", line[i + 1:j], ln, i + 1)
+                        ln,
+                        i + 1,
+                        line,
+                    )
+                yield _Token("string", line[i + 1 : j], ln, i + 1)
                 i = j + 1
             elif c in _PUNCT:
                 yield _Token("punct", c, ln, i + 1)
                 i += 1
             else:
                 j = i
-                while j < n and not line[j].isspace() and line[j] not in _PUNCT and line[j] not in '"#':
+                while (
+                    j < n
+                    and not line[j].isspace()
+                    and line[j] not in _PUNCT
+                    and line[j] not in '"#'
+                ):
                     j += 1
                 yield _Token("word", line[i:j], ln, i + 1)
                 i = j
@@ -322,8 +340,9 @@ class _Parser:
     def expect_number(self, what: str) -> float:
         tok = self.next()
         if tok.kind != "word" or not _NUMBER.match(tok.text):
-            raise self.error(f"expected {what} (a number such as 0.25 or -1e-3), but got "
-                             f"{_describe(tok)}", tok)
+            raise self.error(
+                f"expected {what} (a number such as 0.25 or -1e-3), but got {_describe(tok)}", tok
+            )
         value = float(tok.text)
         if not math.isfinite(value):
             raise self.error(f"expected {what} to be a finite number, but got {tok.text!r}", tok)
@@ -342,22 +361,26 @@ class _Parser:
                 key = key_tok.text.lower()
                 if key not in ops or key in seen:
                     what = "a repeated" if key in seen else "an unknown"
-                    raise self.error(f"expected 'and=' or 'or=', but got {what} option "
-                                     f"{key_tok.text!r}", key_tok)
+                    raise self.error(
+                        f"expected 'and=' or 'or=', but got {what} option {key_tok.text!r}", key_tok
+                    )
                 seen.add(key)
                 self.expect_punct("=", f"after {key!r}")
                 val_tok = self.expect_word(f"the {key} operator")
                 allowed = AND_OPS if key == "and" else OR_OPS
                 if val_tok.text not in allowed:
-                    raise self.error(f"expected {key}= one of {', '.join(allowed)}, but got "
-                                     f"{val_tok.text!r}", val_tok)
+                    raise self.error(
+                        f"expected {key}= one of {', '.join(allowed)}, but got {val_tok.text!r}",
+                        val_tok,
+                    )
                 ops[key] = val_tok.text
                 tok = self.next()
                 if tok.kind == "punct" and tok.text == ")":
                     break
                 if tok.kind != "punct" or tok.text != ",":
-                    raise self.error(f"expected ',' or ')' in the skill's options, but got "
-                                     f"{_describe(tok)}", tok)
+                    raise self.error(
+                        f"expected ',' or ')' in the skill's options, but got {_describe(tok)}", tok
+                    )
         stimuli: list[Variable] = []
         responses: list[Variable] = []
         names: dict[str, str] = {}
@@ -369,8 +392,11 @@ class _Parser:
         if not stimuli or not responses:
             tok = self.peek()
             missing = "stimulus" if not stimuli else "response"
-            raise self.error(f"expected at least one '{missing} NAME in [LOW, HIGH]' "
-                             f"declaration, but got {_describe(tok)}", tok)
+            raise self.error(
+                f"expected at least one '{missing} NAME in [LOW, HIGH]' "
+                f"declaration, but got {_describe(tok)}",
+                tok,
+            )
         srus: list[SRU] = []
         rule_names: set[str] = set()
         while self.is_keyword("rule"):
@@ -380,18 +406,29 @@ class _Parser:
             expected = "'rule NAME: IF ...'" if srus else "'stimulus', 'response' or 'rule'"
             raise self.error(f"expected {expected}, but got {_describe(tok)}", tok)
         if not srus:
-            raise self.error("expected at least one 'rule NAME: IF ... THEN ...', but got none", tok)
+            raise self.error(
+                "expected at least one 'rule NAME: IF ... THEN ...', but got none", tok
+            )
         try:
-            return Skill(name_tok.text, tuple(stimuli), tuple(responses), tuple(srus),
-                         and_op=ops["and"], or_op=ops["or"])
+            return Skill(
+                name_tok.text,
+                tuple(stimuli),
+                tuple(responses),
+                tuple(srus),
+                and_op=ops["and"],
+                or_op=ops["or"],
+            )
         except (ValueError, TypeError) as exc:
             raise self.error(str(exc), name_tok) from None
 
     def variable(self, kind: str, names: dict[str, str]) -> Variable:
         name_tok = self.expect_word(f"the {kind}'s name")
         if name_tok.text in names:
-            raise self.error(f"expected a new variable name, but {name_tok.text!r} is already "
-                             f"declared as a {names[name_tok.text]}", name_tok)
+            raise self.error(
+                f"expected a new variable name, but {name_tok.text!r} is already "
+                f"declared as a {names[name_tok.text]}",
+                name_tok,
+            )
         self.expect_keyword("in", f"'in [LOW, HIGH]' after {name_tok.text!r}")
         self.expect_punct("[", "to open the range")
         low = self.expect_number("the range's low end")
@@ -411,21 +448,27 @@ class _Parser:
         labels: list[tuple[str, float]] = []
         if self.is_keyword("labels"):
             self.next()
-            while self.peek().kind == "word" and self.peek(1).kind == "punct" and self.peek(1).text == "=":
+            while (
+                self.peek().kind == "word"
+                and self.peek(1).kind == "punct"
+                and self.peek(1).text == "="
+            ):
                 word = self.next().text
                 self.next()
                 labels.append((word, self.expect_number(f"the value of label {word!r}")))
             if not labels:
                 tok = self.peek()
-                raise self.error(f"expected labels as WORD=VALUE after 'labels', but got "
-                                 f"{_describe(tok)}", tok)
+                raise self.error(
+                    f"expected labels as WORD=VALUE after 'labels', but got {_describe(tok)}", tok
+                )
         try:
             return Variable(name_tok.text, low, high, unit, tuple(labels), description)
         except (ValueError, TypeError) as exc:
             raise self.error(str(exc), name_tok) from None
 
-    def sets(self, variables: list[Variable], other: list[Variable], part: str,
-             rule_tok: _Token) -> tuple[Gaussian, ...]:
+    def sets(
+        self, variables: list[Variable], other: list[Variable], part: str, rule_tok: _Token
+    ) -> tuple[Gaussian, ...]:
         by_name = {v.name: i for i, v in enumerate(variables)}
         other_names = {v.name for v in other}
         kind = "stimulus" if part == "IF" else "response"
@@ -434,19 +477,27 @@ class _Parser:
             var_tok = self.expect_word(f"a {kind} name")
             if var_tok.text not in by_name:
                 if var_tok.text in other_names:
-                    hint = f"{var_tok.text!r} is a {'response' if kind == 'stimulus' else 'stimulus'}"
+                    hint = (
+                        f"{var_tok.text!r} is a {'response' if kind == 'stimulus' else 'stimulus'}"
+                    )
                 else:
                     hint = f"the unknown variable {var_tok.text!r}"
-                raise self.error(f"expected one of the {kind} names {sorted(by_name)} after "
-                                 f"{part}, but got {hint}", var_tok)
+                raise self.error(
+                    f"expected one of the {kind} names {sorted(by_name)} after "
+                    f"{part}, but got {hint}",
+                    var_tok,
+                )
             index = by_name[var_tok.text]
             if index in found:
-                raise self.error(f"expected each {kind} once in a rule, but {var_tok.text!r} "
-                                 f"repeats", var_tok)
+                raise self.error(
+                    f"expected each {kind} once in a rule, but {var_tok.text!r} repeats", var_tok
+                )
             self.expect_keyword("is", f"'is' after {var_tok.text!r}")
             g_tok = self.next()
             if g_tok.kind != "word" or g_tok.text != "G":
-                raise self.error(f"expected a set 'G(mean, sigma)', but got {_describe(g_tok)}", g_tok)
+                raise self.error(
+                    f"expected a set 'G(mean, sigma)', but got {_describe(g_tok)}", g_tok
+                )
             self.expect_punct("(", "after 'G'")
             mean = self.expect_number("the set's mean")
             self.expect_punct(",", "between mean and sigma")
@@ -463,8 +514,11 @@ class _Parser:
         if len(found) != len(variables):
             missing = [v.name for i, v in enumerate(variables) if i not in found]
             tok = self.peek()
-            raise self.error(f"expected a set for every {kind} in rule {rule_tok.text!r}, but "
-                             f"{missing} are missing before {_describe(tok)}", tok)
+            raise self.error(
+                f"expected a set for every {kind} in rule {rule_tok.text!r}, but "
+                f"{missing} are missing before {_describe(tok)}",
+                tok,
+            )
         return tuple(found[i] for i in range(len(variables)))
 
     def rule(self, stimuli: list[Variable], responses: list[Variable], names: set[str]) -> SRU:

@@ -29,8 +29,10 @@ def _convert(args: argparse.Namespace) -> int:
 
     skill = load_skill(args.input)
     path = save_skill(skill, args.output)
-    print(f"wrote {path} ({skill.n_srus} SRUs, {len(skill.stimuli)} stimuli, "
-          f"{len(skill.responses)} responses)")
+    print(
+        f"wrote {path} ({skill.n_srus} SRUs, {len(skill.stimuli)} stimuli, "
+        f"{len(skill.responses)} responses)"
+    )
     return 0
 
 
@@ -48,24 +50,43 @@ def _example(args: argparse.Namespace) -> int:
 
 def register(subparsers: Any) -> None:
     """Add ``show``, ``convert`` and ``example`` to the ``fuzzy-skills`` parser."""
-    p = subparsers.add_parser("show", help="print a skill's rules with their readings in words",
-                              description="Print a skill (.rules, .json or .fll) as rule text, "
-                                          "each rule with its reading in words.")
+    p = subparsers.add_parser(
+        "show",
+        help="print a skill's rules with their readings in words",
+        description="Print a skill (.rules, .json or .fll) as rule text, "
+        "each rule with its reading in words.",
+    )
     p.add_argument("file", metavar="FILE", help="a .rules, .json or .fll file")
     p.set_defaults(func=_show)
 
-    p = subparsers.add_parser("convert", help="convert a skill between formats (by suffix)",
-                              description="Read IN and write OUT; formats by suffix: .rules, "
-                                          ".json, .fll (read and write), .fcl, .tex (write).")
+    p = subparsers.add_parser(
+        "convert",
+        help="convert a skill between formats (by suffix)",
+        description="Read IN and write OUT; formats by suffix: .rules, "
+        ".json, .fll (read and write), .fcl, .tex (write).",
+    )
     p.add_argument("input", metavar="IN", help="a .rules, .json or .fll file")
     p.add_argument("output", metavar="OUT", help="a .rules, .json, .fll, .fcl or .tex file")
     p.set_defaults(func=_convert)
 
-    p = subparsers.add_parser("example", help="print or write a rule file shipped with the package",
-                              description="Print a shipped example rule file, or write it to "
-                                          "FILE in the format of FILE's suffix.")
-    p.add_argument("name", nargs="?", default="hallway_example", metavar="NAME",
-                   help="example name (default: hallway_example)")
-    p.add_argument("-o", "--output", metavar="FILE", default=None,
-                   help="write to FILE (.rules, .json, .fll, .fcl, .tex) instead of printing")
+    p = subparsers.add_parser(
+        "example",
+        help="print or write a rule file shipped with the package",
+        description="Print a shipped example rule file, or write it to "
+        "FILE in the format of FILE's suffix.",
+    )
+    p.add_argument(
+        "name",
+        nargs="?",
+        default="hallway_example",
+        metavar="NAME",
+        help="example name (default: hallway_example)",
+    )
+    p.add_argument(
+        "-o",
+        "--output",
+        metavar="FILE",
+        default=None,
+        help="write to FILE (.rules, .json, .fll, .fcl, .tex) instead of printing",
+    )
     p.set_defaults(func=_example)

@@ -78,7 +78,11 @@ def test_fll_text_has_the_takagi_sugeno_shape(hallway):
 
 def test_fcl_export(hallway):
     text = to_fcl(hallway)
-    assert text.startswith("(*") and "FUNCTION_BLOCK hallway" in text and text.rstrip().endswith("END_FUNCTION_BLOCK")
+    assert (
+        text.startswith("(*")
+        and "FUNCTION_BLOCK hallway" in text
+        and text.rstrip().endswith("END_FUNCTION_BLOCK")
+    )
     assert text.count("\nFUZZIFY ") == 4 and text.count("\nDEFUZZIFY ") == 2
     assert text.count("RULE ") == 16 and "METHOD : COGS;" in text and "ACCU : NSUM;" in text
     assert "RANGE := (-0.8 .. 0.8);" in text
@@ -138,32 +142,77 @@ BAD_FILES = [
     # (file name, content, error type, message pattern)
     ("a.json", _doc()[:300], FormatError, "expected a complete JSON document, but it is truncated"),
     ("a.json", "", FormatError, "truncated or malformed at line 1, column 1"),
-    ("a.json", json.dumps({"name": "x", "nodes": []}), FormatError,
-     "expected \"format\": 'fuzzy-skills.skill', but got None"),
+    (
+        "a.json",
+        json.dumps({"name": "x", "nodes": []}),
+        FormatError,
+        "expected \"format\": 'fuzzy-skills.skill', but got None",
+    ),
     ("a.json", json.dumps([1, 2]), FormatError, "expected a JSON object .* but got a list"),
-    ("a.json", _doc(version=2), FormatError, "expected \"version\": 1, but got 2"),
+    ("a.json", _doc(version=2), FormatError, 'expected "version": 1, but got 2'),
     ("a.json", _doc(version="1"), FormatError, "expected \"version\": 1, but got '1'"),
     ("a.json", _doc(name=7), FormatError, "skill.name: expected a string, but got an integer 7"),
     ("a.json", _doc(stimuli={}), FormatError, "skill.stimuli: expected a list, but got an object"),
-    ("a.json", _sru0(premise=[[0.1, "x"]] * 4), FormatError,
-     r"srus\[0\].premise\[0\]\[1\]: expected a number, but got a string 'x'"),
-    ("a.json", _sru0(premise=[[0.1, 0.2, 0.3]] * 4), FormatError,
-     r"srus\[0\].premise\[0\]: expected \[mean, sigma\]"),
-    ("a.json", _sru0(premise=[[0.1, -1.0]] * 4), FormatError,
-     "invalid skill: Gaussian sigma: expected a number > 0, but got -1.0"),
+    (
+        "a.json",
+        _sru0(premise=[[0.1, "x"]] * 4),
+        FormatError,
+        r"srus\[0\].premise\[0\]\[1\]: expected a number, but got a string 'x'",
+    ),
+    (
+        "a.json",
+        _sru0(premise=[[0.1, 0.2, 0.3]] * 4),
+        FormatError,
+        r"srus\[0\].premise\[0\]: expected \[mean, sigma\]",
+    ),
+    (
+        "a.json",
+        _sru0(premise=[[0.1, -1.0]] * 4),
+        FormatError,
+        "invalid skill: Gaussian sigma: expected a number > 0, but got -1.0",
+    ),
     ("a.json", _sru0(premise=[[0.1, 1.0]] * 3), FormatError, "expected 4 premise sets"),
     ("a.json", _doc(and_op="max"), FormatError, "and_op: expected one of"),
-    ("a.rules", "skill x\nstimulus y in [0, 1]\nrule", RuleSyntaxError, "a.rules: expected at least one 'response"),
-    ("a.tex", "\\documentclass{article}", ValueError, "expected a file to read back .* .tex is an export-only"),
+    (
+        "a.rules",
+        "skill x\nstimulus y in [0, 1]\nrule",
+        RuleSyntaxError,
+        "a.rules: expected at least one 'response",
+    ),
+    (
+        "a.tex",
+        "\\documentclass{article}",
+        ValueError,
+        "expected a file to read back .* .tex is an export-only",
+    ),
     ("a.fcl", "FUNCTION_BLOCK x", ValueError, ".fcl is an export-only format"),
-    ("a.yaml", "x: 1", ValueError, "expected a file name ending in one of .rules, .json, .fll, .fcl, .tex, but got"),
+    (
+        "a.yaml",
+        "x: 1",
+        ValueError,
+        "expected a file name ending in one of .rules, .json, .fll, .fcl, .tex, but got",
+    ),
     ("a.fll", "InputVariable: x\n  range: 0 1\n", FormatError, "expected an 'Engine: NAME' line"),
-    ("a.fll", "Engine: e\nInputVariable: x\n  term: a Triangle 0 1 2\n", FormatError,
-     "FLL line 3: expected 'term: NAME Gaussian ...'"),
-    ("a.fll", to_fll(random_skill(0)).replace("defuzzifier: WeightedAverage", "defuzzifier: Centroid 100"),
-     FormatError, "expected 'defuzzifier: WeightedAverage'"),
-    ("a.fll", to_fll(random_skill(0)).replace(" and x1 is", " or x1 is", 1), FormatError,
-     "expected 'INPUT is TERM'"),
+    (
+        "a.fll",
+        "Engine: e\nInputVariable: x\n  term: a Triangle 0 1 2\n",
+        FormatError,
+        "FLL line 3: expected 'term: NAME Gaussian ...'",
+    ),
+    (
+        "a.fll",
+        to_fll(random_skill(0)).replace(
+            "defuzzifier: WeightedAverage", "defuzzifier: Centroid 100"
+        ),
+        FormatError,
+        "expected 'defuzzifier: WeightedAverage'",
+    ),
+    (
+        "a.fll",
+        to_fll(random_skill(0)).replace(" and x1 is", " or x1 is", 1),
+        FormatError,
+        "expected 'INPUT is TERM'",
+    ),
 ]
 
 
@@ -187,7 +236,7 @@ def test_binary_file_is_a_format_error(tmp_path):
 
 
 def test_save_rejects_unknown_suffix_and_non_skills(tmp_path, hallway):
-    with pytest.raises(ValueError, match="but got '.*skill.txt'"):
+    with pytest.raises(ValueError, match=r"but got '.*skill\.txt'"):
         save_skill(hallway, tmp_path / "skill.txt")
     with pytest.raises(TypeError, match="expected a Skill, but got dict"):
         save_skill({}, tmp_path / "skill.json")

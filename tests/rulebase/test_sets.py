@@ -17,7 +17,7 @@ def test_membership_reference_values():
     np.testing.assert_allclose(g(x)[:4], expected, rtol=1e-15)
     assert np.isnan(g(x)[4])
     np.testing.assert_allclose(g.log_membership(x[:4]), [0.0, -1.0, -1.0, -4.0])
-    assert g.log_membership(1e100) == pytest.approx(-((1e100 - 1.0) / 2.0) ** 2)
+    assert g.log_membership(1e100) == pytest.approx(-(((1e100 - 1.0) / 2.0) ** 2))
     assert g(np.zeros((2, 3))).shape == (2, 3)
 
 
@@ -48,20 +48,60 @@ def test_variable_normalise_and_back():
 BAD_VALUES = [
     (lambda: Gaussian(0.0, 0.0), ValueError, r"Gaussian sigma: expected a number > 0, but got 0.0"),
     (lambda: Gaussian(0.0, -1.0), ValueError, r"expected a number > 0, but got -1.0"),
-    (lambda: Gaussian(0.0, float("nan")), ValueError, r"Gaussian sigma: expected a finite number, but got nan"),
-    (lambda: Gaussian(float("inf"), 1.0), ValueError, r"Gaussian mean: expected a finite number, but got inf"),
+    (
+        lambda: Gaussian(0.0, float("nan")),
+        ValueError,
+        r"Gaussian sigma: expected a finite number, but got nan",
+    ),
+    (
+        lambda: Gaussian(float("inf"), 1.0),
+        ValueError,
+        r"Gaussian mean: expected a finite number, but got inf",
+    ),
     (lambda: Gaussian("0", 1.0), TypeError, r"Gaussian mean: expected a real number, but got '0'"),
     (lambda: Gaussian(True, 1.0), TypeError, r"expected a real number, but got True"),
-    (lambda: Variable("x", 1.0, 1.0), ValueError, r"expected low < high, but got low=1.0, high=1.0"),
+    (
+        lambda: Variable("x", 1.0, 1.0),
+        ValueError,
+        r"expected low < high, but got low=1.0, high=1.0",
+    ),
     (lambda: Variable("x", 2.0, 1.0), ValueError, r"expected low < high"),
     (lambda: Variable("x", 0.0, float("nan")), ValueError, r"'x' high: expected a finite number"),
-    (lambda: Variable("2x", 0.0, 1.0), ValueError, r"expected an identifier such as 'right_wall', but got '2x'"),
-    (lambda: Variable("x", 0, 1, 'm"'), ValueError, r"unit: expected a short string without quotes"),
-    (lambda: Variable("x", 0, 1, "", (), "two\nlines"), ValueError, r"description: expected one line"),
-    (lambda: Variable("x", 0, 1, "", (("near", 0.5), ("far", 0.1))), ValueError, r"values in increasing order"),
-    (lambda: Variable("x", 0, 1, "", (("a", 0.1), ("a", 0.5))), ValueError, r"expected unique words"),
-    (lambda: Variable("x", 0, 1, "", (("two words", 0.1),)), ValueError, r"expected a single word, but got 'two words'"),
-    (lambda: Variable("x", 0, 1, "", (("a", 0.1, 2),)), ValueError, r"expected \(word, value\) pairs"),
+    (
+        lambda: Variable("2x", 0.0, 1.0),
+        ValueError,
+        r"expected an identifier such as 'right_wall', but got '2x'",
+    ),
+    (
+        lambda: Variable("x", 0, 1, 'm"'),
+        ValueError,
+        r"unit: expected a short string without quotes",
+    ),
+    (
+        lambda: Variable("x", 0, 1, "", (), "two\nlines"),
+        ValueError,
+        r"description: expected one line",
+    ),
+    (
+        lambda: Variable("x", 0, 1, "", (("near", 0.5), ("far", 0.1))),
+        ValueError,
+        r"values in increasing order",
+    ),
+    (
+        lambda: Variable("x", 0, 1, "", (("a", 0.1), ("a", 0.5))),
+        ValueError,
+        r"expected unique words",
+    ),
+    (
+        lambda: Variable("x", 0, 1, "", (("two words", 0.1),)),
+        ValueError,
+        r"expected a single word, but got 'two words'",
+    ),
+    (
+        lambda: Variable("x", 0, 1, "", (("a", 0.1, 2),)),
+        ValueError,
+        r"expected \(word, value\) pairs",
+    ),
 ]
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -28,7 +29,7 @@ def quad_min(f, g, points, lo, hi):
     """Integrate min(f, g) over [lo, hi] split at the given points."""
     cuts = sorted({lo, hi, *(p for p in points if lo < p < hi)})
     total = 0.0
-    for x0, x1 in zip(cuts, cuts[1:]):
+    for x0, x1 in itertools.pairwise(cuts):
         total += quad(lambda x: min(f(x), g(x)), x0, x1, epsabs=1e-14, epsrel=1e-13, limit=200)[0]
     return total
 
@@ -42,8 +43,9 @@ def triangle_fn(s):
     return lambda x: max(0.0, 1.0 - abs(x - s.mean) / half)
 
 
-pairs = st.tuples(st.floats(-3, 3), st.floats(0.05, 2.0), st.floats(-3, 3), st.floats(0.05, 2.0)).map(
-    lambda t: (Gaussian(t[0], t[1]), Gaussian(t[2], t[3])))
+pairs = st.tuples(
+    st.floats(-3, 3), st.floats(0.05, 2.0), st.floats(-3, 3), st.floats(0.05, 2.0)
+).map(lambda t: (Gaussian(t[0], t[1]), Gaussian(t[2], t[3])))
 
 
 @settings(max_examples=60, deadline=None)
@@ -96,7 +98,9 @@ def test_reference_values_and_vectorised_form():
 
 def test_merge_sets_is_eq_1():
     assert merge_sets(Gaussian(0.0, 1.0), Gaussian(2.0, 0.5)) == Gaussian(1.0, 2.0)
-    assert merge_sets(Gaussian(0.3, 0.1), Gaussian(0.1, 0.2)) == Gaussian(0.5 * (0.3 + 0.1), 0.5 * abs(0.3 - 0.1) + 0.2)
+    assert merge_sets(Gaussian(0.3, 0.1), Gaussian(0.1, 0.2)) == Gaussian(
+        0.5 * (0.3 + 0.1), 0.5 * abs(0.3 - 0.1) + 0.2
+    )
     g = Gaussian(0.7, 0.3)
     assert merge_sets(g, g) == g
 
@@ -108,10 +112,17 @@ def _sru(name, premise, consequent):
 def test_rule_similarity_is_the_minimum_over_all_sets():
     a = _sru("a", [(0.0, 1.0), (0.5, 0.2)], [(1.0, 0.3)])
     b = _sru("b", [(0.2, 1.0), (0.9, 0.2)], [(1.1, 0.3)])
-    sims = [set_similarity(x, y) for x, y in zip(a.premise + a.consequent, b.premise + b.consequent)]
+    sims = [
+        set_similarity(x, y)
+        for x, y in zip(a.premise + a.consequent, b.premise + b.consequent, strict=True)
+    ]
     assert rule_similarity(a, b) == pytest.approx(min(sims), abs=1e-15)
     assert rule_similarity(a, b, method="exact") == pytest.approx(
-        min(set_similarity(x, y, "exact") for x, y in zip(a.premise + a.consequent, b.premise + b.consequent)))
+        min(
+            set_similarity(x, y, "exact")
+            for x, y in zip(a.premise + a.consequent, b.premise + b.consequent, strict=True)
+        )
+    )
     assert rule_similarity(a, a) == 1.0
     assert rule_similarity(a, b) == rule_similarity(b, a)
 
@@ -126,11 +137,23 @@ def test_merge_srus_merges_every_set():
 
 
 BAD = [
-    (lambda: set_similarity(Gaussian(0, 1), Gaussian(0, 1), method="area"), ValueError,
-     r"similarity method: expected one of \('lin-lee', 'exact'\), but got 'area'"),
-    (lambda: set_similarity((0, 1), Gaussian(0, 1)), TypeError, r"expected Gaussian sets, but got \(0, 1\)"),
-    (lambda: rule_similarity(_sru("a", [(0, 1)], [(0, 1)]), _sru("b", [(0, 1), (0, 1)], [(0, 1)])),
-     ValueError, "expected SRUs over the same variables"),
+    (
+        lambda: set_similarity(Gaussian(0, 1), Gaussian(0, 1), method="area"),
+        ValueError,
+        r"similarity method: expected one of \('lin-lee', 'exact'\), but got 'area'",
+    ),
+    (
+        lambda: set_similarity((0, 1), Gaussian(0, 1)),
+        TypeError,
+        r"expected Gaussian sets, but got \(0, 1\)",
+    ),
+    (
+        lambda: rule_similarity(
+            _sru("a", [(0, 1)], [(0, 1)]), _sru("b", [(0, 1), (0, 1)], [(0, 1)])
+        ),
+        ValueError,
+        "expected SRUs over the same variables",
+    ),
     (lambda: merge_srus(_sru("a", [(0, 1)], [(0, 1)]), "b"), TypeError, "expected SRU objects"),
 ]
 
@@ -141,9 +164,7 @@ def test_bad_similarity_calls(make, error, pattern):
         make()
 
 
-@pytest.mark.xfail(reason="merge_srus' default name 'a+b' fails SRU's name check ('+' is not allowed); "
-                          "reported to the lead", raises=ValueError)
-def test_merge_srus_default_name():
+def test_merge_srus_default_name_joins_the_names():
     a = _sru("a", [(0.0, 1.0)], [(1.0, 0.3)])
     b = _sru("b", [(2.0, 0.5)], [(0.0, 0.1)])
-    assert merge_srus(a, b).name
+    assert merge_srus(a, b).name == "a-b"

@@ -15,7 +15,9 @@ def reference_act(skill, X):
     """FALCON layers 2-5 written plainly in the linear domain (inputs near the rules)."""
     a = skill.arrays()
     X = np.atleast_2d(X)
-    mu = np.exp(-(((X[:, None, :] - a.premise_mean[None]) / a.premise_sigma[None]) ** 2))  # (n, K, p)
+    mu = np.exp(
+        -(((X[:, None, :] - a.premise_mean[None]) / a.premise_sigma[None]) ** 2)
+    )  # (n, K, p)
     phi = mu.min(axis=2) if skill.and_op == "min" else mu.prod(axis=2)  # (n, K)
     out = np.empty((X.shape[0], len(skill.responses)))
     for o in range(len(skill.responses)):
@@ -23,7 +25,7 @@ def reference_act(skill, X):
         if skill.or_op == "sum":
             out[:, o] = (phi * c * s).sum(axis=1) / (phi * s).sum(axis=1)
             continue
-        terms = sorted(set(zip(c, s)))
+        terms = sorted(set(zip(c, s, strict=True)))
         g = np.stack([phi[:, (c == ct) & (s == st)].max(axis=1) for ct, st in terms], axis=1)
         ct = np.array([t[0] for t in terms])
         st = np.array([t[1] for t in terms])
@@ -85,8 +87,11 @@ def test_firing_shapes_and_values():
     assert skill.log_firing(X).shape == (7, 5)
     assert skill.winner(X).shape == (7,) and skill.winner(X[0]).shape == ()
     mins = replace(skill, and_op="min").firing(X)
-    np.testing.assert_allclose(mins, np.exp(-(((X[:, None, :] - a.premise_mean) / a.premise_sigma) ** 2)
-                                            .max(axis=2)), rtol=1e-12)
+    np.testing.assert_allclose(
+        mins,
+        np.exp(-(((X[:, None, :] - a.premise_mean) / a.premise_sigma) ** 2).max(axis=2)),
+        rtol=1e-12,
+    )
     assert (mins >= F - 1e-15).all()  # min >= product for memberships in [0, 1]
 
 
@@ -95,9 +100,12 @@ def test_arrays_and_with_arrays_round_trip():
     a = skill.arrays()
     assert a.premise_mean.shape == (4, 2) and a.consequent_sigma.shape == (4, 1)
     assert skill.with_arrays(a) == skill
-    moved = skill.with_arrays((a.premise_mean + 0.1, a.premise_sigma, a.consequent_mean, a.consequent_sigma),
-                              name="moved")
-    assert moved.name == "moved" and moved.srus[0].premise[0].mean == pytest.approx(a.premise_mean[0, 0] + 0.1)
+    moved = skill.with_arrays(
+        (a.premise_mean + 0.1, a.premise_sigma, a.consequent_mean, a.consequent_sigma), name="moved"
+    )
+    assert moved.name == "moved" and moved.srus[0].premise[0].mean == pytest.approx(
+        a.premise_mean[0, 0] + 0.1
+    )
     assert [s.name for s in moved.srus] == [s.name for s in skill.srus]
 
 
@@ -117,28 +125,70 @@ SK = Skill("s", (X1,), (Y1,), (R1,))
 BAD_SKILLS = [
     (lambda: Skill("s", (X1,), (Y1,), ()), ValueError, "expected at least one SRU, but got none"),
     (lambda: Skill("s", (), (Y1,), (R1,)), ValueError, "expected at least one of stimuli"),
-    (lambda: Skill("s", (X1,), (X1,), (R1,)), ValueError, r"expected unique variable names, but \['x'\] repeat"),
-    (lambda: Skill("s", (X1,), (Y1,), (R1, R1)), ValueError, "expected unique SRU names, but 'r1' repeats"),
-    (lambda: Skill("s", (X1, Variable("z", 0, 1)), (Y1,), (R1,)), ValueError,
-     r"SRU 'r1': expected 2 premise sets \(one per stimulus\), but got 1"),
-    (lambda: Skill("s", (X1,), (Y1, Variable("z", 0, 1)), (R1,)), ValueError, "expected 2 consequent sets"),
-    (lambda: Skill("s", (X1,), (Y1,), (R1,), and_op="max"), ValueError,
-     r"and_op: expected one of \('min', 'product'\), but got 'max'"),
+    (
+        lambda: Skill("s", (X1,), (X1,), (R1,)),
+        ValueError,
+        r"expected unique variable names, but \['x'\] repeat",
+    ),
+    (
+        lambda: Skill("s", (X1,), (Y1,), (R1, R1)),
+        ValueError,
+        "expected unique SRU names, but 'r1' repeats",
+    ),
+    (
+        lambda: Skill("s", (X1, Variable("z", 0, 1)), (Y1,), (R1,)),
+        ValueError,
+        r"SRU 'r1': expected 2 premise sets \(one per stimulus\), but got 1",
+    ),
+    (
+        lambda: Skill("s", (X1,), (Y1, Variable("z", 0, 1)), (R1,)),
+        ValueError,
+        "expected 2 consequent sets",
+    ),
+    (
+        lambda: Skill("s", (X1,), (Y1,), (R1,), and_op="max"),
+        ValueError,
+        r"and_op: expected one of \('min', 'product'\), but got 'max'",
+    ),
     (lambda: Skill("s", (X1,), (Y1,), (R1,), or_op="min"), ValueError, "or_op: expected one of"),
     (lambda: Skill("bad name", (X1,), (Y1,), (R1,)), ValueError, "Skill name: expected a name"),
     (lambda: Skill("s", ("x",), (Y1,), (R1,)), TypeError, "expected Variable, but got 'x'"),
     (lambda: SRU((), (Gaussian(0, 1),)), ValueError, "expected at least one premise set"),
-    (lambda: SRU(((0.5, 0.1),), (Gaussian(0, 1),)), TypeError, r"expected Gaussian sets, but got \(0.5, 0.1\)"),
-    (lambda: SK.act([np.nan]), ValueError, r"expected finite values, but got nan at row 0, column 0"),
-    (lambda: SK.act([[0.1], [np.inf]]), ValueError, r"expected finite values, but got inf at row 1, column 0"),
+    (
+        lambda: SRU(((0.5, 0.1),), (Gaussian(0, 1),)),
+        TypeError,
+        r"expected Gaussian sets, but got \(0.5, 0.1\)",
+    ),
+    (
+        lambda: SK.act([np.nan]),
+        ValueError,
+        r"expected finite values, but got nan at row 0, column 0",
+    ),
+    (
+        lambda: SK.act([[0.1], [np.inf]]),
+        ValueError,
+        r"expected finite values, but got inf at row 1, column 0",
+    ),
     (lambda: SK.act(np.array([np.nan])), ValueError, "expected finite values"),
-    (lambda: SK.act([[0.1, 0.2]]), ValueError, r"expected shape \(n_samples, 1\) or \(1,\), but got \(1, 2\)"),
+    (
+        lambda: SK.act([[0.1, 0.2]]),
+        ValueError,
+        r"expected shape \(n_samples, 1\) or \(1,\), but got \(1, 2\)",
+    ),
     (lambda: SK.act(np.zeros((2, 1, 1))), ValueError, r"but got \(2, 1, 1\)"),
     (lambda: SK.act("abc"), TypeError, "expected an array of real numbers"),
     (lambda: SK.firing([[0.1], [0.2, 0.3]]), TypeError, "expected an array of real numbers"),
-    (lambda: SK.variable("speed"), UnknownVariableError, r"expected one of the variables \['x', 'y'\], but got 'speed'"),
+    (
+        lambda: SK.variable("speed"),
+        UnknownVariableError,
+        r"expected one of the variables \['x', 'y'\], but got 'speed'",
+    ),
     (lambda: SK.sru("r9"), KeyError, "has no SRU 'r9'"),
-    (lambda: SK.with_arrays((np.zeros((2, 1)),) * 4), ValueError, r"premise_mean: expected shape \(1, 1\), but got \(2, 1\)"),
+    (
+        lambda: SK.with_arrays((np.zeros((2, 1)),) * 4),
+        ValueError,
+        r"premise_mean: expected shape \(1, 1\), but got \(2, 1\)",
+    ),
 ]
 
 

@@ -13,6 +13,7 @@ from rulebase import SRU, Gaussian, RuleSyntaxError, Skill, Variable, parse_skil
 from rulebase.io import example_path
 from rulebase.text import format_skill, hedged_label
 
+
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(skills())
 def test_text_round_trip_is_exact(skill):
@@ -26,13 +27,20 @@ def test_str_is_format_skill_and_example_round_trips():
     skill = parse_skill(example_path("hallway").read_text())
     assert str(skill) == format_skill(skill)
     assert parse_skill(str(skill)) == skill
-    assert skill.n_srus == 8 and skill.stimulus_names == ("right_wall", "left_wall", "centre_range", "heading")
+    assert skill.n_srus == 8 and skill.stimulus_names == (
+        "right_wall",
+        "left_wall",
+        "centre_range",
+        "heading",
+    )
 
 
 def test_awkward_floats_survive():
     x = Variable("x", -1e-300, 0.1 + 0.2, "m s^-1", (("a", 5e-324), ("b", 0.1 + 0.2)), "d {} #")
     y = Variable("y", 0.0, 1e300)
-    skill = Skill("s", (x,), (y,), (SRU((Gaussian(1e-300, 0.1 + 0.2),), (Gaussian(-0.0, 1e-100),), "r.1-a"),))
+    skill = Skill(
+        "s", (x,), (y,), (SRU((Gaussian(1e-300, 0.1 + 0.2),), (Gaussian(-0.0, 1e-100),), "r.1-a"),)
+    )
     text = str(skill)
     assert "0.30000000000000004" in text and "5e-324" in text and 'unit "m s^-1"' in text
     assert parse_skill(text) == skill
@@ -57,8 +65,10 @@ def test_syntax_is_free_in_layout_case_and_order():
 
 
 def test_defaults_without_options():
-    skill = parse_skill("skill s\nstimulus x in [0, 1]\nresponse y in [0, 1]\n"
-                        "rule r: IF x is G(0.5, 0.1) THEN y is G(0.5, 0.1)\n")
+    skill = parse_skill(
+        "skill s\nstimulus x in [0, 1]\nresponse y in [0, 1]\n"
+        "rule r: IF x is G(0.5, 0.1) THEN y is G(0.5, 0.1)\n"
+    )
     assert (skill.and_op, skill.or_op) == ("min", "sum")
 
 
@@ -67,8 +77,10 @@ def test_readings_use_labels_and_hedges():
     by_name = {s.name: reading(skill, s) for s in skill.srus}
     assert by_name["keep_off_right"].startswith("IF the right wall is fairly near AND")
     assert by_name["keep_off_right"].endswith("THEN turn fairly left at fairly medium speed")
-    assert by_name["cruise"] == ("IF the right wall is medium AND the left wall is medium AND the way "
-                                 "ahead is open AND the heading is ahead THEN turn straight at fast speed")
+    assert by_name["cruise"] == (
+        "IF the right wall is medium AND the left wall is medium AND the way "
+        "ahead is open AND the heading is ahead THEN turn straight at fast speed"
+    )
     assert "the heading is around -20 deg" in by_name["escape_right_wall"]
     assert "very near" in by_name["escape_right_wall"]
     # the readings are comments beside the rules
@@ -80,7 +92,14 @@ def test_readings_use_labels_and_hedges():
 def test_reading_without_labels_uses_low_medium_high():
     v = Variable("x", 0.0, 10.0)
     assert [hedged_label(v, Gaussian(m, 1.0)) for m in (0.0, 2.0, 5.0, 5.5, 6.0, 10.0, 12.0)] == [
-        "low", "fairly low", "medium", "medium", "fairly medium", "high", "very high"]
+        "low",
+        "fairly low",
+        "medium",
+        "medium",
+        "fairly medium",
+        "high",
+        "very high",
+    ]
     assert hedged_label(v, Gaussian(2.5, 1.0)) == "around 2.5"
     assert hedged_label(v, Gaussian(5.0, 5.0)) == "anything"
     y = Variable("y", 0.0, 1.0)
@@ -92,11 +111,15 @@ def test_reading_joins_non_template_responses_with_and():
     skill = parse_skill(
         'skill demo\nstimulus x in [0, 1] m "the distance" labels near=0.2 far=0.8\n'
         'response y in [-1, 1]\nresponse z in [0, 1] "at {} speed"\nresponse w in [0, 1] "w {}"\n'
-        "rule r1: IF x is G(0.2, 0.1) THEN y is G(-0.7, 0.2) AND z is G(1, 0.1) AND w is G(0.5, 0.1)")
+        "rule r1: IF x is G(0.2, 0.1) THEN y is G(-0.7, 0.2) AND z is G(1, 0.1) "
+        "AND w is G(0.5, 0.1)"
+    )
     assert reading(skill, skill.srus[0]) == (
-        "IF the distance is near THEN y is fairly low AND at high speed w medium")
+        "IF the distance is near THEN y is fairly low AND at high speed w medium"
+    )
 
 
+H = "skill d\nstimulus x in [0, 1]\nresponse y in [0, 1]\n"
 BAD_TEXT = [
     # (text, line, column, message pattern)
     ("", 1, 1, "expected 'skill NAME' at the start, but got the end of the text"),
@@ -109,35 +132,85 @@ BAD_TEXT = [
     ("skill d\nstimulus x in [1, 0]", 2, 10, "expected low < high"),
     ("skill d\nstimulus x in [0, 1e999]", 2, 19, "finite"),
     ("skill d\nstimulus x in [0, 1]\nstimulus x in [0, 1]", 3, 10, "'x' is already declared"),
-    ("skill d\nstimulus x in [0, 1] \"open", 2, 22, "closing"),
+    ('skill d\nstimulus x in [0, 1] "open', 2, 22, "closing"),
     ("skill d\nstimulus x in [0, 1] labels", 2, 28, "expected labels as WORD=VALUE"),
     ("skill d\nstimulus x in [0, 1] labels b=0.5 a=0.1", 2, 10, "increasing order"),
     ("skill d\nstimulus x in [0, 1]\nrule r: IF", 3, 1, "expected at least one 'response"),
     ("skill d\nstimulus x in [0, 1]\nresponse y in [0, 1]", 3, 21, "expected at least one 'rule"),
-    ("skill d\nstimulus x in [0, 1]\nresponse y in [0, 1]\nrule r: IF z is G(0, 1) THEN y is G(0, 1)",
-     4, 12, "unknown variable 'z'"),
-    ("skill d\nstimulus x in [0, 1]\nresponse y in [0, 1]\nrule r: IF y is G(0, 1) THEN y is G(0, 1)",
-     4, 12, "'y' is a response"),
-    ("skill d\nstimulus x in [0, 1]\nresponse y in [0, 1]\nrule r: IF x is G(0, 0) THEN y is G(0, 1)",
-     4, 22, "Gaussian sigma: expected a number > 0, but got 0.0"),
-    ("skill d\nstimulus x in [0, 1]\nresponse y in [0, 1]\nrule r: IF x is G(0, nan) THEN y is G(0, 1)",
-     4, 22, "expected the set's sigma"),
-    ("skill d\nstimulus x in [0, 1]\nresponse y in [0, 1]\nrule r: IF x is G(0 1) THEN y is G(0, 1)",
-     4, 21, "expected ',' between mean and sigma, but got '1'"),
-    ("skill d\nstimulus x in [0, 1]\nresponse y in [0, 1]\nrule r: IF x is N(0, 1) THEN y is G(0, 1)",
-     4, 17, "expected a set 'G\\(mean, sigma\\)', but got 'N'"),
-    ("skill d\nstimulus x in [0, 1]\nstimulus w in [0, 1]\nresponse y in [0, 1]\n"
-     "rule r: IF x is G(0, 1) THEN y is G(0, 1)", 5, 25, "\\['w'\\] are missing before 'THEN'"),
-    ("skill d\nstimulus x in [0, 1]\nresponse y in [0, 1]\n"
-     "rule r: IF x is G(0, 1) AND x is G(0, 1) THEN y is G(0, 1)", 4, 29, "'x' repeats"),
-    ("skill d\nstimulus x in [0, 1]\nresponse y in [0, 1]\nrule r: IF x is G(0, 1) y is G(0, 1)",
-     4, 25, "expected 'AND' or 'THEN', but got 'y'"),
-    ("skill d\nstimulus x in [0, 1]\nresponse y in [0, 1]\nrule r: IF x is G(0, 1) THEN y is G(0, 1)\n"
-     "rule r: IF x is G(0, 1) THEN y is G(0, 1)", 5, 6, "'r' repeats"),
-    ("skill d\nstimulus x in [0, 1]\nresponse y in [0, 1]\nrule r: IF x is G(0, 1) THEN y is G(0, 1)\n"
-     "stimulus w in [0, 1]", 5, 1, "expected 'rule NAME: IF ...', but got 'stimulus'"),
-    ("skill 9d\nstimulus x in [0, 1]\nresponse y in [0, 1]\nrule r: IF x is G(0, 1) THEN y is G(0, 1)",
-     1, 7, "Skill name"),
+    (
+        H + "rule r: IF z is G(0, 1) THEN y is G(0, 1)",
+        4,
+        12,
+        "unknown variable 'z'",
+    ),
+    (
+        H + "rule r: IF y is G(0, 1) THEN y is G(0, 1)",
+        4,
+        12,
+        "'y' is a response",
+    ),
+    (
+        H + "rule r: IF x is G(0, 0) THEN y is G(0, 1)",
+        4,
+        22,
+        "Gaussian sigma: expected a number > 0, but got 0.0",
+    ),
+    (
+        H + "rule r: IF x is G(0, nan) THEN y is G(0, 1)",
+        4,
+        22,
+        "expected the set's sigma",
+    ),
+    (
+        H + "rule r: IF x is G(0 1) THEN y is G(0, 1)",
+        4,
+        21,
+        "expected ',' between mean and sigma, but got '1'",
+    ),
+    (
+        H + "rule r: IF x is N(0, 1) THEN y is G(0, 1)",
+        4,
+        17,
+        "expected a set 'G\\(mean, sigma\\)', but got 'N'",
+    ),
+    (
+        "skill d\nstimulus x in [0, 1]\nstimulus w in [0, 1]\nresponse y in [0, 1]\n"
+        "rule r: IF x is G(0, 1) THEN y is G(0, 1)",
+        5,
+        25,
+        "\\['w'\\] are missing before 'THEN'",
+    ),
+    (
+        "skill d\nstimulus x in [0, 1]\nresponse y in [0, 1]\n"
+        "rule r: IF x is G(0, 1) AND x is G(0, 1) THEN y is G(0, 1)",
+        4,
+        29,
+        "'x' repeats",
+    ),
+    (
+        H + "rule r: IF x is G(0, 1) y is G(0, 1)",
+        4,
+        25,
+        "expected 'AND' or 'THEN', but got 'y'",
+    ),
+    (
+        H + "rule r: IF x is G(0, 1) THEN y is G(0, 1)\nrule r: IF x is G(0, 1) THEN y is G(0, 1)",
+        5,
+        6,
+        "'r' repeats",
+    ),
+    (
+        H + "rule r: IF x is G(0, 1) THEN y is G(0, 1)\nstimulus w in [0, 1]",
+        5,
+        1,
+        "expected 'rule NAME: IF ...', but got 'stimulus'",
+    ),
+    (
+        "skill 9d" + H[7:] + "rule r: IF x is G(0, 1) THEN y is G(0, 1)",
+        1,
+        7,
+        "Skill name",
+    ),
 ]
 
 
@@ -173,9 +246,27 @@ def test_random_text_raises_only_rule_syntax_error(text):
     _check_parse(text)
 
 
-SOUP = list("()[],:=-.0123456789e#\"\n xyab") + [
-    "skill ", "stimulus ", "response ", "rule ", " in ", "G(", "labels ", "unit ", "IF ", "THEN ",
-    " AND ", " is ", "x", "y", "0.5", "1e-300", "nan", "inf"]
+SOUP = [
+    *list('()[],:=-.0123456789e#"\n xyab'),
+    "skill ",
+    "stimulus ",
+    "response ",
+    "rule ",
+    " in ",
+    "G(",
+    "labels ",
+    "unit ",
+    "IF ",
+    "THEN ",
+    " AND ",
+    " is ",
+    "x",
+    "y",
+    "0.5",
+    "1e-300",
+    "nan",
+    "inf",
+]
 
 
 @settings(max_examples=300, deadline=None)
@@ -191,8 +282,12 @@ def mutated(draw):
         i = draw(st.integers(0, len(text)))
         j = draw(st.integers(i, min(len(text), i + 12)))
         op = draw(st.sampled_from(["delete", "insert", "replace", "truncate", "duplicate"]))
-        junk = draw(st.text(max_size=6) | st.sampled_from(["(", ")", ",", "nan", "-", "e", "\"", "#",
-                                                          "\n", " AND ", " THEN ", "0", "G(1, 0)"]))
+        junk = draw(
+            st.text(max_size=6)
+            | st.sampled_from(
+                ["(", ")", ",", "nan", "-", "e", '"', "#", "\n", " AND ", " THEN ", "0", "G(1, 0)"]
+            )
+        )
         if op == "delete":
             text = text[:i] + text[j:]
         elif op == "insert":
@@ -214,7 +309,7 @@ def test_mutated_rules_raise_only_rule_syntax_error(text):
 
 def test_error_message_shows_a_caret():
     with pytest.raises(RuleSyntaxError) as info:
-        parse_skill("skill d\nstimulus x in [0, 1]\nresponse y in [0, 1]\nrule r: IF x is G(0, 1) THEN y is G(0, -1)")
+        parse_skill(H + "rule r: IF x is G(0, 1) THEN y is G(0, -1)")
     shown = str(info.value).split("\n")
     assert shown[1].strip().startswith("rule r:")
     caret = shown[2].index("^") - 4
