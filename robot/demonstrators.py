@@ -11,8 +11,9 @@
   speed, and a reaction delay of one control step.
 
 Both are callables ``policy(obs) -> action`` (``action = [turn_rate, speed]``) with a seed
-and ``reset(seed=None)``; they are functions of the stimuli (plus their noise), so a
-network learned from their recordings can reproduce them.
+and ``reset(seed=None)``.  Like a person's, their commands depend on the stimuli plus a
+little state (the sweep under way, the slowly varying error, the reaction delay), so a
+network learned from their recordings reproduces them only approximately.
 """
 
 from __future__ import annotations
@@ -40,7 +41,11 @@ DEFAULT_START_ANGLES: dict[str, tuple[float, ...]] = {
 
 
 class HallwayDemonstrator:
-    """The hallway rule, as a stimulus -> response policy with a little human noise.
+    """The hallway rule, with a person's follow-through and a little noise.
+
+    Once a wall is nearer than ``near`` it sweeps toward the other side until its heading
+    is past the swing (about ``swing_deg``, varied per sweep), then goes straight: the
+    sweep's state is its only memory (``reset`` clears it).
 
     Parameters
     ----------
@@ -76,22 +81,36 @@ class HallwayDemonstrator:
     def reset(self, seed: int | None = None) -> None:
         """Restart the noise (from ``seed``, or the constructor's seed)."""
         self._rng = np.random.default_rng(self.seed if seed is None else seed)
+        self._mode = 0  # +1 sweeping left, -1 sweeping right, 0 straight
+        self._target = self.swing
 
     def __call__(self, obs: Any) -> FloatArray:
         right, left, centre, heading = (float(v) for v in np.asarray(obs, dtype=np.float64)[:4])
         if heading < -0.25 * math.pi:  # past the right turn: the leg's axis is -90 degrees
             heading += 0.5 * math.pi
         turn, speed = 0.0, self.speed
-        if centre < self.front and (right > 1.5 * self.near or left > 1.5 * self.near):
+        if centre < self.front:
             # the way ahead closes: turn toward the more open side
             turn = -self.turn_rate if right >= left else self.turn_rate
             speed = self.turn_speed
-        elif right < self.near and heading < self.swing and right <= left:
-            turn, speed = self.turn_rate, self.turn_speed
-        elif left < self.near and heading > -self.swing:
-            turn, speed = -self.turn_rate, self.turn_speed
-        elif right < self.near and heading < self.swing:
-            turn, speed = self.turn_rate, self.turn_speed
+            self._mode = 0
+        else:
+            if self._mode == 0:
+                # a wall is near: start a sweep toward the other side, to a swing that
+                # varies a little from sweep to sweep, as a person's would
+                if right < self.near and right <= left and heading < self.swing:
+                    self._mode = 1
+                elif left < self.near and heading > -self.swing:
+                    self._mode = -1
+                if self._mode:
+                    self._target = self.swing * float(np.clip(1.0 + 0.2 * self._rng.normal(),
+                                                              0.6, 1.4))
+            if self._mode == 1 and heading >= self._target:
+                self._mode = 0
+            elif self._mode == -1 and heading <= -self._target:
+                self._mode = 0
+            if self._mode:
+                turn, speed = self._mode * self.turn_rate, self.turn_speed
         turn += float(self._rng.normal(0.0, self.noise))
         return np.array([turn, speed])
 

@@ -323,8 +323,10 @@ class HallwayObstacleEnv(_HallwayBase):
     def _orbit(self, x: float, y: float, theta: float) -> FloatArray:
         s = orbit_stimuli(self.world, x, y, theta, self.clockwise, self.caster.spec.max_range)
         sigma = self.caster.spec.noise_sigma
-        if sigma > 0.0:
-            s[0] = max(0.0, s[0] + float(self.np_random.normal(0.0, sigma)))
+        if sigma > 0.0:  # like a beam: noisy when in range, max_range exactly beyond
+            noise = float(self.np_random.normal(0.0, sigma))
+            if s[0] < self.caster.spec.max_range:
+                s[0] = min(max(0.0, s[0] + noise), self.caster.spec.max_range)
         s[1] += self._noisy_heading()
         return s
 

@@ -226,6 +226,11 @@ class Simulator:
         reach = self.spec.half_diagonal + travel + 0.01
         hit_before = self.collided
         self.collided = False
+        if not self._contacts:
+            # pymunk integrates positions before it calls velocity_func: give the command to
+            # the body now, so that it acts in this step, not the next one (in contact, the
+            # solved velocity is kept so nothing is pushed into the wall)
+            self._velocity_func(self.body, None, 1.0, self.dt)
         if not self._contacts and self.clearance(reach) is None:
             self.space.step(self.dt)
             self._n_last = 1

@@ -1,0 +1,383 @@
+"""Experiment 1 of the paper: the hallway-passing skill, decomposed into SRUs.
+
+The pipeline of the paper's §5.1, end to end:
+
+1. record demonstrations of the hallway rule ("when the robot nears a wall, it turns toward
+   the other side", :class:`robot.demonstrators.HallwayDemonstrator`) at 10 Hz;
+2. learn the initial SRUs with FALCON (:class:`rulebase.SkillLearner`, 5 terms per stimulus,
+   10 per response);
+3. build the resolution binary tree (:func:`rulebase.resolution_tree`) and take every level;
+4. run every level once from 30 and 60 degrees: does it pass on the first trial, and how much
+   does it zig-zag (:func:`robot.simulate.zigzag`);
+5. refine the levels of 8, 4 and 2 SRUs by the adaptive heuristic critic over independent
+   tests of up to ``max_trials`` trials from 30 and 60 degrees (:func:`planner.run_tests`);
+6. test the refined 8-SRU skill from -30, -45, -60 and 45 degrees (further refinement tests
+   that start from it, and a greedy first trial);
+7. count SRU activations across the hallway by lateral position, summed over headings from
+   -90 to 90 degrees in 10 degree steps, for 128, 32 and 8 SRUs (the paper's Fig. 15);
+8. the final 8 SRUs as rules with their readings (Table I).
+
+Readings of the paper taken here:
+
+- *Which 8-SRU skill is "final"* (Table I, the other angles): the tuned skill of the first
+  refinement test from 30 degrees.
+- *Fig. 15's "activated"*: an SRU is activated at a pose when its firing strength is at least
+  :data:`ACTIVATION_THRESHOLD`; poses lie on a grid over the straight part of the hallway.
+- *The other angles* (Fig. 14 only shows trajectories): we report both the greedy first
+  trial of the refined skill and refinement tests that start from it.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["ACTIVATION_THRESHOLD", "Exp1Config", "activation_profile", "hallway_env",
+           "run_experiment1"]
+
+log = logging.getLogger(__name__)
+
+ACTIVATION_THRESHOLD = 0.5
+
+
+@dataclass(frozen=True)
+class Exp1Config:
+    """Settings of experiment 1 (the paper's are the defaults of the full run)."""
+
+    demo_seconds: float = 240.0
+    angles: tuple[float, ...] = (30.0, 60.0)
+    other_angles: tuple[float, ...] = (-30.0, -45.0, -60.0, 45.0)
+    refine_levels: tuple[int, ...] = (8, 4, 2)
+    activation_levels: tuple[int, ...] = (128, 32, 8)
+    n_tests: int = 100
+    max_trials: int = 100
+    other_tests: int = 100
+    learner: dict[str, Any] = field(default_factory=dict)
+
+    @classmethod
+    def quick(cls) -> Exp1Config:
+        """Fewer tests and trials: the whole experiment in about a minute on 2 cores."""
+        return cls(demo_seconds=120.0, n_tests=6, max_trials=30, other_tests=2,
+                   learner={"epochs": 40})
+
+
+def hallway_env() -> Any:
+    """A fresh hallway environment (module level, so process pools and Dask can pickle it)."""
+    from .envs import make_env
+
+    return make_env("hallway")
+
+
+def _episode(skill: Any, angle: float, seed: int) -> Any:
+    from .simulate import run_episode
+
+    env = hallway_env()
+    try:
+        return run_episode(skill, env, seed=seed, options={"start_angle_deg": angle})
+    finally:
+        env.close()
+
+
+def activation_profile(skill: Any, *, n_positions: int = 21, x: float = 6.0,
+                       headings_deg: tuple[float, ...] = tuple(range(-90, 91, 10)),
+                       threshold: float = ACTIVATION_THRESHOLD, seed: int = 0) -> dict[str, Any]:
+    """The paper's Fig. 15: activated SRUs across the hallway, summed over headings.
+
+    Parameters
+    ----------
+    skill : Skill
+        A hallway skill.
+    n_positions : int
+        Lateral positions from the right wall (-1) to the left wall (+1), normalised by the
+        half width, kept 0.25 m away from the walls (the robot's half width).
+    x : float
+        Position along the hallway (m), in its straight part.
+    headings_deg : tuple of float
+        Headings summed over.
+    threshold : float
+        Firing strength at which an SRU counts as activated.
+
+    Returns
+    -------
+    dict
+        ``position`` (normalised, -1 right to 1 left) and ``activated`` (count per position).
+    """
+    env = hallway_env()
+    try:
+        half = 0.5 * env.world.hallway.width
+        margin = 0.25
+        ys = np.linspace(-half + margin, half - margin, n_positions)
+        counts = []
+        for y in ys:
+            X = []
+            for h in headings_deg:
+                obs, _ = env.reset(seed=seed, options={"start_x": x, "start_y": float(y),
+                                                      "start_angle_deg": float(h)})
+                X.append(np.asarray(obs, dtype=np.float64))
+            counts.append(int((skill.firing(np.array(X)) >= threshold).sum()))
+    finally:
+        env.close()
+    # the paper's axis: -1 at the right wall, +1 at the left wall; right is -y here
+    return {"position": [float(v) for v in ys / half], "activated": counts}
+
+
+def _figures_of(stats: Any) -> dict[str, Any]:
+    f = stats.figures()
+    return {k: f[k] for k in ("tests", "max_trials", "achievement_rate", "trials_mean",
+                              "trials_var", "trials_used")}
+
+
+def run_experiment1(config: Exp1Config, out: Path, *, seed: int = 0, executor: Any = None,
+                    progress: Callable[[str, int], Any] | None = None) -> dict[str, Any]:
+    """Run experiment 1 and write its files into ``out``.
+
+    Parameters
+    ----------
+    config : Exp1Config
+    out : Path
+        Folder for rule files, figures, logs and the skill graph (created).
+    seed : int
+        Everything random derives from it: demonstrations, learning, the tree, the tests.
+    executor : concurrent.futures.Executor, optional
+        Where the refinement tests run (default: in this process).
+    progress : callable, optional
+        ``progress(stage, n)`` after each piece of work.
+
+    Returns
+    -------
+    dict
+        The experiment's figures, JSON-ready (the ``experiment1`` part of ``summary.json``),
+        plus ``_skills`` and ``_trajectories`` (objects for the report; not serialised).
+    """
+    from planner import InlineExecutor, run_tests
+    from rulebase import SkillGraph, SkillLearner, resolution_tree, save_skill
+    from rulebase.resolution import resolution_provenance, tree_levels
+
+    from .demonstrators import make_demonstrator, record_demonstrations
+    from .mcap_log import McapLogger
+    from .plotting import plot_trajectories
+    from .simulate import run_episode
+
+    tick = progress or (lambda stage, n: None)
+    out.mkdir(parents=True, exist_ok=True)
+    ss = np.random.SeedSequence(seed)
+    s_demo, s_learn, s_tree, s_eval, s_tests = (int(s.generate_state(1)[0]) for s in ss.spawn(5))
+    ex = executor if executor is not None else InlineExecutor()
+    env = hallway_env()
+    result: dict[str, Any] = {}
+
+    # 1. demonstrations --------------------------------------------------------------
+    X, Y, names = record_demonstrations("hallway", seconds=config.demo_seconds, seed=s_demo)
+    np.savetxt(out / "demos.csv", np.hstack([X, Y]), delimiter=",", header=",".join(names),
+               comments="", fmt="%.10g")
+    demo_runs = {}
+    for angle in config.angles:
+        demo = make_demonstrator("hallway", seed=s_demo)
+        demo_runs[angle] = run_episode(demo, env, seed=s_eval, options={"start_angle_deg": angle})
+    result["demonstrations"] = {
+        "samples": int(X.shape[0]), "seconds": float(X.shape[0] * 0.1),
+        "zigzag": {f"{a:g}": float(r.zigzag) for a, r in demo_runs.items()},
+        "passed": {f"{a:g}": bool(r.success) for a, r in demo_runs.items()},
+    }
+    tick("demonstrations", 1)
+
+    # 2. FALCON ----------------------------------------------------------------------
+    learner = SkillLearner(random_state=s_learn, name="hallway", **config.learner)
+    learner.fit(X, Y, stimuli=env.stimuli, responses=env.responses)
+    initial = learner.skill_
+    rmse = getattr(learner, "rmse_", None)
+    result["learning"] = {
+        "initial_srus": initial.n_srus,
+        "candidate_rules": int(getattr(learner, "n_initial_rules_", 0)) or None,
+        "epochs": int(learner.n_iter_),
+        "rmse": [float(v) for v in np.atleast_1d(rmse)] if rmse is not None else None,
+        "rmse_fraction_of_range": [
+            float(v) / r.span for v, r in zip(np.atleast_1d(rmse), initial.responses)
+        ] if rmse is not None else None,
+    }
+    save_skill(initial, out / "initial.rules")
+    tick("learning", 1)
+
+    # 3. resolution tree ---------------------------------------------------------------
+    tree = resolution_tree(initial, seed=s_tree)
+    levels = tree_levels(tree)
+    graph = resolution_provenance(SkillGraph.from_skills(initial), tree)
+    result["resolution"] = {
+        "leaves": max(levels), "dummies": max(levels) - initial.n_srus,
+        "levels": sorted(levels, reverse=True),
+    }
+    for n, sk in levels.items():
+        save_skill(sk, out / f"level_{n:03d}.rules")
+    tick("resolution", 1)
+
+    # 4. every level once from each angle ------------------------------------------------
+    level_rows = []
+    level_runs: dict[tuple[int, float], Any] = {}
+    for n in sorted(levels, reverse=True):
+        for angle in config.angles:
+            r = run_episode(levels[n], env, seed=s_eval, options={"start_angle_deg": angle})
+            level_runs[(n, angle)] = r
+            level_rows.append({
+                "srus": n, "real_srus": levels[n].n_srus, "start_angle_deg": angle,
+                "first_trial_success": bool(r.success), "zigzag": float(r.zigzag),
+                "reason": r.reason, "progress_m": float(r.progress),
+            })
+        tick("levels", 1)
+    result["levels"] = level_rows
+
+    # 5. AHC refinement of the small levels ------------------------------------------------
+    refinement = []
+    refined: dict[tuple[int, float], Any] = {}
+    for n in config.refine_levels:
+        if n not in levels:
+            continue
+        for angle in config.angles:
+            stats = run_tests(levels[n], hallway_env, n_tests=config.n_tests,
+                              seed=s_tests + 1000 * n + int(angle) % 360,
+                              max_trials=config.max_trials,
+                              options={"start_angle_deg": angle}, executor=ex)
+            refined[(n, angle)] = stats
+            row = {"srus": n, "start_angle_deg": angle, **_figures_of(stats)}
+            refinement.append(row)
+            tick("refinement", 1)
+    result["refinement"] = refinement
+
+    # 6. the refined 8-SRU skill from other angles -------------------------------------------
+    final = None
+    key = (8, config.angles[0])
+    if key in refined and refined[key].skill is not None and refined[key].results[0].success:
+        final = replace(refined[key].skill, name="hallway_8")
+    other_rows = []
+    if final is not None:
+        save_skill(final, out / "final_8.rules")
+        for fmt in ("json", "fll", "fcl", "tex"):
+            save_skill(final, out / f"final_8.{fmt}")
+        for angle in config.other_angles:
+            r = run_episode(final, env, seed=s_eval, options={"start_angle_deg": angle})
+            stats = run_tests(final, hallway_env, n_tests=config.other_tests,
+                              seed=s_tests + 7 + int(angle) % 360, max_trials=config.max_trials,
+                              options={"start_angle_deg": angle}, executor=ex)
+            other_rows.append({"srus": 8, "start_angle_deg": angle,
+                               "first_trial_success": bool(r.success), "zigzag": float(r.zigzag),
+                               **_figures_of(stats)})
+            level_runs[("final", angle)] = r
+            tick("other angles", 1)
+        for angle in config.angles:
+            level_runs[("final", angle)] = run_episode(final, env, seed=s_eval,
+                                                       options={"start_angle_deg": angle})
+        graph = graph.add_skill(final)
+    result["other_angles"] = other_rows
+
+    # 7. Fig. 15 ---------------------------------------------------------------------------
+    act_levels = {n: levels[n] for n in config.activation_levels if n in levels}
+    if final is not None:
+        act_levels = {**act_levels, 8: final}
+    result["activation"] = {str(n): activation_profile(sk, seed=s_eval)
+                            for n, sk in act_levels.items()}
+    tick("activation", 1)
+
+    # 8. Table I ---------------------------------------------------------------------------
+    table = final if final is not None else levels.get(8)
+    if table is not None:
+        result["table1"] = _table1(table)
+
+    # files: skill graph, figures, MCAP logs -------------------------------------------------
+    graph.to_graphml(out / "skill_graph.graphml")
+    graph.to_node_link(out / "skill_graph.json")
+    figs = out / "figures"
+    figs.mkdir(exist_ok=True)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    world = env.world
+    fig = plot_trajectories(world, [r.trajectory for r in demo_runs.values()],
+                            labels=[f"demonstrator, {a:g} deg" for a in demo_runs],
+                            title="Fig. 11(a): task example (demonstrator)")
+    fig.savefig(figs / "fig11_demonstration.png", dpi=110)
+    plt.close(fig)
+    for angle in config.angles:
+        runs = [(n, level_runs[(n, angle)]) for n in sorted(levels, reverse=True) if n >= 8]
+        fig = plot_trajectories(world, [r.trajectory for _, r in runs],
+                                labels=[f"{n} SRUs ({'pass' if r.success else r.reason})"
+                                        for n, r in runs],
+                                title=f"Fig. 12: levels of the resolution tree, {angle:g} deg")
+        fig.savefig(figs / f"fig12_levels_{angle:g}deg.png", dpi=110)
+        plt.close(fig)
+    if final is not None:
+        ang = [a for a in config.angles + config.other_angles if ("final", a) in level_runs]
+        fig = plot_trajectories(world, [level_runs[("final", a)].trajectory for a in ang],
+                                labels=[f"refined 8 SRUs, {a:g} deg" for a in ang],
+                                title="Figs. 13-14: the refined 8 SRUs")
+        fig.savefig(figs / "fig13_14_refined.png", dpi=110)
+        plt.close(fig)
+    _plot_activation(result["activation"], figs / "fig15_activation.png")
+    _plot_refinement(refinement, figs / "refinement_trials.png")
+    logs = out / "logs"
+    logs.mkdir(exist_ok=True)
+    with McapLogger(logs / "demonstrator_30deg.mcap") as logger:
+        run_episode(make_demonstrator("hallway", seed=s_demo), env, seed=s_eval,
+                    options={"start_angle_deg": config.angles[0]}, logger=logger)
+    for name, sk in (("level_008_30deg", levels.get(8)), ("final_8_30deg", final)):
+        if sk is not None:
+            with McapLogger(logs / f"{name}.mcap") as logger:
+                run_episode(sk, env, seed=s_eval, options={"start_angle_deg": config.angles[0]},
+                            logger=logger)
+    env.close()
+    result["_skills"] = {"initial": initial, "levels": levels, "final": final}
+    return result
+
+
+def _table1(skill: Any) -> list[dict[str, Any]]:
+    """The SRUs' normalised means and widths, as the paper's Table I, with their readings."""
+    from rulebase.text import reading
+
+    rows = []
+    for sru in skill.srus:
+        row: dict[str, Any] = {"name": sru.name, "reading": reading(skill, sru)}
+        for v, g in zip(skill.stimuli + skill.responses, sru.premise + sru.consequent):
+            row[v.name] = {"m": (g.mean - v.low) / v.span, "sigma": g.sigma / v.span,
+                           "m_physical": g.mean, "sigma_physical": g.sigma}
+        rows.append(row)
+    return rows
+
+
+def _plot_activation(activation: dict[str, Any], path: Path) -> None:
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    styles = {"128": "--", "32": ":", "8": "-"}
+    for n, prof in activation.items():
+        ax.plot(prof["position"], prof["activated"], styles.get(n, "-."), label=f"{n} SRUs")
+    ax.set_xlabel("lateral position (-1 right wall, +1 left wall)")
+    ax.set_ylabel("activated SRUs (summed over headings)")
+    ax.set_title("Fig. 15: SRU activations across the hallway")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _plot_refinement(rows: list[dict[str, Any]], path: Path) -> None:
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    for row in rows:
+        used = [t if t is not None else math.nan for t in row["trials_used"]]
+        ax.plot(sorted(used), ".-", label=f"{row['srus']} SRUs, {row['start_angle_deg']:g} deg")
+    ax.set_xlabel("test (sorted)")
+    ax.set_ylabel("trials to pass")
+    ax.set_title("AHC refinement: trials per test")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+

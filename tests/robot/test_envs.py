@@ -1,0 +1,126 @@
+"""The four Gymnasium environments."""
+
+import hashlib
+import math
+import subprocess
+import sys
+import warnings
+
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import robot
+from rulebase import Variable
+
+IDS = sorted(robot.ENV_IDS)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_check_env_passes(env_id):
+    env = gymnasium.make(env_id, render_mode="rgb_array")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        # actions are in physical units (rad/s, m/s) on purpose
+        warnings.filterwarnings("ignore", message=".*symmetric and normalized space")
+        check_env(env.unwrapped)
+    frame = env.unwrapped.render()
+    assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
+    assert (frame < 255).any()
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_variables_describe_the_spaces(env_id):
+    env = gymnasium.make(env_id).unwrapped
+    assert all(isinstance(v, Variable) and v.labels and v.description for v in env.stimuli)
+    assert [v.name for v in env.responses] == ["turn_rate", "speed"]
+    assert env.observation_space.shape == (len(env.stimuli),)
+    assert np.allclose(env.observation_space.low, [v.low for v in env.stimuli])
+    assert np.allclose(env.action_space.high, [v.high for v in env.responses])
+    assert env.action_space.high[1] == pytest.approx(1.2)
+
+
+def test_start_angle_option_and_info():
+    env = gymnasium.make("fuzzy_skills/HallwayPass-v0")
+    obs, info = env.reset(seed=0, options={"start_angle_deg": 60})
+    assert env.unwrapped.pose == (1.0, 0.0, pytest.approx(math.radians(60)))
+    assert obs[3] == pytest.approx(math.radians(60), abs=0.02)
+    obs, r, term, trunc, info = env.step(np.array([0.0, 0.5], dtype=np.float32))
+    assert set(info) >= {"success", "failure", "reason", "time", "pose"}
+    assert info["time"] == pytest.approx(0.1)
+    with pytest.raises(ValueError, match="expected keys among"):
+        env.reset(options={"start_angel_deg": 30})
+    with pytest.raises(ValueError, match="2 finite numbers"):
+        env.step([0.0, float("nan")])
+
+
+def test_time_limit_truncates():
+    env = gymnasium.make("fuzzy_skills/CircleTravel-v0", time_limit=1.0)
+    env.reset(seed=0, options={"start_angle_deg": 0})
+    for k in range(10):
+        *_, term, trunc, info = env.step([0.0, 0.0])
+    assert trunc and not term and info["reason"] == "time limit" and k == 9
+
+
+def test_orbit_start_pose_is_on_the_band():
+    env = gymnasium.make("fuzzy_skills/EllipseTravel-v0", scale=0.6).unwrapped
+    obs, _ = env.reset(seed=0, options={"start_distance": 0.7, "start_angle_deg": 0})
+    assert obs[0] == pytest.approx(0.7, abs=0.03) and obs[1] == pytest.approx(0.0, abs=0.03)
+
+
+def test_obstacle_env_has_both_skills_stimuli():
+    env = gymnasium.make("fuzzy_skills/HallwayObstacle-v0").unwrapped
+    names = [v.name for v in env.stimuli]
+    assert names == ["right_wall", "left_wall", "centre", "heading",
+                     "obstacle_distance", "obstacle_heading"]
+    obs, _ = env.reset(seed=1, options={"start_angle_deg": 0})
+    assert obs[4] == 8.0  # 8.55 m to the obstacle's edge, clipped to the laser's range
+    obs, _ = env.reset(seed=1, options={"start_x": 5.0, "start_y": 0.0})
+    assert obs[4] == pytest.approx(10.0 - 5.0 - 0.45, abs=0.03)
+    # facing the obstacle: 90 degrees right of the clockwise way round it ("toward")
+    assert obs[5] == pytest.approx(-math.pi / 2, abs=0.03)
+
+
+_SCRIPT = r"""
+import hashlib, sys
+import numpy as np
+import gymnasium, robot
+h = hashlib.sha256()
+for env_id in sorted(robot.ENV_IDS):
+    env = gymnasium.make(env_id)
+    obs, _ = env.reset(seed=7)
+    h.update(obs.tobytes())
+    rng = np.random.default_rng(5)
+    for _ in range(150):
+        obs, r, term, trunc, info = env.step(rng.uniform(env.action_space.low,
+                                                         env.action_space.high))
+        h.update(obs.tobytes()); h.update(np.array(info["pose"]).tobytes())
+        if term or trunc:
+            obs, _ = env.reset(seed=8)
+            h.update(obs.tobytes())
+print(h.hexdigest())
+"""
+
+
+def test_same_seed_and_actions_are_bit_identical_across_processes():
+    digests = set()
+    for hashseed in ("1", "2"):
+        out = subprocess.run([sys.executable, "-c", _SCRIPT], capture_output=True, text=True,
+                             check=True, env={"PYTHONHASHSEED": hashseed, "PATH": ""})
+        digests.add(out.stdout.strip())
+    assert len(digests) == 1
+    assert len(next(iter(digests))) == 64
+    assert hashlib.sha256().hexdigest() not in digests
+
+
+def test_trajectory_is_recorded():
+    env = gymnasium.make("fuzzy_skills/HallwayPass-v0").unwrapped
+    env.reset(seed=0, options={"start_angle_deg": 0})
+    for _ in range(5):
+        env.step([0.0, 0.5])
+    tr = env.trajectory
+    assert tr.pose.shape == (6, 3) and tr.actions.shape == (5, 2) and tr.stimuli.shape == (6, 4)
+    # accelerating from rest at 1.5 m/s^2 to 0.5 m/s: 0.15, 0.3, 0.45, 0.5, 0.5 m/s
+    assert tr.path_length == pytest.approx(0.19)
+    assert np.array_equal(tr.column("speed"), tr.actions[:, 1])

@@ -1,0 +1,59 @@
+"""run_episode with skills and policies; the zig-zag figure."""
+
+import numpy as np
+import pytest
+
+from robot.envs import make_env
+from robot.simulate import heading_reversals, run_episode, zigzag
+from robot.trajectory import Trajectory
+from rulebase import SRU, Gaussian, Skill, Variable
+
+
+def _trajectory(theta, step=0.1):
+    n = len(theta)
+    x = np.cumsum(np.full(n, step)) - step
+    pose = np.column_stack([x, np.zeros(n), theta])
+    return Trajectory(np.arange(n) * 0.1, pose, np.zeros((n, 1)), np.zeros((n - 1, 2)), ("a",),
+                      ("turn_rate", "speed"))
+
+
+def test_zigzag_counts_reversals_per_metre():
+    t = np.arange(200) * 0.1
+    wiggle = _trajectory(0.4 * np.sin(2 * np.pi * t / 4.0))  # extremes at t = 1, 3, ..., 19 s
+    assert heading_reversals(wiggle) == 10
+    assert zigzag(wiggle) == pytest.approx(10 / 19.9)
+    straight = _trajectory(np.zeros(200) + 1e-3 * np.sin(t * 7))  # noise below the threshold
+    assert zigzag(straight) == 0.0
+    one_turn = _trajectory(np.linspace(0.0, -np.pi / 2, 200))
+    assert zigzag(one_turn) == 0.0
+
+
+def _hallway_skill():
+    right = Variable("right_wall", 0.0, 8.0, "m")
+    left = Variable("left_wall", 0.0, 8.0, "m")
+    heading = Variable("heading", -np.pi, np.pi, "rad")
+    turn = Variable("turn_rate", -1.5, 1.5, "rad/s")
+    srus = (
+        SRU((Gaussian(0.5, 0.4), Gaussian(1.5, 1.0), Gaussian(0.0, 1.0)), (Gaussian(0.8, 0.2),), "near_right"),
+        SRU((Gaussian(1.5, 1.0), Gaussian(0.5, 0.4), Gaussian(0.0, 1.0)), (Gaussian(-0.8, 0.2),), "near_left"),
+        SRU((Gaussian(1.0, 0.5), Gaussian(1.0, 0.5), Gaussian(0.5, 0.4)), (Gaussian(-0.8, 0.2),), "turned_left"),
+        SRU((Gaussian(1.0, 0.5), Gaussian(1.0, 0.5), Gaussian(-0.5, 0.4)), (Gaussian(0.8, 0.2),), "turned_right"),
+    )
+    return Skill("wall_avoid", (right, left, heading), (turn,), srus)
+
+
+def test_a_skill_runs_as_a_controller_with_columns_by_name():
+    skill = _hallway_skill()
+    for task in ("hallway", "hallway-obstacle"):
+        env = make_env(task)
+        r = run_episode(skill, env, seed=0, options={"start_angle_deg": 30}, max_steps=100)
+        tr = r.trajectory
+        assert r.steps == 100 and not r.failure
+        assert np.allclose(tr.actions[:, 1], 0.4)  # speed from env.default_action
+        expected = skill.act(tr.stimuli[:-1][:, [0, 1, 3]])[:, 0]
+        assert np.allclose(tr.actions[:, 0], np.clip(expected, -1.5, 1.5))
+
+
+def test_a_skill_without_the_stimuli_is_refused():
+    with pytest.raises(ValueError, match="not observed"):
+        run_episode(_hallway_skill(), make_env("circle"), seed=0)
