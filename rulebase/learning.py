@@ -4,7 +4,10 @@
 phases of FALCON's hybrid learning on the demonstrations and leaves a
 :class:`~rulebase.Skill` in ``skill_``, in physical units, each SRU owning its sets (as in
 the paper's Table I).  Everything internal works in normalised coordinates
-``(x - low) / (high - low)``, converted once on the way in and once on the way out.
+``(x - low) / (high - low)`` over the training data's range (falcon.md 5.4; a task's
+declared ranges can be much wider than its demonstrations, which would make every width
+tiny and the learning rates meaningless), converted once on the way in and once on the
+way out.
 
 Phase 1, structure (self-organised):
 
@@ -18,11 +21,12 @@ Phase 1, structure (self-organised):
    term): ``w_kl <- w_kl + eta nu_l (phi_k - w_kl)``, with ``nu_l`` the target's
    membership in output term ``l``.  The sequential rule is evaluated in closed form for a
    whole pass (one matrix product), not sample by sample.
-4. *Rule elimination*: each rule keeps its strongest link per response; rules that win
-   fewer than ``min_support`` samples (are the most activated rule for them) are dropped.
+4. *Rule elimination*: each rule keeps its strongest link per response; rules fired at
+   ``support_level`` or more by fewer than ``min_support`` samples are dropped (no data
+   support).
 5. *Rule combination* (optional): rules with equal consequents that agree on every
    stimulus but one and together cover that stimulus's whole term set become one rule whose
-   set on that stimulus covers its range (mean 0.5, width 1, normalised).
+   set on that stimulus covers the data's range (mean 0.5, width 1, normalised).
 
 Phase 2, parameters (supervised): gradient descent on the squared error through the five
 layers to every premise and consequent mean and width (:func:`rulebase.network.gradients`),
@@ -194,12 +198,10 @@ class _Structure:
         np.add.at(out, self.consequent + 2 * a + b, g.consequent_sigma)
         return out
 
-    def sigma_mask(self) -> np.ndarray:
+    def kinds(self) -> IntArray:
+        """Kind of each parameter: 0/1 premise mean/width, 2/3 consequent mean/width."""
         a, b = self.n_stimulus_terms, self.n_response_terms
-        mask = np.zeros(2 * a + 2 * b, dtype=bool)
-        mask[a:2 * a] = True
-        mask[2 * a + b:] = True
-        return mask
+        return np.repeat(np.arange(4), [a, a, b, b])
 
 
 def _loss_grad(arrays: SkillArrays, X: FloatArray, Y: FloatArray,
@@ -236,9 +238,8 @@ def _private_loss_grad(theta: FloatArray, shape: tuple[int, int, int], X: FloatA
     return loss, _pack(g)
 
 
-def _private_sigma_mask(K: int, p: int, q: int) -> np.ndarray:
-    return np.concatenate([np.zeros(K * p, bool), np.ones(K * p, bool),
-                           np.zeros(K * q, bool), np.ones(K * q, bool)])
+def _private_kinds(K: int, p: int, q: int) -> IntArray:
+    return np.repeat(np.arange(4), [K * p, K * p, K * q, K * q])
 
 
 # --------------------------------------------------------------------------- estimator
@@ -262,9 +263,11 @@ class SkillLearner:
         ``eta`` of the competitive learning of the consequent links; ``None`` uses
         ``1 / n_samples``, so that a pass leaves each weight close to the firing-weighted
         vote of the samples for that output term.
+    support_level : float
+        A sample supports a candidate rule when it fires the rule with at least this
+        strength (layer 3).
     min_support : int
-        A rule is kept when it is the most activated candidate rule for at least this many
-        samples (phase 1, step 4).
+        A rule is kept when at least this many samples support it (phase 1, step 4).
     combine_rules : bool
         Apply rule combination (phase 1, step 5).  Off by default: a combined rule has
         a range-covering set on the dropped stimulus, which distorts rule distances.
@@ -272,6 +275,8 @@ class SkillLearner:
         Phase 2: mini-batch gradient descent with momentum, or scipy's L-BFGS-B.
     learning_rate : float
         Step size of backpropagation (normalised coordinates).
+    premise_learning_rate : float or None
+        Step size for the premise means and widths; ``None`` uses ``learning_rate``.
     momentum : float
         Momentum of backpropagation, in ``[0, 1)``; 0 is FALCON's plain gradient descent.
     batch_size : int or None
@@ -285,7 +290,7 @@ class SkillLearner:
         ``n_iter_no_change`` epochs (``"lbfgs"``: scipy's ``ftol``).
     n_iter_no_change : int
     sigma_floor : float
-        Smallest width, normalised.
+        Smallest width, in the learning coordinates (the data's range is 1).
     margin : float
         Ranges of variables given by name are the data's ``[min, max]`` widened by this
         fraction of the span on each side.
@@ -313,7 +318,7 @@ class SkillLearner:
     n_initial_rules_ : int
         Rules left after elimination (and combination): the number of SRUs.
     support_ : ndarray of shape (n_srus,)
-        Samples won by each kept rule.
+        Samples supporting each kept rule (for a combined rule, the sum over its parts).
     rmse_ : ndarray of shape (n_responses,)
         Root-mean-square error on the training data per response, physical units.
     fit_time_ : float
@@ -340,10 +345,12 @@ class SkillLearner:
         overlap: float = 2.0,
         som_epochs: int = 20,
         link_rate: float | None = None,
+        support_level: float = 0.1,
         min_support: int = 2,
         combine_rules: bool = False,
         method: str = "backprop",
         learning_rate: float = 0.5,
+        premise_learning_rate: float | None = None,
         momentum: float = 0.0,
         batch_size: int | None = 64,
         epochs: int = 100,
@@ -362,10 +369,12 @@ class SkillLearner:
         self.overlap = overlap
         self.som_epochs = som_epochs
         self.link_rate = link_rate
+        self.support_level = support_level
         self.min_support = min_support
         self.combine_rules = combine_rules
         self.method = method
         self.learning_rate = learning_rate
+        self.premise_learning_rate = premise_learning_rate
         self.momentum = momentum
         self.batch_size = batch_size
         self.epochs = epochs
@@ -424,7 +433,7 @@ class SkillLearner:
         integer("epochs", 0)
         integer("private_epochs", 0)
         integer("n_iter_no_change", 1)
-        for k in ("overlap", "learning_rate", "sigma_floor"):
+        for k in ("overlap", "learning_rate", "sigma_floor", "support_level"):
             positive(k)
         if not (isinstance(self.tol, (int, float)) and self.tol >= 0):
             raise ValueError(f"SkillLearner tol: expected a number >= 0, but got {self.tol!r}")
@@ -439,6 +448,11 @@ class SkillLearner:
             if self.link_rate >= 1:
                 raise ValueError(f"SkillLearner link_rate: expected a number in (0, 1) or None, "
                                  f"but got {self.link_rate!r}")
+        if not self.support_level <= 1.0:
+            raise ValueError(f"SkillLearner support_level: expected a number in (0, 1], "
+                             f"but got {self.support_level!r}")
+        if self.premise_learning_rate is not None:
+            positive("premise_learning_rate")
         if self.batch_size is not None:
             integer("batch_size", 1)
         if self.and_op not in AND_OPS:
@@ -491,8 +505,14 @@ class SkillLearner:
             raise ValueError(f"fit: expected at most {_MAX_CANDIDATES} candidate rules, but "
                              f"{J} terms on {p} stimuli give {J**p}; use fewer terms")
         rng = np.random.default_rng(self.random_state)
-        U = (X - np.array([v.low for v in stim])) / np.array([v.span for v in stim])
-        V = (Y - np.array([v.low for v in resp])) / np.array([v.span for v in resp])
+        # learning coordinates: each column normalised over the training data's [min, max],
+        # so that rates, widths and the sigma floor mean the same whatever ranges the
+        # variables declare (a task's ranges can be far wider than its demonstrations)
+        lo_x, lo_y = X.min(axis=0), Y.min(axis=0)
+        sp_x, sp_y = X.max(axis=0) - lo_x, Y.max(axis=0) - lo_y
+        scale = (lo_x, sp_x, lo_y, sp_y)
+        U = (X - lo_x) / sp_x
+        V = (Y - lo_y) / sp_y
 
         from tqdm.auto import tqdm
 
@@ -505,13 +525,13 @@ class SkillLearner:
             logger.info("phase 1: %d of %d candidate rules kept", self.n_initial_rules_,
                         self.n_candidate_rules_)
             self.stimuli_, self.responses_ = stim, resp
-            self.initial_skill_ = self._to_skill(st.arrays(theta), stim, resp)
+            self.initial_skill_ = self._to_skill(st.arrays(theta), stim, resp, scale)
             arrays, curve = self._parameters(st, theta, U, V, rng, bar)
         finally:
             bar.close()
         self.loss_curve_ = curve
         self.n_iter_ = len(curve)
-        self.skill_ = self._to_skill(arrays, stim, resp)
+        self.skill_ = self._to_skill(arrays, stim, resp, scale)
         err = self.skill_.act(X) - Y
         self.rmse_ = np.sqrt(np.mean(err * err, axis=0))
         self.fit_time_ = time.perf_counter() - t0
@@ -534,18 +554,13 @@ class SkillLearner:
         grid = np.indices((J,) * p).reshape(p, -1).T          # (K0, p), rule k's term per stimulus
         K0 = grid.shape[0]
         self.n_candidate_rules_ = int(K0)
-        # support: the most activated candidate rule of a sample uses each stimulus's
-        # most activated term (min and product are both monotone in every membership)
-        best = np.stack([np.argmax(LM[i], axis=1) for i in range(p)], axis=1)
-        winner = np.ravel_multi_index(best.T, (J,) * p)
-        support = np.bincount(winner, minlength=K0)
-
         # competitive learning of the links, one seeded pass in closed form:
         # w <- w (1 - eta nu_t) + eta nu_t phi_t, so that after the pass
         # w_T = sum_t phi_t eta nu_t prod_{s>t} (1 - eta nu_s)
         eta = self.link_rate if self.link_rate is not None else 1.0 / n
         order = rng.permutation(n)
         Wl = [np.zeros((K0, L)) for _ in range(q)]
+        support = np.zeros(K0, dtype=np.intp)
         coef = []
         for o in range(q):
             nu = np.exp(_log_memberships(V[order, o], rm[o], rs[o]))   # (n, L)
@@ -556,14 +571,15 @@ class SkillLearner:
             idx = order[start:start + _CHUNK]
             logphi = self._grid_log_firing([m[idx] for m in LM], grid)
             phi = np.exp(logphi)                                          # (b, K0)
+            support += np.count_nonzero(phi >= self.support_level, axis=0)
             for o in range(q):
                 Wl[o] += phi.T @ coef[o][start:start + _CHUNK]
         cons = np.stack([np.argmax(w, axis=1) for w in Wl], axis=1)    # (K0, q)
         keep = np.flatnonzero(support >= self.min_support)
         if keep.size == 0:
-            raise ValueError(f"fit: expected at least one rule supported by {self.min_support} "
-                             f"samples, but the most supported rule has {int(support.max())}; "
-                             f"lower min_support")
+            raise ValueError(f"fit: expected at least one rule fired at >= {self.support_level} "
+                             f"by {self.min_support} samples, but the most supported rule has "
+                             f"{int(support.max())}; lower min_support or support_level")
         prem, cons, support = grid[keep], cons[keep], support[keep]
         cover = False
         if self.combine_rules:
@@ -605,17 +621,21 @@ class SkillLearner:
             return _private_loss_grad(t, shape, Xb, Yb, and_op)
 
         run = self._lbfgs if self.method == "lbfgs" else self._backprop
-        theta = run(shared, theta, st.sigma_mask(), U, V, rng, self.epochs, curve, bar, stop=True)
+        theta = run(shared, theta, st.kinds(), U, V, rng, self.epochs, curve, bar, stop=True)
         arrays = st.arrays(theta)
         if self.private_epochs:
-            t = run(private, _pack(arrays), _private_sigma_mask(K, p, q), U, V, rng,
+            t = run(private, _pack(arrays), _private_kinds(K, p, q), U, V, rng,
                     self.private_epochs, curve, bar, stop=False)
             arrays = _unpack(t, *shape)
         return arrays, curve
 
-    def _backprop(self, fun: Any, theta: FloatArray, smask: np.ndarray, U: FloatArray,
+    def _backprop(self, fun: Any, theta: FloatArray, kinds: IntArray, U: FloatArray,
                   V: FloatArray, rng: np.random.Generator, epochs: int, curve: list[float],
                   bar: Any, stop: bool) -> FloatArray:
+        smask = kinds % 2 == 1
+        prate = self.learning_rate if self.premise_learning_rate is None else \
+            self.premise_learning_rate
+        rates = np.where(kinds < 2, prate, self.learning_rate)
         n = U.shape[0]
         bs = n if self.batch_size is None else min(self.batch_size, n)
         theta = theta.copy()
@@ -629,7 +649,7 @@ class SkillLearner:
                 loss, g = fun(theta, U[idx], V[idx])
                 total += loss * idx.size
                 vel *= self.momentum
-                vel -= self.learning_rate * g
+                vel -= rates * g
                 theta += vel
                 np.maximum(theta, self.sigma_floor, out=theta, where=smask)
             curve.append(total / n)
@@ -644,11 +664,12 @@ class SkillLearner:
                 best = min(best, curve[-1])
         return theta
 
-    def _lbfgs(self, fun: Any, theta: FloatArray, smask: np.ndarray, U: FloatArray,
+    def _lbfgs(self, fun: Any, theta: FloatArray, kinds: IntArray, U: FloatArray,
                V: FloatArray, rng: np.random.Generator, epochs: int, curve: list[float],
                bar: Any, stop: bool) -> FloatArray:
         from scipy.optimize import minimize
 
+        smask = kinds % 2 == 1
         if epochs == 0:
             return theta
         floor = math.log(self.sigma_floor)
@@ -681,11 +702,8 @@ class SkillLearner:
 
     # ------------------------------------------------------------ output
     def _to_skill(self, a: SkillArrays, stim: tuple[Variable, ...],
-                  resp: tuple[Variable, ...]) -> Skill:
-        lo_s = np.array([v.low for v in stim])
-        sp_s = np.array([v.span for v in stim])
-        lo_r = np.array([v.low for v in resp])
-        sp_r = np.array([v.span for v in resp])
+                  resp: tuple[Variable, ...], scale: tuple[FloatArray, ...]) -> Skill:
+        lo_s, sp_s, lo_r, sp_r = scale
         pm = a.premise_mean * sp_s + lo_s
         ps = a.premise_sigma * sp_s
         cm = a.consequent_mean * sp_r + lo_r

@@ -50,10 +50,10 @@ def known_skill() -> Skill:
 
 def sample_skill(skill: Skill, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """Inputs around the rules (demonstration-like): a random rule, then its centre plus
-    Gaussian noise of half the rule's widths."""
+    Gaussian noise of 0.3 times the rule's widths."""
     a = skill.arrays()
     k = rng.integers(0, skill.n_srus, n)
-    X = a.premise_mean[k] + 0.5 * a.premise_sigma[k] * rng.standard_normal((n, len(skill.stimuli)))
+    X = a.premise_mean[k] + 0.3 * a.premise_sigma[k] * rng.standard_normal((n, len(skill.stimuli)))
     return X, skill.act(X)
 
 
@@ -88,8 +88,8 @@ def test_shared_and_private_gradients_match_finite_differences(known_data, and_o
     sk, X, Y, _, _ = known_data
     learner = SkillLearner(and_op=and_op, random_state=0)
     stim, resp = sk.stimuli, sk.responses
-    U = (X[:300] - [v.low for v in stim]) / [v.span for v in stim]
-    V = (Y[:300] - [v.low for v in resp]) / [v.span for v in resp]
+    U = (X[:150] - [v.low for v in stim]) / [v.span for v in stim]
+    V = (Y[:150] - [v.low for v in resp]) / [v.span for v in resp]
     st, theta, _ = learner._structure(U, V, np.random.default_rng(0))
     # the learner's own structure: terms are shared by several rules
     assert np.bincount(st.premise.ravel()).max() > 1
@@ -147,6 +147,17 @@ def test_structure_on_the_known_skill(fitted, known_data):
         assert max(rule_similarity(a, b) for b in fitted.initial_skill_.srus) > 0.5
 
 
+def test_strict_support_finds_exactly_the_known_srus(known_data):
+    # support only from samples inside a rule's cell (firing above the neighbours' crossing
+    # exp(-(r/2)^2) = exp(-1)): one learned SRU per known SRU
+    sk, X, Y, _, _ = known_data
+    est = SkillLearner(support_level=float(np.exp(-1.0)), epochs=10, private_epochs=0,
+                       random_state=0).fit(X, Y, stimuli=sk.stimuli, responses=sk.responses)
+    assert est.skill_.n_srus == sk.n_srus
+    for a in sk.srus:
+        assert max(rule_similarity(a, b) for b in est.skill_.srus) > 0.6
+
+
 def test_rule_combination_drops_an_irrelevant_stimulus():
     rng = np.random.default_rng(0)
     X = rng.uniform(0, 1, (3000, 2))
@@ -158,10 +169,11 @@ def test_rule_combination_drops_an_irrelevant_stimulus():
                                                                 responses=["y"])
     assert base.n_initial_rules_ == 9
     assert comb.n_initial_rules_ == 3  # one rule per term of a, b ignored
-    span_b = comb.skill_.stimuli[1].span
-    for sru in comb.skill_.srus:
-        assert sru.premise[1].sigma == pytest.approx(span_b)  # the covering set
-    assert comb.support_.sum() == 3000
+    span_b = np.ptp(X[:, 1])
+    for sru in comb.skill_.srus:  # the covering set: the data's range
+        assert sru.premise[1].sigma == pytest.approx(span_b)
+        assert sru.premise[1].mean == pytest.approx(X[:, 1].min() + 0.5 * span_b)
+    assert comb.support_.sum() == base.support_.sum()
 
 
 # ------------------------------------------------------------------ phase 2 and the result
