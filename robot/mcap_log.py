@@ -369,7 +369,6 @@ def validate_file(path: str | Path, schemas: bool = True) -> int:
     counts equal to the statistics, and (``schemas=True``) every message valid against its
     JSON Schema.  Returns the message count; raises :class:`FormatError` otherwise.
     """
-    from mcap.exceptions import McapError
     from mcap.reader import make_reader
 
     counts: dict[str, int] = {}
@@ -394,8 +393,10 @@ def validate_file(path: str | Path, schemas: bool = True) -> int:
                             f"{path}: message on {channel.topic} at {message.log_time} ns: expected it "
                             f"to match {schema.name}, but {err.message}"
                         )
-    except McapError as exc:
-        raise FormatError(f"{path}: expected a valid MCAP file, but reading failed: {exc}") from exc
+    except FormatError:
+        raise
+    except Exception as exc:  # McapError, CRC errors, zstd/lz4 errors on corrupt chunks
+        raise FormatError(f"{path}: expected a valid MCAP file, but reading failed: {exc!r}") from exc
     total = sum(counts.values())
     if stats is None or stats.message_count != total:
         raise FormatError(f"{path}: expected {getattr(stats, 'message_count', None)} messages from "
