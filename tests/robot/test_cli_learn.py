@@ -95,3 +95,49 @@ def test_learn_errors_are_one_line(demos_csv, tmp_path, capsys):
     assert code == 2
     assert "expected --stimuli and --responses" in capsys.readouterr().err
     assert not out.exists()
+
+
+# ------------------------------------------------------------------ the hallway task
+@pytest.fixture(scope="module")
+def hallway_demos():
+    from robot.demonstrators import record_demonstrations
+
+    X, Y, names = record_demonstrations("hallway", seconds=120.0, seed=0)
+    return X, Y, names
+
+
+def test_default_learner_on_hallway_demonstrations(hallway_demos):
+    from robot.commands.learn import task_variables
+    from robot.envs import make_env
+    from robot.simulate import run_episode
+    from rulebase import SkillLearner
+
+    X, Y, _ = hallway_demos
+    assert X.shape == (1200, 4) and Y.shape == (1200, 2)  # 120 s at 10 Hz
+    stimuli, responses = task_variables("hallway")
+    est = SkillLearner(random_state=0, name="hallway").fit(X, Y, stimuli=stimuli,
+                                                           responses=responses)
+    # on the order of the paper's 124 initial SRUs (5 terms per stimulus, 10 per response)
+    assert 62 <= est.n_initial_rules_ <= 250, est.n_initial_rules_
+    assert est.skill_.stimuli == stimuli  # labels and units kept: readable at once
+    assert "right_wall is" in str(est.skill_)
+    # the learned skill drives the robot through the hallway, zig-zagging like the demo
+    res = run_episode(est.skill_, make_env("hallway"), seed=5, options={"start_angle_deg": 30})
+    assert res.success, res.reason
+    assert res.zigzag > 0.2
+
+
+def test_learn_with_task_variables(hallway_demos, tmp_path, capsys):
+    from rulebase.io import load_skill
+
+    X, Y, names = hallway_demos
+    path = tmp_path / "hallway.npz"
+    np.savez(path, **{n: c for n, c in zip(names, np.hstack([X, Y]).T, strict=True)})
+    out = tmp_path / "hallway.rules"
+    code = main(["learn", str(path), "--task", "hallway", "-o", str(out), "--epochs", "5",
+                 "--no-progress"])
+    assert code == 0
+    assert "turn_rate" in capsys.readouterr().out
+    skill = load_skill(out)
+    assert skill.stimulus_names == names[:4] and skill.response_names == names[4:]
+    assert skill.stimuli[0].unit == "m" and skill.stimuli[0].labels
