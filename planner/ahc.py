@@ -11,8 +11,9 @@ its features)
     ``p(t) = sum_k v_k phibar_k(t)``, where ``phibar_k = phi_k / sum_j phi_j`` are the
     normalised firing strengths of the SRUs at the state of step ``t``.  The internal
     reinforcement is ``rhat(t) = r(t) + gamma p(t) - p(t-1)`` with ``p(t) = 0`` at the end of
-    an episode that terminated (failure or success) and the bootstrapped ``p(t)`` on a
-    timeout.  Traces ``xbar <- lambda xbar + (1 - lambda) phibar(t-1)`` and weights
+    an episode that ended in failure or success; a timeout counts as a failure for the critic
+    (``r = -1``, ``p = 0``) unless ``RefineParams(punish_timeout=False)``, which bootstraps
+    ``p(t)`` instead.  Traces ``xbar <- lambda xbar + (1 - lambda) phibar(t-1)`` and weights
     ``v <- v + beta rhat(t) xbar`` (the order of Sutton and Anderson's pole.c: the trace takes
     the state of the step before the update).  ``p(t)`` in ``rhat`` is computed with the
     network and critic before the update of step ``t``; the prediction that steers the next
@@ -45,6 +46,9 @@ Readings chosen here (see also :class:`RefineParams`):
   robot finishes the task while it is still learning, as in the paper's Fig. 13 where the
   trial that passes is a trial of the reinforcement stage.  :func:`evaluate` runs one greedy
   episode without learning for "does it pass on the first trial".
+- A timeout is punished like a failure by default (see ``punish_timeout``): the paper's
+  episodes end in a collision or at the hallway's end, and a robot that learned to stop
+  would otherwise never be corrected.
 - Outcome of an episode: ``"success"`` if the final ``info["success"]`` is true,
   ``"failure"`` if ``terminated`` without success, ``"timeout"`` if ``truncated`` (or
   ``max_steps`` reached) without success.
@@ -93,6 +97,12 @@ class RefineParams:
         Critic trace decay ``lambda``.  Paper: 0.1 (the OCR also shows BSA's 0.8).
     min_sigma : float
         Floor of every set's width after an update, in normalised units.
+    punish_timeout : bool
+        Whether the critic treats a timeout (the episode truncated, or ``max_steps``
+        reached, without ``info["success"]``) like a failure: ``r = -1`` and ``p = 0``.
+        Without it a binary critic is content with any behaviour that never fails, e.g. a
+        robot that stops in the hallway.  False bootstraps ``p`` at a timeout instead.  The
+        trial's outcome is ``"timeout"`` either way.
     """
 
     rate_response_mean: float = 0.3
@@ -104,9 +114,16 @@ class RefineParams:
     beta: float = 0.1
     lam: float = 0.1
     min_sigma: float = 1e-3
+    punish_timeout: bool = True
 
     def __post_init__(self) -> None:
+        if not isinstance(self.punish_timeout, (bool, np.bool_)):
+            raise ValueError(f"RefineParams punish_timeout: expected a bool, "
+                             f"but got {self.punish_timeout!r}")
+        object.__setattr__(self, "punish_timeout", bool(self.punish_timeout))
         for f in fields(self):
+            if f.name == "punish_timeout":
+                continue
             value = getattr(self, f.name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) \
                     or not math.isfinite(value):
@@ -402,6 +419,7 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
     # whatever max_trials is
     ahc = FuzzyAHC(spaces.to_normalised(skill.arrays()), skill.and_op, params)
     k = params.exploration
+    punish_timeout = params.punish_timeout
     dtype = env.action_space.dtype
 
     steps: list[int] = []
@@ -420,8 +438,10 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
             obs, _, terminated, truncated, info = env.step(a.astype(dtype))
             n += 1
             done = terminated or truncated or (max_steps is not None and n >= max_steps)
-            failed = bool(terminated) and not info.get("success")
-            if terminated:
+            success = bool(info.get("success"))
+            timeout = done and not terminated and not success
+            failed = not success and (bool(terminated) or (timeout and punish_timeout))
+            if terminated or success or failed:
                 p_new = 0.0
             else:
                 x_new = spaces.stimuli(obs)

@@ -39,7 +39,8 @@ def test_params_default_to_the_papers():
 
 
 @pytest.mark.parametrize("kw", [{"gamma": 1.5}, {"beta": -0.1}, {"lam": float("nan")},
-                                {"exploration": "0.1"}, {"min_sigma": 0.0}])
+                                {"exploration": "0.1"}, {"min_sigma": 0.0},
+                                {"punish_timeout": "yes"}])
 def test_params_reject_bad_values(kw):
     with pytest.raises(ValueError, match="expected"):
         RefineParams(**kw)
@@ -187,6 +188,19 @@ def test_timeouts_from_the_env_and_from_max_steps():
     assert evaluate(skill, env, seed=0) == ("timeout", 15)
     assert evaluate(skill, BandEnv(1, horizon=10**6), max_steps=9) == ("timeout", 9)
     assert set(result.outcomes) <= set(OUTCOMES)
+
+
+def test_timeouts_are_punished_unless_told_otherwise():
+    skill = drifting_skill(1, push=-0.4)
+    env = BandEnv(1, horizon=10**6)
+    punished = refine(skill, env, max_trials=3, seed=0, max_steps=20)
+    assert punished.outcomes == ("timeout",) * 3
+    assert min(punished.critic) < 0  # the critic learned to predict the -1
+    lenient = refine(skill, env, max_trials=3, seed=0, max_steps=20,
+                     params=RefineParams(punish_timeout=False))
+    assert lenient.outcomes == ("timeout",) * 3
+    assert lenient.critic == (0.0, 0.0)  # r = 0 everywhere and p bootstrapped: nothing to learn
+    assert lenient.skill == skill  # rhat = 0: the sets do not move either
 
 
 class _Recorder(gym.Env):
