@@ -65,9 +65,17 @@ class HallwayDemonstrator:
         Standard deviation of the turn-rate noise (rad/s) per step.
     """
 
-    def __init__(self, seed: int | None = 0, near: float = 0.7, swing_deg: float = 22.0,
-                 front: float = 1.4, turn_rate: float = 1.0, speed: float = 0.5,
-                 turn_speed: float = 0.3, noise: float = 0.03) -> None:
+    def __init__(
+        self,
+        seed: int | None = 0,
+        near: float = 0.7,
+        swing_deg: float = 22.0,
+        front: float = 1.4,
+        turn_rate: float = 1.0,
+        speed: float = 0.5,
+        turn_speed: float = 0.3,
+        noise: float = 0.03,
+    ) -> None:
         self.seed = seed
         self.near = float(near)
         self.swing = math.radians(swing_deg)
@@ -103,8 +111,9 @@ class HallwayDemonstrator:
                 elif left < self.near and heading > -self.swing:
                     self._mode = -1
                 if self._mode:
-                    self._target = self.swing * float(np.clip(1.0 + 0.2 * self._rng.normal(),
-                                                              0.6, 1.4))
+                    self._target = self.swing * float(
+                        np.clip(1.0 + 0.2 * self._rng.normal(), 0.6, 1.4)
+                    )
             if self._mode == 1 and heading >= self._target:
                 self._mode = 0
             elif self._mode == -1 and heading <= -self._target:
@@ -138,9 +147,18 @@ class OrbitFollower:
         Largest turn rate it commands (rad/s).
     """
 
-    def __init__(self, seed: int | None = 0, distance: float = 0.8, speed: float = 0.45,
-                 k_distance: float = 1.2, k_heading: float = 1.6, noise: float = 0.2,
-                 tau: float = 1.5, dt: float = 0.1, max_turn: float = 1.2) -> None:
+    def __init__(
+        self,
+        seed: int | None = 0,
+        distance: float = 0.8,
+        speed: float = 0.45,
+        k_distance: float = 1.2,
+        k_heading: float = 1.6,
+        noise: float = 0.2,
+        tau: float = 1.5,
+        dt: float = 0.1,
+        max_turn: float = 1.2,
+    ) -> None:
         self.seed = seed
         self.distance = float(distance)
         self.speed = float(speed)
@@ -181,14 +199,19 @@ def make_demonstrator(task: str, seed: int | None = 0, **params: Any) -> Any:
         return HallwayDemonstrator(seed=seed, **params)
     if task in ("circle", "ellipse"):
         return OrbitFollower(seed=seed, **params)
-    raise ValueError(f"demonstrator task: expected 'hallway', 'circle' or 'ellipse', but got {task!r}")
+    raise ValueError(
+        f"demonstrator task: expected 'hallway', 'circle' or 'ellipse', but got {task!r}"
+    )
 
 
-def record_demonstrations(task: str, seconds: float = 120.0, seed: int = 0,
-                          start_angles: tuple[float, ...] | None = None,
-                          env_kwargs: dict[str, Any] | None = None,
-                          demonstrator: Any = None
-                          ) -> tuple[FloatArray, FloatArray, tuple[str, ...]]:
+def record_demonstrations(
+    task: str,
+    seconds: float = 120.0,
+    seed: int = 0,
+    start_angles: tuple[float, ...] | None = None,
+    env_kwargs: dict[str, Any] | None = None,
+    demonstrator: Any = None,
+) -> tuple[FloatArray, FloatArray, tuple[str, ...]]:
     """Record ``seconds`` of demonstrations at 10 Hz.
 
     Episodes start from each of ``start_angles`` in turn (degrees; see the envs' reset
@@ -229,7 +252,7 @@ def record_demonstrations(task: str, seconds: float = 120.0, seed: int = 0,
         raise ValueError("start_angles: expected at least one angle, but got none")
     env = make_env(task, **(env_kwargs or {}))
     policy = demonstrator if demonstrator is not None else make_demonstrator(task, seed)
-    n_wanted = int(round(seconds / env.dt))
+    n_wanted = round(seconds / env.dt)
     xs: list[FloatArray] = []
     ys: list[FloatArray] = []
     total = 0
@@ -237,7 +260,9 @@ def record_demonstrations(task: str, seconds: float = 120.0, seed: int = 0,
     failures = 0
     while total < n_wanted:
         if failures > 20 and not xs:
-            raise RuntimeError(f"record_demonstrations: the {task} demonstrator failed 20 times in a row")
+            raise RuntimeError(
+                f"record_demonstrations: the {task} demonstrator failed 20 times in a row"
+            )
         obs, _ = env.reset(seed=seed + k, options={"start_angle_deg": angles[k % len(angles)]})
         policy.reset(seed + k)
         ex, ey = [], []
@@ -253,8 +278,12 @@ def record_demonstrations(task: str, seconds: float = 120.0, seed: int = 0,
         k += 1
         if info.get("failure"):
             failures += 1
-            warnings.warn(f"demonstration episode {k - 1} of {task} ended in failure "
-                          f"({info['reason']}); dropped", RuntimeWarning, stacklevel=2)
+            warnings.warn(
+                f"demonstration episode {k - 1} of {task} ended in failure "
+                f"({info['reason']}); dropped",
+                RuntimeWarning,
+                stacklevel=2,
+            )
             continue
         failures = 0
         take = min(len(ex), n_wanted - total)

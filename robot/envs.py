@@ -35,8 +35,8 @@ Examples
 >>> obs, info = env.reset(seed=0, options={"start_angle_deg": 30})
 >>> [v.name for v in env.unwrapped.stimuli]
 ['right_wall', 'left_wall', 'centre', 'heading']
->>> obs.dtype, round(float(obs[3]), 4)
-(dtype('float32'), 0.5236)
+>>> obs.dtype, abs(float(obs[3]) - 0.5236) < 0.02   # 30 degrees, with heading noise
+(dtype('float32'), True)
 """
 
 from __future__ import annotations
@@ -52,7 +52,14 @@ from rulebase.sets import Variable
 from rulebase.types import FloatArray
 
 from ._registry import ENV_IDS, register_envs
-from .laser import HALLWAY_STIMULI, ORBIT_STIMULI, LaserSpec, RayCaster, hallway_stimuli, orbit_stimuli
+from .laser import (
+    HALLWAY_STIMULI,
+    ORBIT_STIMULI,
+    LaserSpec,
+    RayCaster,
+    hallway_stimuli,
+    orbit_stimuli,
+)
 from .pioneer import PioneerSpec, Simulator, responses_for
 from .trajectory import Trajectory, TrajectoryRecorder
 from .world import World, circle_world, ellipse_world, hallway_obstacle_world, hallway_world
@@ -103,12 +110,21 @@ class RobotEnv(gymnasium.Env):
     stimuli: tuple[Variable, ...]
     responses: tuple[Variable, ...]
 
-    def __init__(self, world: World, render_mode: str | None = None, time_limit: float = 120.0,
-                 pioneer: PioneerSpec | None = None, laser: LaserSpec | None = None,
-                 heading_noise: float = 0.005, clockwise: bool = True) -> None:
+    def __init__(
+        self,
+        world: World,
+        render_mode: str | None = None,
+        time_limit: float = 120.0,
+        pioneer: PioneerSpec | None = None,
+        laser: LaserSpec | None = None,
+        heading_noise: float = 0.005,
+        clockwise: bool = True,
+    ) -> None:
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode: expected None or 'rgb_array', but got {render_mode!r}")
-        if not (isinstance(time_limit, (int, float)) and math.isfinite(time_limit) and time_limit > 0):
+        if not (
+            isinstance(time_limit, (int, float)) and math.isfinite(time_limit) and time_limit > 0
+        ):
             raise ValueError(f"time_limit: expected seconds > 0, but got {time_limit!r}")
         self.world = world
         self.render_mode = render_mode
@@ -126,8 +142,9 @@ class RobotEnv(gymnasium.Env):
         ahi = np.array([v.high for v in self.responses], dtype=np.float32)
         self.action_space = spaces.Box(alo, ahi, dtype=np.float32)
         self._alo, self._ahi = alo.astype(np.float64), ahi.astype(np.float64)
-        self._recorder = TrajectoryRecorder(tuple(v.name for v in self.stimuli),
-                                            tuple(v.name for v in self.responses))
+        self._recorder = TrajectoryRecorder(
+            tuple(v.name for v in self.stimuli), tuple(v.name for v in self.responses)
+        )
         self.ranges = np.full(self.caster.n_beams, self.caster.spec.max_range)
         self._obs = np.zeros(len(self.stimuli), dtype=np.float32)
         self._done = False
@@ -168,8 +185,9 @@ class RobotEnv(gymnasium.Env):
         return self.sim.dt
 
     # ----------------------------------------------------------- gym API
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
-              ) -> tuple[np.ndarray, dict[str, Any]]:
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
         opts = dict(options or {})
         unknown = sorted(set(opts) - self._option_keys)
@@ -200,12 +218,16 @@ class RobotEnv(gymnasium.Env):
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         a = np.asarray(action, dtype=np.float64).reshape(-1)
         if a.shape != (2,) or not np.isfinite(a).all():
-            raise ValueError(f"action: expected 2 finite numbers (turn_rate, speed), but got {action!r}")
+            raise ValueError(
+                f"action: expected 2 finite numbers (turn_rate, speed), but got {action!r}"
+            )
         a = np.minimum(np.maximum(a, self._alo), self._ahi)
         hit = self.sim.step(a[0], a[1])
         x, y, th = self.sim.pose
         obs = self._observe()
-        self._recorder.add((float(a[0]), float(a[1])), self.sim.time, (x, y, th), obs.astype(np.float64))
+        self._recorder.add(
+            (float(a[0]), float(a[1])), self.sim.time, (x, y, th), obs.astype(np.float64)
+        )
         if hit:
             success, failure, reason = False, True, "collision"
         else:
@@ -215,7 +237,13 @@ class RobotEnv(gymnasium.Env):
         if truncated:
             reason = "time limit"
         self._done = terminated or truncated
-        return obs, (-1.0 if failure else 0.0), terminated, truncated, self._info(success, failure, reason)
+        return (
+            obs,
+            (-1.0 if failure else 0.0),
+            terminated,
+            truncated,
+            self._info(success, failure, reason),
+        )
 
     def _observe(self) -> np.ndarray:
         x, y, th = self.sim.pose
@@ -227,8 +255,14 @@ class RobotEnv(gymnasium.Env):
         return obs
 
     def _info(self, success: bool, failure: bool, reason: str) -> dict[str, Any]:
-        return {"success": bool(success), "failure": bool(failure), "reason": reason,
-                "time": self.sim.time, "pose": self.sim.pose, "progress": self._progress}
+        return {
+            "success": bool(success),
+            "failure": bool(failure),
+            "reason": reason,
+            "time": self.sim.time,
+            "pose": self.sim.pose,
+            "progress": self._progress,
+        }
 
     def render(self) -> np.ndarray | None:
         if self.render_mode != "rgb_array":
@@ -236,12 +270,19 @@ class RobotEnv(gymnasium.Env):
         from .plotting import render_frame
 
         x, y, th = self.sim.pose
-        return render_frame(self.world, self.sim.pose, self.caster.hit_points(x, y, th, self.ranges),
-                            self.trajectory.pose[:, :2], self.sim.spec)
+        return render_frame(
+            self.world,
+            self.sim.pose,
+            self.caster.hit_points(x, y, th, self.ranges),
+            self.trajectory.pose[:, :2],
+            self.sim.spec,
+        )
 
     # ----------------------------------------------------------- helpers
     def _noisy_heading(self) -> float:
-        return float(self.np_random.normal(0.0, self.heading_noise)) if self.heading_noise > 0 else 0.0
+        return (
+            float(self.np_random.normal(0.0, self.heading_noise)) if self.heading_noise > 0 else 0.0
+        )
 
 
 class _HallwayBase(RobotEnv):
@@ -255,8 +296,9 @@ class _HallwayBase(RobotEnv):
         return float(options.get("start_x", 1.0)), float(options.get("start_y", 0.0)), angle * _DEG
 
     def _hallway_stimuli(self, theta: float) -> FloatArray:
-        return hallway_stimuli(self.ranges, theta + self._noisy_heading(), 0.0,
-                               self.caster.spec.max_range)
+        return hallway_stimuli(
+            self.ranges, theta + self._noisy_heading(), 0.0, self.caster.spec.max_range
+        )
 
     def _judge(self, x: float, y: float, theta: float) -> tuple[bool, bool, str]:
         h = self.world.hallway
@@ -283,10 +325,18 @@ class HallwayPassEnv(_HallwayBase):
 
     task = "hallway"
 
-    def __init__(self, render_mode: str | None = None, time_limit: float = 120.0,
-                 pioneer: PioneerSpec | None = None, laser: LaserSpec | None = None,
-                 heading_noise: float = 0.005, **world: Any) -> None:
-        super().__init__(hallway_world(**world), render_mode, time_limit, pioneer, laser, heading_noise)
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        time_limit: float = 120.0,
+        pioneer: PioneerSpec | None = None,
+        laser: LaserSpec | None = None,
+        heading_noise: float = 0.005,
+        **world: Any,
+    ) -> None:
+        super().__init__(
+            hallway_world(**world), render_mode, time_limit, pioneer, laser, heading_noise
+        )
 
     def _stimulus_variables(self) -> tuple[Variable, ...]:
         return HALLWAY_STIMULI
@@ -305,11 +355,25 @@ class HallwayObstacleEnv(_HallwayBase):
 
     task = "hallway-obstacle"
 
-    def __init__(self, render_mode: str | None = None, time_limit: float = 150.0,
-                 pioneer: PioneerSpec | None = None, laser: LaserSpec | None = None,
-                 heading_noise: float = 0.005, clockwise: bool = True, **world: Any) -> None:
-        super().__init__(hallway_obstacle_world(**world), render_mode, time_limit, pioneer, laser,
-                         heading_noise, clockwise)
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        time_limit: float = 150.0,
+        pioneer: PioneerSpec | None = None,
+        laser: LaserSpec | None = None,
+        heading_noise: float = 0.005,
+        clockwise: bool = True,
+        **world: Any,
+    ) -> None:
+        super().__init__(
+            hallway_obstacle_world(**world),
+            render_mode,
+            time_limit,
+            pioneer,
+            laser,
+            heading_noise,
+            clockwise,
+        )
 
     def _stimulus_variables(self) -> tuple[Variable, ...]:
         return HALLWAY_STIMULI + ORBIT_STIMULI
@@ -336,9 +400,19 @@ class _OrbitBase(RobotEnv):
 
     _option_keys = frozenset({"start_angle_deg", "start_distance", "start_polar_deg", "start_pose"})
 
-    def __init__(self, world: World, render_mode: str | None, time_limit: float | None,
-                 pioneer: PioneerSpec | None, laser: LaserSpec | None, heading_noise: float,
-                 clockwise: bool, laps: float, band: float, distance: float) -> None:
+    def __init__(
+        self,
+        world: World,
+        render_mode: str | None,
+        time_limit: float | None,
+        pioneer: PioneerSpec | None,
+        laser: LaserSpec | None,
+        heading_noise: float,
+        clockwise: bool,
+        laps: float,
+        band: float,
+        distance: float,
+    ) -> None:
         if not (isinstance(laps, (int, float)) and laps > 0):
             raise ValueError(f"laps: expected a number > 0, but got {laps!r}")
         if not (isinstance(band, (int, float)) and band > 0):
@@ -346,8 +420,15 @@ class _OrbitBase(RobotEnv):
         self.laps = float(laps)
         self.band = float(band)
         self.distance = float(distance)
-        super().__init__(world, render_mode, 90.0 * self.laps if time_limit is None else time_limit,
-                         pioneer, laser, heading_noise, clockwise)
+        super().__init__(
+            world,
+            render_mode,
+            90.0 * self.laps if time_limit is None else time_limit,
+            pioneer,
+            laser,
+            heading_noise,
+            clockwise,
+        )
         self._centre = world.target_centre()
         self._polar = 0.0
 
@@ -422,13 +503,32 @@ class CircleTravelEnv(_OrbitBase):
 
     task = "circle"
 
-    def __init__(self, render_mode: str | None = None, time_limit: float | None = None,
-                 radius: float = 1.0, scale: float = 1.0, laps: float = 1.0, band: float = 2.0,
-                 distance: float = 0.8, pioneer: PioneerSpec | None = None,
-                 laser: LaserSpec | None = None, heading_noise: float = 0.005,
-                 clockwise: bool = True) -> None:
-        super().__init__(circle_world(radius=radius, scale=scale), render_mode, time_limit, pioneer,
-                         laser, heading_noise, clockwise, laps, band, distance)
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        time_limit: float | None = None,
+        radius: float = 1.0,
+        scale: float = 1.0,
+        laps: float = 1.0,
+        band: float = 2.0,
+        distance: float = 0.8,
+        pioneer: PioneerSpec | None = None,
+        laser: LaserSpec | None = None,
+        heading_noise: float = 0.005,
+        clockwise: bool = True,
+    ) -> None:
+        super().__init__(
+            circle_world(radius=radius, scale=scale),
+            render_mode,
+            time_limit,
+            pioneer,
+            laser,
+            heading_noise,
+            clockwise,
+            laps,
+            band,
+            distance,
+        )
 
 
 class EllipseTravelEnv(_OrbitBase):
@@ -439,13 +539,33 @@ class EllipseTravelEnv(_OrbitBase):
 
     task = "ellipse"
 
-    def __init__(self, render_mode: str | None = None, time_limit: float | None = None,
-                 a: float = 2.0, b: float = 1.0, scale: float = 1.0, laps: float = 1.0,
-                 band: float = 2.0, distance: float = 0.8, pioneer: PioneerSpec | None = None,
-                 laser: LaserSpec | None = None, heading_noise: float = 0.005,
-                 clockwise: bool = True) -> None:
-        super().__init__(ellipse_world(a=a, b=b, scale=scale), render_mode, time_limit, pioneer,
-                         laser, heading_noise, clockwise, laps, band, distance)
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        time_limit: float | None = None,
+        a: float = 2.0,
+        b: float = 1.0,
+        scale: float = 1.0,
+        laps: float = 1.0,
+        band: float = 2.0,
+        distance: float = 0.8,
+        pioneer: PioneerSpec | None = None,
+        laser: LaserSpec | None = None,
+        heading_noise: float = 0.005,
+        clockwise: bool = True,
+    ) -> None:
+        super().__init__(
+            ellipse_world(a=a, b=b, scale=scale),
+            render_mode,
+            time_limit,
+            pioneer,
+            laser,
+            heading_noise,
+            clockwise,
+            laps,
+            band,
+            distance,
+        )
 
 
 _TASKS: dict[str, type[RobotEnv]] = {
@@ -458,7 +578,10 @@ _TASKS: dict[str, type[RobotEnv]] = {
 
 
 def make_env(task: str, **kwargs: Any) -> RobotEnv:
-    """The unwrapped environment of a task: ``hallway``, ``circle``, ``ellipse``, ``hallway-obstacle``."""
+    """The unwrapped environment of a task.
+
+    ``task``: ``hallway``, ``circle``, ``ellipse``, ``hallway-obstacle`` (or ``obstacle``).
+    """
     try:
         cls = _TASKS[task.replace("_", "-")]
     except (KeyError, AttributeError):

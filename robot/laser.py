@@ -47,26 +47,69 @@ __all__ = [
 _PI = math.pi
 
 HALLWAY_STIMULI: tuple[Variable, ...] = (
-    Variable("right_wall", 0.0, 8.0, "m", (("near", 0.3), ("medium", 0.8), ("far", 2.0)),
-             "the minimum laser range on the right"),
-    Variable("left_wall", 0.0, 8.0, "m", (("near", 0.3), ("medium", 0.8), ("far", 2.0)),
-             "the minimum laser range on the left"),
-    Variable("centre", 0.0, 8.0, "m", (("near", 0.6), ("medium", 2.0), ("far", 6.0)),
-             "the laser range straight ahead"),
-    Variable("heading", -_PI, _PI, "rad",
-             (("right", -0.5 * _PI), ("slightly-right", -0.35), ("straight", 0.0),
-              ("slightly-left", 0.35), ("left", 0.5 * _PI)),
-             "the orientation relative to the hallway"),
+    Variable(
+        "right_wall",
+        0.0,
+        8.0,
+        "m",
+        (("near", 0.3), ("medium", 0.8), ("far", 2.0)),
+        "the minimum laser range on the right",
+    ),
+    Variable(
+        "left_wall",
+        0.0,
+        8.0,
+        "m",
+        (("near", 0.3), ("medium", 0.8), ("far", 2.0)),
+        "the minimum laser range on the left",
+    ),
+    Variable(
+        "centre",
+        0.0,
+        8.0,
+        "m",
+        (("near", 0.6), ("medium", 2.0), ("far", 6.0)),
+        "the laser range straight ahead",
+    ),
+    Variable(
+        "heading",
+        -_PI,
+        _PI,
+        "rad",
+        (
+            ("right", -0.5 * _PI),
+            ("slightly-right", -0.35),
+            ("straight", 0.0),
+            ("slightly-left", 0.35),
+            ("left", 0.5 * _PI),
+        ),
+        "the orientation relative to the hallway",
+    ),
 )
 
 ORBIT_STIMULI: tuple[Variable, ...] = (
-    Variable("obstacle_distance", 0.0, 8.0, "m",
-             (("near", 0.4), ("medium", 0.8), ("far", 1.5)),
-             "the distance to the obstacle"),
-    Variable("obstacle_heading", -_PI, _PI, "rad",
-             (("toward", -0.5 * _PI), ("slightly-toward", -0.3), ("along", 0.0),
-              ("slightly-away", 0.3), ("away", 0.5 * _PI)),
-             "the orientation relative to the obstacle's edge"),
+    Variable(
+        "obstacle_distance",
+        0.0,
+        8.0,
+        "m",
+        (("near", 0.4), ("medium", 0.8), ("far", 1.5)),
+        "the distance to the obstacle",
+    ),
+    Variable(
+        "obstacle_heading",
+        -_PI,
+        _PI,
+        "rad",
+        (
+            ("toward", -0.5 * _PI),
+            ("slightly-toward", -0.3),
+            ("along", 0.0),
+            ("slightly-away", 0.3),
+            ("away", 0.5 * _PI),
+        ),
+        "the orientation relative to the obstacle's edge",
+    ),
 )
 
 
@@ -101,9 +144,15 @@ class LaserSpec:
     mount_x: float = 0.1
 
     def __post_init__(self) -> None:
-        if isinstance(self.n_beams, bool) or not isinstance(self.n_beams, int) or self.n_beams < 3 \
-                or self.n_beams % 2 == 0:
-            raise ValueError(f"LaserSpec n_beams: expected an odd int >= 3, but got {self.n_beams!r}")
+        if (
+            isinstance(self.n_beams, bool)
+            or not isinstance(self.n_beams, int)
+            or self.n_beams < 3
+            or self.n_beams % 2 == 0
+        ):
+            raise ValueError(
+                f"LaserSpec n_beams: expected an odd int >= 3, but got {self.n_beams!r}"
+            )
         if not 0.0 < self.fov <= 2.0 * _PI:
             raise ValueError(f"LaserSpec fov: expected 0 < fov <= 2 pi, but got {self.fov!r}")
         if not self.max_range > 0.0 or not self.noise_sigma >= 0.0:
@@ -149,7 +198,7 @@ class RayCaster:
         # Chipmunk's segment normal: rperp(normalize(b - a)) = (dy, -dx) / |b - a|
         self._nx, self._ny = dy / norm, -dx / norm
         self._is_face = np.zeros(s.shape[0], dtype=bool)
-        self._is_face[self._n_walls:] = True  # polygon edges: CCW, so (nx, ny) points outward
+        self._is_face[self._n_walls :] = True  # polygon edges: CCW, so (nx, ny) points outward
         c = np.array(world.circles, dtype=np.float64).reshape(-1, 3)
         self._circles = c
         self._cos = np.cos(self._rel)
@@ -190,7 +239,7 @@ class RayCaster:
         D[1] += oy
         D[1] -= oy
         best = np.ones(D.shape[1])
-        rel = self._seg - (ox, oy, ox, oy)                      # (n, 4): a - o, b - o
+        rel = self._seg - (ox, oy, ox, oy)  # (n, 4): a - o, b - o
         fl = rel.reshape(-1, 2) @ np.array([[hx, -hy], [hy, hx]])  # forward, lateral
         fa, la, fb, lb = fl[0::2, 0], fl[0::2, 1], fl[1::2, 0], fl[1::2, 1]
         d = rel[:, 0] * self._nx + rel[:, 1] * self._ny
@@ -198,7 +247,7 @@ class RayCaster:
         drop = ((fa > far) & (fb > far)) | ((la > far) & (lb > far)) | ((la < -far) & (lb < -far))
         if self._cull_behind:
             drop |= (fa < -1e-9) & (fb < -1e-9)
-        drop |= self._is_face & (d >= 0.0)                       # polygon faces turned away
+        drop |= self._is_face & (d >= 0.0)  # polygon faces turned away
         idx = np.flatnonzero(~drop)
         n = idx.size
         if n:
@@ -206,13 +255,13 @@ class RayCaster:
             M = np.empty((3 * n, 2))
             M[:n, 0] = self._nx[idx]
             M[:n, 1] = self._ny[idx]
-            M[n:2 * n, 0] = r[:, 1]
-            M[n:2 * n, 1] = -r[:, 0]
-            M[2 * n:, 0] = r[:, 3]
-            M[2 * n:, 1] = -r[:, 2]
-            P = M @ D                      # rows: delta.n, cross(delta, a-o), cross(delta, b-o)
+            M[n : 2 * n, 0] = r[:, 1]
+            M[n : 2 * n, 1] = -r[:, 0]
+            M[2 * n :, 0] = r[:, 3]
+            M[2 * n :, 1] = -r[:, 2]
+            P = M @ D  # rows: delta.n, cross(delta, a-o), cross(delta, b-o)
             dn = P[:n]
-            side = P[n:2 * n] * P[2 * n:]
+            side = P[n : 2 * n] * P[2 * n :]
             with np.errstate(divide="ignore", invalid="ignore"):
                 t = d[idx, None] / dn
             ok = side <= 0.0
@@ -221,13 +270,13 @@ class RayCaster:
             np.minimum(best, np.where(ok, t, 1.0).min(axis=0), out=best)
         if self._circles.shape[0]:
             dxr, dyr = D[0], D[1]
-            qa = dxr * dxr + dyr * dyr                 # = |da|^2 - 2 da.db + |db|^2 up to rounding
+            qa = dxr * dxr + dyr * dyr  # = |da|^2 - 2 da.db + |db|^2 up to rounding
             for cx, cy, rad in self._circles:
                 dax, day = ox - cx, oy - cy
                 aa = dax * dax + day * day
                 if math.sqrt(aa) - rad >= R:
                     continue
-                qb = dax * dxr + day * dyr             # = da.db - |da|^2
+                qb = dax * dxr + day * dyr  # = da.db - |da|^2
                 det = qb * qb - qa * (aa - rad * rad)
                 t = (-qb - np.sqrt(np.maximum(det, 0.0))) / qa
                 ok = det >= 0.0
@@ -257,8 +306,9 @@ class RayCaster:
         return np.column_stack([ox + ranges * np.cos(ang), oy + ranges * np.sin(ang)])
 
 
-def hallway_stimuli(ranges: FloatArray, theta: float, axis: float = 0.0,
-                    max_range: float = 8.0) -> FloatArray:
+def hallway_stimuli(
+    ranges: FloatArray, theta: float, axis: float = 0.0, max_range: float = 8.0
+) -> FloatArray:
     """The hallway skill's stimuli from one scan, shape (4,).
 
     Parameters
@@ -281,15 +331,16 @@ def hallway_stimuli(ranges: FloatArray, theta: float, axis: float = 0.0,
     mid = n // 2
     out = np.empty(4)
     out[0] = ranges[:mid].min()
-    out[1] = ranges[mid + 1:].min()
+    out[1] = ranges[mid + 1 :].min()
     out[2] = ranges[mid]
     np.clip(out[:3], 0.0, max_range, out=out[:3])
     out[3] = wrap_angle(theta - axis)
     return out
 
 
-def orbit_stimuli(world: World, x: float, y: float, theta: float, clockwise: bool = True,
-                  max_range: float = 8.0) -> FloatArray:
+def orbit_stimuli(
+    world: World, x: float, y: float, theta: float, clockwise: bool = True, max_range: float = 8.0
+) -> FloatArray:
     """The orbit skills' stimuli, shape (2,): ``obstacle_distance`` (m), ``obstacle_heading`` (rad).
 
     The distance is from the robot's centre to the target's boundary.  The heading is the

@@ -70,7 +70,7 @@ def load_schema(name: str) -> bytes:
 
 
 def _stamp(t: float) -> dict[str, int]:
-    ns = int(round(t * 1e9))
+    ns = round(t * 1e9)
     return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
 
 
@@ -110,20 +110,26 @@ class McapLogger:
     >>> with McapLogger(path) as log:
     ...     _ = run_episode(HallwayDemonstrator(0), make_env("hallway"), seed=0,
     ...                     options={"start_angle_deg": 30}, logger=log, max_steps=20)
-    >>> summarise(path).channel_counts["/scan"]
-    20
+    >>> summarise(path).channel_counts["/scan"]   # the start and 20 steps
+    21
     """
 
-    def __init__(self, path: str | Path, chunk_size: int = 64 * 1024,
-                 compression: str = "zstd") -> None:
+    def __init__(
+        self, path: str | Path, chunk_size: int = 64 * 1024, compression: str = "zstd"
+    ) -> None:
         from mcap.writer import CompressionType, Writer
 
-        comp = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4,
-                "none": CompressionType.NONE}
+        comp = {
+            "zstd": CompressionType.ZSTD,
+            "lz4": CompressionType.LZ4,
+            "none": CompressionType.NONE,
+        }
         if compression not in comp:
-            raise ValueError(f"compression: expected one of {sorted(comp)}, but got {compression!r}")
+            raise ValueError(
+                f"compression: expected one of {sorted(comp)}, but got {compression!r}"
+            )
         self.path = Path(path)
-        self._file = open(self.path, "wb")  # noqa: SIM115 - closed in close()
+        self._file = open(self.path, "wb")
         self._writer = Writer(self._file, chunk_size=int(chunk_size), compression=comp[compression])
         self._writer.start(profile="", library="fuzzy-skills")
         self._schemas: dict[str, int] = {}
@@ -154,11 +160,11 @@ class McapLogger:
             name = TOPICS[topic]
             sid = self._schemas.get(name)
             if sid is None:
-                sid = self._writer.register_schema(name=name, encoding="jsonschema",
-                                                   data=load_schema(name))
+                sid = self._writer.register_schema(
+                    name=name, encoding="jsonschema", data=load_schema(name)
+                )
                 self._schemas[name] = sid
-            cid = self._writer.register_channel(topic=topic, message_encoding="json",
-                                                schema_id=sid)
+            cid = self._writer.register_channel(topic=topic, message_encoding="json", schema_id=sid)
             self._channels[topic] = cid
         return cid
 
@@ -166,7 +172,7 @@ class McapLogger:
         """Write one message on ``topic`` (one of :data:`TOPICS`) at log time ``t`` (s)."""
         if self._closed:
             raise ValueError(f"McapLogger: expected an open log, but {self.path} is closed")
-        ns = int(round(t * 1e9))
+        ns = round(t * 1e9)
         data = json.dumps(message, allow_nan=False, separators=(",", ":")).encode()
         self._writer.add_message(self._channel(topic), log_time=ns, data=data, publish_time=ns)
         self.message_count += 1
@@ -175,8 +181,18 @@ class McapLogger:
     def log(self, text: str, level: str = "info", t: float | None = None) -> None:
         """A ``foxglove.Log`` event on ``/events``."""
         t = self._last if t is None else t
-        self.write("/events", {"timestamp": _stamp(t), "level": _LEVELS[level], "message": text,
-                               "name": "fuzzy-skills", "file": "", "line": 0}, t)
+        self.write(
+            "/events",
+            {
+                "timestamp": _stamp(t),
+                "level": _LEVELS[level],
+                "message": text,
+                "name": "fuzzy-skills",
+                "file": "",
+                "line": 0,
+            },
+            t,
+        )
 
     # ------------------------------------------------------------ content
     def log_world(self, world: Any, t: float) -> None:
@@ -185,17 +201,34 @@ class McapLogger:
 
         lines = []
         for poly in _world_polylines(world):
-            lines.append({
-                "type": 0, "pose": _pose(0.0, 0.0, 0.0), "thickness": 0.03,
-                "scale_invariant": False,
-                "points": [{"x": float(px), "y": float(py), "z": 0.0} for px, py in poly],
-                "color": {"r": 0.1, "g": 0.1, "b": 0.1, "a": 1.0}, "colors": [], "indices": [],
-            })
-        entity = {"timestamp": _stamp(t), "frame_id": "world", "id": f"world/{world.name}",
-                  "lifetime": {"sec": 0, "nsec": 0}, "frame_locked": False,
-                  "metadata": [{"key": "world", "value": world.name}],
-                  "arrows": [], "cubes": [], "spheres": [], "cylinders": [], "lines": lines,
-                  "triangles": [], "texts": [], "models": []}
+            lines.append(
+                {
+                    "type": 0,
+                    "pose": _pose(0.0, 0.0, 0.0),
+                    "thickness": 0.03,
+                    "scale_invariant": False,
+                    "points": [{"x": float(px), "y": float(py), "z": 0.0} for px, py in poly],
+                    "color": {"r": 0.1, "g": 0.1, "b": 0.1, "a": 1.0},
+                    "colors": [],
+                    "indices": [],
+                }
+            )
+        entity = {
+            "timestamp": _stamp(t),
+            "frame_id": "world",
+            "id": f"world/{world.name}",
+            "lifetime": {"sec": 0, "nsec": 0},
+            "frame_locked": False,
+            "metadata": [{"key": "world", "value": world.name}],
+            "arrows": [],
+            "cubes": [],
+            "spheres": [],
+            "cylinders": [],
+            "lines": lines,
+            "triangles": [],
+            "texts": [],
+            "models": [],
+        }
         self.write("/world", {"deletions": [], "entities": [entity]}, t)
 
     def start_episode(self, env: Any, options: dict[str, Any]) -> None:
@@ -215,37 +248,77 @@ class McapLogger:
 
     def end_episode(self, env: Any, success: bool, failure: bool, reason: str) -> None:
         outcome = "success" if success else ("failure" if failure else "truncated")
-        self.log(f"episode end: {outcome} ({reason}) after {env.sim.time:.1f} s",
-                 level="info" if success else "warning", t=self._offset + env.sim.time)
+        self.log(
+            f"episode end: {outcome} ({reason}) after {env.sim.time:.1f} s",
+            level="info" if success else "warning",
+            t=self._offset + env.sim.time,
+        )
         self._file.flush()
 
     def _log_state(self, env: Any, action: Any, firing: Any, skill: Any) -> None:
         t = self._offset + env.sim.time
         ts = _stamp(t)
         x, y, th = env.sim.pose
-        self.write("/tf", {"timestamp": ts, "parent_frame_id": "world", "child_frame_id": "base_link",
-                           "translation": {"x": x, "y": y, "z": 0.0}, "rotation": _quat(th)}, t)
+        self.write(
+            "/tf",
+            {
+                "timestamp": ts,
+                "parent_frame_id": "world",
+                "child_frame_id": "base_link",
+                "translation": {"x": x, "y": y, "z": 0.0},
+                "rotation": _quat(th),
+            },
+            t,
+        )
         self.write("/pose", {"timestamp": ts, "frame_id": "world", "pose": _pose(x, y, th)}, t)
         spec = env.caster.spec
-        self.write("/scan", {"timestamp": ts, "frame_id": "base_link",
-                             "pose": _pose(spec.mount_x, 0.0, 0.0),
-                             "start_angle": -0.5 * spec.fov, "end_angle": 0.5 * spec.fov,
-                             "ranges": np.round(env.ranges, 4).tolist(), "intensities": []}, t)
+        self.write(
+            "/scan",
+            {
+                "timestamp": ts,
+                "frame_id": "base_link",
+                "pose": _pose(spec.mount_x, 0.0, 0.0),
+                "start_angle": -0.5 * spec.fov,
+                "end_angle": 0.5 * spec.fov,
+                "ranges": np.round(env.ranges, 4).tolist(),
+                "intensities": [],
+            },
+            t,
+        )
         obs = env._obs
-        self.write("/stimuli", {"timestamp": ts,
-                                "values": {v.name: _finite(o) for v, o in zip(env.stimuli, obs)},
-                                "units": {v.name: v.unit for v in env.stimuli}}, t)
+        self.write(
+            "/stimuli",
+            {
+                "timestamp": ts,
+                "values": {v.name: _finite(o) for v, o in zip(env.stimuli, obs, strict=True)},
+                "units": {v.name: v.unit for v in env.stimuli},
+            },
+            t,
+        )
         if action is not None:
             a = np.asarray(action, dtype=np.float64)
-            self.write("/responses", {"timestamp": ts,
-                                      "values": {v.name: _finite(o) for v, o in zip(env.responses, a)},
-                                      "units": {v.name: v.unit for v in env.responses}}, t)
+            self.write(
+                "/responses",
+                {
+                    "timestamp": ts,
+                    "values": {v.name: _finite(o) for v, o in zip(env.responses, a, strict=True)},
+                    "units": {v.name: v.unit for v in env.responses},
+                },
+                t,
+            )
         if firing is not None and skill is not None:
             f = np.clip(np.asarray(firing, dtype=np.float64), 0.0, 1.0)
             names = [s.name for s in skill.srus]
-            self.write("/sru_firing", {"timestamp": ts, "skill": skill.name,
-                                       "firing": {n: float(v) for n, v in zip(names, f)},
-                                       "winner": names[int(np.argmax(f))]}, t)
+            self.write(
+                "/sru_firing",
+                {
+                    "timestamp": ts,
+                    "skill": skill.name,
+                    "firing": {n: float(v) for n, v in zip(names, f, strict=True)},
+                    "winner": names[int(np.argmax(f))],
+                },
+                t,
+            )
 
 
 # ---------------------------------------------------------------------- reading
@@ -274,10 +347,14 @@ class McapSummary:
     end_time: float
 
     def __str__(self) -> str:
-        head = (f"{'complete' if self.complete else 'INCOMPLETE (no summary; counted by streaming)'}: "
-                f"{self.message_count} messages, {self.start_time:.3f} s .. {self.end_time:.3f} s")
-        rows = [f"  {topic:<14} {self.schemas.get(topic, '?'):<28} {n:>8}"
-                for topic, n in sorted(self.channel_counts.items())]
+        head = (
+            f"{'complete' if self.complete else 'INCOMPLETE (no summary; counted by streaming)'}: "
+            f"{self.message_count} messages, {self.start_time:.3f} s .. {self.end_time:.3f} s"
+        )
+        rows = [
+            f"  {topic:<14} {self.schemas.get(topic, '?'):<28} {n:>8}"
+            for topic, n in sorted(self.channel_counts.items())
+        ]
         return "\n".join([head, *rows])
 
 
@@ -326,8 +403,9 @@ def summarise(path: str | Path) -> McapSummary:
             t0, t1 = min(t0, r.log_time), max(t1, r.log_time)
             n += 1
     topic_schema = {c.topic: schemas.get(c.schema_id, "?") for c in channels.values()}
-    return McapSummary(ended, n, counts, topic_schema,
-                       0.0 if n == 0 else t0 / 1e9, 0.0 if n == 0 else t1 / 1e9)
+    return McapSummary(
+        ended, n, counts, topic_schema, 0.0 if n == 0 else t0 / 1e9, 0.0 if n == 0 else t1 / 1e9
+    )
 
 
 def recover(broken: str | Path, out: str | Path, chunk_size: int = 64 * 1024) -> int:
@@ -340,7 +418,9 @@ def recover(broken: str | Path, out: str | Path, chunk_size: int = 64 * 1024) ->
     from mcap.writer import Writer
 
     if Path(broken).resolve() == Path(out).resolve():
-        raise ValueError(f"mcap-recover: expected an output other than the input, but got {str(out)!r}")
+        raise ValueError(
+            f"mcap-recover: expected an output other than the input, but got {str(out)!r}"
+        )
     summarise(broken)  # checks existence and magic
     records, _ = _stream(broken, validate_crcs=True)
     n = 0
@@ -353,12 +433,20 @@ def recover(broken: str | Path, out: str | Path, chunk_size: int = 64 * 1024) ->
             if isinstance(r, Schema) and r.id not in sid:
                 sid[r.id] = w.register_schema(name=r.name, encoding=r.encoding, data=r.data)
             elif isinstance(r, Channel) and r.id not in cid:
-                cid[r.id] = w.register_channel(topic=r.topic, message_encoding=r.message_encoding,
-                                               schema_id=sid.get(r.schema_id, 0),
-                                               metadata=dict(r.metadata))
+                cid[r.id] = w.register_channel(
+                    topic=r.topic,
+                    message_encoding=r.message_encoding,
+                    schema_id=sid.get(r.schema_id, 0),
+                    metadata=dict(r.metadata),
+                )
             elif isinstance(r, Message) and r.channel_id in cid:
-                w.add_message(cid[r.channel_id], log_time=r.log_time, data=r.data,
-                              publish_time=r.publish_time, sequence=r.sequence)
+                w.add_message(
+                    cid[r.channel_id],
+                    log_time=r.log_time,
+                    data=r.data,
+                    publish_time=r.publish_time,
+                    sequence=r.sequence,
+                )
                 n += 1
         w.finish()
     return n
@@ -385,27 +473,36 @@ def validate_file(path: str | Path, schemas: bool = True) -> int:
                         import jsonschema
 
                         spec = json.loads(schema.data)
-                        cls = jsonschema.validators.validator_for(spec, default=jsonschema.Draft202012Validator)
+                        cls = jsonschema.validators.validator_for(
+                            spec, default=jsonschema.Draft202012Validator
+                        )
                         v = validators[schema.id] = cls(spec)
                     err = next(iter(v.iter_errors(json.loads(message.data))), None)
                     if err is not None:
                         raise FormatError(
-                            f"{path}: message on {channel.topic} at {message.log_time} ns: expected it "
+                            f"{path}: message on {channel.topic} at {message.log_time} ns: "
+                            "expected it "
                             f"to match {schema.name}, but {err.message}"
                         )
     except FormatError:
         raise
     except Exception as exc:  # McapError, CRC errors, zstd/lz4 errors on corrupt chunks
-        raise FormatError(f"{path}: expected a valid MCAP file, but reading failed: {exc!r}") from exc
+        raise FormatError(
+            f"{path}: expected a valid MCAP file, but reading failed: {exc!r}"
+        ) from exc
     total = sum(counts.values())
     if stats is None or stats.message_count != total:
-        raise FormatError(f"{path}: expected {getattr(stats, 'message_count', None)} messages from "
-                          f"the statistics, but read {total}")
+        raise FormatError(
+            f"{path}: expected {getattr(stats, 'message_count', None)} messages from "
+            f"the statistics, but read {total}"
+        )
     records, ended = _stream(path, validate_crcs=True)
     from mcap.records import Message
 
     streamed = sum(isinstance(r, Message) for r in records)
     if not ended or streamed != total:
-        raise FormatError(f"{path}: expected streaming to reach the Footer with {total} messages, "
-                          f"but got {streamed} (footer: {ended})")
+        raise FormatError(
+            f"{path}: expected streaming to reach the Footer with {total} messages, "
+            f"but got {streamed} (footer: {ended})"
+        )
     return total

@@ -60,8 +60,15 @@ class PioneerSpec:
     max_turn_accel: float = 6.0
 
     def __post_init__(self) -> None:
-        for name in ("length", "width", "mass", "max_speed", "max_turn_rate", "max_accel",
-                     "max_turn_accel"):
+        for name in (
+            "length",
+            "width",
+            "mass",
+            "max_speed",
+            "max_turn_rate",
+            "max_accel",
+            "max_turn_accel",
+        ):
             v = as_finite_float(getattr(self, name), f"PioneerSpec {name}")
             if v <= 0.0:
                 raise ValueError(f"PioneerSpec {name}: expected a number > 0, but got {v!r}")
@@ -80,10 +87,20 @@ class PioneerSpec:
 def responses_for(spec: PioneerSpec) -> tuple[Variable, Variable]:
     """The skills' responses ``turn_rate`` (rad/s, + = left) and ``speed`` (m/s)."""
     w = spec.max_turn_rate
-    turn = Variable("turn_rate", -w, w, "rad/s",
-                    (("hard-right", -w), ("right", -0.4 * w), ("straight", 0.0),
-                     ("left", 0.4 * w), ("hard-left", w)),
-                    "the turn rate")
+    turn = Variable(
+        "turn_rate",
+        -w,
+        w,
+        "rad/s",
+        (
+            ("hard-right", -w),
+            ("right", -0.4 * w),
+            ("straight", 0.0),
+            ("left", 0.4 * w),
+            ("hard-left", w),
+        ),
+        "the turn rate",
+    )
     lo, hi = spec.min_speed, spec.max_speed
     labels = [("slow", 0.25 * hi), ("moderate", 0.5 * hi), ("fast", hi)]
     labels = ([("stop", 0.0)] if lo < 0.0 else [("stop", lo)]) + labels
@@ -111,8 +128,13 @@ class Simulator:
         The velocity command held during the last step (after the limits).
     """
 
-    def __init__(self, world: World, spec: PioneerSpec | None = None, dt: float = 0.1,
-                 max_substep_travel: float = 0.003) -> None:
+    def __init__(
+        self,
+        world: World,
+        spec: PioneerSpec | None = None,
+        dt: float = 0.1,
+        max_substep_travel: float = 0.003,
+    ) -> None:
         self.world = world
         self.spec = spec or PioneerSpec()
         self.dt = as_finite_float(dt, "Simulator dt")
@@ -142,8 +164,9 @@ class Simulator:
         self.shape.filter = pymunk.ShapeFilter(categories=0b10)
         self.body.velocity_func = self._velocity_func
         self.space.add(self.body, self.shape)
-        self.space.on_collision(ROBOT_TYPE, WALL_TYPE, begin=self._on_begin,
-                                separate=self._on_separate)
+        self.space.on_collision(
+            ROBOT_TYPE, WALL_TYPE, begin=self._on_begin, separate=self._on_separate
+        )
         self._contacts = 0
         self._n_last = 1
         self._filter = pymunk.ShapeFilter(mask=pymunk.ShapeFilter.ALL_MASKS() ^ 0b10)

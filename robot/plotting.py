@@ -46,10 +46,16 @@ def _world_polylines(world: World) -> list[FloatArray]:
     return lines
 
 
-def plot_trajectories(world: World, trajectories: Trajectory | Sequence[Trajectory],
-                      path: str | Path | None = None, labels: Sequence[str] | None = None,
-                      title: str | None = None, robot_every: float = 2.0,
-                      spec: PioneerSpec | None = None, dpi: int = 120) -> Any:
+def plot_trajectories(
+    world: World,
+    trajectories: Trajectory | Sequence[Trajectory],
+    path: str | Path | None = None,
+    labels: Sequence[str] | None = None,
+    title: str | None = None,
+    robot_every: float = 2.0,
+    spec: PioneerSpec | None = None,
+    dpi: int = 120,
+) -> Any:
     """Draw trajectories over the map.
 
     Parameters
@@ -116,8 +122,9 @@ def plot_trajectories(world: World, trajectories: Trajectory | Sequence[Trajecto
     return fig
 
 
-def _draw_polyline(img: np.ndarray, pts: FloatArray, color: tuple[int, int, int],
-                   to_px: Any, step: float) -> None:
+def _draw_polyline(
+    img: np.ndarray, pts: FloatArray, color: tuple[int, int, int], to_px: Any, step: float
+) -> None:
     if pts.shape[0] < 2:
         return
     seg = np.diff(pts, axis=0)
@@ -133,9 +140,14 @@ def _draw_polyline(img: np.ndarray, pts: FloatArray, color: tuple[int, int, int]
     img[r[ok], c[ok]] = color
 
 
-def render_frame(world: World, pose: tuple[float, float, float], hits: FloatArray | None = None,
-                 path: FloatArray | None = None, spec: PioneerSpec | None = None,
-                 scale: float = 40.0) -> np.ndarray:
+def render_frame(
+    world: World,
+    pose: tuple[float, float, float],
+    hits: FloatArray | None = None,
+    path: FloatArray | None = None,
+    spec: PioneerSpec | None = None,
+    scale: float = 40.0,
+) -> np.ndarray:
     """An RGB frame of the world, the robot, its laser hits and its path.
 
     Parameters
@@ -156,8 +168,8 @@ def render_frame(world: World, pose: tuple[float, float, float], hits: FloatArra
     """
     xmin, ymin, xmax, ymax = world.bounds
     pad = 0.3
-    W = int(math.ceil((xmax - xmin + 2 * pad) * scale))
-    H = int(math.ceil((ymax - ymin + 2 * pad) * scale))
+    W = math.ceil((xmax - xmin + 2 * pad) * scale)
+    H = math.ceil((ymax - ymin + 2 * pad) * scale)
     img = np.full((H, W, 3), 255, dtype=np.uint8)
 
     def to_px(p: FloatArray) -> tuple[np.ndarray, np.ndarray]:
@@ -177,6 +189,8 @@ def render_frame(world: World, pose: tuple[float, float, float], hits: FloatArra
     x, y, th = pose
     _draw_polyline(img, robot_outline(x, y, th, spec), (44, 160, 44), to_px, step)
     s = spec or PioneerSpec()
-    nose = np.array([[x, y], [x + 0.5 * s.length * math.cos(th), y + 0.5 * s.length * math.sin(th)]])
+    nose = np.array(
+        [[x, y], [x + 0.5 * s.length * math.cos(th), y + 0.5 * s.length * math.sin(th)]]
+    )
     _draw_polyline(img, nose, (44, 160, 44), to_px, step)
     return img

@@ -77,7 +77,8 @@ def as_policy(controller: Any, env: Any) -> Any:
         unknown = [n for n in controller.response_names if n not in act_names]
         if unknown:
             raise ValueError(
-                f"skill {controller.name!r}: expected responses among {act_names}, but got {unknown}"
+                f"skill {controller.name!r}: expected responses among {act_names}, "
+                f"but got {unknown}"
             )
         cols = np.array([obs_names.index(n) for n in controller.stimulus_names])
         outs = np.array([act_names.index(n) for n in controller.response_names])
@@ -91,13 +92,20 @@ def as_policy(controller: Any, env: Any) -> Any:
 
         return policy, controller, cols
     if not callable(controller):
-        raise TypeError(f"controller: expected a callable policy or a Skill, but got {controller!r}")
+        raise TypeError(
+            f"controller: expected a callable policy or a Skill, but got {controller!r}"
+        )
     return controller, None, None
 
 
-def run_episode(controller: Any, env: Any, seed: int | None = None,
-                options: dict[str, Any] | None = None, logger: Any = None,
-                max_steps: int | None = None) -> EpisodeResult:
+def run_episode(
+    controller: Any,
+    env: Any,
+    seed: int | None = None,
+    options: dict[str, Any] | None = None,
+    logger: Any = None,
+    max_steps: int | None = None,
+) -> EpisodeResult:
     """Run one episode of ``controller`` on ``env`` (a Gymnasium env of this package).
 
     Parameters
@@ -131,8 +139,11 @@ def run_episode(controller: Any, env: Any, seed: int | None = None,
     reason = ""
     while True:
         action = np.asarray(policy(obs), dtype=np.float64)
-        firing = skill.firing(np.asarray(obs, dtype=np.float64)[cols]) if (
-            logger is not None and skill is not None) else None
+        firing = (
+            skill.firing(np.asarray(obs, dtype=np.float64)[cols])
+            if (logger is not None and skill is not None)
+            else None
+        )
         obs, reward, term, trunc, info = env.step(action)
         steps += 1
         total += float(reward)
@@ -144,8 +155,16 @@ def run_episode(controller: Any, env: Any, seed: int | None = None,
             break
     if logger is not None:
         logger.end_episode(base, success, failure, reason)
-    return EpisodeResult(success, failure, reason, steps, float(info["time"]), total,
-                         float(info["progress"]), base.trajectory)
+    return EpisodeResult(
+        success,
+        failure,
+        reason,
+        steps,
+        float(info["time"]),
+        total,
+        float(info["progress"]),
+        base.trajectory,
+    )
 
 
 def heading_reversals(trajectory: Trajectory, threshold_deg: float = 5.0) -> int:

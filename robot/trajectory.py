@@ -65,7 +65,8 @@ class Trajectory:
         if name in self.response_names:
             return self.actions[:, self.response_names.index(name)]
         raise KeyError(
-            f"trajectory column: expected one of {list(self.stimulus_names + self.response_names)}, "
+            "trajectory column: expected one of "
+            f"{list(self.stimulus_names + self.response_names)}, "
             f"but got {name!r}"
         )
 
@@ -91,8 +92,13 @@ class TrajectoryRecorder:
         self._pose.append(pose)
         self._obs.append(obs)
 
-    def add(self, action: tuple[float, float], t: float, pose: tuple[float, float, float],
-            obs: FloatArray) -> None:
+    def add(
+        self,
+        action: tuple[float, float],
+        t: float,
+        pose: tuple[float, float, float],
+        obs: FloatArray,
+    ) -> None:
         self._act.append(action)
         self._t.append(t)
         self._pose.append(pose)
@@ -111,4 +117,3 @@ class TrajectoryRecorder:
                 response_names=self.response_names,
             )
         return self._cache
-

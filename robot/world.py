@@ -23,7 +23,7 @@ Examples
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -92,8 +92,9 @@ class HallwaySpec:
         """True if ``(x, y)`` lies in the corridor or the turn leg (door recesses excluded)."""
         half = 0.5 * self.width
         in_main = 0.0 <= x <= self.length and -half <= y <= half
-        in_leg = (self.length - self.width <= x <= self.length
-                  and -half - self.turn_length <= y <= half)
+        in_leg = (
+            self.length - self.width <= x <= self.length and -half - self.turn_length <= y <= half
+        )
         return in_main or in_leg
 
 
@@ -126,6 +127,16 @@ class World:
     bounds: tuple[float, float, float, float] = (0.0, 0.0, 1.0, 1.0)
     hallway: HallwaySpec | None = None
     target: tuple[str, int] | None = None
+    _edges: tuple[FloatArray, ...] = field(init=False, repr=False, compare=False, hash=False)
+
+    def __post_init__(self) -> None:
+        edges = []
+        for verts in self.polygons:
+            v = np.array(verts, dtype=np.float64).reshape(-1, 2)
+            e = np.hstack([v, np.roll(v, -1, axis=0)])
+            e.setflags(write=False)
+            edges.append(e)
+        object.__setattr__(self, "_edges", tuple(edges))
 
     # ------------------------------------------------------------------ arrays
     def segment_array(self) -> FloatArray:
@@ -133,9 +144,8 @@ class World:
         return np.array(self.segments, dtype=np.float64).reshape(-1, 4)
 
     def polygon_edges(self, index: int) -> FloatArray:
-        """Edges of polygon ``index`` as (n_vertices, 4), counter-clockwise."""
-        v = np.array(self.polygons[index], dtype=np.float64)
-        return np.hstack([v, np.roll(v, -1, axis=0)])
+        """Edges of polygon ``index`` as (n_vertices, 4), counter-clockwise (read-only)."""
+        return self._edges[index]
 
     # ------------------------------------------------------------------ target
     def target_centre(self) -> tuple[float, float]:
@@ -202,7 +212,9 @@ class World:
         xmin, ymin, xmax, ymax = self.bounds
         return xmin < x < xmax and ymin < y < ymax
 
-    def sample_free_poses(self, n: int, rng: np.random.Generator, margin: float = 0.01) -> FloatArray:
+    def sample_free_poses(
+        self, n: int, rng: np.random.Generator, margin: float = 0.01
+    ) -> FloatArray:
         """``n`` random poses ``(x, y, theta)`` in free space, shape (n, 3)."""
         xmin, ymin, xmax, ymax = self.bounds
         out = np.empty((n, 3))
@@ -224,8 +236,9 @@ def _pos(value: Any, what: str) -> float:
     return v
 
 
-def _wall_with_doors(x0: float, x1: float, y: float, outward: float,
-                     doors: list[tuple[float, float, float]]) -> list[Segment]:
+def _wall_with_doors(
+    x0: float, x1: float, y: float, outward: float, doors: list[tuple[float, float, float]]
+) -> list[Segment]:
     """A wall along x at height ``y`` with rectangular recesses toward ``outward`` (+1/-1)."""
     segs: list[Segment] = []
     x = x0
@@ -243,11 +256,15 @@ def _wall_with_doors(x0: float, x1: float, y: float, outward: float,
     return segs
 
 
-def hallway_world(length: float = 20.0, width: float = 2.0, turn_length: float = 4.0,
-                  finish_depth: float = 1.5,
-                  doors: tuple[tuple[str, float, float, float], ...] = DEFAULT_DOORS,
-                  obstacle: tuple[float, float, float] | None = None,
-                  name: str = "hallway") -> World:
+def hallway_world(
+    length: float = 20.0,
+    width: float = 2.0,
+    turn_length: float = 4.0,
+    finish_depth: float = 1.5,
+    doors: tuple[tuple[str, float, float, float], ...] = DEFAULT_DOORS,
+    obstacle: tuple[float, float, float] | None = None,
+    name: str = "hallway",
+) -> World:
     """A corridor along +x ending in a right turn, with door recesses.
 
     Parameters
@@ -272,7 +289,9 @@ def hallway_world(length: float = 20.0, width: float = 2.0, turn_length: float =
     if L <= 2 * W:
         raise ValueError(f"hallway length: expected more than twice the width {W!r}, but got {L!r}")
     if F >= T:
-        raise ValueError(f"hallway finish_depth: expected less than turn_length {T!r}, but got {F!r}")
+        raise ValueError(
+            f"hallway finish_depth: expected less than turn_length {T!r}, but got {F!r}"
+        )
     h = 0.5 * W
     left, right = [], []
     for side, xc, dw, dd in doors:
@@ -280,12 +299,14 @@ def hallway_world(length: float = 20.0, width: float = 2.0, turn_length: float =
             raise ValueError(f"door side: expected 'left' or 'right', but got {side!r}")
         item = (as_finite_float(xc, "door x"), _pos(dw, "door width"), _pos(dd, "door depth"))
         (left if side == "left" else right).append(item)
-    segs: list[Segment] = [(0.0, -h, 0.0, h)]                      # back wall
-    segs += _wall_with_doors(0.0, L, h, +1.0, left)                 # left wall
-    segs += _wall_with_doors(0.0, L - W, -h, -1.0, right)           # right wall, to the corner
-    segs += [(L, h, L, -h - T),                                     # end (outer) wall
-             (L - W, -h, L - W, -h - T),                            # inner wall of the turn leg
-             (L - W, -h - T, L, -h - T)]                            # bottom of the leg
+    segs: list[Segment] = [(0.0, -h, 0.0, h)]  # back wall
+    segs += _wall_with_doors(0.0, L, h, +1.0, left)  # left wall
+    segs += _wall_with_doors(0.0, L - W, -h, -1.0, right)  # right wall, to the corner
+    segs += [
+        (L, h, L, -h - T),  # end (outer) wall
+        (L - W, -h, L - W, -h - T),  # inner wall of the turn leg
+        (L - W, -h - T, L, -h - T),
+    ]  # bottom of the leg
     circles: tuple[tuple[float, float, float], ...] = ()
     target = None
     if obstacle is not None:
@@ -293,13 +314,19 @@ def hallway_world(length: float = 20.0, width: float = 2.0, turn_length: float =
         circles = ((ox, oy, _pos(r, "obstacle radius")),)
         target = ("circle", 0)
     depth = max([d for *_, d in doors] + [0.0])
-    return World(name=name, segments=tuple(segs), circles=circles,
-                 bounds=(0.0, -h - T, L, h + depth),
-                 hallway=HallwaySpec(L, W, T, F), target=target)
+    return World(
+        name=name,
+        segments=tuple(segs),
+        circles=circles,
+        bounds=(0.0, -h - T, L, h + depth),
+        hallway=HallwaySpec(L, W, T, F),
+        target=target,
+    )
 
 
-def hallway_obstacle_world(obstacle_x: float = 10.0, obstacle_y: float = 0.0,
-                           obstacle_radius: float = 0.45, **hallway: Any) -> World:
+def hallway_obstacle_world(
+    obstacle_x: float = 10.0, obstacle_y: float = 0.0, obstacle_radius: float = 0.45, **hallway: Any
+) -> World:
     """The hallway with a round obstacle on its centre line (experiment 3).
 
     With the default radius the gaps beside the obstacle are 0.55 m for a 0.381 m robot:
@@ -311,24 +338,40 @@ def hallway_obstacle_world(obstacle_x: float = 10.0, obstacle_y: float = 0.0,
 
 
 def _arena(half_x: float, half_y: float) -> tuple[Segment, ...]:
-    return ((-half_x, -half_y, half_x, -half_y), (half_x, -half_y, half_x, half_y),
-            (half_x, half_y, -half_x, half_y), (-half_x, half_y, -half_x, -half_y))
+    return (
+        (-half_x, -half_y, half_x, -half_y),
+        (half_x, -half_y, half_x, half_y),
+        (half_x, half_y, -half_x, half_y),
+        (-half_x, half_y, -half_x, -half_y),
+    )
 
 
-def circle_world(radius: float = 1.0, scale: float = 1.0, arena: float = 4.0,
-                 name: str = "circle") -> World:
+def circle_world(
+    radius: float = 1.0, scale: float = 1.0, arena: float = 4.0, name: str = "circle"
+) -> World:
     """A round obstacle of ``radius * scale`` at the origin in a square arena.
 
     ``arena`` is the clearance (m) from the obstacle to the arena walls.
     """
     r = _pos(radius, "circle radius") * _pos(scale, "scale")
     half = r + _pos(arena, "arena clearance")
-    return World(name=name, segments=_arena(half, half), circles=((0.0, 0.0, r),),
-                 bounds=(-half, -half, half, half), target=("circle", 0))
+    return World(
+        name=name,
+        segments=_arena(half, half),
+        circles=((0.0, 0.0, r),),
+        bounds=(-half, -half, half, half),
+        target=("circle", 0),
+    )
 
 
-def ellipse_world(a: float = 2.0, b: float = 1.0, scale: float = 1.0, n_vertices: int = 64,
-                  arena: float = 4.0, name: str = "ellipse") -> World:
+def ellipse_world(
+    a: float = 2.0,
+    b: float = 1.0,
+    scale: float = 1.0,
+    n_vertices: int = 64,
+    arena: float = 4.0,
+    name: str = "ellipse",
+) -> World:
     """An elliptic obstacle (semi-axes ``a, b`` times ``scale``) as a convex polygon.
 
     The ``n_vertices`` lie on the ellipse, counter-clockwise from ``(a, 0)``.
@@ -340,8 +383,13 @@ def ellipse_world(a: float = 2.0, b: float = 1.0, scale: float = 1.0, n_vertices
     phi = 2.0 * np.pi * np.arange(n_vertices) / n_vertices
     verts = tuple((float(A * math.cos(p)), float(B * math.sin(p))) for p in phi)
     hx, hy = A + _pos(arena, "arena clearance"), B + arena
-    return World(name=name, segments=_arena(hx, hy), polygons=(verts,),
-                 bounds=(-hx, -hy, hx, hy), target=("polygon", 0))
+    return World(
+        name=name,
+        segments=_arena(hx, hy),
+        polygons=(verts,),
+        bounds=(-hx, -hy, hx, hy),
+        target=("polygon", 0),
+    )
 
 
 _BUILDERS = {
@@ -353,7 +401,7 @@ _BUILDERS = {
 
 
 def make_world(name: str, **params: Any) -> World:
-    """Build one of the named worlds (``hallway``, ``hallway_obstacle``, ``circle``, ``ellipse``)."""
+    """Build a named world: ``hallway``, ``hallway_obstacle``, ``circle`` or ``ellipse``."""
     try:
         builder = _BUILDERS[name.replace("-", "_")]
     except (KeyError, AttributeError):

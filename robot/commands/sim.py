@@ -39,15 +39,21 @@ def _write_columns(path: Path, X: Any, Y: Any, names: tuple[str, ...]) -> None:
 def _demo(args: argparse.Namespace) -> int:
     from ..demonstrators import record_demonstrations
 
-    angles = None if args.start_angles is None else tuple(
-        float(a) for a in args.start_angles.split(",") if a.strip())
+    angles = (
+        None
+        if args.start_angles is None
+        else tuple(float(a) for a in args.start_angles.split(",") if a.strip())
+    )
     env_kwargs = {"scale": args.scale} if args.scale is not None else {}
-    X, Y, names = record_demonstrations(args.task, seconds=args.seconds, seed=args.seed,
-                                        start_angles=angles, env_kwargs=env_kwargs)
+    X, Y, names = record_demonstrations(
+        args.task, seconds=args.seconds, seed=args.seed, start_angles=angles, env_kwargs=env_kwargs
+    )
     out = Path(args.output)
     _write_columns(out, X, Y, names)
-    print(f"wrote {X.shape[0]} samples ({X.shape[0] / 10:.1f} s at 10 Hz) of "
-          f"{', '.join(names)} to {out}")
+    print(
+        f"wrote {X.shape[0]} samples ({X.shape[0] / 10:.1f} s at 10 Hz) of "
+        f"{', '.join(names)} to {out}"
+    )
     return 0
 
 
@@ -77,17 +83,32 @@ def _simulate(args: argparse.Namespace) -> int:
         from ..plotting import plot_trajectories
 
         outcome = "success" if result.success else ("failure" if result.failure else "truncated")
-        plot_trajectories(env.world, result.trajectory, args.png,
-                          title=f"{skill.name} on {args.task}, start {args.start_angle:g} deg: "
-                                f"{outcome} ({result.reason})")
-    summary = {"skill": skill.name, "task": args.task, "start_angle_deg": args.start_angle,
-               "success": result.success, "failure": result.failure, "reason": result.reason,
-               "steps": result.steps, "time": round(result.time, 3),
-               "progress": round(result.progress, 3), "zigzag": round(result.zigzag, 4)}
-    print(json.dumps(summary) if args.json else
-          f"{skill.name} on {args.task} from {args.start_angle:g} deg: "
-          f"{'success' if result.success else 'failure' if result.failure else 'truncated'} "
-          f"({result.reason}) after {result.time:.1f} s, zig-zag {result.zigzag:.3f} reversals/m")
+        plot_trajectories(
+            env.world,
+            result.trajectory,
+            args.png,
+            title=f"{skill.name} on {args.task}, start {args.start_angle:g} deg: "
+            f"{outcome} ({result.reason})",
+        )
+    summary = {
+        "skill": skill.name,
+        "task": args.task,
+        "start_angle_deg": args.start_angle,
+        "success": result.success,
+        "failure": result.failure,
+        "reason": result.reason,
+        "steps": result.steps,
+        "time": round(result.time, 3),
+        "progress": round(result.progress, 3),
+        "zigzag": round(result.zigzag, 4),
+    }
+    print(
+        json.dumps(summary)
+        if args.json
+        else f"{skill.name} on {args.task} from {args.start_angle:g} deg: "
+        f"{'success' if result.success else 'failure' if result.failure else 'truncated'} "
+        f"({result.reason}) after {result.time:.1f} s, zig-zag {result.zigzag:.3f} reversals/m"
+    )
     return 0 if result.success else 1
 
 
@@ -96,8 +117,10 @@ def _recover(args: argparse.Namespace) -> int:
 
     n = recover(args.broken, args.out)
     before = summarise(args.broken)
-    print(f"recovered {n} messages from {args.broken} "
-          f"({'complete' if before.complete else 'incomplete'}) into {args.out}")
+    print(
+        f"recovered {n} messages from {args.broken} "
+        f"({'complete' if before.complete else 'incomplete'}) into {args.out}"
+    )
     return 0
 
 
@@ -106,9 +129,19 @@ def _info(args: argparse.Namespace) -> int:
 
     s = summarise(args.file)
     if args.json:
-        print(json.dumps({"complete": s.complete, "message_count": s.message_count,
-                          "channel_counts": s.channel_counts, "schemas": s.schemas,
-                          "start_time": s.start_time, "end_time": s.end_time}, sort_keys=True))
+        print(
+            json.dumps(
+                {
+                    "complete": s.complete,
+                    "message_count": s.message_count,
+                    "channel_counts": s.channel_counts,
+                    "schemas": s.schemas,
+                    "start_time": s.start_time,
+                    "end_time": s.end_time,
+                },
+                sort_keys=True,
+            )
+        )
     else:
         print(f"{args.file}: {s}")
     return 0
@@ -120,8 +153,11 @@ def register(subparsers: Any) -> None:
     p.add_argument("--task", choices=("hallway", "circle", "ellipse"), default="hallway")
     p.add_argument("--seconds", type=float, default=120.0, help="demonstration time (s)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--start-angles", default=None,
-                   help="comma-separated start angles in degrees (default: the task's set)")
+    p.add_argument(
+        "--start-angles",
+        default=None,
+        help="comma-separated start angles in degrees (default: the task's set)",
+    )
     p.add_argument("--scale", type=float, default=None, help="obstacle scale (circle, ellipse)")
     p.add_argument("-o", "--output", required=True, help="output .csv or .npz")
     p.set_defaults(func=_demo)
@@ -129,8 +165,12 @@ def register(subparsers: Any) -> None:
     p = subparsers.add_parser("simulate", help="run a skill as the controller of a task")
     p.add_argument("skill", help="a skill file (.rules, .json, .fll)")
     p.add_argument("--task", choices=TASK_CHOICES, default="hallway")
-    p.add_argument("--start-angle", type=float, default=0.0,
-                   help="initial orientation in degrees (relative to the hallway or the edge)")
+    p.add_argument(
+        "--start-angle",
+        type=float,
+        default=0.0,
+        help="initial orientation in degrees (relative to the hallway or the edge)",
+    )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--scale", type=float, default=None, help="obstacle scale (circle, ellipse)")
     p.add_argument("--seconds", type=float, default=None, help="time limit (s)")
@@ -139,12 +179,16 @@ def register(subparsers: Any) -> None:
     p.add_argument("--json", action="store_true", help="print the outcome as JSON")
     p.set_defaults(func=_simulate)
 
-    p = subparsers.add_parser("mcap-recover", help="rewrite a killed run's MCAP file into a valid one")
+    p = subparsers.add_parser(
+        "mcap-recover", help="rewrite a killed run's MCAP file into a valid one"
+    )
     p.add_argument("broken")
     p.add_argument("out")
     p.set_defaults(func=_recover)
 
-    p = subparsers.add_parser("mcap-info", help="topics, schemas and message counts of an MCAP file")
+    p = subparsers.add_parser(
+        "mcap-info", help="topics, schemas and message counts of an MCAP file"
+    )
     p.add_argument("file")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_info)

@@ -21,12 +21,36 @@ def _hallway_skill() -> Skill:
     turn, speed = responses_for(PioneerSpec())
     G = Gaussian
     srus = (
-        SRU((G(0.4, 0.3), G(1.6, 1.0), G(6.0, 4.0), G(0.0, 1.0)), (G(0.8, 0.2), G(0.3, 0.1)), "near_right"),
-        SRU((G(1.6, 1.0), G(0.4, 0.3), G(6.0, 4.0), G(0.0, 1.0)), (G(-0.8, 0.2), G(0.3, 0.1)), "near_left"),
-        SRU((G(1.0, 0.6), G(1.0, 0.6), G(8.0, 3.0), G(0.5, 0.4)), (G(-0.8, 0.2), G(0.5, 0.1)), "turned_left"),
-        SRU((G(1.0, 0.6), G(1.0, 0.6), G(8.0, 3.0), G(-0.5, 0.4)), (G(0.8, 0.2), G(0.5, 0.1)), "turned_right"),
-        SRU((G(1.0, 0.6), G(1.0, 0.6), G(8.0, 3.0), G(0.0, 0.3)), (G(0.0, 0.2), G(0.6, 0.1)), "straight"),
-        SRU((G(4.0, 2.0), G(1.0, 0.6), G(0.8, 0.6), G(0.0, 0.8)), (G(-1.2, 0.2), G(0.3, 0.1)), "end_turn"),
+        SRU(
+            (G(0.4, 0.3), G(1.6, 1.0), G(6.0, 4.0), G(0.0, 1.0)),
+            (G(0.8, 0.2), G(0.3, 0.1)),
+            "near_right",
+        ),
+        SRU(
+            (G(1.6, 1.0), G(0.4, 0.3), G(6.0, 4.0), G(0.0, 1.0)),
+            (G(-0.8, 0.2), G(0.3, 0.1)),
+            "near_left",
+        ),
+        SRU(
+            (G(1.0, 0.6), G(1.0, 0.6), G(8.0, 3.0), G(0.5, 0.4)),
+            (G(-0.8, 0.2), G(0.5, 0.1)),
+            "turned_left",
+        ),
+        SRU(
+            (G(1.0, 0.6), G(1.0, 0.6), G(8.0, 3.0), G(-0.5, 0.4)),
+            (G(0.8, 0.2), G(0.5, 0.1)),
+            "turned_right",
+        ),
+        SRU(
+            (G(1.0, 0.6), G(1.0, 0.6), G(8.0, 3.0), G(0.0, 0.3)),
+            (G(0.0, 0.2), G(0.6, 0.1)),
+            "straight",
+        ),
+        SRU(
+            (G(4.0, 2.0), G(1.0, 0.6), G(0.8, 0.6), G(0.0, 0.8)),
+            (G(-1.2, 0.2), G(0.3, 0.1)),
+            "end_turn",
+        ),
     )
     return Skill("hand_made", (right, left, centre, heading), (turn, speed), srus)
 
@@ -42,7 +66,9 @@ def test_demo_writes_named_columns_csv_and_npz(tmp_path, capsys):
     npz = tmp_path / "c.npz"
     assert main(["demo", "--task", "circle", "--seconds", "10", "--seed", "2", "-o", str(npz)]) == 0
     z = np.load(npz, allow_pickle=False)
-    assert sorted(z.files) == sorted(["obstacle_distance", "obstacle_heading", "turn_rate", "speed"])
+    assert sorted(z.files) == sorted(
+        ["obstacle_distance", "obstacle_heading", "turn_rate", "speed"]
+    )
     assert main(["demo", "-o", str(tmp_path / "x.txt"), "--seconds", "1"]) == 2
 
 
@@ -50,11 +76,28 @@ def test_simulate_runs_a_skill_file_and_writes_mcap_and_png(tmp_path, capsys):
     rules = tmp_path / "skill.rules"
     save_skill(_hallway_skill(), rules)
     mcap, png = tmp_path / "run.mcap", tmp_path / "run.png"
-    code = main(["simulate", str(rules), "--task", "hallway", "--start-angle", "30",
-                 "--seconds", "8", "--mcap", str(mcap), "--png", str(png), "--json"])
+    code = main(
+        [
+            "simulate",
+            str(rules),
+            "--task",
+            "hallway",
+            "--start-angle",
+            "30",
+            "--seconds",
+            "8",
+            "--mcap",
+            str(mcap),
+            "--png",
+            str(png),
+            "--json",
+        ]
+    )
     out = json.loads(capsys.readouterr().out)
     assert code in (0, 1) and out["skill"] == "hand_made" and out["start_angle_deg"] == 30.0
-    assert out["steps"] <= 80 and (out["success"] or out["failure"] or out["reason"] == "time limit")
+    assert out["steps"] <= 80 and (
+        out["success"] or out["failure"] or out["reason"] == "time limit"
+    )
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     n = validate_file(mcap)
     counts = summarise(mcap).channel_counts

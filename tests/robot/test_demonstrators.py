@@ -18,7 +18,7 @@ def test_hallway_demonstrator_passes_and_zigzags(angle):
     assert z > 0.2  # at least one reversal of the turning direction every 5 m
 
     def straight(obs):  # a smooth controller: steer to the centre line, no sweeping
-        right, left, centre, heading = obs[:4]
+        right, left, _centre, heading = obs[:4]
         return np.array([np.clip(1.5 * (left - right) * 0.5 - 2.0 * heading, -1.0, 1.0), 0.5])
 
     s = run_episode(straight, env, seed=1, options={"start_angle_deg": angle}, max_steps=300)
@@ -27,16 +27,20 @@ def test_hallway_demonstrator_passes_and_zigzags(angle):
 
 def test_hallway_demonstrator_runs_into_the_obstacle():
     env = make_env("hallway-obstacle")
-    results = [run_episode(HallwayDemonstrator(seed=s), env, seed=s, options={"start_angle_deg": a})
-               for s in (1, 2) for a in (0.0, 30.0, 60.0, -30.0, -45.0, -60.0, 45.0)]
+    results = [
+        run_episode(HallwayDemonstrator(seed=s), env, seed=s, options={"start_angle_deg": a})
+        for s in (1, 2)
+        for a in (0.0, 30.0, 60.0, -30.0, -45.0, -60.0, 45.0)
+    ]
     crashed = [r for r in results if r.failure and r.reason == "collision"]
     assert len(crashed) >= len(results) - 1  # (with the default radius 1 of 28 runs gets by)
     # at the obstacle (x = 10), or at a wall while dodging it; without it all of them pass
     assert all(6.5 < r.trajectory.x[-1] < 10.5 for r in crashed)
 
 
-@pytest.mark.parametrize("task,scale", [("circle", 1.0), ("ellipse", 1.0), ("circle", 0.6),
-                                        ("ellipse", 0.6)])
+@pytest.mark.parametrize(
+    "task,scale", [("circle", 1.0), ("ellipse", 1.0), ("circle", 0.6), ("ellipse", 0.6)]
+)
 def test_orbit_follower_completes_laps(task, scale):
     env = make_env(task, scale=scale, laps=2)
     r = run_episode(OrbitFollower(seed=3), env, seed=3, options={"start_angle_deg": 20.0})
@@ -63,5 +67,5 @@ def test_record_demonstrations_shapes_and_names():
     assert (Y[:, 0] > 0.5).any() and (Y[:, 0] < -0.5).any()  # it turns both ways
     X2, Y2, _ = record_demonstrations("hallway", seconds=60.0, seed=0, start_angles=(30.0, -30.0))
     assert np.array_equal(X, X2) and np.array_equal(Y, Y2)
-    Xc, Yc, names = record_demonstrations("circle", seconds=20.0, seed=0)
+    Xc, _Yc, names = record_demonstrations("circle", seconds=20.0, seed=0)
     assert Xc.shape == (200, 2) and names[:2] == ("obstacle_distance", "obstacle_heading")

@@ -46,7 +46,7 @@ def test_start_angle_option_and_info():
     obs, info = env.reset(seed=0, options={"start_angle_deg": 60})
     assert env.unwrapped.pose == (1.0, 0.0, pytest.approx(math.radians(60)))
     assert obs[3] == pytest.approx(math.radians(60), abs=0.02)
-    obs, r, term, trunc, info = env.step(np.array([0.0, 0.5], dtype=np.float32))
+    _obs, _r, _term, _trunc, info = env.step(np.array([0.0, 0.5], dtype=np.float32))
     assert set(info) >= {"success", "failure", "reason", "time", "pose"}
     assert info["time"] == pytest.approx(0.1)
     with pytest.raises(ValueError, match="expected keys among"):
@@ -58,9 +58,13 @@ def test_start_angle_option_and_info():
 def test_time_limit_truncates():
     env = gymnasium.make("fuzzy_skills/CircleTravel-v0", time_limit=1.0)
     env.reset(seed=0, options={"start_angle_deg": 0})
-    for k in range(10):
+    steps = 0
+    for _ in range(10):
         *_, term, trunc, info = env.step([0.0, 0.0])
-    assert trunc and not term and info["reason"] == "time limit" and k == 9
+        steps += 1
+        if term or trunc:
+            break
+    assert trunc and not term and info["reason"] == "time limit" and steps == 10
 
 
 def test_orbit_start_pose_is_on_the_band():
@@ -72,8 +76,14 @@ def test_orbit_start_pose_is_on_the_band():
 def test_obstacle_env_has_both_skills_stimuli():
     env = gymnasium.make("fuzzy_skills/HallwayObstacle-v0").unwrapped
     names = [v.name for v in env.stimuli]
-    assert names == ["right_wall", "left_wall", "centre", "heading",
-                     "obstacle_distance", "obstacle_heading"]
+    assert names == [
+        "right_wall",
+        "left_wall",
+        "centre",
+        "heading",
+        "obstacle_distance",
+        "obstacle_heading",
+    ]
     obs, _ = env.reset(seed=1, options={"start_angle_deg": 0})
     assert obs[4] == 8.0  # 8.55 m to the obstacle's edge, clipped to the laser's range
     obs, _ = env.reset(seed=1, options={"start_x": 5.0, "start_y": 0.0})
@@ -106,8 +116,13 @@ print(h.hexdigest())
 def test_same_seed_and_actions_are_bit_identical_across_processes():
     digests = set()
     for hashseed in ("1", "2"):
-        out = subprocess.run([sys.executable, "-c", _SCRIPT], capture_output=True, text=True,
-                             check=True, env={"PYTHONHASHSEED": hashseed, "PATH": ""})
+        out = subprocess.run(
+            [sys.executable, "-c", _SCRIPT],
+            capture_output=True,
+            text=True,
+            check=True,
+            env={"PYTHONHASHSEED": hashseed, "PATH": ""},
+        )
         digests.add(out.stdout.strip())
     assert len(digests) == 1
     assert len(next(iter(digests))) == 64

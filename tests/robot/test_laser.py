@@ -14,7 +14,13 @@ from robot.laser import (
     hallway_stimuli,
     orbit_stimuli,
 )
-from robot.world import build_space, circle_world, ellipse_world, hallway_obstacle_world, hallway_world
+from robot.world import (
+    build_space,
+    circle_world,
+    ellipse_world,
+    hallway_obstacle_world,
+    hallway_world,
+)
 
 WORLDS = {
     "hallway": hallway_world,

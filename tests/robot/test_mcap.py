@@ -29,22 +29,36 @@ from rulebase.errors import FormatError
 def _skill(env):
     d, h = env.stimuli
     turn, _speed = env.responses
-    return Skill("orbit", (d, h), (turn,), (
-        SRU((Gaussian(0.5, 0.3), Gaussian(0.0, 1.0)), (Gaussian(0.3, 0.2),), "close"),
-        SRU((Gaussian(1.2, 0.3), Gaussian(0.0, 1.0)), (Gaussian(-0.6, 0.2),), "far"),
-    ))
+    return Skill(
+        "orbit",
+        (d, h),
+        (turn,),
+        (
+            SRU((Gaussian(0.5, 0.3), Gaussian(0.0, 1.0)), (Gaussian(0.3, 0.2),), "close"),
+            SRU((Gaussian(1.2, 0.3), Gaussian(0.0, 1.0)), (Gaussian(-0.6, 0.2),), "far"),
+        ),
+    )
 
 
 def test_every_message_validates_and_crcs_check(tmp_path):
     path = tmp_path / "run.mcap"
     with McapLogger(path) as log:
         env = make_env("hallway")
-        run_episode(HallwayDemonstrator(0), env, seed=0, options={"start_angle_deg": 30},
-                    logger=log, max_steps=40)
+        run_episode(
+            HallwayDemonstrator(0),
+            env,
+            seed=0,
+            options={"start_angle_deg": 30},
+            logger=log,
+            max_steps=40,
+        )
         env = make_env("circle")
-        run_episode(_skill(env), env, seed=0, options={"start_angle_deg": 0}, logger=log,
-                    max_steps=30)
-    validators = {n: jsonschema.Draft202012Validator(json.loads(load_schema(n))) for n in SCHEMA_NAMES}
+        run_episode(
+            _skill(env), env, seed=0, options={"start_angle_deg": 0}, logger=log, max_steps=30
+        )
+    validators = {
+        n: jsonschema.Draft202012Validator(json.loads(load_schema(n))) for n in SCHEMA_NAMES
+    }
     seen = {}
     last = -1
     with open(path, "rb") as f:
@@ -102,8 +116,9 @@ run_episode(OrbitFollower(0), env, seed=0, logger=Counting(log))
 
 def test_a_killed_writer_keeps_99_percent_and_recovers(tmp_path):
     path = tmp_path / "killed.mcap"
-    proc = subprocess.Popen([sys.executable, "-c", _WRITER, str(path)], stdout=subprocess.PIPE,
-                            text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-c", _WRITER, str(path)], stdout=subprocess.PIPE, text=True
+    )
     last = 0
     try:
         for line in proc.stdout:

@@ -18,7 +18,7 @@ def test_full_speed_into_a_wall_stops_within_5_mm_and_fails():
     env.sim.v = 1.2
     worst = -1.0
     for _ in range(20):
-        obs, reward, terminated, truncated, info = env.step([0.0, 1.2])
+        _obs, reward, terminated, _truncated, info = env.step([0.0, 1.2])
         front = env.pose[1] + HALF_LENGTH
         worst = max(worst, front - 1.0)
         if terminated:
@@ -65,5 +65,5 @@ def test_moves_as_commanded_in_free_space():
     sim.reset(2.0, 0.0, 0.0, v=0.5)
     for _ in range(10):
         sim.step(0.0, 0.5)
-    x, y, th = sim.pose
+    x, y, _th = sim.pose
     assert x == pytest.approx(2.5, abs=1e-9) and y == pytest.approx(0.0, abs=1e-12)

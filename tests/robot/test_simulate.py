@@ -13,8 +13,14 @@ def _trajectory(theta, step=0.1):
     n = len(theta)
     x = np.cumsum(np.full(n, step)) - step
     pose = np.column_stack([x, np.zeros(n), theta])
-    return Trajectory(np.arange(n) * 0.1, pose, np.zeros((n, 1)), np.zeros((n - 1, 2)), ("a",),
-                      ("turn_rate", "speed"))
+    return Trajectory(
+        np.arange(n) * 0.1,
+        pose,
+        np.zeros((n, 1)),
+        np.zeros((n - 1, 2)),
+        ("a",),
+        ("turn_rate", "speed"),
+    )
 
 
 def test_zigzag_counts_reversals_per_metre():
@@ -34,10 +40,26 @@ def _hallway_skill():
     heading = Variable("heading", -np.pi, np.pi, "rad")
     turn = Variable("turn_rate", -1.5, 1.5, "rad/s")
     srus = (
-        SRU((Gaussian(0.5, 0.4), Gaussian(1.5, 1.0), Gaussian(0.0, 1.0)), (Gaussian(0.8, 0.2),), "near_right"),
-        SRU((Gaussian(1.5, 1.0), Gaussian(0.5, 0.4), Gaussian(0.0, 1.0)), (Gaussian(-0.8, 0.2),), "near_left"),
-        SRU((Gaussian(1.0, 0.5), Gaussian(1.0, 0.5), Gaussian(0.5, 0.4)), (Gaussian(-0.8, 0.2),), "turned_left"),
-        SRU((Gaussian(1.0, 0.5), Gaussian(1.0, 0.5), Gaussian(-0.5, 0.4)), (Gaussian(0.8, 0.2),), "turned_right"),
+        SRU(
+            (Gaussian(0.5, 0.4), Gaussian(1.5, 1.0), Gaussian(0.0, 1.0)),
+            (Gaussian(0.8, 0.2),),
+            "near_right",
+        ),
+        SRU(
+            (Gaussian(1.5, 1.0), Gaussian(0.5, 0.4), Gaussian(0.0, 1.0)),
+            (Gaussian(-0.8, 0.2),),
+            "near_left",
+        ),
+        SRU(
+            (Gaussian(1.0, 0.5), Gaussian(1.0, 0.5), Gaussian(0.5, 0.4)),
+            (Gaussian(-0.8, 0.2),),
+            "turned_left",
+        ),
+        SRU(
+            (Gaussian(1.0, 0.5), Gaussian(1.0, 0.5), Gaussian(-0.5, 0.4)),
+            (Gaussian(0.8, 0.2),),
+            "turned_right",
+        ),
     )
     return Skill("wall_avoid", (right, left, heading), (turn,), srus)
 
