@@ -274,7 +274,9 @@ class SkillLearner:
     method : {"backprop", "lbfgs"}
         Phase 2: mini-batch gradient descent with momentum, or scipy's L-BFGS-B.
     learning_rate : float
-        Step size of backpropagation (normalised coordinates).
+        Largest step size of backpropagation (learning coordinates).  An epoch that raises
+        the loss over all samples is undone and the rates halved; each good epoch regrows
+        them by 10%, up to this value (the "bold driver").
     premise_learning_rate : float or None
         Step size for the premise means and widths; ``None`` uses ``learning_rate``.
     momentum : float
@@ -310,7 +312,8 @@ class SkillLearner:
         The skill after phase 1 (structure only, before phase 2).
     stimuli_, responses_ : tuple of Variable
     loss_curve_ : list of float
-        Loss ``1/(2n) sum (y - y*)^2`` (normalised) per epoch or iteration, both stages.
+        Loss ``1/(2n) sum (y - y*)^2`` over all samples (learning coordinates) after each
+        epoch or iteration, both stages.
     n_iter_ : int
         Epochs (iterations) run, both stages.
     n_candidate_rules_ : int
@@ -620,18 +623,30 @@ class SkillLearner:
         def private(t: FloatArray, Xb: FloatArray, Yb: FloatArray) -> tuple[float, FloatArray]:
             return _private_loss_grad(t, shape, Xb, Yb, and_op)
 
+        def loss_of(a: SkillArrays) -> float:
+            e = forward(a, U, and_op).y - V
+            return 0.5 * float(np.sum(e * e)) / U.shape[0]
+
         run = self._lbfgs if self.method == "lbfgs" else self._backprop
-        theta = run(shared, theta, st.kinds(), U, V, rng, self.epochs, curve, bar, stop=True)
+        theta = run(shared, theta, st.kinds(), U, V, rng, self.epochs, curve, bar, stop=True,
+                    loss=lambda t: loss_of(st.arrays(t)))
         arrays = st.arrays(theta)
         if self.private_epochs:
             t = run(private, _pack(arrays), _private_kinds(K, p, q), U, V, rng,
-                    self.private_epochs, curve, bar, stop=False)
+                    self.private_epochs, curve, bar, stop=False,
+                    loss=lambda t: loss_of(_unpack(t, *shape)))
             arrays = _unpack(t, *shape)
         return arrays, curve
 
     def _backprop(self, fun: Any, theta: FloatArray, kinds: IntArray, U: FloatArray,
                   V: FloatArray, rng: np.random.Generator, epochs: int, curve: list[float],
-                  bar: Any, stop: bool) -> FloatArray:
+                  bar: Any, stop: bool, loss: Any) -> FloatArray:
+        """Mini-batch gradient descent with a bold-driver guard on the rate.
+
+        After each epoch the loss over all samples is computed; an epoch that raised it is
+        undone and the rates are halved, a good epoch regrows them by 10% (up to the
+        given rates).
+        """
         smask = kinds % 2 == 1
         prate = self.learning_rate if self.premise_learning_rate is None else \
             self.premise_learning_rate
@@ -640,33 +655,40 @@ class SkillLearner:
         bs = n if self.batch_size is None else min(self.batch_size, n)
         theta = theta.copy()
         vel = np.zeros_like(theta)
-        best, stale = math.inf, 0
+        current = loss(theta)
+        scale, stale = 1.0, 0
         for _ in range(epochs):
+            before = theta.copy()
             order = rng.permutation(n)
-            total = 0.0
+            step = scale * rates
             for start in range(0, n, bs):
                 idx = order[start:start + bs]
-                loss, g = fun(theta, U[idx], V[idx])
-                total += loss * idx.size
+                _, g = fun(theta, U[idx], V[idx])
                 vel *= self.momentum
-                vel -= rates * g
+                vel -= step * g
                 theta += vel
                 np.maximum(theta, self.sigma_floor, out=theta, where=smask)
-            curve.append(total / n)
+            new = loss(theta)
+            if new <= current:  # also False for NaN
+                improved = current - new > self.tol
+                current = new
+                scale = min(1.0, 1.1 * scale)
+            else:
+                theta = before
+                vel[:] = 0.0
+                scale *= 0.5
+                improved = False
+            curve.append(current)
             bar.update(1)
             if stop:
-                if curve[-1] > best - self.tol:
-                    stale += 1
-                    if stale >= self.n_iter_no_change:
-                        break
-                else:
-                    stale = 0
-                best = min(best, curve[-1])
+                stale = 0 if improved else stale + 1
+                if stale >= self.n_iter_no_change:
+                    break
         return theta
 
     def _lbfgs(self, fun: Any, theta: FloatArray, kinds: IntArray, U: FloatArray,
                V: FloatArray, rng: np.random.Generator, epochs: int, curve: list[float],
-               bar: Any, stop: bool) -> FloatArray:
+               bar: Any, stop: bool, loss: Any = None) -> FloatArray:
         from scipy.optimize import minimize
 
         smask = kinds % 2 == 1
