@@ -147,7 +147,6 @@ class RobotEnv(gymnasium.Env):
         )
         self.ranges = np.full(self.caster.n_beams, self.caster.spec.max_range)
         self._obs = np.zeros(len(self.stimuli), dtype=np.float32)
-        self._done = False
         self._progress = 0.0
 
     # ----------------------------------------------------------- task hooks
@@ -206,7 +205,6 @@ class RobotEnv(gymnasium.Env):
         else:
             x, y, th = self._start_pose(opts)
         self.sim.reset(x, y, th)
-        self._done = False
         self._reset_task(x, y, th)
         obs = self._observe()
         self._recorder.start(0.0, self.sim.pose, obs.astype(np.float64))
@@ -236,7 +234,6 @@ class RobotEnv(gymnasium.Env):
         truncated = not terminated and self.sim.time >= self.time_limit - 1e-9
         if truncated:
             reason = "time limit"
-        self._done = terminated or truncated
         return (
             obs,
             (-1.0 if failure else 0.0),
@@ -279,6 +276,17 @@ class RobotEnv(gymnasium.Env):
         )
 
     # ----------------------------------------------------------- helpers
+    def _orbit(self, x: float, y: float, theta: float) -> FloatArray:
+        """The orbit stimuli about the target obstacle, with the laser's and heading noise."""
+        s = orbit_stimuli(self.world, x, y, theta, self.clockwise, self.caster.spec.max_range)
+        sigma = self.caster.spec.noise_sigma
+        if sigma > 0.0:  # like a beam: noisy when in range, max_range exactly beyond
+            noise = float(self.np_random.normal(0.0, sigma))
+            if s[0] < self.caster.spec.max_range:
+                s[0] = min(max(0.0, s[0] + noise), self.caster.spec.max_range)
+        s[1] += self._noisy_heading()
+        return s
+
     def _noisy_heading(self) -> float:
         return (
             float(self.np_random.normal(0.0, self.heading_noise)) if self.heading_noise > 0 else 0.0
@@ -384,16 +392,6 @@ class HallwayObstacleEnv(_HallwayBase):
         out[4:] = self._orbit(x, y, theta)
         return out
 
-    def _orbit(self, x: float, y: float, theta: float) -> FloatArray:
-        s = orbit_stimuli(self.world, x, y, theta, self.clockwise, self.caster.spec.max_range)
-        sigma = self.caster.spec.noise_sigma
-        if sigma > 0.0:  # like a beam: noisy when in range, max_range exactly beyond
-            noise = float(self.np_random.normal(0.0, sigma))
-            if s[0] < self.caster.spec.max_range:
-                s[0] = min(max(0.0, s[0] + noise), self.caster.spec.max_range)
-        s[1] += self._noisy_heading()
-        return s
-
 
 class _OrbitBase(RobotEnv):
     """Travel around the world's target obstacle: success after ``laps`` laps."""
@@ -435,8 +433,6 @@ class _OrbitBase(RobotEnv):
     def _stimulus_variables(self) -> tuple[Variable, ...]:
         return ORBIT_STIMULI
 
-    _orbit = HallwayObstacleEnv._orbit
-
     def _raw_stimuli(self, x: float, y: float, theta: float) -> FloatArray:
         return self._orbit(x, y, theta)
 
@@ -450,7 +446,7 @@ class _OrbitBase(RobotEnv):
             polar = float(options.get("start_polar_deg", -90.0))
             dist = float(options.get("start_distance", self.distance))
             angle = float(options.get("start_angle_deg", 0.0))
-        cx, cy = self._centre_of(self.world)
+        cx, cy = self.world.target_centre()
         # walk out from the centre along the polar direction to the wanted edge distance
         ux, uy = math.cos(polar * _DEG), math.sin(polar * _DEG)
         lo, hi = 0.0, 50.0
@@ -463,10 +459,6 @@ class _OrbitBase(RobotEnv):
         if self.clockwise:
             tangent += math.pi
         return x, y, tangent + angle * _DEG
-
-    @staticmethod
-    def _centre_of(world: World) -> tuple[float, float]:
-        return world.target_centre()
 
     def _reset_task(self, x: float, y: float, theta: float) -> None:
         self._progress = 0.0
