@@ -59,7 +59,7 @@ logger = logging.getLogger(__name__)
 
 METHODS = ("backprop", "lbfgs")
 _MAX_CANDIDATES = 200_000
-_CHUNK = 2048  # samples per block over the candidate grid
+_GRID_BLOCK = 2_000_000  # entries of the (samples, candidate rules) block in phase 1
 
 
 # --------------------------------------------------------------------------- helpers
@@ -206,12 +206,39 @@ class _Structure:
 
 def _loss_grad(arrays: SkillArrays, X: FloatArray, Y: FloatArray,
                and_op: str) -> tuple[float, SkillArrays]:
-    """Loss ``E = 1/(2n) sum (y - y*)^2`` and its gradient w.r.t. the per-SRU arrays."""
-    f = forward(arrays, X, and_op)
-    E = f.y - Y
+    """Loss ``E = 1/(2n) sum (y - y*)^2`` and its gradient w.r.t. the per-SRU arrays.
+
+    Computed over blocks of samples, so that the ``(n, K, p)`` intermediates of the
+    network stay small for long demonstrations.
+    """
     n = X.shape[0]
-    g = gradients(arrays, X, E / n, and_op, fwd=f)
-    return 0.5 * float(np.sum(E * E)) / n, g
+    rows = _rows_per_block(arrays)
+    total = 0.0
+    acc = [np.zeros_like(a) for a in arrays]
+    for start in range(0, n, rows):
+        Xb, Yb = X[start:start + rows], Y[start:start + rows]
+        f = forward(arrays, Xb, and_op)
+        E = f.y - Yb
+        g = gradients(arrays, Xb, E / n, and_op, fwd=f)
+        total += float(np.sum(E * E))
+        for a, b in zip(acc, g, strict=True):
+            a += b
+    return 0.5 * total / n, SkillArrays(*acc)
+
+
+def _rows_per_block(arrays: SkillArrays) -> int:
+    K, p = arrays.premise_mean.shape
+    return max(64, 4_000_000 // (K * max(p, arrays.consequent_mean.shape[1])))
+
+
+def _loss(arrays: SkillArrays, X: FloatArray, Y: FloatArray, and_op: str) -> float:
+    """Loss ``E = 1/(2n) sum (y - y*)^2`` alone, over blocks of samples."""
+    rows = _rows_per_block(arrays)
+    total = 0.0
+    for start in range(0, X.shape[0], rows):
+        e = forward(arrays, X[start:start + rows], and_op).y - Y[start:start + rows]
+        total += float(np.sum(e * e))
+    return 0.5 * total / X.shape[0]
 
 
 def _shared_loss_grad(theta: FloatArray, st: _Structure, X: FloatArray, Y: FloatArray,
@@ -570,13 +597,14 @@ class SkillLearner:
             log1m = np.log1p(-eta * nu)
             after = np.cumsum(log1m[::-1], axis=0)[::-1] - log1m         # sum over s > t
             coef.append(eta * nu * np.exp(after))
-        for start in range(0, n, _CHUNK):
-            idx = order[start:start + _CHUNK]
+        chunk = max(1, _GRID_BLOCK // K0)
+        for start in range(0, n, chunk):
+            idx = order[start:start + chunk]
             logphi = self._grid_log_firing([m[idx] for m in LM], grid)
             phi = np.exp(logphi)                                          # (b, K0)
             support += np.count_nonzero(phi >= self.support_level, axis=0)
             for o in range(q):
-                Wl[o] += phi.T @ coef[o][start:start + _CHUNK]
+                Wl[o] += phi.T @ coef[o][start:start + chunk]
         cons = np.stack([np.argmax(w, axis=1) for w in Wl], axis=1)    # (K0, q)
         keep = np.flatnonzero(support >= self.min_support)
         if keep.size == 0:
@@ -624,8 +652,7 @@ class SkillLearner:
             return _private_loss_grad(t, shape, Xb, Yb, and_op)
 
         def loss_of(a: SkillArrays) -> float:
-            e = forward(a, U, and_op).y - V
-            return 0.5 * float(np.sum(e * e)) / U.shape[0]
+            return _loss(a, U, V, and_op)
 
         run = self._lbfgs if self.method == "lbfgs" else self._backprop
         theta = run(shared, theta, st.kinds(), U, V, rng, self.epochs, curve, bar, stop=True,
