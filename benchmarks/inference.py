@@ -4,8 +4,9 @@ The rule base of research/peers.md, built identically for every engine: 4 stimul
 [0, 1] with 5 Gaussian terms each, 2 responses on [0, 1] with 10 Gaussian terms each, 8 and
 128 seeded random rules, product AND, 10,000 seeded inputs.
 
-- ``Skill.act``: the batch of 10,000 (median of repeats, µs per sample) and one sample per
-  call (the control-loop path, µs per call).
+- ``Skill.act``: the batch of 10,000 (µs per sample) and one sample per call (the
+  control-loop path, µs per call).  Every figure of every engine is the best of several
+  runs, as timeit advises: on a shared 2-core machine the other runs measure the load.
 - pyfuzzylite: the skill's own FLL export (:func:`rulebase.io.to_fll`), a Takagi-Sugeno
   weighted average with the same semantics; its outputs are checked against ``act``.
 - scikit-fuzzy and simpful: their Mamdani centroid on a 1000-point grid (the nearest they
@@ -47,7 +48,6 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import json  # noqa: E402
-import statistics  # noqa: E402
 import subprocess  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
@@ -98,19 +98,20 @@ def inputs(n: int = 10_000, seed: int = 1) -> np.ndarray:
     return np.random.default_rng(seed).random((n, N_IN))
 
 
-def _median_time(fn, repeats: int) -> float:
+def _best_time(fn, repeats: int) -> float:
+    """Best of ``repeats`` runs (as timeit advises: the others measure the machine's load)."""
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+    return min(times)
 
 
 # ---------------------------------------------------------------------- ours
 def time_act(skill: Skill, X: np.ndarray, repeats: int) -> float:
     skill.act(X[:10])
-    return _median_time(lambda: skill.act(X), repeats) / len(X) * 1e6
+    return _best_time(lambda: skill.act(X), repeats) / len(X) * 1e6
 
 
 def time_act_one(skill: Skill, X: np.ndarray, calls: int) -> float:
@@ -122,7 +123,7 @@ def time_act_one(skill: Skill, X: np.ndarray, calls: int) -> float:
         for x in rows:
             act(x)
 
-    return _median_time(loop, 5) / calls * 1e6
+    return _best_time(loop, 5) / calls * 1e6
 
 
 # ---------------------------------------------------------------------- peers
@@ -137,7 +138,7 @@ def peer_pyfuzzylite(skill, ins, outs, X, repeats):
         return np.asarray(engine.output_values, dtype=float)
 
     Y = run()
-    return _median_time(run, repeats) / len(X) * 1e6, Y.tolist()
+    return _best_time(run, repeats) / len(X) * 1e6, Y.tolist()
 
 
 def peer_skfuzzy(skill, ins, outs, X, repeats):
@@ -186,7 +187,7 @@ def peer_skfuzzy(skill, ins, outs, X, repeats):
         return Y
 
     Y = run()
-    return _median_time(run, repeats) / len(X) * 1e6, Y.tolist(), build
+    return _best_time(run, repeats) / len(X) * 1e6, Y.tolist(), build
 
 
 def peer_simpful(skill, ins, outs, X, repeats):
@@ -233,7 +234,7 @@ def peer_simpful(skill, ins, outs, X, repeats):
         return Y
 
     Y = run()
-    return _median_time(run, repeats) / len(X) * 1e6, Y.tolist()
+    return _best_time(run, repeats) / len(X) * 1e6, Y.tolist()
 
 
 PEERS = ("pyfuzzylite", "scikit-fuzzy", "simpful")
