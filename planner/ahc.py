@@ -97,6 +97,11 @@ class RefineParams:
         Critic trace decay ``lambda``.  Paper: 0.1 (the OCR also shows BSA's 0.8).
     min_sigma : float
         Floor of every set's width after an update, in normalised units.
+    max_step : float
+        Largest change of any one parameter in one update, in normalised units (the update
+        is clipped elementwise).  Default ``inf``: no clipping, the plain gradient step.
+        The premise gradients grow as ``1 / sigma`` and with the paper's rates of 0.3 a
+        narrow set can jump far in one step; a cap such as 0.05 keeps updates local.
     punish_timeout : bool
         Whether the critic treats a timeout (the episode truncated, or ``max_steps``
         reached, without ``info["success"]``) like a failure: ``r = -1`` and ``p = 0``.
@@ -114,6 +119,7 @@ class RefineParams:
     beta: float = 0.1
     lam: float = 0.1
     min_sigma: float = 1e-3
+    max_step: float = math.inf
     punish_timeout: bool = True
 
     def __post_init__(self) -> None:
@@ -126,7 +132,7 @@ class RefineParams:
                 continue
             value = getattr(self, f.name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                    or not math.isfinite(value):
+                    or math.isnan(value) or (math.isinf(value) and f.name != "max_step"):
                 raise ValueError(
                     f"RefineParams {f.name}: expected a finite number, but got {value!r}")
             object.__setattr__(self, f.name, float(value))
@@ -137,6 +143,9 @@ class RefineParams:
             if getattr(self, name) > 1:
                 raise ValueError(f"RefineParams {name}: expected a number in [0, 1], "
                                  f"but got {getattr(self, name)!r}")
+        if self.max_step <= 0:
+            raise ValueError(f"RefineParams max_step: expected a number > 0 (or inf), "
+                             f"but got {self.max_step!r}")
         if self.min_sigma <= 0:
             raise ValueError(
                 f"RefineParams min_sigma: expected a number > 0, but got {self.min_sigma!r}")
@@ -359,9 +368,13 @@ class FuzzyAHC:
             return
         e = rhat * (yhat - y) / sigma
         g = gradients(SkillArrays(*self.arrays), x, -e[None, :], self.and_op, fwd)
+        cap = self.params.max_step
         for i, (a, ga, rate) in enumerate(zip(self.arrays, g, self.rates, strict=True)):
             if rate:
-                a -= rate * ga
+                step = rate * ga
+                if cap < math.inf:
+                    np.clip(step, -cap, cap, out=step)
+                a -= step
                 if i % 2:  # widths
                     np.maximum(a, self.floor, out=a)
 

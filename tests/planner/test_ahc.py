@@ -40,7 +40,7 @@ def test_params_default_to_the_papers():
 
 @pytest.mark.parametrize("kw", [{"gamma": 1.5}, {"beta": -0.1}, {"lam": float("nan")},
                                 {"exploration": "0.1"}, {"min_sigma": 0.0},
-                                {"punish_timeout": "yes"}])
+                                {"punish_timeout": "yes"}, {"max_step": 0.0}])
 def test_params_reject_bad_values(kw):
     with pytest.raises(ValueError, match="expected"):
         RefineParams(**kw)
@@ -101,6 +101,23 @@ def test_pseudo_error_moves_the_output_toward_rewarded_actions(rhat, sign):
     # premise and consequent means and widths all moved
     for a, b in zip(ahc.arrays, before, strict=True):
         assert not np.allclose(a, b)
+
+
+def test_max_step_caps_every_change():
+    cap = 1e-4
+    ahc = _one_rule_ahc(RefineParams(max_step=cap))
+    free = _one_rule_ahc(RefineParams())
+    x = np.array([[0.3]])
+    change = {}
+    for net in (ahc, free):
+        f, _, _ = net.forward(x)
+        y = f.y[0].copy()
+        before = [a.copy() for a in net.arrays]
+        net.actor(x, f, y + 0.1, y, 0.05, 1.0)
+        change[net] = max(float(np.abs(a - b).max()) for a, b in
+                          zip(net.arrays, before, strict=True))
+    assert change[ahc] == pytest.approx(cap)
+    assert change[free] > 10 * cap
 
 
 def test_actor_floors_the_widths():
