@@ -43,6 +43,13 @@ AND_OPS = ("min", "product")
 OR_OPS = ("sum", "max")
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_.\-]*$")
 _CHUNK = 4096  # samples per block in the batch path: keeps (n, K) blocks in cache
+# (rows x SRUs) per block inside _Compiled.act: each (rows, K) temporary stays under glibc's
+# 128 KiB mmap threshold, so it comes from the heap; bigger ones are fresh mmap pages on every
+# call, and their page faults made the 128-SRU batch 2-3x slower
+_BLOCK_CELLS = 16000
+# |x - m| / sigma is clipped here before squaring: exp(-1e300) is 0 to any float, and the
+# square stays finite even summed over many stimuli, so any finite input has a finite output
+_Z_MAX = 1e150
 
 
 def _check_name(name: Any, what: str) -> str:
@@ -117,7 +124,7 @@ class _Compiled:
     """Arrays derived once from a skill for fast inference (never exposed)."""
 
     __slots__ = ("and_min", "c", "cs", "cs_s", "groups", "inv", "inv2", "mean", "mean_inv2", "p",
-                 "q", "quad", "s")
+                 "q", "quad", "s", "x_limit")
 
     def __init__(self, skill: Skill) -> None:
         a = skill.arrays()
@@ -125,9 +132,16 @@ class _Compiled:
         self.q = len(skill.responses)
         self.mean = a.premise_mean
         self.inv = 1.0 / a.premise_sigma
-        self.inv2 = np.ascontiguousarray((self.inv**2).T)            # (p, K)
-        self.mean_inv2 = np.ascontiguousarray((2.0 * a.premise_mean * self.inv**2).T)
-        self.quad = (a.premise_mean**2 * self.inv**2).sum(axis=1)   # (K,)
+        with np.errstate(over="ignore"):
+            inv2 = self.inv**2
+            self.inv2 = np.ascontiguousarray(inv2.T)                     # (p, K)
+            self.mean_inv2 = np.ascontiguousarray((2.0 * a.premise_mean * inv2).T)
+            self.quad = (a.premise_mean**2 * inv2).sum(axis=1)          # (K,)
+            # the expanded quadratic form loses about eps * (x^2 + m^2) / sigma^2 to
+            # cancellation: use it only where that stays below ~1e-10 (see log_firing)
+            # x^2 * max(1/sigma^2) + max(m^2/sigma^2) < 1e6  <=>  |x| < x_limit
+            spare = max(1e6 - float((a.premise_mean**2 * inv2).max()), 0.0)
+            self.x_limit = math.sqrt(spare / float(inv2.max())) if math.isfinite(spare) else 0.0
         self.c = a.consequent_mean
         self.s = a.consequent_sigma
         self.cs = np.ascontiguousarray(a.consequent_mean * a.consequent_sigma)
@@ -152,16 +166,28 @@ class _Compiled:
     def log_firing(self, X: FloatArray) -> FloatArray:
         """Layer 3 in the log domain, ``(n, K)``."""
         if self.and_min:
-            worst = None
-            for i in range(self.p):
-                z = np.subtract.outer(X[:, i], self.mean[:, i])
-                z *= self.inv[:, i]
-                np.abs(z, out=z)
-                worst = z if worst is None else np.maximum(worst, z, out=worst)
-            assert worst is not None
-            worst *= worst
-            np.negative(worst, out=worst)
-            return worst
+            acc = np.zeros((X.shape[0], self.mean.shape[0]))
+            with np.errstate(over="ignore"):
+                for i in range(self.p):
+                    z = np.subtract.outer(X[:, i], self.mean[:, i])
+                    z *= self.inv[:, i]
+                    np.abs(z, out=z)
+                    np.maximum(acc, z, out=acc)
+            np.minimum(acc, _Z_MAX, out=acc)  # keep z^2 finite for any finite input
+            acc *= acc
+            np.negative(acc, out=acc)
+            return acc
+        if not self._quadratic_ok(X):  # large inputs or narrow sets: no expansion
+            acc = np.zeros((X.shape[0], self.mean.shape[0]))
+            with np.errstate(over="ignore"):
+                for i in range(self.p):
+                    z = np.abs(np.subtract.outer(X[:, i], self.mean[:, i]))
+                    z *= self.inv[:, i]
+                    np.minimum(z, _Z_MAX, out=z)
+                    z *= z
+                    acc += z
+            np.negative(acc, out=acc)
+            return acc
         # product: -sum_i ((x_i - m_ki) / s_ki)^2 expanded into two matrix products
         L = (X * X) @ self.inv2
         L -= X @ self.mean_inv2
@@ -170,10 +196,14 @@ class _Compiled:
         np.minimum(L, 0.0, out=L)  # rounding of the expansion can leave +1e-13
         return L
 
+    def _quadratic_ok(self, X: FloatArray) -> bool:
+        return not X.size or float(np.abs(X).max()) < self.x_limit
+
     def defuzzify(self, W: FloatArray) -> FloatArray:
         """Layers 4-5 from rescaled firing strengths ``W`` (n, K)."""
         if self.groups is None:
-            return (W @ self.cs) / (W @ self.s)
+            v = W @ self.cs_s  # numerator and denominator in one pass over W
+            return v[:, : self.q] / v[:, self.q :]
         out = np.empty((W.shape[0], self.q))
         for o, (order, starts, cs, s) in enumerate(self.groups):
             g = np.maximum.reduceat(W[:, order], starts, axis=1)
@@ -181,12 +211,29 @@ class _Compiled:
         return out
 
     def act(self, X: FloatArray) -> FloatArray:
+        # rows per block so that a block's (rows, K) arrays stay small (see _BLOCK_CELLS):
+        # with 128 SRUs this is 2-4x faster than one pass over 4096 rows
+        rows = max(64, _BLOCK_CELLS // self.mean.shape[0])
+        if X.shape[0] <= rows:
+            return self._act_block(X)
+        out = np.empty((X.shape[0], self.q))
+        for i in range(0, X.shape[0], rows):
+            out[i:i + rows] = self._act_block(X[i:i + rows])
+        return out
+
+    def _act_block(self, X: FloatArray) -> FloatArray:
         L = self.log_firing(X)
         L -= L.max(axis=1, keepdims=True)
         np.exp(L, out=L)
         return self.defuzzify(L)
 
     def act_one(self, x: FloatArray) -> FloatArray:
+        # an overflow here (|x - m| / sigma > 1e154) gives a non-finite output, which
+        # Skill.act sends through the clipped batch path: no warning for it
+        with np.errstate(over="ignore", invalid="ignore"):
+            return self._act_one(x)
+
+    def _act_one(self, x: FloatArray) -> FloatArray:
         if self.and_min:
             z = x - self.mean
             z *= self.inv
@@ -195,15 +242,16 @@ class _Compiled:
             L *= L
             L = L.min() - L
         else:
-            L = x @ self.mean_inv2
-            L -= (x * x) @ self.inv2
-            L -= self.quad
-            L -= L.max()
-        w = np.exp(L)
+            z = x - self.mean
+            z *= self.inv
+            z *= z
+            L = z.sum(axis=1)
+            L = L.min() - L
+        np.exp(L, out=L)
         if self.groups is None:
-            v = w @ self.cs_s
+            v = L @ self.cs_s
             return v[: self.q] / v[self.q :]
-        return self.defuzzify(w.reshape(1, -1))[0]
+        return self.defuzzify(L.reshape(1, -1))[0]
 
 
 @dataclass(frozen=True, slots=True)
@@ -365,7 +413,7 @@ class Skill:
                 return y
         arr, single = as_matrix(X, comp.p, f"Skill {self.name!r} stimuli X")
         if single:
-            return comp.act_one(arr[0])
+            return comp.act(arr)[0]  # the clipped batch path: finite for any finite input
         if arr.shape[0] <= _CHUNK:
             return comp.act(arr)
         return np.concatenate([comp.act(arr[i:i + _CHUNK]) for i in range(0, arr.shape[0], _CHUNK)])
