@@ -14,8 +14,11 @@ serial executor (``workers=0``), or a Dask cluster's executor when a scheduler a
 named (the optional ``dask`` extra; ``"local"`` starts a ``LocalCluster``).  Dask's traps
 (research/ecosystem.md section 5) are handled here: the executor is made with
 ``pure=False`` (with the default ``pure=True`` identical calls would be computed once), the
-local cluster has no dashboard, and the workers must be able to import the module of the
-environment factory (install the project on every node).
+local cluster's HTTP server takes a free port (``dashboard_address=":0"``: with None the
+scheduler still binds 8787, which clashes with any other cluster), and the workers must
+be able to import the module of the environment factory (install the project on every
+node; ``functools.partial(gymnasium.make, "robot:fuzzy_skills/HallwayPass-v0")`` makes
+the worker import ``robot``, which registers the ids).
 """
 
 from __future__ import annotations
@@ -103,7 +106,7 @@ class InlineExecutor(cf.Executor):
         future: cf.Future = cf.Future()
         try:
             future.set_result(fn(*args, **kwargs))
-        except BaseException as exc:  # delivered through the future, as a pool does
+        except Exception as exc:  # delivered through the future, as a pool does
             future.set_exception(exc)
         return future
 
@@ -139,7 +142,8 @@ def make_executor(workers: int | None = None, scheduler: str | None = None) -> c
         this process.  With ``scheduler="local"``, the local cluster's worker count.
     scheduler : str, optional
         None: a local :class:`~concurrent.futures.ProcessPoolExecutor`.  ``"local"``: a Dask
-        ``LocalCluster(n_workers=workers, threads_per_worker=1, dashboard_address=None)``.
+        ``LocalCluster(n_workers=workers, threads_per_worker=1, dashboard_address=":0")``
+        (its HTTP server on a free port).
         Anything else: the address of a running Dask scheduler (``"tcp://host:8786"``).
 
     Returns
@@ -170,7 +174,7 @@ def make_executor(workers: int | None = None, scheduler: str | None = None) -> c
         ) from exc
     if scheduler == "local":
         n = workers or os.cpu_count() or 1
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, dashboard_address=None,
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, dashboard_address=":0",
                                processes=True)
         return _DaskExecutor(Client(cluster), cluster)
     return _DaskExecutor(Client(scheduler))
