@@ -196,3 +196,17 @@ BAD_SKILLS = [
 def test_bad_skills_and_inputs_give_clear_errors(make, error, pattern):
     with pytest.raises(error, match=pattern):
         make()
+
+
+@pytest.mark.parametrize("and_op", ["min", "product"])
+def test_any_finite_input_gives_a_finite_output_without_warnings(and_op):
+    import warnings
+
+    skill = random_skill(3, p=3, q=2, k=6, and_op=and_op)
+    X = np.array([[1e300, -1e300, 1.7e308], [1e200, 0.5, 0.5], [-1.7e308, 1.7e308, 0.0]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        Y = skill.act(X)
+        singles = np.array([skill.act(x) for x in X])
+    assert np.isfinite(Y).all() and np.isfinite(singles).all()
+    np.testing.assert_allclose(Y, singles, rtol=0, atol=1e-12)
