@@ -38,8 +38,13 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["ACTIVATION_THRESHOLD", "Exp1Config", "activation_profile", "hallway_env",
-           "run_experiment1"]
+__all__ = [
+    "ACTIVATION_THRESHOLD",
+    "Exp1Config",
+    "activation_profile",
+    "hallway_env",
+    "run_experiment1",
+]
 
 log = logging.getLogger(__name__)
 
@@ -63,8 +68,9 @@ class Exp1Config:
     @classmethod
     def quick(cls) -> Exp1Config:
         """Fewer tests and trials: the whole experiment in about a minute on 2 cores."""
-        return cls(demo_seconds=120.0, n_tests=6, max_trials=30, other_tests=2,
-                   learner={"epochs": 40})
+        return cls(
+            demo_seconds=120.0, n_tests=6, max_trials=30, other_tests=2, learner={"epochs": 40}
+        )
 
 
 def hallway_env() -> Any:
@@ -84,9 +90,15 @@ def _episode(skill: Any, angle: float, seed: int) -> Any:
         env.close()
 
 
-def activation_profile(skill: Any, *, n_positions: int = 21, x: float = 6.0,
-                       headings_deg: tuple[float, ...] = tuple(range(-90, 91, 10)),
-                       threshold: float = ACTIVATION_THRESHOLD, seed: int = 0) -> dict[str, Any]:
+def activation_profile(
+    skill: Any,
+    *,
+    n_positions: int = 21,
+    x: float = 6.0,
+    headings_deg: tuple[float, ...] = tuple(range(-90, 91, 10)),
+    threshold: float = ACTIVATION_THRESHOLD,
+    seed: int = 0,
+) -> dict[str, Any]:
     """The paper's Fig. 15: activated SRUs across the hallway, summed over headings.
 
     Parameters
@@ -108,18 +120,28 @@ def activation_profile(skill: Any, *, n_positions: int = 21, x: float = 6.0,
     dict
         ``position`` (normalised, -1 right to 1 left) and ``activated`` (count per position).
     """
+    from .laser import hallway_stimuli
+
     env = hallway_env()
     try:
         half = 0.5 * env.world.hallway.width
         margin = 0.25
         ys = np.linspace(-half + margin, half - margin, n_positions)
+        rng = np.random.default_rng(seed)
+        caster = env.caster
         counts = []
         for y in ys:
-            X = []
-            for h in headings_deg:
-                obs, _ = env.reset(seed=seed, options={"start_x": x, "start_y": float(y),
-                                                      "start_angle_deg": float(h)})
-                X.append(np.asarray(obs, dtype=np.float64))
+            # the stimuli the laser would give at each pose (the body is not placed, so
+            # poses that a real robot could not take across the hallway are allowed)
+            X = [
+                hallway_stimuli(
+                    caster.scan(x, float(y), math.radians(h), rng),
+                    math.radians(h),
+                    0.0,
+                    caster.spec.max_range,
+                )
+                for h in headings_deg
+            ]
             counts.append(int((skill.firing(np.array(X)) >= threshold).sum()))
     finally:
         env.close()
@@ -129,12 +151,27 @@ def activation_profile(skill: Any, *, n_positions: int = 21, x: float = 6.0,
 
 def _figures_of(stats: Any) -> dict[str, Any]:
     f = stats.figures()
-    return {k: f[k] for k in ("tests", "max_trials", "achievement_rate", "trials_mean",
-                              "trials_var", "trials_used")}
+    return {
+        k: f[k]
+        for k in (
+            "tests",
+            "max_trials",
+            "achievement_rate",
+            "trials_mean",
+            "trials_var",
+            "trials_used",
+        )
+    }
 
 
-def run_experiment1(config: Exp1Config, out: Path, *, seed: int = 0, executor: Any = None,
-                    progress: Callable[[str, int], Any] | None = None) -> dict[str, Any]:
+def run_experiment1(
+    config: Exp1Config,
+    out: Path,
+    *,
+    seed: int = 0,
+    executor: Any = None,
+    progress: Callable[[str, int], Any] | None = None,
+) -> dict[str, Any]:
     """Run experiment 1 and write its files into ``out``.
 
     Parameters
@@ -174,14 +211,21 @@ def run_experiment1(config: Exp1Config, out: Path, *, seed: int = 0, executor: A
 
     # 1. demonstrations --------------------------------------------------------------
     X, Y, names = record_demonstrations("hallway", seconds=config.demo_seconds, seed=s_demo)
-    np.savetxt(out / "demos.csv", np.hstack([X, Y]), delimiter=",", header=",".join(names),
-               comments="", fmt="%.10g")
+    np.savetxt(
+        out / "demos.csv",
+        np.hstack([X, Y]),
+        delimiter=",",
+        header=",".join(names),
+        comments="",
+        fmt="%.10g",
+    )
     demo_runs = {}
     for angle in config.angles:
         demo = make_demonstrator("hallway", seed=s_demo)
         demo_runs[angle] = run_episode(demo, env, seed=s_eval, options={"start_angle_deg": angle})
     result["demonstrations"] = {
-        "samples": int(X.shape[0]), "seconds": float(X.shape[0] * 0.1),
+        "samples": int(X.shape[0]),
+        "seconds": float(X.shape[0] * 0.1),
         "zigzag": {f"{a:g}": float(r.zigzag) for a, r in demo_runs.items()},
         "passed": {f"{a:g}": bool(r.success) for a, r in demo_runs.items()},
     }
@@ -198,8 +242,10 @@ def run_experiment1(config: Exp1Config, out: Path, *, seed: int = 0, executor: A
         "epochs": int(learner.n_iter_),
         "rmse": [float(v) for v in np.atleast_1d(rmse)] if rmse is not None else None,
         "rmse_fraction_of_range": [
-            float(v) / r.span for v, r in zip(np.atleast_1d(rmse), initial.responses)
-        ] if rmse is not None else None,
+            float(v) / r.span for v, r in zip(np.atleast_1d(rmse), initial.responses, strict=True)
+        ]
+        if rmse is not None
+        else None,
     }
     save_skill(initial, out / "initial.rules")
     tick("learning", 1)
@@ -209,7 +255,8 @@ def run_experiment1(config: Exp1Config, out: Path, *, seed: int = 0, executor: A
     levels = tree_levels(tree)
     graph = resolution_provenance(SkillGraph.from_skills(initial), tree)
     result["resolution"] = {
-        "leaves": max(levels), "dummies": max(levels) - initial.n_srus,
+        "leaves": max(levels),
+        "dummies": max(levels) - initial.n_srus,
         "levels": sorted(levels, reverse=True),
     }
     for n, sk in levels.items():
@@ -223,11 +270,17 @@ def run_experiment1(config: Exp1Config, out: Path, *, seed: int = 0, executor: A
         for angle in config.angles:
             r = run_episode(levels[n], env, seed=s_eval, options={"start_angle_deg": angle})
             level_runs[(n, angle)] = r
-            level_rows.append({
-                "srus": n, "real_srus": levels[n].n_srus, "start_angle_deg": angle,
-                "first_trial_success": bool(r.success), "zigzag": float(r.zigzag),
-                "reason": r.reason, "progress_m": float(r.progress),
-            })
+            level_rows.append(
+                {
+                    "srus": n,
+                    "real_srus": levels[n].n_srus,
+                    "start_angle_deg": angle,
+                    "first_trial_success": bool(r.success),
+                    "zigzag": float(r.zigzag),
+                    "reason": r.reason,
+                    "progress_m": float(r.progress),
+                }
+            )
         tick("levels", 1)
     result["levels"] = level_rows
 
@@ -238,10 +291,15 @@ def run_experiment1(config: Exp1Config, out: Path, *, seed: int = 0, executor: A
         if n not in levels:
             continue
         for angle in config.angles:
-            stats = run_tests(levels[n], hallway_env, n_tests=config.n_tests,
-                              seed=s_tests + 1000 * n + int(angle) % 360,
-                              max_trials=config.max_trials,
-                              options={"start_angle_deg": angle}, executor=ex)
+            stats = run_tests(
+                levels[n],
+                hallway_env,
+                n_tests=config.n_tests,
+                seed=s_tests + 1000 * n + int(angle) % 360,
+                max_trials=config.max_trials,
+                options={"start_angle_deg": angle},
+                executor=ex,
+            )
             refined[(n, angle)] = stats
             row = {"srus": n, "start_angle_deg": angle, **_figures_of(stats)}
             refinement.append(row)
@@ -260,17 +318,30 @@ def run_experiment1(config: Exp1Config, out: Path, *, seed: int = 0, executor: A
             save_skill(final, out / f"final_8.{fmt}")
         for angle in config.other_angles:
             r = run_episode(final, env, seed=s_eval, options={"start_angle_deg": angle})
-            stats = run_tests(final, hallway_env, n_tests=config.other_tests,
-                              seed=s_tests + 7 + int(angle) % 360, max_trials=config.max_trials,
-                              options={"start_angle_deg": angle}, executor=ex)
-            other_rows.append({"srus": 8, "start_angle_deg": angle,
-                               "first_trial_success": bool(r.success), "zigzag": float(r.zigzag),
-                               **_figures_of(stats)})
+            stats = run_tests(
+                final,
+                hallway_env,
+                n_tests=config.other_tests,
+                seed=s_tests + 7 + int(angle) % 360,
+                max_trials=config.max_trials,
+                options={"start_angle_deg": angle},
+                executor=ex,
+            )
+            other_rows.append(
+                {
+                    "srus": 8,
+                    "start_angle_deg": angle,
+                    "first_trial_success": bool(r.success),
+                    "zigzag": float(r.zigzag),
+                    **_figures_of(stats),
+                }
+            )
             level_runs[("final", angle)] = r
             tick("other angles", 1)
         for angle in config.angles:
-            level_runs[("final", angle)] = run_episode(final, env, seed=s_eval,
-                                                       options={"start_angle_deg": angle})
+            level_runs[("final", angle)] = run_episode(
+                final, env, seed=s_eval, options={"start_angle_deg": angle}
+            )
         graph = graph.add_skill(final)
     result["other_angles"] = other_rows
 
@@ -278,8 +349,9 @@ def run_experiment1(config: Exp1Config, out: Path, *, seed: int = 0, executor: A
     act_levels = {n: levels[n] for n in config.activation_levels if n in levels}
     if final is not None:
         act_levels = {**act_levels, 8: final}
-    result["activation"] = {str(n): activation_profile(sk, seed=s_eval)
-                            for n, sk in act_levels.items()}
+    result["activation"] = {
+        str(n): activation_profile(sk, seed=s_eval) for n, sk in act_levels.items()
+    }
     tick("activation", 1)
 
     # 8. Table I ---------------------------------------------------------------------------
@@ -298,24 +370,32 @@ def run_experiment1(config: Exp1Config, out: Path, *, seed: int = 0, executor: A
     import matplotlib.pyplot as plt
 
     world = env.world
-    fig = plot_trajectories(world, [r.trajectory for r in demo_runs.values()],
-                            labels=[f"demonstrator, {a:g} deg" for a in demo_runs],
-                            title="Fig. 11(a): task example (demonstrator)")
+    fig = plot_trajectories(
+        world,
+        [r.trajectory for r in demo_runs.values()],
+        labels=[f"demonstrator, {a:g} deg" for a in demo_runs],
+        title="Fig. 11(a): task example (demonstrator)",
+    )
     fig.savefig(figs / "fig11_demonstration.png", dpi=110)
     plt.close(fig)
     for angle in config.angles:
         runs = [(n, level_runs[(n, angle)]) for n in sorted(levels, reverse=True) if n >= 8]
-        fig = plot_trajectories(world, [r.trajectory for _, r in runs],
-                                labels=[f"{n} SRUs ({'pass' if r.success else r.reason})"
-                                        for n, r in runs],
-                                title=f"Fig. 12: levels of the resolution tree, {angle:g} deg")
+        fig = plot_trajectories(
+            world,
+            [r.trajectory for _, r in runs],
+            labels=[f"{n} SRUs ({'pass' if r.success else r.reason})" for n, r in runs],
+            title=f"Fig. 12: levels of the resolution tree, {angle:g} deg",
+        )
         fig.savefig(figs / f"fig12_levels_{angle:g}deg.png", dpi=110)
         plt.close(fig)
     if final is not None:
         ang = [a for a in config.angles + config.other_angles if ("final", a) in level_runs]
-        fig = plot_trajectories(world, [level_runs[("final", a)].trajectory for a in ang],
-                                labels=[f"refined 8 SRUs, {a:g} deg" for a in ang],
-                                title="Figs. 13-14: the refined 8 SRUs")
+        fig = plot_trajectories(
+            world,
+            [level_runs[("final", a)].trajectory for a in ang],
+            labels=[f"refined 8 SRUs, {a:g} deg" for a in ang],
+            title="Figs. 13-14: the refined 8 SRUs",
+        )
         fig.savefig(figs / "fig13_14_refined.png", dpi=110)
         plt.close(fig)
     _plot_activation(result["activation"], figs / "fig15_activation.png")
@@ -323,13 +403,23 @@ def run_experiment1(config: Exp1Config, out: Path, *, seed: int = 0, executor: A
     logs = out / "logs"
     logs.mkdir(exist_ok=True)
     with McapLogger(logs / "demonstrator_30deg.mcap") as logger:
-        run_episode(make_demonstrator("hallway", seed=s_demo), env, seed=s_eval,
-                    options={"start_angle_deg": config.angles[0]}, logger=logger)
+        run_episode(
+            make_demonstrator("hallway", seed=s_demo),
+            env,
+            seed=s_eval,
+            options={"start_angle_deg": config.angles[0]},
+            logger=logger,
+        )
     for name, sk in (("level_008_30deg", levels.get(8)), ("final_8_30deg", final)):
         if sk is not None:
             with McapLogger(logs / f"{name}.mcap") as logger:
-                run_episode(sk, env, seed=s_eval, options={"start_angle_deg": config.angles[0]},
-                            logger=logger)
+                run_episode(
+                    sk,
+                    env,
+                    seed=s_eval,
+                    options={"start_angle_deg": config.angles[0]},
+                    logger=logger,
+                )
     env.close()
     result["_skills"] = {"initial": initial, "levels": levels, "final": final}
     return result
@@ -342,9 +432,15 @@ def _table1(skill: Any) -> list[dict[str, Any]]:
     rows = []
     for sru in skill.srus:
         row: dict[str, Any] = {"name": sru.name, "reading": reading(skill, sru)}
-        for v, g in zip(skill.stimuli + skill.responses, sru.premise + sru.consequent):
-            row[v.name] = {"m": (g.mean - v.low) / v.span, "sigma": g.sigma / v.span,
-                           "m_physical": g.mean, "sigma_physical": g.sigma}
+        for v, g in zip(
+            skill.stimuli + skill.responses, sru.premise + sru.consequent, strict=True
+        ):
+            row[v.name] = {
+                "m": (g.mean - v.low) / v.span,
+                "sigma": g.sigma / v.span,
+                "m_physical": g.mean,
+                "sigma_physical": g.sigma,
+            }
         rows.append(row)
     return rows
 
@@ -379,5 +475,3 @@ def _plot_refinement(rows: list[dict[str, Any]], path: Path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
-
-

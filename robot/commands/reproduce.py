@@ -13,30 +13,49 @@ __all__ = ["register"]
 def _run(args: argparse.Namespace) -> int:
     from ..report import reproduce
 
-    summary = reproduce(Path(args.out), quick=args.quick, seed=args.seed, workers=args.workers,
-                        scheduler=args.scheduler, progress=not args.no_progress)
+    summary = reproduce(
+        Path(args.out),
+        quick=args.quick,
+        seed=args.seed,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        progress=not args.no_progress,
+    )
     e = summary["experiment1"]
-    rows = [f"{r['srus']} SRUs @ {r['start_angle_deg']:g} deg: rate {r['achievement_rate']:.2f}"
-            for r in e["refinement"]]
+    rows = [
+        f"{r['srus']} SRUs @ {r['start_angle_deg']:g} deg: rate {r['achievement_rate']:.2f}"
+        for r in e["refinement"]
+    ]
     print(f"experiment 1: {e['learning']['initial_srus']} initial SRUs; " + "; ".join(rows))
-    print(f"wrote {Path(args.out) / 'summary.json'} and report.md "
-          f"in {summary['wall_time_s']:.0f} s")
+    print(
+        f"wrote {Path(args.out) / 'summary.json'} and report.md in {summary['wall_time_s']:.0f} s"
+    )
     if args.json:
         print(json.dumps(summary, indent=2))
     return 0
 
 
 def register(sub: Any) -> None:
-    p = sub.add_parser("reproduce", help="run the paper's experiments and write a report",
-                       description="Run the paper's experiments and write summary.json, "
-                       "report.md, rule files, the skill graph, figures and MCAP logs.")
+    p = sub.add_parser(
+        "reproduce",
+        help="run the paper's experiments and write a report",
+        description="Run the paper's experiments and write summary.json, "
+        "report.md, rule files, the skill graph, figures and MCAP logs.",
+    )
     p.add_argument("--quick", action="store_true", help="fewer tests (about a minute on 2 cores)")
     p.add_argument("--out", default="reproduce-out", help="output folder (default reproduce-out)")
     p.add_argument("--seed", type=int, default=0, help="seed of everything random (default 0)")
-    p.add_argument("--workers", type=int, default=None,
-                   help="worker processes for the tests (default: all cores; 0: in-process)")
-    p.add_argument("--scheduler", default=None,
-                   help="a Dask scheduler address (tcp://host:8786) or 'local' (needs the dask extra)")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="worker processes for the tests (default: all cores; 0: in-process)",
+    )
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        help="a Dask scheduler address (tcp://host:8786) or 'local' (needs the dask extra)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     p.add_argument("--json", action="store_true", help="also print summary.json")
     p.set_defaults(func=_run)

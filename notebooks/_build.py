@@ -1,0 +1,133 @@
+"""Write the notebooks from their cells (run: python notebooks/_build.py).
+
+The notebooks are stored without outputs; the tests execute them with small settings.
+"""
+
+from pathlib import Path
+
+import nbformat
+
+HERE = Path(__file__).parent
+
+
+def notebook(cells):
+    nb = nbformat.v4.new_notebook()
+    nb.metadata["kernelspec"] = {
+        "name": "python3",
+        "display_name": "Python 3",
+        "language": "python",
+    }
+    nb.cells = [
+        nbformat.v4.new_markdown_cell(src) if kind == "md" else nbformat.v4.new_code_cell(src)
+        for kind, src in cells
+    ]
+    return nb
+
+
+DECOMPOSITION = [
+    (
+        "md",
+        """# Skill decomposition: the hallway (the paper's experiment 1)
+
+A programmed demonstrator plays the paper's human ("when you near a wall, turn toward the other
+side"). FALCON learns its behaviour as initial SRUs, the resolution binary tree reduces them, and
+the adaptive heuristic critic tunes a small level until the robot passes the hallway.
+
+`SMALL = True` keeps every step short (the tests run this notebook); set it to `False` for the
+paper's settings.""",
+    ),
+    (
+        "code",
+        """import os
+import numpy as np
+import matplotlib.pyplot as plt
+
+import robot  # registers the Gymnasium environments
+import robot.experiment1
+from robot.envs import make_env
+from robot.demonstrators import make_demonstrator, record_demonstrations
+from robot.simulate import run_episode
+from robot.plotting import plot_trajectories
+import rulebase
+from rulebase import SkillLearner, SkillGraph, resolution_tree
+from rulebase.resolution import tree_levels, resolution_provenance
+import planner
+
+SMALL = os.environ.get("FUZZY_SKILLS_SMALL", "1") == "1"
+SEED = 0
+env = make_env("hallway")""",
+    ),
+    ("md", "## 1. Demonstrations at 10 Hz"),
+    (
+        "code",
+        """X, Y, names = record_demonstrations("hallway", seconds=120 if SMALL else 240, seed=SEED)
+print(X.shape, Y.shape, names)
+demo = run_episode(make_demonstrator("hallway", seed=SEED), env, seed=SEED,
+                   options={"start_angle_deg": 30})
+print("demonstrator:", demo.reason, f"zig-zag {demo.zigzag:.2f}")
+plot_trajectories(env.world, demo.trajectory, title="the demonstrator (Fig. 11a)");""",
+    ),
+    ("md", "## 2. FALCON: initial SRUs"),
+    (
+        "code",
+        """learner = SkillLearner(random_state=SEED, name="hallway", epochs=40 if SMALL else 100)
+learner.fit(X, Y, stimuli=env.stimuli, responses=env.responses)
+initial = learner.skill_
+print(initial.n_srus, "initial SRUs")
+print("\\n".join(str(initial).splitlines()[:14]))""",
+    ),
+    (
+        "code",
+        """plt.plot(learner.loss_curve_)
+plt.xlabel("epoch"); plt.ylabel("loss"); plt.yscale("log");""",
+    ),
+    ("md", "## 3. The resolution binary tree"),
+    (
+        "code",
+        """tree = resolution_tree(initial, seed=SEED)
+levels = tree_levels(tree)
+for n in sorted(levels, reverse=True):
+    print(f"level {n:4d}: {levels[n].n_srus} SRUs")""",
+    ),
+    (
+        "code",
+        """graph = resolution_provenance(SkillGraph.from_skills(levels[8]), tree)
+graph.draw();""",
+    ),
+    ("md", "## 4. Every level once, from 30 degrees"),
+    (
+        "code",
+        """runs = {n: run_episode(levels[n], env, seed=SEED, options={"start_angle_deg": 30})
+        for n in sorted(levels, reverse=True) if n >= 8}
+for n, r in runs.items():
+    print(f"{n:4d} SRUs: {'pass' if r.success else r.reason:10s} zig-zag {r.zigzag:.2f}")
+plot_trajectories(env.world, [r.trajectory for r in runs.values()],
+                  labels=[f"{n} SRUs" for n in runs], title="levels (Fig. 12)");""",
+    ),
+    ("md", "## 5. Reinforcement refinement of 8 SRUs (AHC)"),
+    (
+        "code",
+        """stats = planner.run_tests(levels[8], robot.experiment1.hallway_env,
+                          n_tests=2 if SMALL else 100, seed=SEED,
+                          max_trials=20 if SMALL else 100,
+                          options={"start_angle_deg": 30}, workers=0)
+print("achievement rate", stats.achievement_rate)
+print("trials used", [r.trials_used for r in stats.results])""",
+    ),
+    (
+        "code",
+        """tuned = stats.skill
+if tuned is not None:
+    r = run_episode(tuned, env, seed=SEED, options={"start_angle_deg": 30})
+    print("tuned 8 SRUs:", "pass" if r.success else r.reason)
+    plot_trajectories(env.world, r.trajectory, title="refined 8 SRUs (Fig. 13)")
+    print(tuned)""",
+    ),
+]
+
+import robot.experiment1  # noqa: E402,F401  (checked importable when building)
+
+if __name__ == "__main__":
+    path = HERE / "01_skill_decomposition.ipynb"
+    nbformat.write(notebook(DECOMPOSITION), path)
+    print("wrote", path)
