@@ -102,6 +102,17 @@ class RefineParams:
         is clipped elementwise).  Default ``inf``: no clipping, the plain gradient step.
         The premise gradients grow as ``1 / sigma`` and with the paper's rates of 0.3 a
         narrow set can jump far in one step; a cap such as 0.05 keeps updates local.
+    premise_step : {"plain", "natural"}
+        ``"plain"`` (the paper): ``m <- m - alpha dE/dm``, ``sigma <- sigma - alpha dE/dsigma``.
+        ``"natural"``: the steps are preconditioned by the inverse Fisher information of a
+        Gaussian set, ``m <- m - alpha sigma^2 dE/dm`` and
+        ``sigma <- sigma - alpha (sigma^2 / 2) dE/dsigma``: a step is then a fraction of
+        the set's own width, whatever the width (the plain step grows as ``1 / sigma``).
+    actor_trace : float
+        ``delta`` of an eligibility trace of the actor in the manner of Barto, Sutton and
+        Anderson's ASE: ``E <- delta E + (1 - delta) g(t-1)`` with ``g`` the gradient of
+        ``-(yhat - y) / sigma_e . y`` and ``theta <- theta - alpha rhat(t) E``.  Default 0
+        (the paper: only the step before is credited).
     punish_timeout : bool
         Whether the critic treats a timeout (the episode truncated, or ``max_steps``
         reached, without ``info["success"]``) like a failure: ``r = -1`` and ``p = 0``.
@@ -120,15 +131,28 @@ class RefineParams:
     lam: float = 0.1
     min_sigma: float = 1e-3
     max_step: float = math.inf
+    premise_step: str = "plain"
+    actor_trace: float = 0.0
     punish_timeout: bool = True
+
+    @classmethod
+    def paper(cls) -> RefineParams:
+        """The paper's values (section 5.1): every rate 0.3, omega 0.1, gamma 0.95,
+        beta 0.1, lambda 0.1, plain gradient steps, no actor trace."""
+        return cls(rate_response_mean=0.3, rate_response_sigma=0.3, rate_stimulus_mean=0.3,
+                   rate_stimulus_sigma=0.3, exploration=0.1, gamma=0.95, beta=0.1, lam=0.1,
+                   max_step=math.inf, premise_step="plain", actor_trace=0.0)
 
     def __post_init__(self) -> None:
         if not isinstance(self.punish_timeout, (bool, np.bool_)):
             raise ValueError(f"RefineParams punish_timeout: expected a bool, "
                              f"but got {self.punish_timeout!r}")
         object.__setattr__(self, "punish_timeout", bool(self.punish_timeout))
+        if self.premise_step not in ("plain", "natural"):
+            raise ValueError(f"RefineParams premise_step: expected 'plain' or 'natural', "
+                             f"but got {self.premise_step!r}")
         for f in fields(self):
-            if f.name == "punish_timeout":
+            if f.name in ("punish_timeout", "premise_step"):
                 continue
             value = getattr(self, f.name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) \
@@ -139,7 +163,7 @@ class RefineParams:
             if value < 0:
                 raise ValueError(
                     f"RefineParams {f.name}: expected a number >= 0, but got {value!r}")
-        for name in ("gamma", "lam"):
+        for name in ("gamma", "lam", "actor_trace"):
             if getattr(self, name) > 1:
                 raise ValueError(f"RefineParams {name}: expected a number in [0, 1], "
                                  f"but got {getattr(self, name)!r}")
@@ -313,7 +337,7 @@ class FuzzyAHC:
         Critic eligibility traces.
     """
 
-    __slots__ = ("and_op", "arrays", "floor", "params", "rates", "v", "xbar")
+    __slots__ = ("and_op", "arrays", "etrace", "floor", "params", "rates", "v", "xbar")
 
     def __init__(self, arrays: Any, and_op: str, params: RefineParams) -> None:
         self.arrays = [np.array(a, dtype=np.float64) for a in arrays]
@@ -325,6 +349,7 @@ class FuzzyAHC:
         k = self.arrays[0].shape[0]
         self.v = np.zeros(k)
         self.xbar = np.zeros(k)
+        self.etrace = [np.zeros_like(a) for a in self.arrays]
 
     def forward(self, x: np.ndarray) -> tuple[Forward, np.ndarray, float]:
         """Forward pass on one sample ``x`` of shape (1, p).
@@ -338,8 +363,10 @@ class FuzzyAHC:
         return f, phibar, float(self.v @ phibar)
 
     def reset_traces(self) -> None:
-        """Zero the critic traces (start of a trial)."""
+        """Zero the critic's (and actor's) traces (start of a trial)."""
         self.xbar[:] = 0.0
+        for e in self.etrace:
+            e[:] = 0.0
 
     def trace(self, phibar: np.ndarray) -> None:
         """Add the state of the step being taken: ``xbar <- lambda xbar + (1 - lambda) phibar``."""
@@ -366,8 +393,21 @@ class FuzzyAHC:
         """
         if sigma <= 0.0:
             return
-        e = rhat * (yhat - y) / sigma
-        g = gradients(SkillArrays(*self.arrays), x, -e[None, :], self.and_op, fwd)
+        delta = self.params.actor_trace
+        z = (yhat - y) / sigma
+        if delta > 0.0:
+            g = gradients(SkillArrays(*self.arrays), x, -z[None, :], self.and_op, fwd)
+            for e, ga in zip(self.etrace, g, strict=True):
+                e *= delta
+                e += (1.0 - delta) * ga
+            g = [rhat * e for e in self.etrace]
+        else:
+            g = list(gradients(SkillArrays(*self.arrays), x, -(rhat * z)[None, :], self.and_op,
+                               fwd))
+        if self.params.premise_step == "natural":
+            ps2 = self.arrays[1] * self.arrays[1]
+            g[0] = g[0] * ps2
+            g[1] = g[1] * (0.5 * ps2)
         cap = self.params.max_step
         for i, (a, ga, rate) in enumerate(zip(self.arrays, g, self.rates, strict=True)):
             if rate:

@@ -40,7 +40,8 @@ def test_params_default_to_the_papers():
 
 @pytest.mark.parametrize("kw", [{"gamma": 1.5}, {"beta": -0.1}, {"lam": float("nan")},
                                 {"exploration": "0.1"}, {"min_sigma": 0.0},
-                                {"punish_timeout": "yes"}, {"max_step": 0.0}])
+                                {"punish_timeout": "yes"}, {"max_step": 0.0},
+                                {"premise_step": "fisher"}, {"actor_trace": 1.5}])
 def test_params_reject_bad_values(kw):
     with pytest.raises(ValueError, match="expected"):
         RefineParams(**kw)
@@ -118,6 +119,52 @@ def test_max_step_caps_every_change():
                           zip(net.arrays, before, strict=True))
     assert change[ahc] == pytest.approx(cap)
     assert change[free] > 10 * cap
+
+
+def test_paper_params_are_the_papers():
+    p = RefineParams.paper()
+    assert p == RefineParams()
+    assert (p.premise_step, p.actor_trace, p.max_step) == ("plain", 0.0, math.inf)
+
+
+def test_natural_premise_step_is_the_plain_one_times_the_inverse_fisher():
+    plain = _one_rule_ahc(RefineParams())
+    natural = _one_rule_ahc(RefineParams(premise_step="natural"))
+    x = np.array([[0.3]])
+    moves = {}
+    for net in (plain, natural):
+        f, _, _ = net.forward(x)
+        y = f.y[0].copy()
+        before = [a.copy() for a in net.arrays]
+        net.actor(x, f, y + 0.1, y, 0.05, 0.5)
+        moves[net] = [a - b for a, b in zip(net.arrays, before, strict=True)]
+    s2 = 0.4**2  # every premise width of _one_rule_ahc
+    np.testing.assert_allclose(moves[natural][0], s2 * moves[plain][0], atol=1e-15)
+    np.testing.assert_allclose(moves[natural][1], 0.5 * s2 * moves[plain][1], atol=1e-15)
+    np.testing.assert_allclose(moves[natural][2], moves[plain][2])  # consequents unchanged
+    np.testing.assert_allclose(moves[natural][3], moves[plain][3])
+
+
+def test_actor_trace_credits_earlier_steps():
+    delta = 0.9
+    traced = _one_rule_ahc(RefineParams(actor_trace=delta))
+    x = np.array([[0.3]])
+    f, _, _ = traced.forward(x)
+    y = f.y[0].copy()
+    # a step with rhat = 0 changes nothing but fills the trace
+    before = [a.copy() for a in traced.arrays]
+    traced.actor(x, f, y + 0.1, y, 0.05, 0.0)
+    for a, b in zip(traced.arrays, before, strict=True):
+        np.testing.assert_array_equal(a, b)
+    # the next step with the same activations: the trace is delta*(1-delta) g + (1-delta) g
+    plain = _one_rule_ahc(RefineParams())
+    plain.actor(x, f, y + 0.1, y, 0.05, 0.1)  # small enough that no width is floored
+    traced.actor(x, f, y + 0.1, y, 0.05, 0.1)
+    scale = (1.0 - delta) * (1.0 + delta)
+    for a, p, b in zip(traced.arrays[2:], plain.arrays[2:], before[2:], strict=True):
+        np.testing.assert_allclose(a - b, scale * (p - b), rtol=1e-12)
+    traced.reset_traces()
+    assert all(not e.any() for e in traced.etrace)
 
 
 def test_actor_floors_the_widths():
