@@ -113,6 +113,24 @@ class RefineParams:
         Anderson's ASE: ``E <- delta E + (1 - delta) g(t-1)`` with ``g`` the gradient of
         ``-(yhat - y) / sigma_e . y`` and ``theta <- theta - alpha rhat(t) E``.  Default 0
         (the paper: only the step before is credited).
+    critic_terms : int
+        0 (the paper's reading, falcon.md 3.2): the critic's features are the SRUs'
+        normalised firing strengths only.  ``n > 0`` adds, for every stimulus, ``n``
+        evenly spaced Gaussian terms over its normalised range (centres ``j / (n - 1)``,
+        width ``1 / (n - 1)``; ``n = 1``: one constant term), each stimulus' block
+        normalised to sum 1, and the ``p + 1`` blocks (SRUs and stimuli) weighted
+        ``1 / (p + 1)`` so that the features still sum to 1.  The critic then sees the
+        state apart from how the SRUs carve it: with few, broad SRUs their firing hardly
+        changes over the states that decide a failure, and the internal reinforcement
+        carries no information about the action taken.
+    clipped_reference : bool
+        False (the literal reading): the pseudo-error is ``yhat - y`` with ``yhat`` the
+        applied (clipped) action and ``y`` the network's output.  Once ``y`` lies beyond a
+        bound of the action space, ``yhat - y`` has the same sign at every step, whatever
+        the noise, and a failure (``rhat < 0``) pushes ``y`` further out: the output runs
+        away and stays saturated.  True measures the perturbation from the clipped output,
+        ``yhat - clip(y)``, so noise that the bound swallowed credits nothing, and keeps
+        every consequent mean inside its response's range.
     punish_timeout : bool
         Whether the critic treats a timeout (the episode truncated, or ``max_steps``
         reached, without ``info["success"]``) like a failure: ``r = -1`` and ``p = 0``.
@@ -133,6 +151,8 @@ class RefineParams:
     max_step: float = math.inf
     premise_step: str = "plain"
     actor_trace: float = 0.0
+    critic_terms: int = 0
+    clipped_reference: bool = False
     punish_timeout: bool = True
 
     @classmethod
@@ -141,18 +161,25 @@ class RefineParams:
         beta 0.1, lambda 0.1, plain gradient steps, no actor trace."""
         return cls(rate_response_mean=0.3, rate_response_sigma=0.3, rate_stimulus_mean=0.3,
                    rate_stimulus_sigma=0.3, exploration=0.1, gamma=0.95, beta=0.1, lam=0.1,
-                   max_step=math.inf, premise_step="plain", actor_trace=0.0)
+                   max_step=math.inf, premise_step="plain", actor_trace=0.0, critic_terms=0,
+                   clipped_reference=False)
 
     def __post_init__(self) -> None:
-        if not isinstance(self.punish_timeout, (bool, np.bool_)):
-            raise ValueError(f"RefineParams punish_timeout: expected a bool, "
-                             f"but got {self.punish_timeout!r}")
-        object.__setattr__(self, "punish_timeout", bool(self.punish_timeout))
+        for name in ("punish_timeout", "clipped_reference"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise ValueError(f"RefineParams {name}: expected a bool, "
+                                 f"but got {getattr(self, name)!r}")
+            object.__setattr__(self, name, bool(getattr(self, name)))
         if self.premise_step not in ("plain", "natural"):
             raise ValueError(f"RefineParams premise_step: expected 'plain' or 'natural', "
                              f"but got {self.premise_step!r}")
+        if isinstance(self.critic_terms, bool) or not isinstance(
+                self.critic_terms, (int, np.integer)) or self.critic_terms < 0:
+            raise ValueError(f"RefineParams critic_terms: expected an integer >= 0, "
+                             f"but got {self.critic_terms!r}")
+        object.__setattr__(self, "critic_terms", int(self.critic_terms))
         for f in fields(self):
-            if f.name in ("punish_timeout", "premise_step"):
+            if f.name in ("punish_timeout", "clipped_reference", "premise_step", "critic_terms"):
                 continue
             value = getattr(self, f.name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) \
@@ -337,7 +364,8 @@ class FuzzyAHC:
         Critic eligibility traces.
     """
 
-    __slots__ = ("and_op", "arrays", "etrace", "floor", "params", "rates", "v", "xbar")
+    __slots__ = ("and_op", "arrays", "centres", "etrace", "floor", "params", "rates", "v",
+                 "width", "xbar")
 
     def __init__(self, arrays: Any, and_op: str, params: RefineParams) -> None:
         self.arrays = [np.array(a, dtype=np.float64) for a in arrays]
@@ -346,7 +374,11 @@ class FuzzyAHC:
         self.rates = (params.rate_stimulus_mean, params.rate_stimulus_sigma,
                       params.rate_response_mean, params.rate_response_sigma)
         self.floor = params.min_sigma
-        k = self.arrays[0].shape[0]
+        k, n_stim = self.arrays[0].shape
+        n = params.critic_terms
+        self.centres = np.linspace(0.0, 1.0, n) if n > 1 else np.full(n, 0.5)
+        self.width = 1.0 / (n - 1) if n > 1 else 1.0
+        k += n_stim * n
         self.v = np.zeros(k)
         self.xbar = np.zeros(k)
         self.etrace = [np.zeros_like(a) for a in self.arrays]
@@ -354,12 +386,19 @@ class FuzzyAHC:
     def forward(self, x: np.ndarray) -> tuple[Forward, np.ndarray, float]:
         """Forward pass on one sample ``x`` of shape (1, p).
 
-        Returns the activations, the normalised firing strengths ``phibar`` of shape (K,)
-        and the critic prediction ``p = v . phibar``.
+        Returns the activations, the critic's features (the normalised firing strengths
+        ``phibar`` of shape (K,), followed by the stimulus terms if
+        ``params.critic_terms > 0``; they sum to 1) and the critic prediction
+        ``p = v . features``.
         """
         f = forward(SkillArrays(*self.arrays), x, self.and_op)
         w = f.weights[0]
         phibar = w / w.sum()
+        if self.centres.size:
+            z = (x[0][:, None] - self.centres[None, :]) / self.width
+            g = np.exp(-np.minimum(z * z, 700.0))
+            g /= g.sum(axis=1, keepdims=True)
+            phibar = np.concatenate([phibar, g.ravel()]) / (1 + x.shape[1])
         return f, phibar, float(self.v @ phibar)
 
     def reset_traces(self) -> None:
@@ -417,6 +456,8 @@ class FuzzyAHC:
                 a -= step
                 if i % 2:  # widths
                     np.maximum(a, self.floor, out=a)
+                elif i == 2 and self.params.clipped_reference:  # consequent means
+                    np.clip(a, 0.0, 1.0, out=a)
 
 
 def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParams | None = None,
@@ -473,6 +514,7 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
     ahc = FuzzyAHC(spaces.to_normalised(skill.arrays()), skill.and_op, params)
     k = params.exploration
     punish_timeout = params.punish_timeout
+    clip_reference = params.clipped_reference
     dtype = env.action_space.dtype
 
     steps: list[int] = []
@@ -487,6 +529,8 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
             sig = exploration_sigma(p, k)
             y = fwd.y[0]
             a, yhat = spaces.action(y + sig * rng.standard_normal(y.shape[0]))
+            if clip_reference:  # the perturbation actually applied: noise past a bound is none
+                y = spaces.action(y)[1]
             ahc.trace(phibar)
             obs, _, terminated, truncated, info = env.step(a.astype(dtype))
             n += 1

@@ -360,3 +360,31 @@ def test_trials_do_not_depend_on_max_trials():
     assert short.trials_used == 3 and long.trials_used > 3
     assert long.steps[:3] == short.steps[:3]
     assert long.outcomes[:3] == short.outcomes[:3]
+
+
+def test_critic_terms_add_stimulus_features_that_sum_to_one():
+    ahc = _one_rule_ahc(RefineParams(critic_terms=5))
+    assert ahc.v.shape == (3 + 5,) and ahc.xbar.shape == (8,)
+    _, feats, p = ahc.forward(np.array([[0.3]]))
+    assert feats.shape == (8,)
+    assert feats.sum() == pytest.approx(1.0)
+    assert feats[3:].argmax() == 1  # the term centred at 0.25 is nearest to 0.3
+    ahc.v[:] = np.arange(8.0)
+    assert ahc.forward(np.array([[0.3]]))[2] == pytest.approx(float(np.arange(8.0) @ feats))
+    with pytest.raises(ValueError, match="critic_terms"):
+        RefineParams(critic_terms=-1)
+
+
+def test_clipped_reference_keeps_consequents_in_range():
+    # the skill pushes at the action bound; every trial fails against the drift
+    skill = drifting_skill(1, push=0.95)
+    env = BandEnv(1, drift=-2.0)
+    rates = {"rate_response_mean": 3.0, "rate_response_sigma": 0.0, "rate_stimulus_mean": 0.0,
+             "rate_stimulus_sigma": 0.0, "exploration": 0.5}
+    means = {}
+    for clipped in (False, True):
+        r = refine(skill, env, max_trials=10, seed=3,
+                   params=RefineParams(clipped_reference=clipped, **rates))
+        means[clipped] = r.skill.arrays().consequent_mean
+    assert np.all(np.abs(means[True]) <= 1.0 + 1e-12)
+    assert np.abs(means[False]).max() > 1.0  # the literal reading runs past the bound
