@@ -123,6 +123,13 @@ class RefineParams:
         state apart from how the SRUs carve it: with few, broad SRUs their firing hardly
         changes over the states that decide a failure, and the internal reinforcement
         carries no information about the action taken.
+    noise_correlation : float
+        ``rho`` in ``[0, 1)``: the exploration's standard normal draws follow
+        ``u(t) = rho u(t-1) + sqrt(1 - rho^2) eps(t)`` (restarted at every trial), so each
+        step's noise is still ``N(0, sigma_e^2)`` but consecutive steps agree.  0 (the
+        paper): white noise.  At 10 Hz a white perturbation of a turn rate averages out
+        before it changes the robot's path, and the critic cannot tell which action was
+        better.
     clipped_reference : bool
         False (the literal reading): the pseudo-error is ``yhat - y`` with ``yhat`` the
         applied (clipped) action and ``y`` the network's output.  Once ``y`` lies beyond a
@@ -153,6 +160,7 @@ class RefineParams:
     actor_trace: float = 0.0
     critic_terms: int = 0
     clipped_reference: bool = False
+    noise_correlation: float = 0.0
     punish_timeout: bool = True
 
     @classmethod
@@ -162,7 +170,7 @@ class RefineParams:
         return cls(rate_response_mean=0.3, rate_response_sigma=0.3, rate_stimulus_mean=0.3,
                    rate_stimulus_sigma=0.3, exploration=0.1, gamma=0.95, beta=0.1, lam=0.1,
                    max_step=math.inf, premise_step="plain", actor_trace=0.0, critic_terms=0,
-                   clipped_reference=False)
+                   clipped_reference=False, noise_correlation=0.0)
 
     def __post_init__(self) -> None:
         for name in ("punish_timeout", "clipped_reference"):
@@ -190,6 +198,9 @@ class RefineParams:
             if value < 0:
                 raise ValueError(
                     f"RefineParams {f.name}: expected a number >= 0, but got {value!r}")
+        if self.noise_correlation >= 1:
+            raise ValueError(f"RefineParams noise_correlation: expected a number in [0, 1), "
+                             f"but got {self.noise_correlation!r}")
         for name in ("gamma", "lam", "actor_trace"):
             if getattr(self, name) > 1:
                 raise ValueError(f"RefineParams {name}: expected a number in [0, 1], "
@@ -515,6 +526,8 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
     k = params.exploration
     punish_timeout = params.punish_timeout
     clip_reference = params.clipped_reference
+    rho = params.noise_correlation
+    rho_c = math.sqrt(1.0 - rho * rho)
     dtype = env.action_space.dtype
 
     steps: list[int] = []
@@ -522,13 +535,18 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
     for trial in range(max_trials):
         obs, _ = env.reset(seed=int(env_rng.integers(2**31 - 1)), options=options)
         ahc.reset_traces()
+        u = None  # the correlated exploration restarts
         x = spaces.stimuli(obs)
         fwd, phibar, p = ahc.forward(x)
         n = 0
         while True:
             sig = exploration_sigma(p, k)
             y = fwd.y[0]
-            a, yhat = spaces.action(y + sig * rng.standard_normal(y.shape[0]))
+            eps = rng.standard_normal(y.shape[0])
+            if rho:
+                u = eps if u is None else rho * u + rho_c * eps
+                eps = u
+            a, yhat = spaces.action(y + sig * eps)
             if clip_reference:  # the perturbation actually applied: noise past a bound is none
                 y = spaces.action(y)[1]
             ahc.trace(phibar)

@@ -64,6 +64,12 @@ class Exp1Config:
     max_trials: int = 100
     other_tests: int = 100
     learner: dict[str, Any] = field(default_factory=dict)
+    #: Cap on the control steps of a refinement trial (a timeout): 90 s at 10 Hz, about
+    #: twice what a pass at the demonstrator's speeds takes (~45 s), so a robot that has
+    #: learned to stop or to spin on the spot does not run to the env's 120 s.
+    max_steps: int | None = 900
+    #: The AHC's parameters (None: :meth:`planner.RefineParams.paper`).
+    refine_params: Any = None
 
     @classmethod
     def quick(cls) -> Exp1Config:
@@ -298,6 +304,8 @@ def run_experiment1(
                 seed=s_tests + 1000 * n + int(angle) % 360,
                 max_trials=config.max_trials,
                 options={"start_angle_deg": angle},
+                params=config.refine_params,
+                max_steps=config.max_steps,
                 executor=ex,
             )
             refined[(n, angle)] = stats
@@ -325,6 +333,8 @@ def run_experiment1(
                 seed=s_tests + 7 + int(angle) % 360,
                 max_trials=config.max_trials,
                 options={"start_angle_deg": angle},
+                params=config.refine_params,
+                max_steps=config.max_steps,
                 executor=ex,
             )
             other_rows.append(

@@ -365,7 +365,7 @@ def test_trials_do_not_depend_on_max_trials():
 def test_critic_terms_add_stimulus_features_that_sum_to_one():
     ahc = _one_rule_ahc(RefineParams(critic_terms=5))
     assert ahc.v.shape == (3 + 5,) and ahc.xbar.shape == (8,)
-    _, feats, p = ahc.forward(np.array([[0.3]]))
+    _, feats, _ = ahc.forward(np.array([[0.3]]))
     assert feats.shape == (8,)
     assert feats.sum() == pytest.approx(1.0)
     assert feats[3:].argmax() == 1  # the term centred at 0.25 is nearest to 0.3
@@ -388,3 +388,29 @@ def test_clipped_reference_keeps_consequents_in_range():
         means[clipped] = r.skill.arrays().consequent_mean
     assert np.all(np.abs(means[True]) <= 1.0 + 1e-12)
     assert np.abs(means[False]).max() > 1.0  # the literal reading runs past the bound
+
+
+def test_correlated_exploration_is_still_unit_per_step_and_checked():
+    skill = drifting_skill(1, push=0.0)
+    frozen = {"rate_response_mean": 0.0, "rate_response_sigma": 0.0, "rate_stimulus_mean": 0.0,
+              "rate_stimulus_sigma": 0.0}
+
+    class Record(BandEnv):
+        def step(self, action):
+            self.actions.append(float(np.asarray(action)[0]))
+            return super().step(action)
+
+    out = {}
+    for rho in (0.0, 0.95):
+        env = Record(1, drift=0.0, dt=1e-5, noise=0.0, horizon=4000)  # never leaves the band
+        env.actions = []
+        refine(skill, env, max_trials=1, seed=5,
+               params=RefineParams(noise_correlation=rho, exploration=0.2, **frozen))
+        a = np.array(env.actions)
+        out[rho] = (a.std(), np.corrcoef(a[:-1], a[1:])[0, 1])
+    # sigma_e = 0.1 at p = 0, in normalised units of a response spanning 2
+    for rho, (sd, _) in out.items():
+        assert sd == pytest.approx(0.2, rel=0.15), rho
+    assert abs(out[0.0][1]) < 0.1 and out[0.95][1] > 0.85
+    with pytest.raises(ValueError, match="noise_correlation"):
+        RefineParams(noise_correlation=1.0)

@@ -1,0 +1,86 @@
+"""AHC refinement of experiment 1's resolution levels on the hallway: the paper's figures.
+
+Builds the levels as ``fuzzy-skills reproduce --quick`` does (the same seeds: 120 s of
+demonstrations, FALCON with 40 epochs, the resolution tree), or reads them from a folder of
+``level_NNN.rules`` files, then runs :func:`planner.run_tests` on the chosen levels and
+start angles and prints the achievement rate, the mean and population variance of the
+trials used, and the time taken.
+
+Run::
+
+    /work/venv/bin/python benchmarks/refinement_hallway.py --levels 8 4 2 --angles 30 60 \\
+        --tests 10 --trials 100 --params '{"clipped_reference": true}'
+
+``--params`` is a JSON object of :class:`planner.RefineParams` fields (default: the
+paper's values); ``--max-steps`` caps a trial's control steps (default: experiment 1's).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def build_levels(seed: int = 0) -> dict[int, object]:
+    """The resolution levels of the quick experiment 1 (same seeds as run_experiment1)."""
+    from robot.demonstrators import record_demonstrations
+    from robot.experiment1 import Exp1Config, hallway_env
+    from rulebase import SkillLearner, resolution_tree
+    from rulebase.resolution import tree_levels
+
+    config = Exp1Config.quick()
+    ss = np.random.SeedSequence(seed)
+    s_demo, s_learn, s_tree, _, _ = (int(s.generate_state(1)[0]) for s in ss.spawn(5))
+    X, Y, _ = record_demonstrations("hallway", seconds=config.demo_seconds, seed=s_demo)
+    env = hallway_env()
+    learner = SkillLearner(random_state=s_learn, name="hallway", **config.learner)
+    learner.fit(X, Y, stimuli=env.stimuli, responses=env.responses)
+    return tree_levels(resolution_tree(learner.skill_, seed=s_tree))
+
+
+def main(argv: list[str] | None = None) -> int:
+    from planner import RefineParams, run_tests
+    from robot.experiment1 import Exp1Config, hallway_env
+    from rulebase import load_skill
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--levels", type=int, nargs="+", default=[8, 4, 2])
+    ap.add_argument("--angles", type=float, nargs="+", default=[30.0, 60.0])
+    ap.add_argument("--tests", type=int, default=10)
+    ap.add_argument("--trials", type=int, default=100)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--params", default="{}", help="JSON object of RefineParams fields")
+    ap.add_argument("--max-steps", type=int, default=Exp1Config().max_steps)
+    ap.add_argument("--rules-dir", type=Path, default=None,
+                    help="read level_NNN.rules from here instead of building the levels")
+    args = ap.parse_args(argv)
+    params = RefineParams(**json.loads(args.params))
+    if args.rules_dir is not None:
+        levels = {n: load_skill(args.rules_dir / f"level_{n:03d}.rules") for n in args.levels}
+    else:
+        levels = build_levels()
+    print(f"params {json.loads(args.params) or 'paper'}; {args.tests} tests x {args.trials} "
+          f"trials, max_steps {args.max_steps}, seed {args.seed}")
+    for n in args.levels:
+        for angle in args.angles:
+            t0 = time.perf_counter()
+            st = run_tests(levels[n], hallway_env, n_tests=args.tests, seed=args.seed,
+                           max_trials=args.trials, options={"start_angle_deg": angle},
+                           params=params, max_steps=args.max_steps, workers=args.workers)
+            steps = sum(r.total_steps for r in st.results)
+            print(f"{n:3d} SRUs {angle:5.1f} deg: rate {st.achievement_rate:.2f}  "
+                  f"mean {st.trials_mean:6.2f}  var {st.trials_var:7.2f}  "
+                  f"({time.perf_counter() - t0:5.1f} s, {steps} steps)  "
+                  f"used {[r.trials_used if r.success else None for r in st.results]}",
+                  flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
