@@ -1,0 +1,40 @@
+"""The README's two commands are the ones CI runs, and its command table names real commands."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from robot.cli import build_parser
+
+ROOT = Path(__file__).parents[1]
+
+
+def _top_commands() -> list[str]:
+    text = (ROOT / "README.md").read_text()
+    block = re.search(r"```bash\n(.*?)```", text, re.S)
+    assert block, "README.md has no bash block at its top"
+    return [line for line in block.group(1).splitlines() if line and not line.startswith("#")]
+
+
+def test_readme_top_has_the_main_job_and_the_tests():
+    main_job, tests = _top_commands()[:2]
+    assert main_job.startswith("pip install -e . && fuzzy-skills reproduce --quick")
+    assert tests == 'pip install -e ".[test]" && pytest'
+
+
+def test_ci_runs_the_readme_commands():
+    ci = (ROOT / ".ci" / "run").read_text()
+    install, run = _top_commands()[1].split(" && ")
+    assert re.search(r"pip install( -q)? -e \"\.\[test\]\" && pytest", ci), ci
+    assert "fuzzy-skills reproduce --quick" in ci
+    assert install and run
+
+
+def test_readme_commands_exist():
+    text = (ROOT / "README.md").read_text()
+    named = set(re.findall(r"`fuzzy-skills ([a-z-]+)", text))
+    named |= {c for row in re.findall(r"\| `fuzzy-skills show`, (.*?) \|", text)
+              for c in re.findall(r"`([a-z-]+)`", row)}
+    known = set(build_parser()._subparsers._group_actions[0].choices)  # noqa: SLF001
+    assert named and named <= known, named - known
