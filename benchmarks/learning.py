@@ -2,8 +2,8 @@
 
 3,000 demonstrations x 4 stimuli -> 2 responses, sampled (seeded) from a known 8-SRU skill
 (the one of tests/rulebase/test_learning.py): each sample picks a rule and adds Gaussian
-noise to its premise centres, ``spread`` times the rule's widths ("tight" 0.5, as in the
-test; "wide" 1.0, which puts many samples between rules).  Errors are RMSE on 1,000
+noise to its premise centres, ``spread`` times the rule's widths ("tight" 0.5; the
+test uses 0.3; "wide" 1.0, which puts many samples between rules).  Errors are RMSE on 1,000
 held-out samples, in percent of each response's range.
 
 Run: ``/work/venv/bin/python benchmarks/learning.py`` (``--repeat N`` for the best of N).
