@@ -7,7 +7,7 @@ from pathlib import Path
 
 from robot.cli import build_parser
 
-ROOT = Path(__file__).parents[1]
+ROOT = Path(__file__).parents[2]
 
 
 def _top_commands() -> list[str]:
