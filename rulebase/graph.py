@@ -63,6 +63,7 @@ import networkx as nx
 import numpy as np
 
 from .errors import FormatError
+from .io import variable_from_json, variable_to_json
 from .sets import Gaussian, Variable
 from .skill import SRU, Skill
 
@@ -94,36 +95,16 @@ def _scalar(value: Any, what: str) -> str | int | float | bool:
 
 
 def _variable_json(vs: tuple[Variable, ...]) -> str:
-    return json.dumps(
-        [
-            {
-                "name": v.name,
-                "low": v.low,
-                "high": v.high,
-                "unit": v.unit,
-                "labels": [[w, x] for w, x in v.labels],
-                "description": v.description,
-            }
-            for v in vs
-        ]
-    )
+    return json.dumps([variable_to_json(v) for v in vs])
 
 
 def _variables(text: str, what: str) -> tuple[Variable, ...]:
     try:
         items = json.loads(text)
-        return tuple(
-            Variable(
-                d["name"],
-                d["low"],
-                d["high"],
-                d.get("unit", ""),
-                tuple((w, x) for w, x in d.get("labels", ())),
-                d.get("description", ""),
-            )
-            for d in items
-        )
-    except (TypeError, ValueError, KeyError, AttributeError) as exc:
+        if not isinstance(items, list):
+            raise FormatError(f"expected a list, but got {type(items).__name__}")
+        return tuple(variable_from_json(d, f"{what}[{i}]") for i, d in enumerate(items))
+    except (TypeError, ValueError) as exc:
         raise FormatError(
             f"{what}: expected a JSON list of variables, but got {text!r}: {exc}"
         ) from None

@@ -59,6 +59,8 @@ __all__ = [
     "to_fll",
     "to_json",
     "to_latex",
+    "variable_from_json",
+    "variable_to_json",
 ]
 
 FORMAT = "fuzzy-skills.skill"
@@ -67,7 +69,8 @@ SQRT2 = math.sqrt(2.0)
 
 
 # ---------------------------------------------------------------------- JSON
-def _variable_json(v: Variable) -> dict[str, Any]:
+def variable_to_json(v: Variable) -> dict[str, Any]:
+    """A variable as a JSON-ready ``dict`` (also the skill graph's node attribute)."""
     return {
         "name": v.name,
         "low": v.low,
@@ -90,8 +93,8 @@ def to_json(skill: Skill) -> dict[str, Any]:
         "name": skill.name,
         "and_op": skill.and_op,
         "or_op": skill.or_op,
-        "stimuli": [_variable_json(v) for v in skill.stimuli],
-        "responses": [_variable_json(v) for v in skill.responses],
+        "stimuli": [variable_to_json(v) for v in skill.stimuli],
+        "responses": [variable_to_json(v) for v in skill.responses],
         "srus": [
             {
                 "name": s.name,
@@ -142,7 +145,8 @@ def _number(value: Any, where: str) -> float:
     return float(value)
 
 
-def _variable_from(obj: Any, where: str) -> Variable:
+def variable_from_json(obj: Any, where: str) -> Variable:
+    """The inverse of :func:`variable_to_json`; ``FormatError`` names ``where`` it failed."""
     if not isinstance(obj, dict):
         raise FormatError(f"{where}: expected an object, but got {_kind(obj)}")
     labels = []
@@ -194,11 +198,11 @@ def from_json(obj: Any) -> Skill:
         raise FormatError(f'expected "version": {VERSION}, but got {version!r}')
     try:
         stimuli = tuple(
-            _variable_from(v, f"stimuli[{i}]")
+            variable_from_json(v, f"stimuli[{i}]")
             for i, v in enumerate(_get(obj, "stimuli", list, "skill"))
         )
         responses = tuple(
-            _variable_from(v, f"responses[{i}]")
+            variable_from_json(v, f"responses[{i}]")
             for i, v in enumerate(_get(obj, "responses", list, "skill"))
         )
         srus = []
