@@ -67,10 +67,12 @@ def reproduce(
     workers: int | None = None,
     scheduler: str | None = None,
     progress: bool = True,
+    config: Any = None,
 ) -> dict[str, Any]:
     """Run every experiment the project has and write its files into ``out``.
 
-    Returns the summary (what ``summary.json`` holds).
+    ``config`` (an :class:`~robot.experiment1.Exp1Config`) overrides the settings that
+    ``quick`` chooses.  Returns the summary (what ``summary.json`` holds).
     """
     from planner import make_executor
 
@@ -78,7 +80,8 @@ def reproduce(
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    config = Exp1Config.quick() if quick else Exp1Config()
+    if config is None:
+        config = Exp1Config.quick() if quick else Exp1Config()
     start = time.perf_counter()
     bar = None
     if progress:

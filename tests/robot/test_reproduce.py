@@ -1,0 +1,50 @@
+"""``fuzzy-skills reproduce``: the summary's shape, and results that do not depend on where the
+tests run."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from robot.experiment1 import Exp1Config
+from robot.report import reproduce
+
+TINY = Exp1Config(demo_seconds=40.0, n_tests=2, max_trials=2, other_tests=1,
+                  refine_levels=(8,), other_angles=(-30.0,), learner={"epochs": 5})
+
+
+def _figures(summary):
+    """Everything but the wall time and where it ran."""
+    return {k: v for k, v in summary.items() if k not in ("wall_time_s", "workers", "scheduler")}
+
+
+def test_summary_has_the_documented_shape(tmp_path):
+    summary = reproduce(tmp_path, seed=3, workers=0, progress=False, config=TINY)
+    on_disk = json.loads((tmp_path / "summary.json").read_text())
+    assert on_disk == summary
+    for key in ("experiment1", "seed", "quick", "wall_time_s", "versions"):
+        assert key in summary
+    e = summary["experiment1"]
+    assert {"srus", "start_angle_deg", "first_trial_success", "zigzag"} <= set(e["levels"][0])
+    assert {"srus", "start_angle_deg", "tests", "max_trials", "achievement_rate", "trials_mean",
+            "trials_var"} <= set(e["refinement"][0])
+    assert [r["srus"] for r in e["refinement"]] == [8, 8]
+    assert {r["start_angle_deg"] for r in e["levels"]} == {30.0, 60.0}
+    assert e["learning"]["initial_srus"] > 8
+    report = (tmp_path / "report.md").read_text()
+    assert "| initial SRUs | 124 |" in report
+    files = {p.name for p in (tmp_path / "experiment1").rglob("*")}
+    assert {"initial.rules", "level_008.rules", "skill_graph.graphml", "demos.csv",
+            "fig15_activation.png", "demonstrator_30deg.mcap"} <= files
+
+
+@pytest.mark.slow
+def test_same_figures_serial_two_workers_and_dask(tmp_path):
+    serial = reproduce(tmp_path / "a", seed=5, workers=0, progress=False, config=TINY)
+    pool = reproduce(tmp_path / "b", seed=5, workers=2, progress=False, config=TINY)
+    assert _figures(serial) == _figures(pool)
+    pytest.importorskip("distributed")
+    dask = reproduce(tmp_path / "c", seed=5, workers=2, scheduler="local", progress=False,
+                     config=TINY)
+    assert _figures(serial) == _figures(dask)
