@@ -63,6 +63,13 @@ class HallwayDemonstrator:
         Speed when going straight and when turning (m/s).
     noise : float
         Standard deviation of the turn-rate noise (rad/s) per step.
+    follow_through : bool
+        True: the sweep described above.  False: the paper's rule as worded, memoryless
+        ("when the robot approaches a wall, it turns toward the other side"): it turns away
+        while a wall is nearer than ``near`` and goes straight otherwise, and when the way
+        ahead closes (centre range below ``front`` with a side open beyond 1 m) it turns
+        toward the more open side.  Its turns are then a function of the stimuli, which a
+        feed-forward skill can learn; experiment 1 uses it (see :mod:`robot.experiment1`).
     """
 
     def __init__(
@@ -75,8 +82,10 @@ class HallwayDemonstrator:
         speed: float = 0.5,
         turn_speed: float = 0.3,
         noise: float = 0.03,
+        follow_through: bool = True,
     ) -> None:
         self.seed = seed
+        self.follow_through = bool(follow_through)
         self.near = float(near)
         self.swing = math.radians(swing_deg)
         self.front = float(front)
@@ -94,6 +103,8 @@ class HallwayDemonstrator:
 
     def __call__(self, obs: Any) -> FloatArray:
         right, left, centre, heading = (float(v) for v in np.asarray(obs, dtype=np.float64)[:4])
+        if not self.follow_through:
+            return self._memoryless(right, left, centre)
         if heading < -0.25 * math.pi:  # past the right turn: the leg's axis is -90 degrees
             heading += 0.5 * math.pi
         turn, speed = 0.0, self.speed
@@ -120,6 +131,19 @@ class HallwayDemonstrator:
                 self._mode = 0
             if self._mode:
                 turn, speed = self._mode * self.turn_rate, self.turn_speed
+        turn += float(self._rng.normal(0.0, self.noise))
+        return np.array([turn, speed])
+
+    def _memoryless(self, right: float, left: float, centre: float) -> FloatArray:
+        """The paper's rule as it is worded, a function of the current stimuli only."""
+        turn, speed = 0.0, self.speed
+        if centre < self.front and (right > 1.0 or left > 1.0):
+            turn = -self.turn_rate if right >= left else self.turn_rate
+            speed = self.turn_speed
+        elif right < self.near and right <= left:
+            turn, speed = self.turn_rate, self.turn_speed
+        elif left < self.near:
+            turn, speed = -self.turn_rate, self.turn_speed
         turn += float(self._rng.normal(0.0, self.noise))
         return np.array([turn, speed])
 

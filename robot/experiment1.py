@@ -68,15 +68,32 @@ class Exp1Config:
     #: twice what a pass at the demonstrator's speeds takes (~45 s), so a robot that has
     #: learned to stop or to spin on the spot does not run to the env's 120 s.
     max_steps: int | None = 900
-    #: The AHC's parameters (None: :meth:`planner.RefineParams.paper`).
-    refine_params: Any = None
+    #: The AHC's parameters (None: :meth:`planner.RefineParams.paper`).  Default: the
+    #: paper's rates, gamma and exploration, with the options of :mod:`planner.ahc` that the
+    #: measurements there support (clipped reference, stimulus terms in the critic,
+    #: natural-gradient premise steps, an actor trace, the critic's lambda 0.8 -- the value
+    #: the paper's OCR also shows -- and beta 0.5).
+    refine_params: Any = field(default_factory=lambda: _default_refine_params())
+    #: Parameters of the demonstrator (:class:`robot.demonstrators.HallwayDemonstrator`):
+    #: the paper's rule as worded, memoryless.  With the default sweeping demonstrator the
+    #: recorded turn follows the heading (it keeps turning while it sweeps), the resolution
+    #: tree averages the wall distances away, and no 8-SRU level could be refined.
+    demonstrator: dict[str, Any] = field(
+        default_factory=lambda: {"follow_through": False, "near": 0.55, "front": 1.3})
 
     @classmethod
     def quick(cls) -> Exp1Config:
         """Fewer tests and trials: the whole experiment in about a minute on 2 cores."""
         return cls(
-            demo_seconds=120.0, n_tests=6, max_trials=30, other_tests=2, learner={"epochs": 40}
+            demo_seconds=240.0, n_tests=6, max_trials=40, other_tests=2
         )
+
+
+def _default_refine_params() -> Any:
+    from planner import RefineParams
+
+    return RefineParams(clipped_reference=True, critic_terms=7, premise_step="natural",
+                        actor_trace=0.9, lam=0.8, beta=0.5)
 
 
 def hallway_env() -> Any:
@@ -84,16 +101,6 @@ def hallway_env() -> Any:
     from .envs import make_env
 
     return make_env("hallway")
-
-
-def _episode(skill: Any, angle: float, seed: int) -> Any:
-    from .simulate import run_episode
-
-    env = hallway_env()
-    try:
-        return run_episode(skill, env, seed=seed, options={"start_angle_deg": angle})
-    finally:
-        env.close()
 
 
 def activation_profile(
@@ -216,7 +223,9 @@ def run_experiment1(
     result: dict[str, Any] = {}
 
     # 1. demonstrations --------------------------------------------------------------
-    X, Y, names = record_demonstrations("hallway", seconds=config.demo_seconds, seed=s_demo)
+    X, Y, names = record_demonstrations(
+        "hallway", seconds=config.demo_seconds, seed=s_demo,
+        demonstrator=make_demonstrator("hallway", seed=s_demo, **config.demonstrator))
     np.savetxt(
         out / "demos.csv",
         np.hstack([X, Y]),
@@ -227,7 +236,7 @@ def run_experiment1(
     )
     demo_runs = {}
     for angle in config.angles:
-        demo = make_demonstrator("hallway", seed=s_demo)
+        demo = make_demonstrator("hallway", seed=s_demo, **config.demonstrator)
         demo_runs[angle] = run_episode(demo, env, seed=s_eval, options={"start_angle_deg": angle})
     result["demonstrations"] = {
         "samples": int(X.shape[0]),
@@ -414,7 +423,7 @@ def run_experiment1(
     logs.mkdir(exist_ok=True)
     with McapLogger(logs / "demonstrator_30deg.mcap") as logger:
         run_episode(
-            make_demonstrator("hallway", seed=s_demo),
+            make_demonstrator("hallway", seed=s_demo, **config.demonstrator),
             env,
             seed=s_eval,
             options={"start_angle_deg": config.angles[0]},

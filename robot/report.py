@@ -48,6 +48,19 @@ def _versions() -> dict[str, str]:
     return out
 
 
+def _plain(obj: Any) -> Any:
+    """Dataclasses (the configs and their RefineParams) as plain dicts."""
+    import dataclasses
+
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: _plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, dict):
+        return {k: _plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(v) for v in obj]
+    return obj
+
+
 def _clean(obj: Any) -> Any:
     """JSON-ready: NaN to None, tuples to lists, private keys dropped."""
     if isinstance(obj, dict):
@@ -112,7 +125,7 @@ def reproduce(
             "quick": quick,
             "workers": workers,
             "scheduler": scheduler,
-            "config": {"experiment1": {k: v for k, v in vars(config).items()}},
+            "config": {"experiment1": _plain(config)},
             "wall_time_s": wall,
             "versions": _versions(),
         }

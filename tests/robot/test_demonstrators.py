@@ -69,3 +69,14 @@ def test_record_demonstrations_shapes_and_names():
     assert np.array_equal(X, X2) and np.array_equal(Y, Y2)
     Xc, _Yc, names = record_demonstrations("circle", seconds=20.0, seed=0)
     assert Xc.shape == (200, 2) and names[:2] == ("obstacle_distance", "obstacle_heading")
+
+
+@pytest.mark.parametrize("angle", [30.0, 60.0])
+def test_memoryless_demonstrator_passes_and_turns_from_the_stimuli_alone(angle):
+    demo = HallwayDemonstrator(seed=0, follow_through=False, near=0.55, front=1.3)
+    result = run_episode(demo, make_env("hallway"), seed=0, options={"start_angle_deg": angle})
+    assert result.success, result.reason
+    # memoryless: the same stimuli give the same command (up to its noise)
+    quiet = HallwayDemonstrator(seed=0, follow_through=False, near=0.55, noise=0.0)
+    x = np.array([0.4, 1.2, 5.0, 0.3])
+    assert quiet(x)[0] == quiet(x)[0] > 0  # near the right wall: turn left
