@@ -39,7 +39,6 @@ paper's settings.""",
     (
         "code",
         """import os
-import numpy as np
 import matplotlib.pyplot as plt
 
 import robot  # registers the Gymnasium environments
@@ -48,7 +47,6 @@ from robot.envs import make_env
 from robot.demonstrators import make_demonstrator, record_demonstrations
 from robot.simulate import run_episode
 from robot.plotting import plot_trajectories
-import rulebase
 from rulebase import SkillLearner, SkillGraph, resolution_tree
 from rulebase.resolution import tree_levels, resolution_provenance
 import planner
@@ -79,7 +77,9 @@ print("\\n".join(str(initial).splitlines()[:14]))""",
     (
         "code",
         """plt.plot(learner.loss_curve_)
-plt.xlabel("epoch"); plt.ylabel("loss"); plt.yscale("log");""",
+plt.xlabel("epoch")
+plt.ylabel("loss")
+plt.yscale("log");""",
     ),
     ("md", "## 3. The resolution binary tree"),
     (

@@ -32,12 +32,14 @@ def as_matrix(X: Any, n_columns: int, what: str = "X") -> tuple[FloatArray, bool
     try:
         arr = np.asarray(X, dtype=np.float64)
     except (TypeError, ValueError) as exc:
-        raise TypeError(f"{what}: expected an array of real numbers, but got {type(X).__name__}: {exc}") from None
+        raise TypeError(
+            f"{what}: expected an array of real numbers, but got {type(X).__name__}: {exc}"
+        ) from None
     single = arr.ndim == 1
     if single:
         arr = arr.reshape(1, -1)
     if arr.ndim != 2 or arr.shape[1] != n_columns:
-        shape = "(n_samples, %d) or (%d,)" % (n_columns, n_columns)
+        shape = f"(n_samples, {n_columns}) or ({n_columns},)"
         raise ValueError(f"{what}: expected shape {shape}, but got {np.shape(X)}")
     if not np.isfinite(arr).all():
         bad = np.argwhere(~np.isfinite(arr))[0]

@@ -93,8 +93,9 @@ def forward(arrays: SkillArrays, X: Any, and_op: str = "min") -> Forward:
     return Forward(z, L, W, win, S, y)
 
 
-def gradients(arrays: SkillArrays, X: Any, dY: Any, and_op: str = "min",
-              fwd: Forward | None = None) -> SkillArrays:
+def gradients(
+    arrays: SkillArrays, X: Any, dY: Any, and_op: str = "min", fwd: Forward | None = None
+) -> SkillArrays:
     """Gradient of a loss with respect to every set's mean and width, summed over samples.
 
     Parameters
@@ -115,19 +116,19 @@ def gradients(arrays: SkillArrays, X: Any, dY: Any, and_op: str = "min",
         ``dE/d premise_mean``, ``dE/d premise_sigma`` of shape (K, p) and
         ``dE/d consequent_mean``, ``dE/d consequent_sigma`` of shape (K, q).
     """
-    pm, ps, cm, cs = arrays
+    _pm, ps, cm, cs = arrays
     f = fwd if fwd is not None else forward(arrays, X, and_op)
     dY = np.asarray(dY, dtype=np.float64).reshape(f.y.shape)
-    G = dY / f.S                                             # (n, q)
+    G = dY / f.S  # (n, q)
     # consequents
-    g_cm = cs * (f.weights.T @ G)                            # sum_n w_nk G_no s_ko
-    diff = cm[None, :, :] - f.y[:, None, :]                  # (n, K, q)
-    WG = f.weights[:, :, None] * G[:, None, :]               # (n, K, q)
+    g_cm = cs * (f.weights.T @ G)  # sum_n w_nk G_no s_ko
+    diff = cm[None, :, :] - f.y[:, None, :]  # (n, K, q)
+    WG = f.weights[:, :, None] * G[:, None, :]  # (n, K, q)
     g_cs = (WG * diff).sum(axis=0)
     # back to the log firing: dE/dL_k = sum_o G_o s_ko w_k (c_ko - y_o)
-    dL = (WG * diff * cs[None, :, :]).sum(axis=2)            # (n, K)
+    dL = (WG * diff * cs[None, :, :]).sum(axis=2)  # (n, K)
     # premises
-    coef = dL[:, :, None] * (2.0 / ps[None, :, :])           # (n, K, p)
+    coef = dL[:, :, None] * (2.0 / ps[None, :, :])  # (n, K, p)
     if f.winner_stimulus is not None:
         mask = np.zeros_like(f.z)
         np.put_along_axis(mask, f.winner_stimulus[:, :, None], 1.0, axis=2)

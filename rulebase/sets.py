@@ -117,7 +117,7 @@ class Variable:
             )
         object.__setattr__(self, "low", low)
         object.__setattr__(self, "high", high)
-        if not isinstance(self.unit, str) or any(c in self.unit for c in "\n\"[]"):
+        if not isinstance(self.unit, str) or any(c in self.unit for c in '\n"[]'):
             raise ValueError(
                 f"Variable {self.name!r} unit: expected a short string without quotes, "
                 f"brackets or newlines, but got {self.unit!r}"
@@ -142,10 +142,13 @@ class Variable:
             labels.append((word, as_finite_float(value, f"Variable {self.name!r} label {word!r}")))
         if [v for _, v in labels] != sorted(v for _, v in labels):
             raise ValueError(
-                f"Variable {self.name!r} labels: expected values in increasing order, but got {labels!r}"
+                f"Variable {self.name!r} labels: expected values in increasing order, "
+                f"but got {labels!r}"
             )
         if len({w for w, _ in labels}) != len(labels):
-            raise ValueError(f"Variable {self.name!r} labels: expected unique words, but got {labels!r}")
+            raise ValueError(
+                f"Variable {self.name!r} labels: expected unique words, but got {labels!r}"
+            )
         object.__setattr__(self, "labels", tuple(labels))
 
     @property

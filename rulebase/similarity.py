@@ -17,7 +17,6 @@ All functions here are vectorised over NumPy arrays of means and widths as well.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
@@ -45,7 +44,9 @@ def _h2(z: FloatArray) -> FloatArray:
 
 
 def _triangle_area(ma: Any, sa: Any, mb: Any, sb: Any) -> FloatArray:
-    ma, sa, mb, sb = np.broadcast_arrays(*(np.asarray(v, dtype=np.float64) for v in (ma, sa, mb, sb)))
+    ma, sa, mb, sb = np.broadcast_arrays(
+        *(np.asarray(v, dtype=np.float64) for v in (ma, sa, mb, sb))
+    )
     swap = ma < mb  # the formula wants m_A >= m_B
     ma, mb = np.where(swap, mb, ma), np.where(swap, ma, mb)
     sa, sb = np.where(swap, sb, sa), np.where(swap, sa, sb)
@@ -70,7 +71,9 @@ def _gauss_integral(m: FloatArray, s: FloatArray, a: FloatArray, b: FloatArray) 
 
 
 def _exact_area(ma: Any, sa: Any, mb: Any, sb: Any) -> FloatArray:
-    ma, sa, mb, sb = np.broadcast_arrays(*(np.asarray(v, dtype=np.float64) for v in (ma, sa, mb, sb)))
+    ma, sa, mb, sb = np.broadcast_arrays(
+        *(np.asarray(v, dtype=np.float64) for v in (ma, sa, mb, sb))
+    )
     shape = ma.shape
     ma, sa, mb, sb = (v.ravel() for v in (ma, sa, mb, sb))
     x1 = (ma * sb + mb * sa) / (sa + sb)
@@ -84,7 +87,11 @@ def _exact_area(ma: Any, sa: Any, mb: Any, sb: Any) -> FloatArray:
         a, b = pts[:, j], pts[:, j + 1]
         valid = ~np.isnan(b) & (b > a)
         # the lower curve on (a, b), judged at an interior point in the log domain
-        mid = np.where(np.isinf(a), np.where(np.isinf(b), 0.0, b - 1.0), np.where(np.isinf(b), a + 1.0, 0.5 * (a + b)))
+        mid = np.where(
+            np.isinf(a),
+            np.where(np.isinf(b), 0.0, b - 1.0),
+            np.where(np.isinf(b), a + 1.0, 0.5 * (a + b)),
+        )
         za = ((mid - ma) / sa) ** 2
         zb = ((mid - mb) / sb) ** 2
         use_a = za >= zb  # larger exponent = lower membership
@@ -109,7 +116,9 @@ def _area(method: str) -> Any:
     raise ValueError(f"similarity method: expected one of {METHODS}, but got {method!r}")
 
 
-def set_similarity_arrays(ma: Any, sa: Any, mb: Any, sb: Any, method: str = "lin-lee") -> FloatArray:
+def set_similarity_arrays(
+    ma: Any, sa: Any, mb: Any, sb: Any, method: str = "lin-lee"
+) -> FloatArray:
     """Vectorised eq 4 over broadcastable arrays of means and widths."""
     inter = _area(method)(ma, sa, mb, sb)
     union = SQRT_PI * (np.asarray(sa, dtype=np.float64) + np.asarray(sb, dtype=np.float64)) - inter
@@ -156,8 +165,13 @@ def rule_similarity(a: SRU, b: SRU, method: str = "lin-lee") -> float:
     """``S_rule = min(SRP, SRC)`` of two SRUs (eqs 2, 3, 5), in ``[0, 1]``."""
     _check_pair(a, b, "rule_similarity")
     sa, sb = a.premise + a.consequent, b.premise + b.consequent
-    sims = set_similarity_arrays([g.mean for g in sa], [g.sigma for g in sa],
-                                 [g.mean for g in sb], [g.sigma for g in sb], method)
+    sims = set_similarity_arrays(
+        [g.mean for g in sa],
+        [g.sigma for g in sa],
+        [g.mean for g in sb],
+        [g.sigma for g in sb],
+        method,
+    )
     return float(sims.min())
 
 
@@ -176,9 +190,7 @@ def merge_srus(a: SRU, b: SRU, name: str | None = None) -> SRU:
     """Eq 1 applied to every premise and consequent set of two SRUs."""
     _check_pair(a, b, "merge_srus")
     return SRU(
-        tuple(merge_sets(x, y) for x, y in zip(a.premise, b.premise)),
-        tuple(merge_sets(x, y) for x, y in zip(a.consequent, b.consequent)),
+        tuple(merge_sets(x, y) for x, y in zip(a.premise, b.premise, strict=True)),
+        tuple(merge_sets(x, y) for x, y in zip(a.consequent, b.consequent, strict=True)),
         name if name is not None else f"{a.name}-{b.name}",
     )
-
-

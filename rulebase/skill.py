@@ -102,7 +102,9 @@ class SRU:
         if not self.premise:
             raise ValueError(f"SRU {self.name!r}: expected at least one premise set, but got none")
         if not self.consequent:
-            raise ValueError(f"SRU {self.name!r}: expected at least one consequent set, but got none")
+            raise ValueError(
+                f"SRU {self.name!r}: expected at least one consequent set, but got none"
+            )
 
 
 class SkillArrays(NamedTuple):
@@ -123,8 +125,22 @@ class SkillArrays(NamedTuple):
 class _Compiled:
     """Arrays derived once from a skill for fast inference (never exposed)."""
 
-    __slots__ = ("and_min", "c", "cs", "cs_s", "groups", "inv", "inv2", "mean", "mean_inv2", "p",
-                 "q", "quad", "s", "x_limit")
+    __slots__ = (
+        "and_min",
+        "c",
+        "cs",
+        "cs_s",
+        "groups",
+        "inv",
+        "inv2",
+        "mean",
+        "mean_inv2",
+        "p",
+        "q",
+        "quad",
+        "s",
+        "x_limit",
+    )
 
     def __init__(self, skill: Skill) -> None:
         a = skill.arrays()
@@ -134,9 +150,9 @@ class _Compiled:
         self.inv = 1.0 / a.premise_sigma
         with np.errstate(over="ignore"):
             inv2 = self.inv**2
-            self.inv2 = np.ascontiguousarray(inv2.T)                     # (p, K)
+            self.inv2 = np.ascontiguousarray(inv2.T)  # (p, K)
             self.mean_inv2 = np.ascontiguousarray((2.0 * a.premise_mean * inv2).T)
-            self.quad = (a.premise_mean**2 * inv2).sum(axis=1)          # (K,)
+            self.quad = (a.premise_mean**2 * inv2).sum(axis=1)  # (K,)
             # the expanded quadratic form loses about eps * (x^2 + m^2) / sigma^2 to
             # cancellation: use it only where that stays below ~1e-10 (see log_firing)
             # x^2 * max(1/sigma^2) + max(m^2/sigma^2) < 1e6  <=>  |x| < x_limit
@@ -218,7 +234,7 @@ class _Compiled:
             return self._act_block(X)
         out = np.empty((X.shape[0], self.q))
         for i in range(0, X.shape[0], rows):
-            out[i:i + rows] = self._act_block(X[i:i + rows])
+            out[i : i + rows] = self._act_block(X[i : i + rows])
         return out
 
     def _act_block(self, X: FloatArray) -> FloatArray:
@@ -300,7 +316,9 @@ class Skill:
         for what in ("stimuli", "responses"):
             vs = tuple(getattr(self, what))
             if not vs:
-                raise ValueError(f"Skill {self.name!r}: expected at least one of {what}, but got none")
+                raise ValueError(
+                    f"Skill {self.name!r}: expected at least one of {what}, but got none"
+                )
             for v in vs:
                 if not isinstance(v, Variable):
                     raise TypeError(f"Skill {self.name!r} {what}: expected Variable, but got {v!r}")
@@ -308,7 +326,9 @@ class Skill:
         names = [v.name for v in self.stimuli + self.responses]
         dup = sorted({n for n in names if names.count(n) > 1})
         if dup:
-            raise ValueError(f"Skill {self.name!r}: expected unique variable names, but {dup} repeat")
+            raise ValueError(
+                f"Skill {self.name!r}: expected unique variable names, but {dup} repeat"
+            )
         srus = tuple(self.srus)
         if not srus:
             raise ValueError(f"Skill {self.name!r}: expected at least one SRU, but got none")
@@ -317,12 +337,14 @@ class Skill:
             if not isinstance(sru, SRU):
                 raise TypeError(f"Skill {self.name!r}: expected SRU objects, but got {sru!r}")
             if sru.name in seen:
-                raise ValueError(f"Skill {self.name!r}: expected unique SRU names, but {sru.name!r} repeats")
+                raise ValueError(
+                    f"Skill {self.name!r}: expected unique SRU names, but {sru.name!r} repeats"
+                )
             seen.add(sru.name)
             if len(sru.premise) != len(self.stimuli):
                 raise ValueError(
-                    f"SRU {sru.name!r}: expected {len(self.stimuli)} premise sets (one per stimulus), "
-                    f"but got {len(sru.premise)}"
+                    f"SRU {sru.name!r}: expected {len(self.stimuli)} premise sets "
+                    f"(one per stimulus), but got {len(sru.premise)}"
                 )
             if len(sru.consequent) != len(self.responses):
                 raise ValueError(
@@ -365,7 +387,9 @@ class Skill:
         for s in self.srus:
             if s.name == name:
                 return s
-        raise KeyError(f"Skill {self.name!r} has no SRU {name!r}; it has {[s.name for s in self.srus]}")
+        raise KeyError(
+            f"Skill {self.name!r} has no SRU {name!r}; it has {[s.name for s in self.srus]}"
+        )
 
     def arrays(self) -> SkillArrays:
         """The parameters as ``(n_srus, n_stimuli)`` and ``(n_srus, n_responses)`` arrays."""
@@ -382,13 +406,20 @@ class Skill:
         """
         pm, ps, cm, cs = (np.asarray(a, dtype=np.float64) for a in arrays)
         k, p, q = self.n_srus, len(self.stimuli), len(self.responses)
-        for a, shape, what in ((pm, (k, p), "premise_mean"), (ps, (k, p), "premise_sigma"),
-                               (cm, (k, q), "consequent_mean"), (cs, (k, q), "consequent_sigma")):
+        for a, shape, what in (
+            (pm, (k, p), "premise_mean"),
+            (ps, (k, p), "premise_sigma"),
+            (cm, (k, q), "consequent_mean"),
+            (cs, (k, q), "consequent_sigma"),
+        ):
             if a.shape != shape:
                 raise ValueError(f"with_arrays {what}: expected shape {shape}, but got {a.shape}")
         srus = tuple(
-            SRU(tuple(Gaussian(float(m), float(s)) for m, s in zip(pm[i], ps[i])),
-                tuple(Gaussian(float(m), float(s)) for m, s in zip(cm[i], cs[i])), sru.name)
+            SRU(
+                tuple(Gaussian(float(m), float(s)) for m, s in zip(pm[i], ps[i], strict=True)),
+                tuple(Gaussian(float(m), float(s)) for m, s in zip(cm[i], cs[i], strict=True)),
+                sru.name,
+            )
             for i, sru in enumerate(self.srus)
         )
         return replace(self, srus=srus, **changes)
@@ -416,7 +447,9 @@ class Skill:
             return comp.act(arr)[0]  # the clipped batch path: finite for any finite input
         if arr.shape[0] <= _CHUNK:
             return comp.act(arr)
-        return np.concatenate([comp.act(arr[i:i + _CHUNK]) for i in range(0, arr.shape[0], _CHUNK)])
+        return np.concatenate(
+            [comp.act(arr[i : i + _CHUNK]) for i in range(0, arr.shape[0], _CHUNK)]
+        )
 
     __call__ = act
 

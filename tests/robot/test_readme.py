@@ -36,5 +36,5 @@ def test_readme_commands_exist():
     named = set(re.findall(r"`fuzzy-skills ([a-z-]+)", text))
     named |= {c for row in re.findall(r"\| `fuzzy-skills show`, (.*?) \|", text)
               for c in re.findall(r"`([a-z-]+)`", row)}
-    known = set(build_parser()._subparsers._group_actions[0].choices)  # noqa: SLF001
+    known = set(build_parser()._subparsers._group_actions[0].choices)
     assert named and named <= known, named - known
