@@ -23,24 +23,18 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 
 def build_levels(seed: int = 0) -> dict[int, object]:
-    """The resolution levels of the quick experiment 1 (same seeds as run_experiment1)."""
-    from robot.demonstrators import record_demonstrations
-    from robot.experiment1 import Exp1Config, hallway_env
-    from rulebase import SkillLearner, resolution_tree
+    """The resolution levels of the quick experiment 1 (its stages and seeds)."""
+    from robot.experiment1 import Exp1Config, demonstrate, learn, stage_seeds
+    from rulebase import resolution_tree
     from rulebase.resolution import tree_levels
 
     config = Exp1Config.quick()
-    ss = np.random.SeedSequence(seed)
-    s_demo, s_learn, s_tree, _, _ = (int(s.generate_state(1)[0]) for s in ss.spawn(5))
-    X, Y, _ = record_demonstrations("hallway", seconds=config.demo_seconds, seed=s_demo)
-    env = hallway_env()
-    learner = SkillLearner(random_state=s_learn, name="hallway", **config.learner)
-    learner.fit(X, Y, stimuli=env.stimuli, responses=env.responses)
-    return tree_levels(resolution_tree(learner.skill_, seed=s_tree))
+    s_demo, s_learn, s_tree, _, _ = stage_seeds(seed)
+    X, Y, _ = demonstrate(config, s_demo)
+    skill = learn(config, X, Y, s_learn).skill_
+    return tree_levels(resolution_tree(skill, seed=s_tree))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -96,6 +96,30 @@ def _default_refine_params() -> Any:
                         actor_trace=0.9, lam=0.8, beta=0.5)
 
 
+def stage_seeds(seed: int) -> tuple[int, int, int, int, int]:
+    """Seeds of the stages (demonstrations, learning, tree, evaluation, tests) from one seed."""
+    a, b, c, d, e = (int(s.generate_state(1)[0]) for s in np.random.SeedSequence(seed).spawn(5))
+    return a, b, c, d, e
+
+
+def demonstrate(config: Exp1Config, seed: int) -> tuple[Any, Any, tuple[str, ...]]:
+    """Stage 1: ``config.demo_seconds`` of the demonstrator at 10 Hz, ``(X, Y, names)``."""
+    from .demonstrators import make_demonstrator, record_demonstrations
+
+    demo = make_demonstrator("hallway", seed=seed, **config.demonstrator)
+    return record_demonstrations("hallway", seconds=config.demo_seconds, seed=seed,
+                                 demonstrator=demo)
+
+
+def learn(config: Exp1Config, X: Any, Y: Any, seed: int) -> Any:
+    """Stage 2: the fitted :class:`rulebase.SkillLearner` on the hallway's variables."""
+    from rulebase import SkillLearner
+
+    env = hallway_env()
+    learner = SkillLearner(random_state=seed, name="hallway", **config.learner)
+    return learner.fit(X, Y, stimuli=env.stimuli, responses=env.responses)
+
+
 def hallway_env() -> Any:
     """A fresh hallway environment (module level, so process pools and Dask can pickle it)."""
     from .envs import make_env
@@ -206,26 +230,23 @@ def run_experiment1(
         plus ``_skills`` and ``_trajectories`` (objects for the report; not serialised).
     """
     from planner import InlineExecutor, run_tests
-    from rulebase import SkillGraph, SkillLearner, resolution_tree, save_skill
+    from rulebase import SkillGraph, resolution_tree, save_skill
     from rulebase.resolution import resolution_provenance, tree_levels
 
-    from .demonstrators import make_demonstrator, record_demonstrations
+    from .demonstrators import make_demonstrator
     from .mcap_log import McapLogger
     from .plotting import plot_trajectories
     from .simulate import run_episode
 
     tick = progress or (lambda stage, n: None)
     out.mkdir(parents=True, exist_ok=True)
-    ss = np.random.SeedSequence(seed)
-    s_demo, s_learn, s_tree, s_eval, s_tests = (int(s.generate_state(1)[0]) for s in ss.spawn(5))
+    s_demo, s_learn, s_tree, s_eval, s_tests = stage_seeds(seed)
     ex = executor if executor is not None else InlineExecutor()
     env = hallway_env()
     result: dict[str, Any] = {}
 
     # 1. demonstrations --------------------------------------------------------------
-    X, Y, names = record_demonstrations(
-        "hallway", seconds=config.demo_seconds, seed=s_demo,
-        demonstrator=make_demonstrator("hallway", seed=s_demo, **config.demonstrator))
+    X, Y, names = demonstrate(config, s_demo)
     np.savetxt(
         out / "demos.csv",
         np.hstack([X, Y]),
@@ -247,13 +268,12 @@ def run_experiment1(
     tick("demonstrations", 1)
 
     # 2. FALCON ----------------------------------------------------------------------
-    learner = SkillLearner(random_state=s_learn, name="hallway", **config.learner)
-    learner.fit(X, Y, stimuli=env.stimuli, responses=env.responses)
+    learner = learn(config, X, Y, s_learn)
     initial = learner.skill_
     rmse = getattr(learner, "rmse_", None)
     result["learning"] = {
         "initial_srus": initial.n_srus,
-        "candidate_rules": int(getattr(learner, "n_initial_rules_", 0)) or None,
+        "candidate_rules": int(learner.n_candidate_rules_),
         "epochs": int(learner.n_iter_),
         "rmse": [float(v) for v in np.atleast_1d(rmse)] if rmse is not None else None,
         "rmse_fraction_of_range": [
