@@ -38,3 +38,15 @@ def test_readme_commands_exist():
               for c in re.findall(r"`([a-z-]+)`", row)}
     known = set(build_parser()._subparsers._group_actions[0].choices)
     assert named and named <= known, named - known
+
+
+def test_readme_python_example_runs(tmp_path, monkeypatch):
+    """The README's Python example, with one test of one trial (our own file, not user text)."""
+    code = re.search(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S).group(1)
+    small = code.replace("n_tests=10", "n_tests=1").replace("max_trials=100", "max_trials=1")
+    assert small != code
+    monkeypatch.chdir(tmp_path)
+    namespace: dict = {}
+    exec(compile(small, "README.md", "exec"), namespace)
+    assert namespace["skill"].n_srus > 8
+    assert 8 in namespace["levels"]
