@@ -16,27 +16,10 @@ import time
 
 import numpy as np
 
-from rulebase import SRU, Gaussian, Skill, SkillLearner, Variable
+from rulebase import Skill, SkillLearner
+from rulebase.synthetic import separated_skill
 
-LEVELS = (0.1, 0.3, 0.5, 0.7, 0.9)
-PREMISES = ((2, 1, 2, 2), (3, 0, 0, 4), (4, 3, 1, 0), (0, 2, 4, 1),
-            (1, 4, 3, 3), (1, 2, 1, 4), (3, 0, 3, 0), (4, 4, 0, 3))
-TURN = (0.0625, 0.1875, 0.3125, 0.4375, 0.5625, 0.6875, 0.8125, 0.9375)
-SPEED = (0.8125, 0.3125, 0.0625, 0.5625, 0.9375, 0.1875, 0.6875, 0.4375)
-
-
-def known_skill() -> Skill:
-    stim = (Variable("right", 0.0, 4.0, "m"), Variable("left", 0.0, 4.0, "m"),
-            Variable("centre", 0.0, 8.0, "m"), Variable("heading", -90.0, 90.0, "deg"))
-    resp = (Variable("turn", -1.0, 1.0, "rad/s"), Variable("speed", 0.0, 1.2, "m/s"))
-    srus = []
-    for k, levels in enumerate(PREMISES):
-        prem = tuple(Gaussian(v.denormalise(LEVELS[j]), 0.1 * v.span)
-                     for v, j in zip(stim, levels, strict=True))
-        cons = tuple(Gaussian(v.denormalise(c), 0.04 * v.span)
-                     for v, c in zip(resp, (TURN[k], SPEED[k]), strict=True))
-        srus.append(SRU(prem, cons, f"k{k}"))
-    return Skill("known", stim, resp, tuple(srus))
+known_skill = separated_skill
 
 
 def sample(skill: Skill, n: int, spread: float, rng: np.random.Generator):

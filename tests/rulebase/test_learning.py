@@ -6,13 +6,10 @@ import numpy as np
 import pytest
 
 from rulebase import (
-    SRU,
-    Gaussian,
     NotFittedError,
     Skill,
     SkillLearner,
     UnknownVariableError,
-    Variable,
     rule_similarity,
 )
 from rulebase.demos import load_demonstrations
@@ -23,29 +20,9 @@ from rulebase.learning import (
     _private_loss_grad,
     _shared_loss_grad,
 )
+from rulebase.synthetic import separated_skill
 
-LEVELS = (0.1, 0.3, 0.5, 0.7, 0.9)
-# Every pair of rules differs by at least two levels (0.4) on some stimulus, so that under
-# min AND each rule dominates its own neighbourhood; every stimulus uses all five levels.
-KNOWN_PREMISES = ((2, 1, 2, 2), (3, 0, 0, 4), (4, 3, 1, 0), (0, 2, 4, 1),
-                  (1, 4, 3, 3), (1, 2, 1, 4), (3, 0, 3, 0), (4, 4, 0, 3))
-KNOWN_TURN = (0.0625, 0.1875, 0.3125, 0.4375, 0.5625, 0.6875, 0.8125, 0.9375)
-KNOWN_SPEED = (0.8125, 0.3125, 0.0625, 0.5625, 0.9375, 0.1875, 0.6875, 0.4375)
-
-
-def known_skill() -> Skill:
-    """8 well-separated SRUs over 4 stimuli and 2 responses, physical units."""
-    stim = (Variable("right", 0.0, 4.0, "m"), Variable("left", 0.0, 4.0, "m"),
-            Variable("centre", 0.0, 8.0, "m"), Variable("heading", -90.0, 90.0, "deg"))
-    resp = (Variable("turn", -1.0, 1.0, "rad/s"), Variable("speed", 0.0, 1.2, "m/s"))
-    srus = []
-    for k, levels in enumerate(KNOWN_PREMISES):
-        prem = tuple(Gaussian(v.denormalise(LEVELS[j]), 0.1 * v.span)
-                     for v, j in zip(stim, levels, strict=True))
-        cons = tuple(Gaussian(v.denormalise(c), 0.04 * v.span)
-                     for v, c in zip(resp, (KNOWN_TURN[k], KNOWN_SPEED[k]), strict=True))
-        srus.append(SRU(prem, cons, f"k{k}"))
-    return Skill("known", stim, resp, tuple(srus))
+known_skill = separated_skill
 
 
 def sample_skill(skill: Skill, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
