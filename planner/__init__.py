@@ -6,8 +6,7 @@ Names are imported lazily (PEP 562), so ``import planner`` stays cheap.
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from rulebase._lazy import lazy_exports
 
 # public name -> submodule that defines it
 _LAZY = {
@@ -27,15 +26,4 @@ _LAZY = {
 __all__ = sorted(_LAZY)
 
 
-def __getattr__(name: str) -> Any:
-    try:
-        module = _LAZY[name]
-    except KeyError:
-        raise AttributeError(f"module 'planner' has no attribute {name!r}") from None
-    value = getattr(importlib.import_module(f".{module}", __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_LAZY))
+__getattr__, __dir__ = lazy_exports(__name__, _LAZY, globals())
