@@ -46,8 +46,8 @@ class TestStats:
     Attributes
     ----------
     results : tuple of RefineResult
-        One per test, in test order.  Only the first keeps its tuned skill (``skill`` of the
-        others is None) to keep the results small.
+        One per test, in test order.  Test 0 and the successful tests keep their tuned
+        skill; the others' ``skill`` is None, to keep the results small.
     achievement_rate : float
         Fraction of tests that succeeded within ``max_trials``.
     trials_mean : float
@@ -81,6 +81,11 @@ class TestStats:
     def skill(self) -> Skill | None:
         """The tuned skill of test 0."""
         return self.results[0].skill if self.results else None
+
+    @property
+    def first_success(self) -> RefineResult | None:
+        """The first test (in test order) that succeeded, with its tuned skill, or None."""
+        return next((r for r in self.results if r.success), None)
 
     def figures(self) -> dict[str, Any]:
         """The figures as plain JSON-ready values (NaN becomes None)."""
@@ -197,7 +202,8 @@ test_seeds.__test__ = False  # type: ignore[attr-defined]  # not a pytest test
 
 def _run_chunk(skill: Skill, env_factory: Callable[[], Any], indices: Sequence[int],
                seeds: Sequence[int], kwargs: dict[str, Any]) -> list[RefineResult]:
-    """Run the tests ``indices`` (one fresh environment each); drop skills but test 0's."""
+    """Run the tests ``indices`` (one fresh environment each); keep the tuned skills of test 0
+    and of the successful tests only."""
     out = []
     for i, s in zip(indices, seeds, strict=True):
         env = env_factory()
@@ -207,7 +213,7 @@ def _run_chunk(skill: Skill, env_factory: Callable[[], Any], indices: Sequence[i
             close = getattr(env, "close", None)
             if close is not None:
                 close()
-        out.append(r if i == 0 else replace(r, skill=None))
+        out.append(r if i == 0 or r.success else replace(r, skill=None))
     return out
 
 

@@ -20,7 +20,8 @@ The pipeline of the paper's §5.1, end to end:
 Readings of the paper taken here:
 
 - *Which 8-SRU skill is "final"* (Table I, the other angles): the tuned skill of the first
-  refinement test from 30 degrees.
+  refinement test from 30 degrees that succeeded (in test order, so it does not depend on
+  the executor).
 - *Fig. 15's "activated"*: an SRU is activated at a pose when its firing strength is at least
   :data:`ACTIVATION_THRESHOLD`; poses lie on a grid over the straight part of the hallway.
 - *The other angles* (Fig. 14 only shows trajectories): we report both the greedy first
@@ -346,8 +347,9 @@ def run_experiment1(
     # 6. the refined 8-SRU skill from other angles -------------------------------------------
     final = None
     key = (8, config.angles[0])
-    if key in refined and refined[key].skill is not None and refined[key].results[0].success:
-        final = replace(refined[key].skill, name="hallway_8")
+    first = refined[key].first_success if key in refined else None
+    if first is not None and first.skill is not None:
+        final = replace(first.skill, name="hallway_8")
     other_rows = []
     if final is not None:
         save_skill(final, out / "final_8.rules")

@@ -52,7 +52,11 @@ def test_each_test_is_refine_with_its_seed(serial):
         assert serial.results[i].seed == seeds[i]
         assert serial.results[i].steps == r.steps
     assert serial.skill == refine(SKILL, BandEnv(1), max_trials=30, seed=seeds[0]).skill
-    assert all(r.skill is None for r in serial.results[1:])
+    # test 0 and the successful tests keep their tuned skill, the failed ones do not
+    assert all((r.skill is not None) == r.success for r in serial.results[1:])
+    first = serial.first_success
+    assert first is not None and first.success and first.skill is not None
+    assert first is next(r for r in serial.results if r.success)
 
 
 def test_serial_one_and_two_workers_agree(serial):
