@@ -49,17 +49,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--trials", type=int, default=100)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--params", default="{}", help="JSON object of RefineParams fields")
+    ap.add_argument("--params", default=None,
+                    help="JSON object of RefineParams fields ('{}': the paper's values); "
+                         "default: experiment 1's parameters (Exp1Config().refine_params)")
     ap.add_argument("--max-steps", type=int, default=Exp1Config().max_steps)
     ap.add_argument("--rules-dir", type=Path, default=None,
                     help="read level_NNN.rules from here instead of building the levels")
     args = ap.parse_args(argv)
-    params = RefineParams(**json.loads(args.params))
+    params = (Exp1Config().refine_params if args.params is None
+              else RefineParams(**json.loads(args.params)))
     if args.rules_dir is not None:
         levels = {n: load_skill(args.rules_dir / f"level_{n:03d}.rules") for n in args.levels}
     else:
         levels = build_levels()
-    print(f"params {json.loads(args.params) or 'paper'}; {args.tests} tests x {args.trials} "
+    print(f"params {params}; {args.tests} tests x {args.trials} "
           f"trials, max_steps {args.max_steps}, seed {args.seed}")
     for n in args.levels:
         for angle in args.angles:
