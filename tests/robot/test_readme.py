@@ -26,9 +26,10 @@ def test_readme_top_has_the_main_job_and_the_tests():
 def test_ci_runs_the_readme_commands():
     ci = (ROOT / ".ci" / "run").read_text()
     install, run = _top_commands()[1].split(" && ")
-    assert re.search(r"pip install( -q)? -e \"\.\[test\]\" && pytest", ci), ci
+    # CI runs the README's install command (quietly) chained to its test command
+    pattern = re.escape(install).replace(r"pip\ install", r"pip\ install(\ -q)?")
+    assert re.search(pattern + r" && " + re.escape(run) + r"( |$)", ci, re.M), (install, run)
     assert "fuzzy-skills reproduce --quick" in ci
-    assert install and run
 
 
 def test_readme_commands_exist():
