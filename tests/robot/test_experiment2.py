@@ -1,0 +1,158 @@
+"""Experiment 2 end to end on a tiny configuration: the result's shape, its files, and that
+its figures are consistent with each other."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from planner import InlineExecutor
+from planner.verify import candidate_table
+from robot.experiment2 import PAPER_THRESHOLDS, TASKS, Exp2Config, run_experiment2, stage_seeds
+from rulebase import SkillGraph, load_skill
+
+TINY = Exp2Config(demo_seconds=40.0, n_tests=1, max_trials=2, learner={"epochs": 5})
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    out = tmp_path_factory.mktemp("exp2")
+    return out, run_experiment2(TINY, out, seed=1)
+
+
+def _json_part(result):
+    return {k: v for k, v in result.items() if not k.startswith("_")}
+
+
+def test_result_is_json_ready_with_the_documented_parts(tiny):
+    _, r = tiny
+    part = _json_part(r)
+    assert json.loads(json.dumps(part)) == part
+    assert set(part) == {"tasks", "demonstrations", "learning", "resolution", "levels",
+                         "refinement", "similarity", "common", "after_sharing"}
+    assert r["tasks"] == list(TASKS) == ["ellipse", "circle"]
+    for task in TASKS:
+        assert r["demonstrations"][task]["samples"] == 400
+        assert r["learning"][task]["initial_srus"] > 16
+        res = r["resolution"][task]
+        assert res["levels"][0] == res["leaves"] == 32 and res["levels"][-1] == 1
+        assert [row["srus"] for row in r["levels"][task]] == res["levels"]
+        assert {"first_trial_success", "outcome", "steps"} <= set(r["levels"][task][0])
+
+
+def test_the_level_rule_is_followed(tiny):
+    _, r = tiny
+    for task in TASKS:
+        ref = r["refinement"][task]
+        tried = ref["tried"]
+        assert ref["wanted_srus"] == TINY.levels[task] == tried[0]["srus"]
+        sizes = [t["srus"] for t in tried]
+        assert sizes == sorted(sizes) and all(s in r["resolution"][task]["levels"] for s in sizes)
+        passing = [t for t in tried if t["achievement_rate"] >= TINY.level_rate]
+        if passing:  # the first level that reaches the rate, and the walk stopped there
+            assert ref["used_srus"] == passing[0]["srus"] == sizes[-1]
+        else:
+            best = max(tried, key=lambda t: (t["achievement_rate"], -t["srus"]))
+            assert ref["used_srus"] == best["srus"]
+        assert all(t["tests"] == 1 and t["max_trials"] == 2 for t in tried)
+
+
+def test_similarity_table_and_common_srus_agree(tiny):
+    _, r = tiny
+    skills = r["_skills"]
+    a, b = skills["refined"]["ellipse"], skills["refined"]["circle"]
+    sim = r["similarity"]
+    table = [(row["threshold"], row["candidates"]) for row in sim["table"]]
+    assert table == candidate_table(a, b)
+    assert table[0][0] <= sim["max"] < table[0][0] + 0.01
+    counts = [c for _, c in table]
+    assert counts == sorted(counts) and counts[-1] == min(a.n_srus, b.n_srus)
+    assert [row["threshold"] for row in sim["paper_thresholds"]] == sorted(PAPER_THRESHOLDS,
+                                                                           reverse=True)
+    assert all(row["paper"] == PAPER_THRESHOLDS[row["threshold"]]
+               for row in sim["paper_thresholds"])
+    c, after = r["common"], r["after_sharing"]
+    assert c["pool_before"] == a.n_srus + b.n_srus == after["pool_before"]
+    assert after["pool_after"] == after["pool_before"] - len(c["accepted"])
+    assert after["common_srus"] == len(c["accepted"])
+    decided = len(c["accepted"]) + len(c["rejected"])
+    assert decided == min(a.n_srus, b.n_srus)
+    for v in c["accepted"]:
+        assert v["rate_a"] >= 1.0 and v["rate_b"] >= 1.0
+    for v in c["rejected"]:
+        assert v["rate_a"] < 1.0 or v["rate_b"] < 1.0
+    if c["accepted"]:
+        assert after["achievement_rate"] == {"ellipse": 1.0, "circle": 1.0}
+    shared = skills["shared"]
+    assert (shared["ellipse"].n_srus, shared["circle"].n_srus) == (a.n_srus, b.n_srus)
+    graph = skills["graph"]
+    assert len(graph.shared_srus("ellipse", "circle")) == len(c["accepted"])
+    assert graph.pool_size() == after["pool_after"]
+
+
+def test_the_files_are_written_and_read_back(tiny):
+    out, r = tiny
+    names = {p.name for p in out.iterdir()}
+    for task in TASKS:
+        n = r["refinement"][task]["used_srus"]
+        assert {f"{task}_demos.csv", f"{task}_initial.rules", f"{task}_{n:03d}.rules",
+                f"{task}_{n:03d}_refined.rules", f"{task}_shared.rules"} <= names
+        assert load_skill(out / f"{task}_shared.rules") == r["_skills"]["shared"][task]
+        assert load_skill(out / f"{task}_{n:03d}_refined.rules") == \
+            r["_skills"]["refined"][task]
+    assert {"skill_graph.graphml", "skill_graph.json"} <= names
+    assert SkillGraph.read_graphml(out / "skill_graph.graphml") == r["_skills"]["graph"]
+
+
+def test_same_seed_same_figures(tiny, tmp_path):
+    _, r = tiny
+    again = run_experiment2(TINY, tmp_path, seed=1, executor=InlineExecutor())
+    assert _json_part(again) == _json_part(r)
+
+
+def test_stage_seeds_are_distinct():
+    s = stage_seeds(0)
+    flat = [v for part in s.values() for v in part.values()]
+    assert len(set(flat)) == len(flat)
+    assert stage_seeds(0) == s and stage_seeds(1) != s
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"levels": {"circle": 8}}, "a level for each"),
+        ({"levels": {"circle": 8, "ellipse": 0}}, "integer >= 1"),
+        ({"n_tests": 0}, "n_tests"),
+        ({"max_trials": 2.5}, "max_trials"),
+        ({"required_rate": 1.5}, "required_rate"),
+        ({"level_rate": -0.1}, "level_rate"),
+        ({"demo_seconds": 0}, "demo_seconds"),
+    ],
+)
+def test_bad_configs_are_clear_errors(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        Exp2Config(**kwargs)
+
+
+def test_bad_arguments_are_clear_errors(tmp_path):
+    with pytest.raises(TypeError, match="Exp2Config"):
+        run_experiment2({"n_tests": 1}, tmp_path)
+    with pytest.raises(ValueError, match="seed"):
+        run_experiment2(TINY, tmp_path, seed=-1)
+    bad_level = Exp2Config(demo_seconds=20.0, n_tests=1, max_trials=1, learner={"epochs": 2},
+                           levels={"ellipse": 12, "circle": 8})
+    with pytest.raises(ValueError, match="level of its resolution tree"):
+        run_experiment2(bad_level, tmp_path)
+
+
+@pytest.mark.slow
+def test_quick_config_runs_and_shares_srus(tmp_path):
+    r = run_experiment2(Exp2Config.quick(), tmp_path, seed=0)
+    after = r["after_sharing"]
+    assert r["refinement"]["ellipse"]["wanted_srus"] == 16
+    assert r["refinement"]["circle"]["wanted_srus"] == 8
+    assert after["pool_after"] <= after["pool_before"]
+    for v in r["common"]["accepted"]:
+        assert not math.isnan(v["similarity"])
