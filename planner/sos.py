@@ -1,0 +1,1009 @@
+"""Skill synthesis by the self-organizing-skill (SOS) algorithm: nested Q-learning.
+
+The second stage of the paper's skill synthesis (Lin & Lee, section 4.2, steps S1-S12;
+research falcon.md section 5, items 15-22): learned skills are sequenced by an outer
+Q-learning loop, and where every learned skill keeps failing (a *singular* state) an inner
+Q-learning loop learns new SRUs from a set of candidates that partition the responses.
+
+States and options
+    The state ``s`` is the index of the most activated SRU in the union of all the skills'
+    SRUs, each SRU fired (layer 3, in the log domain) on its own skill's stimuli, taken
+    from the environment's observation by name; ties go to the first SRU, in skill order
+    (falcon.md 15).  Given a :class:`rulebase.SkillGraph`, the states are its pool, so a
+    common SRU is one state owned by both of its skills.  The options of the outer loop are
+    the skills, plus, once new SRUs exist, the new skill (column ``n_skills`` of ``q``).
+
+Possible initial states ``I(m)``
+    ``s`` is in ``I(m)`` when the winner SRU belongs to ``m`` (falcon.md 16).  That reading
+    alone leaves the outer loop no choice wherever the skills share no SRU (each state then
+    has exactly one owner, and there is nothing to sequence): so, by default, a skill is
+    also applicable when its own most activated SRU fires at least
+    ``SOSParams.applicable_firing`` (0.5, falcon.md 16's alternative) at the current
+    observation.  ``applicable_firing=None`` is the strict winner reading.  The test is made
+    on the perception at each decision, so ``I(m)`` as a set of states is what was met;
+    :attr:`SOSResult.visits` records it.  The new skill is applicable exactly in the states
+    that have a new SRU.
+
+Executing an option (falcon.md 17)
+    A skill runs its controller (:meth:`rulebase.Skill.act` on its stimuli) at the
+    environment's rate until the state changes, the episode ends (failure, success,
+    timeout) or ``SOSParams.max_segment_steps`` steps have passed (then ``s' = s``): one
+    semi-MDP step.  A candidate or a new SRU applies its consequent centres as crisp
+    responses, as the candidates did while they were learned (S8).  Actions are clipped
+    to the action space; responses are matched to the environment's by name when it names
+    them (``env.responses``).
+
+Q updates (falcon.md 18)
+    The literal S4/S9 subtract ``Q`` twice; we use
+    ``Q(s, m) <- Q(s, m) + alpha (r + gamma V(s') - Q(s, m))`` with target ``r`` at the end
+    of an episode, ``r = -100`` on failure (and, with ``punish_timeout``, on a timeout) and
+    0 otherwise, ``alpha = gamma = 0.5``, ``Q`` initialised to 0.01, and the inner
+    ``Q_new(s, a)`` likewise with ``beta = delta = 0.5`` and initial 0.  ``V(s')`` is the
+    largest value among the options that will be available in ``s'``: ``max_a Q_new(s', a)``
+    if ``s'`` is a singular state still learning its new SRU, else ``max Q(s', m)`` over the
+    options applicable at the observation of ``s'``.  So the inner loop's value of leaving
+    a singular state is what the outer loop expects after it (S8's "next state in which
+    another new SRU, or a SRU of a learned skill is taken"), and a candidate that escapes
+    into a state where the learned skills then fail is not mistaken for a good one.
+    Choices are epsilon-greedy (``epsilon = 0.1``, unspecified in the paper), ties broken
+    at random (seeded): with ``Q_new`` starting at 0, the candidates that have not failed
+    yet are tried in turn.
+
+Singular states and new SRUs (falcon.md 19-22)
+    ``n(s)`` counts the failures charged to the last decision state ``s`` of the outer loop.
+    When it reaches ``n_accept`` (10) and every learned skill taken in ``s`` has a negative
+    ``Q(s, m)`` (the paper's singular situation, where the robot "always fails the task
+    using all existing learned skills"; ``SOSParams(all_fail=False)`` is the bare count:
+    exploratory failures then make any state singular in time), ``s`` becomes singular (S5
+    -> S6): whenever the system is in a singular state without a new SRU, the inner loop
+    chooses among the ``prod N_i`` candidates (``N_i = 4`` per response: 16 for two
+    responses), whose centres split each response range ``[lo, hi]`` into ``N_i`` equal
+    parts, ``lo + (j - 1/2)(hi - lo)/N_i``, with widths ``(hi - lo) / (2 N_i)`` (half the
+    distance to the nearest centre). Control returns to the outer loop as soon as the state
+    is no longer such a state (S10's exit). S7's ``s <- s_new`` is a new trial that the
+    outer loop brings back to ``s_new``. ``n_new(s)`` counts the trials in which the inner
+    loop acted in ``s``; when it reaches ``n_accept_new`` (20; the paper's new SRUs took
+    trials 10 to 26), the new SRU of ``s`` is recorded if some candidate ever left ``s``
+    without a failure: its consequent is the tried candidate of largest ``Q_new(s, .)``
+    (ties: the one that left ``s`` safely most often), its premise the mean observed stimuli
+    at the inner loop's decisions in ``s`` (every stimulus of the environment), with the
+    widths of the winner SRU ``s`` on its skill's stimuli and the stimulus range on the
+    others (a covering set). The new SRU's option starts at ``Q(s, new) = Q_new(s, a*)``. If
+    no candidate ever left ``s`` safely, the synthesis ends (S11) and
+    :attr:`SOSResult.terminated` is set. A state becomes singular once.
+
+Trials
+    A trial is an episode from ``env.reset`` (seeded, ``options`` passed on).  By default the
+    synthesis stops at the first successful trial (S12); ``stop_at_success=False`` keeps
+    learning for all ``max_trials`` (to watch the success rate).  Outcome of a trial:
+    ``"success"`` if the final ``info["success"]`` is true, ``"failure"`` if
+    ``terminated`` without it, ``"timeout"`` if truncated or ``max_steps`` reached.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, fields
+from itertools import product
+from typing import Any
+
+import numpy as np
+
+from rulebase.graph import SkillGraph
+from rulebase.sets import Gaussian, Variable
+from rulebase.skill import SRU, Skill
+from rulebase.types import FloatArray, IntArray
+
+__all__ = ["NEW_OPTION", "PolicyRun", "SOSParams", "SOSResult", "candidate_actions",
+           "run_policy", "synthesize"]
+
+log = logging.getLogger(__name__)
+
+#: Name of the option column of the new SRUs in :attr:`SOSResult.options`.
+NEW_OPTION = "new"
+
+_INT_FIELDS = ("n_accept", "n_accept_new", "max_segment_steps")
+_UNIT_FIELDS = ("alpha", "gamma", "beta", "delta", "epsilon", "epsilon_new", "applicable_firing")
+
+
+@dataclass(frozen=True, slots=True)
+class SOSParams:
+    """Parameters of the SOS algorithm; the defaults are the paper's readings (falcon.md 18-20).
+
+    Parameters
+    ----------
+    alpha, gamma : float
+        Learning rate and discount of the outer loop (S4).  Paper: 0.5, 0.5.
+    beta, delta : float
+        Learning rate and discount of the inner loop (S9).  Paper's reading: 0.5, 0.5.
+    epsilon, epsilon_new : float
+        Exploration of the epsilon-greedy choices of the outer and inner loops, in [0, 1].
+    q_init : float
+        Initial ``Q(s, m)``: "a small positive number" (S1).  0.01.
+    q_new_init : float
+        Initial ``Q_new(s, a)`` ("arbitrarily", S6).  0.
+    failure_reward : float
+        ``r`` on failure (0 otherwise).  Paper: -100.
+    n_accept : int
+        Failures charged to a state before it is singular (S5).  10.
+    n_accept_new : int
+        Trials of the inner loop in a singular state before its new SRU is recorded (S10).
+        20 (the paper's robot; 100 in its simulation).
+    partitions : int or tuple of int
+        ``N_i``, parts per response (S6); one int for every response.  Paper: 4.
+    applicable_firing : float or None
+        A skill is applicable in a state (``s`` in ``I(m)``) when it owns the winner SRU or
+        its own strongest SRU fires at least this much at the observation; None: the owner
+        only (see the module docstring).  0.5.
+    max_segment_steps : int
+        ``T_max``: control steps after which an option's execution ends even if the state
+        did not change.  50 (5 s at 10 Hz).
+    punish_timeout : bool
+        A timeout is rewarded and counted like a failure.  True.
+    create_srus : bool
+        Whether singular states lead to new SRUs (S6-S10); False sequences the learned
+        skills only.
+    all_fail : bool
+        True: a state whose ``n(s)`` reached ``n_accept`` is singular only while every
+        learned skill taken in it has a negative ``Q(s, m)`` (the paper's "always fails the
+        task using all existing learned skills"); it is checked again after each later
+        failure there.  False: ``n(s)`` alone decides (the literal S5), so failures of
+        exploratory choices in a state that the greedy skill handles also make it singular.
+    """
+
+    alpha: float = 0.5
+    gamma: float = 0.5
+    beta: float = 0.5
+    delta: float = 0.5
+    epsilon: float = 0.1
+    epsilon_new: float = 0.1
+    q_init: float = 0.01
+    q_new_init: float = 0.0
+    failure_reward: float = -100.0
+    n_accept: int = 10
+    n_accept_new: int = 20
+    partitions: int | tuple[int, ...] = 4
+    applicable_firing: float | None = 0.5
+    max_segment_steps: int = 50
+    punish_timeout: bool = True
+    create_srus: bool = True
+    all_fail: bool = True
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            name, value = f.name, getattr(self, f.name)
+            if name in ("punish_timeout", "create_srus", "all_fail"):
+                if not isinstance(value, (bool, np.bool_)):
+                    raise TypeError(f"SOSParams {name}: expected a bool, but got {value!r}")
+                object.__setattr__(self, name, bool(value))
+            elif name in _INT_FIELDS:
+                if isinstance(value, bool) or not isinstance(value, (int, np.integer)) \
+                        or value < 1:
+                    raise ValueError(f"SOSParams {name}: expected an integer >= 1, "
+                                     f"but got {value!r}")
+                object.__setattr__(self, name, int(value))
+            elif name == "partitions":
+                parts = (value,) if isinstance(value, (int, np.integer)) \
+                    and not isinstance(value, bool) else value
+                try:
+                    parts = tuple(parts)
+                except TypeError:
+                    raise TypeError(f"SOSParams partitions: expected an int or a tuple of "
+                                    f"ints, but got {value!r}") from None
+                if not parts or any(isinstance(p, bool) or not isinstance(p, (int, np.integer))
+                                    or p < 1 for p in parts):
+                    raise ValueError(f"SOSParams partitions: expected integers >= 1, "
+                                     f"but got {value!r}")
+                object.__setattr__(self, name, int(parts[0]) if isinstance(
+                    value, (int, np.integer)) else tuple(int(p) for p in parts))
+            elif name == "applicable_firing" and value is None:
+                continue
+            else:
+                if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) \
+                        or not math.isfinite(value):
+                    raise ValueError(f"SOSParams {name}: expected a finite number, "
+                                     f"but got {value!r}")
+                value = float(value)
+                object.__setattr__(self, name, value)
+                if name in _UNIT_FIELDS and not 0.0 <= value <= 1.0:
+                    raise ValueError(f"SOSParams {name}: expected a number in [0, 1], "
+                                     f"but got {value!r}")
+        if self.failure_reward >= 0:
+            raise ValueError(f"SOSParams failure_reward: expected a negative number, "
+                             f"but got {self.failure_reward!r}")
+
+    def parts_for(self, n_responses: int) -> tuple[int, ...]:
+        """``N_i`` for each of ``n_responses`` responses."""
+        parts = self.partitions
+        if isinstance(parts, int):
+            return (parts,) * n_responses
+        if len(parts) != n_responses:
+            raise ValueError(f"SOSParams partitions: expected one count per response "
+                             f"({n_responses}), but got {parts!r}")
+        return parts
+
+
+def candidate_actions(responses: Sequence[Variable], parts: Sequence[int]
+                      ) -> tuple[FloatArray, FloatArray]:
+    """S6's candidates: every combination of the centres of ``N_i`` equal parts per response.
+
+    Parameters
+    ----------
+    responses : sequence of Variable
+        The responses, with their ranges ``[low, high]``.
+    parts : sequence of int
+        ``N_i`` per response.
+
+    Returns
+    -------
+    centres : ndarray of shape (prod(parts), n_responses)
+        ``low + (j - 1/2) (high - low) / N_i``, the first response varying slowest.
+    sigmas : ndarray of shape (prod(parts), n_responses)
+        ``(high - low) / (2 N_i)``: half the distance to the nearest other centre.
+
+    Examples
+    --------
+    >>> c, s = candidate_actions([Variable("u", -1.0, 1.0)], [4])
+    >>> c.ravel().tolist(), s.ravel().tolist()
+    ([-0.75, -0.25, 0.25, 0.75], [0.25, 0.25, 0.25, 0.25])
+    """
+    if len(responses) != len(parts):
+        raise ValueError(f"candidate_actions: expected one part count per response "
+                         f"({len(responses)}), but got {list(parts)}")
+    axes = [v.low + (np.arange(n) + 0.5) * v.span / n for v, n in zip(responses, parts,
+                                                                      strict=True)]
+    centres = np.array(list(product(*axes)), dtype=np.float64).reshape(-1, len(responses))
+    sig = np.array([v.span / (2.0 * n) for v, n in zip(responses, parts, strict=True)])
+    return centres, np.broadcast_to(sig, centres.shape).copy()
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class SOSResult:
+    """What :func:`synthesize` learned, and how the trials went.
+
+    Attributes
+    ----------
+    skills : tuple of Skill
+        The learned skills (the outer loop's options, in order).
+    states : tuple of str
+        The skill-graph node id of each state's SRU (``"<skill>/<sru>"``), shape (n_states,).
+    owners : tuple of tuple of str
+        The skills that own each state's SRU.
+    options : tuple of str
+        The outer loop's options: the skills' names, then :data:`NEW_OPTION`.
+    q : ndarray of shape (n_states, n_skills + 1)
+        The learned ``Q(s, m)``; the last column is the new SRUs' option (meaningful in
+        :attr:`new_states` only).
+    q_new : ndarray of shape (n_states, n_candidates)
+        The inner loop's ``Q_new(s, a)`` (rows of states that were never singular stay at
+        the initial value).
+    candidates : ndarray of shape (n_candidates, n_responses)
+        The candidates' crisp responses (S6).
+    new_skill : Skill or None
+        The new SRUs, over the environment's stimuli, or None if none was created.
+    new_states : tuple of int
+        The state of each new SRU, in the new skill's order.
+    new_actions : tuple of int
+        The candidate each new SRU took (index into :attr:`candidates`).
+    new_sru_trials : tuple of int
+        The (1-based) trial at whose end each new SRU was recorded.
+    singular_states : tuple of int
+        The states that became singular, in order.
+    singular_trials : tuple of int
+        The trial in which each became singular.
+    outcomes : tuple of str
+        ``"success"``, ``"failure"`` or ``"timeout"`` per trial.
+    steps : tuple of int
+        Control steps per trial.
+    sequences : tuple of tuple of str
+        Per trial, the options executed, consecutive repeats merged (a candidate shows as
+        ``"candidate"``).
+    failures : ndarray of shape (n_states,)
+        ``n(s)``, failures charged to each state by the outer loop.
+    inner_trials : ndarray of shape (n_states,)
+        ``n_new(s)``, trials in which the inner loop acted in each state.
+    visits : ndarray of shape (n_states, n_skills + 1 + n_candidates)
+        Decisions taken per state and option (skills, the new option, the candidates).
+    terminated : bool
+        True if the synthesis ended at S11 (a singular state where no candidate ever got
+        away); then :attr:`terminated_state` names it.
+    terminated_state : int or None
+    seed : int
+        The seed (the entropy drawn when ``synthesize`` was given ``seed=None``).
+    stimuli, responses : tuple of Variable
+        The environment's stimuli and responses, in observation and action order.
+    params : SOSParams
+    graph : SkillGraph
+        The skills and the new skill, with ``transition`` edges: state SRU -> option
+        (``q = Q(s, m)``, attributes ``role="policy"``, ``visits``, ``greedy``) for every
+        option taken at least once, and skill -> skill (``q`` = mean ``Q(s', m')`` of the
+        switches observed, ``role="switch"``, ``count``) for every switch from one option
+        to another.
+    """
+
+    skills: tuple[Skill, ...]
+    states: tuple[str, ...]
+    owners: tuple[tuple[str, ...], ...]
+    options: tuple[str, ...]
+    q: FloatArray
+    q_new: FloatArray
+    candidates: FloatArray
+    new_skill: Skill | None
+    new_states: tuple[int, ...]
+    new_actions: tuple[int, ...]
+    new_sru_trials: tuple[int, ...]
+    singular_states: tuple[int, ...]
+    singular_trials: tuple[int, ...]
+    outcomes: tuple[str, ...]
+    steps: tuple[int, ...]
+    sequences: tuple[tuple[str, ...], ...]
+    failures: IntArray
+    inner_trials: IntArray
+    visits: IntArray
+    terminated: bool
+    terminated_state: int | None
+    seed: int
+    stimuli: tuple[Variable, ...]
+    responses: tuple[Variable, ...]
+    params: SOSParams
+    graph: SkillGraph
+
+    @property
+    def trials(self) -> int:
+        """Trials run."""
+        return len(self.outcomes)
+
+    @property
+    def success(self) -> bool:
+        """Whether some trial succeeded."""
+        return "success" in self.outcomes
+
+    @property
+    def first_success(self) -> int | None:
+        """The (1-based) trial at which sequencing first succeeded, or None."""
+        return self.outcomes.index("success") + 1 if self.success else None
+
+    def policy(self) -> dict[str, str]:
+        """The greedy option per visited state: ``{state node id: option name}``."""
+        out = {}
+        n_opt = len(self.options)
+        for s, node in enumerate(self.states):
+            seen = self.visits[s, :n_opt] > 0
+            if s in self.new_states:
+                seen[-1] = True
+            if seen.any():
+                q = np.where(seen, self.q[s], -np.inf)
+                out[node] = self.options[int(np.argmax(q))]
+        return out
+
+    def figures(self) -> dict[str, Any]:
+        """JSON-ready figures of the run."""
+        st = self.states
+        return {
+            "trials": self.trials,
+            "success": self.success,
+            "first_success": self.first_success,
+            "success_rate": float(self.outcomes.count("success") / max(self.trials, 1)),
+            "outcomes": list(self.outcomes),
+            "steps": list(self.steps),
+            "singular_states": [st[s] for s in self.singular_states],
+            "singular_trials": list(self.singular_trials),
+            "new_srus": len(self.new_states),
+            "new_sru_states": [st[s] for s in self.new_states],
+            "new_sru_trials": list(self.new_sru_trials),
+            "new_sru_actions": [[float(v) for v in self.candidates[a]]
+                                for a in self.new_actions],
+            "terminated": self.terminated,
+            "terminated_state": None if self.terminated_state is None
+            else st[self.terminated_state],
+            "seed": self.seed,
+        }
+
+
+@dataclass(frozen=True, slots=True)
+class PolicyRun:
+    """One greedy episode of a learned policy (:func:`run_policy`).
+
+    Attributes
+    ----------
+    outcome : str
+        ``"success"``, ``"failure"`` or ``"timeout"``.
+    steps : int
+    sequence : tuple of str
+        Options executed, consecutive repeats merged.
+    states : tuple of int
+        The decision states, in order.
+    """
+
+    outcome: str
+    steps: int
+    sequence: tuple[str, ...]
+    states: tuple[int, ...]
+
+
+# --------------------------------------------------------------------------- helpers
+def _int_arg(value: Any, what: str, allow_none: bool) -> int | None:
+    if value is None and allow_none:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError(f"{what}: expected an integer >= 1, but got {value!r}")
+    return int(value)
+
+
+def _seed_sequence(seed: Any) -> tuple[np.random.SeedSequence, int]:
+    if seed is None:
+        ss = np.random.SeedSequence()
+        return ss, int(ss.entropy)  # type: ignore[arg-type]
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed: expected None or an integer >= 0, but got {seed!r}")
+    return np.random.SeedSequence(int(seed)), int(seed)
+
+
+def _outcome(terminated: bool, info: dict[str, Any]) -> str:
+    if info.get("success"):
+        return "success"
+    return "failure" if terminated else "timeout"
+
+
+def _as_graph(skills: Any) -> SkillGraph:
+    if isinstance(skills, SkillGraph):
+        if not skills.skills():
+            raise ValueError("skills: expected a skill graph with at least one skill, "
+                             "but it has none")
+        return skills
+    if isinstance(skills, Skill):
+        skills = (skills,)
+    try:
+        items = tuple(skills)
+    except TypeError:
+        raise TypeError(f"skills: expected a sequence of rulebase.Skill or a SkillGraph, "
+                        f"but got {skills!r}") from None
+    if not items:
+        raise ValueError("skills: expected at least one learned skill, but got none")
+    for sk in items:
+        if not isinstance(sk, Skill):
+            raise TypeError(f"skills: expected rulebase.Skill objects, but got {sk!r}")
+    names = [sk.name for sk in items]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise ValueError(f"skills: expected unique skill names, but {dup} repeat")
+    if NEW_OPTION in names:
+        raise ValueError(f"skills: the name {NEW_OPTION!r} is the new SRUs' option; "
+                         f"rename that skill")
+    return SkillGraph.from_skills(*items)
+
+
+def _env_stimuli(env: Any, stimulus_names: Any, skills: Sequence[Skill]
+                 ) -> tuple[Variable, ...]:
+    """The environment's stimuli as Variables, in observation order."""
+    from gymnasium import spaces
+
+    obs = getattr(env, "observation_space", None)
+    if not isinstance(obs, spaces.Box) or len(obs.shape) != 1:
+        raise ValueError(f"environment observation_space: expected a 1-D gymnasium Box, "
+                         f"but got {obs!r}")
+    if stimulus_names is None:
+        declared = getattr(getattr(env, "unwrapped", env), "stimuli", None)
+        if declared is None:
+            raise ValueError("stimulus_names: the environment does not declare its stimuli "
+                             "(env.stimuli); expected the observation's column names")
+        variables = tuple(declared)
+        if not all(isinstance(v, Variable) for v in variables):
+            raise TypeError(f"environment stimuli: expected rulebase.Variable objects, "
+                            f"but got {variables!r}")
+    else:
+        if isinstance(stimulus_names, str):
+            stimulus_names = (stimulus_names,)
+        names = tuple(stimulus_names)
+        if not all(isinstance(n, str) for n in names):
+            raise TypeError(f"stimulus_names: expected a sequence of str, but got "
+                            f"{stimulus_names!r}")
+        if len(names) != obs.shape[0]:
+            raise ValueError(f"stimulus_names: expected {obs.shape[0]} names (one per "
+                             f"observation column), but got {len(names)}: {list(names)}")
+        known = {v.name: v for sk in skills for v in sk.stimuli}
+        variables = []
+        for j, n in enumerate(names):
+            if n in known:
+                variables.append(known[n])
+                continue
+            lo, hi = float(obs.low[j]), float(obs.high[j])
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+                lo, hi = -1.0, 1.0  # only the covering width of a new SRU's set uses it
+            variables.append(Variable(n, lo, hi))
+        variables = tuple(variables)
+    names = [v.name for v in variables]
+    if len(set(names)) != len(names):
+        raise ValueError(f"environment stimuli: expected unique names, but got {names}")
+    if obs.shape != (len(variables),):
+        raise ValueError(f"environment observation_space: expected shape ({len(variables)},) "
+                         f"for the stimuli {names}, but got shape {obs.shape}")
+    return variables
+
+
+class _Machine:
+    """Everything fixed during a synthesis: columns, states, options, candidates."""
+
+    def __init__(self, graph: SkillGraph, env: Any, stimulus_names: Any,
+                 params: SOSParams) -> None:
+        from gymnasium import spaces
+
+        self.graph = graph
+        self.params = params
+        names = graph.skills()
+        self.skills = tuple(graph.skill(n) for n in names)
+        self.stimuli = _env_stimuli(env, stimulus_names, self.skills)
+        index = {v.name: j for j, v in enumerate(self.stimuli)}
+        self.columns = []
+        for sk in self.skills:
+            missing = [n for n in sk.stimulus_names if n not in index]
+            if missing:
+                raise ValueError(f"skill {sk.name!r} stimuli: expected names among the "
+                                 f"environment's stimuli {list(index)}, but {missing} "
+                                 f"are missing")
+            self.columns.append(np.array([index[n] for n in sk.stimulus_names], dtype=np.intp))
+        # responses: the environment's, matched by name when it names them
+        act = getattr(env, "action_space", None)
+        if not isinstance(act, spaces.Box) or len(act.shape) != 1:
+            raise ValueError(f"environment action_space: expected a 1-D gymnasium Box, "
+                             f"but got {act!r}")
+        declared = getattr(getattr(env, "unwrapped", env), "responses", None)
+        first = self.skills[0].responses
+        self.responses = tuple(declared) if declared is not None else first
+        rnames = [v.name for v in self.responses]
+        if act.shape != (len(self.responses),):
+            raise ValueError(f"environment action_space: expected shape ({len(rnames)},) for "
+                             f"the responses {rnames}, but got shape {act.shape}")
+        self.orders = []
+        for sk in self.skills:
+            if sorted(sk.response_names) != sorted(rnames):
+                raise ValueError(f"skill {sk.name!r} responses: expected the environment's "
+                                 f"responses {rnames}, but got {list(sk.response_names)}")
+            self.orders.append(np.array([sk.response_names.index(n) for n in rnames],
+                                        dtype=np.intp))
+        self.act_low = np.asarray(act.low, dtype=np.float64)
+        self.act_high = np.asarray(act.high, dtype=np.float64)
+        self.dtype = act.dtype
+        # states: the pool of SRUs, each fired through its owners
+        # the pool in skill order (a common SRU once, where its first owner has it)
+        self.states = tuple(dict.fromkeys(s for n in names for s in graph.srus(n)))
+        pos = {node: i for i, node in enumerate(self.states)}
+        self.slots = [np.array([pos[node] for node in graph.srus(n)], dtype=np.intp)
+                      for n in names]
+        self.owners = tuple(tuple(names.index(o) for o in graph.owners(node))
+                            for node in self.states)
+        self.n_states = len(self.states)
+        self.n_skills = len(self.skills)
+        self.new = self.n_skills  # the option index of the new SRUs
+        self.option_names = (*names, NEW_OPTION)
+        self.parts = params.parts_for(len(self.responses))
+        self.centres, self.cand_sigmas = candidate_actions(self.responses, self.parts)
+        self.log_threshold = (None if params.applicable_firing is None
+                              else (math.log(params.applicable_firing)
+                                    if params.applicable_firing > 0 else -math.inf))
+
+    def observe(self, obs: Any) -> tuple[FloatArray, int, FloatArray]:
+        """Stimuli ``x``, the state, and each skill's largest log firing."""
+        x = np.asarray(obs, dtype=np.float64).reshape(-1)
+        if x.shape[0] != len(self.stimuli) or not np.isfinite(x).all():
+            raise ValueError(f"environment observation: expected {len(self.stimuli)} finite "
+                             f"values, but got {obs!r}")
+        L = np.full(self.n_states, -np.inf)
+        best = np.empty(self.n_skills)
+        for m, sk in enumerate(self.skills):
+            lf = sk.log_firing(x[self.columns[m]])
+            np.maximum.at(L, self.slots[m], lf)
+            best[m] = lf.max()
+        return x, int(np.argmax(L)), best
+
+    def applicable(self, s: int, best: FloatArray) -> list[int]:
+        """The skills applicable in state ``s`` at this observation (``s`` in ``I(m)``)."""
+        out = set(self.owners[s])
+        if self.log_threshold is not None:
+            out.update(int(m) for m in np.flatnonzero(best >= self.log_threshold))
+        return sorted(out)
+
+    def skill_action(self, m: int, x: FloatArray) -> FloatArray:
+        y = self.skills[m].act(x[self.columns[m]])[self.orders[m]]
+        return np.clip(y, self.act_low, self.act_high)
+
+    def crisp_action(self, a: int) -> FloatArray:
+        return np.clip(self.centres[a], self.act_low, self.act_high)
+
+
+def _choose(values: FloatArray, allowed: Sequence[int], epsilon: float,
+            rng: np.random.Generator | None) -> int:
+    """Epsilon-greedy over ``allowed`` with random ties (greedy, first on ties, if no rng)."""
+    if rng is None:
+        v = values[list(allowed)]
+        return int(allowed[int(np.argmax(v))])
+    if epsilon > 0.0 and rng.random() < epsilon:
+        return int(allowed[int(rng.integers(len(allowed)))])
+    v = values[list(allowed)]
+    top = np.flatnonzero(v >= v.max())
+    return int(allowed[int(top[rng.integers(top.size)])]) if top.size > 1 \
+        else int(allowed[int(top[0])])
+
+
+def _merge(seq: list[str], name: str) -> None:
+    if not seq or seq[-1] != name:
+        seq.append(name)
+
+
+class _State:
+    """The mutable learning state of one synthesis."""
+
+    def __init__(self, mach: _Machine, params: SOSParams) -> None:
+        S, M, A = mach.n_states, mach.n_skills, mach.centres.shape[0]
+        self.q = np.full((S, M + 1), params.q_init)
+        self.q_new = np.full((S, A), params.q_new_init)
+        self.failures = np.zeros(S, dtype=np.intp)
+        self.inner_trials = np.zeros(S, dtype=np.intp)
+        self.visits = np.zeros((S, M + 1 + A), dtype=np.intp)
+        self.escapes = np.zeros((S, A), dtype=np.intp)
+        self.tried = np.zeros((S, A), dtype=bool)
+        self.obs_sum = np.zeros((S, len(mach.stimuli)))
+        self.obs_n = np.zeros(S, dtype=np.intp)
+        self.pending: set[int] = set()  # singular, no new SRU yet
+        self.singular: list[tuple[int, int]] = []
+        self.new_srus: dict[int, int] = {}  # state -> candidate
+        self.new_order: list[tuple[int, int, int]] = []  # (state, candidate, trial)
+        self.switches: dict[tuple[int, int], list[float]] = {}
+
+
+def _value(mach: _Machine, st: _State, s: int, best: FloatArray) -> float:
+    """``V(s)``: the best value among the options available in ``s`` at this observation."""
+    if s in st.pending:
+        return float(st.q_new[s].max())
+    allowed = mach.applicable(s, best)
+    if s in st.new_srus:
+        allowed = [*allowed, mach.new]
+    return float(st.q[s, allowed].max())
+
+
+def _episode(mach: _Machine, st: _State | None, env: Any, reset_seed: int | None,
+             options: dict[str, Any] | None, max_steps: int | None,
+             rng: np.random.Generator | None, learn: bool, q: FloatArray | None = None,
+             new_srus: dict[int, int] | None = None, pending: set[int] | None = None,
+             q_new: FloatArray | None = None
+             ) -> tuple[str, int, list[str], list[int], set[int]]:
+    """Run one episode; learn (update ``st``) if ``learn``.  Returns the outcome, steps,
+    merged option sequence, decision states and the states where the inner loop acted."""
+    p = mach.params
+    qt = st.q if st is not None else q
+    qn = st.q_new if st is not None else q_new
+    news = st.new_srus if st is not None else (new_srus or {})
+    pend = st.pending if st is not None else (pending or set())
+    obs, _ = env.reset(seed=reset_seed, options=options)
+    x, s, best = mach.observe(obs)
+    n = 0
+    seq: list[str] = []
+    decisions: list[int] = []
+    inner_here: set[int] = set()
+    last_option: int | None = None
+    seg_cap = p.max_segment_steps
+    while True:
+        # ---- decide (S3 outer, S8 inner) -------------------------------------------
+        inner = p.create_srus and s in pend
+        if inner:
+            A = qn.shape[1]
+            a = _choose(qn[s], range(A), p.epsilon_new if learn else 0.0, rng)
+            option, name = mach.new + 1 + a, "candidate"
+            inner_here.add(s)
+            if st is not None:
+                st.tried[s, a] = True
+                st.obs_sum[s] += x
+                st.obs_n[s] += 1
+        else:
+            allowed = mach.applicable(s, best)
+            if s in news:
+                allowed = [*allowed, mach.new]
+            m = _choose(qt[s], allowed, p.epsilon if learn else 0.0, rng)
+            option, name = m, mach.option_names[m]
+            if st is not None and last_option is not None and last_option < mach.new \
+                    and m != last_option and m < mach.new:
+                st.switches.setdefault((last_option, m), []).append(float(qt[s, m]))
+        decisions.append(s)
+        _merge(seq, name)
+        if st is not None:
+            st.visits[s, option] += 1
+        # ---- execute one semi-MDP step ----------------------------------------------
+        k = 0
+        while True:
+            if option < mach.new:
+                y = mach.skill_action(option, x)
+            elif option == mach.new:
+                y = mach.crisp_action(news[s])
+            else:
+                y = mach.crisp_action(option - mach.new - 1)
+            obs, _, terminated, truncated, info = env.step(y.astype(mach.dtype))
+            n += 1
+            k += 1
+            done = bool(terminated or truncated or (max_steps is not None and n >= max_steps))
+            x, s2, best = mach.observe(obs)
+            if done or s2 != s or k >= seg_cap:
+                break
+        outcome = _outcome(bool(terminated), info) if done else ""
+        failed = outcome == "failure" or (outcome == "timeout" and p.punish_timeout)
+        # ---- update (S4 outer, S9 inner) -------------------------------------------
+        if learn and st is not None:
+            r = p.failure_reward if failed else 0.0
+            if inner:
+                a = option - mach.new - 1
+                target = r if done else r + p.delta * _value(mach, st, s2, best)
+                st.q_new[s, a] += p.beta * (target - st.q_new[s, a])
+                if not failed and (s2 != s or outcome == "success"):
+                    st.escapes[s, a] += 1
+            else:
+                target = r if done else r + p.gamma * _value(mach, st, s2, best)
+                st.q[s, option] += p.alpha * (target - st.q[s, option])
+                if failed:
+                    st.failures[s] += 1  # charged to the last decision state (S5)
+        if done:
+            return outcome, n, seq, decisions, inner_here
+        last_option = option if option < mach.new else None
+        s = s2
+
+
+def _new_skill(mach: _Machine, st: _State, name: str) -> Skill | None:
+    """The new SRUs recorded so far as a skill over the environment's stimuli."""
+    if not st.new_order:
+        return None
+    srus = []
+    for j, (s, a, _trial) in enumerate(st.new_order):
+        mean = st.obs_sum[s] / max(int(st.obs_n[s]), 1)
+        sig = np.array([v.span for v in mach.stimuli])
+        node = mach.states[s]
+        owner = mach.owners[s][0]
+        sru = mach.graph.sru(node)
+        for g, col in zip(sru.premise, mach.columns[owner], strict=True):
+            sig[col] = g.sigma
+        premise = tuple(Gaussian(float(m), float(w)) for m, w in zip(mean, sig, strict=True))
+        consequent = tuple(Gaussian(float(c), float(w)) for c, w in
+                           zip(mach.centres[a], mach.cand_sigmas[a], strict=True))
+        srus.append(SRU(premise, consequent, f"new{j + 1}"))
+    return Skill(name, mach.stimuli, mach.responses, tuple(srus))
+
+
+def _graph(mach: _Machine, st: _State, new_skill: Skill | None) -> SkillGraph:
+    g = mach.graph
+    if new_skill is not None:
+        g = g.add_skill(new_skill)
+    names = mach.option_names
+    edges: list[tuple[Any, ...]] = []
+    for s, node in enumerate(mach.states):
+        seen = [o for o in range(mach.n_skills + 1) if st.visits[s, o] > 0]
+        if not seen:
+            continue
+        greedy = max(seen, key=lambda o: st.q[s, o])
+        for o in seen:
+            target = new_skill.name if o == mach.new and new_skill is not None else names[o]
+            if o == mach.new and new_skill is None:
+                continue
+            edges.append((node, target, float(st.q[s, o]),
+                          {"role": "policy", "visits": int(st.visits[s, o]),
+                           "greedy": bool(o == greedy)}))
+    for (a, b), qs in sorted(st.switches.items()):
+        edges.append((names[a], names[b], float(np.mean(qs)),
+                      {"role": "switch", "count": len(qs)}))
+    return g.with_transitions(edges)
+
+
+# --------------------------------------------------------------------------- public
+def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: int = 100,
+               params: SOSParams | None = None, seed: Any = None,
+               options: dict[str, Any] | None = None, max_steps: int | None = None,
+               callback: Callable[[int, str, int], Any] | None = None,
+               stimulus_names: Sequence[str] | None = None, stop_at_success: bool = True,
+               new_skill_name: str = "new_srus") -> SOSResult:
+    """Synthesize a new skill from learned ones by the SOS algorithm (one test).
+
+    Parameters
+    ----------
+    skills : sequence of Skill, or SkillGraph
+        The learned skills.  Their stimuli are taken from the environment's observation by
+        name; their responses must be the environment's (any order).  A skill graph's
+        common SRUs are one state each, owned by both skills.
+    env : gymnasium.Env
+        Box observation and action spaces; failure is ``terminated`` without
+        ``info["success"]``.
+    max_trials : int
+        Upper limit of trials.
+    params : SOSParams, optional
+        Default: the paper's readings (``SOSParams()``).
+    seed : int, optional
+        An integer >= 0: ``SeedSequence(seed)`` spawns the streams of the outer choices, the
+        inner choices and the trials' reset seeds.  None draws fresh entropy (kept in the
+        result).
+    options : dict, optional
+        Passed to every ``env.reset``.
+    max_steps : int, optional
+        Cap on the control steps of a trial (a timeout), on top of the environment's own.
+    callback : callable, optional
+        ``callback(trial, outcome, steps)`` after each trial (``trial`` 1-based).
+    stimulus_names : sequence of str, optional
+        The observation's column names, for environments that do not declare
+        ``env.stimuli`` (a tuple of :class:`rulebase.Variable`).
+    stop_at_success : bool
+        Stop at the first successful trial (S12).  False runs all ``max_trials``.
+    new_skill_name : str
+        Name of the skill that holds the new SRUs.
+
+    Returns
+    -------
+    SOSResult
+
+    Raises
+    ------
+    ValueError
+        A skill's stimuli that the environment lacks, responses that differ from the
+        environment's, spaces of the wrong shape, arguments out of range.
+    TypeError
+        Arguments of the wrong type.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rulebase import SRU, Gaussian, Skill, Variable
+    >>> from toyenv import BandEnv                         # doctest: +SKIP
+    >>> x, u = Variable("x0", -1, 1), Variable("u0", -1, 1)
+    >>> push = Skill("push", (x,), (u,), (SRU((Gaussian(0, 1),), (Gaussian(-0.5, 0.1),)),))
+    >>> r = synthesize([push], BandEnv(1), max_trials=3, seed=0,
+    ...                stimulus_names=["x0"])             # doctest: +SKIP
+    """
+    params = SOSParams() if params is None else params
+    if not isinstance(params, SOSParams):
+        raise TypeError(f"params: expected SOSParams, but got {params!r}")
+    max_trials = _int_arg(max_trials, "max_trials", False)  # type: ignore[assignment]
+    max_steps = _int_arg(max_steps, "max_steps", True)
+    if callback is not None and not callable(callback):
+        raise TypeError(f"callback: expected a callable, but got {callback!r}")
+    if not isinstance(new_skill_name, str):
+        raise TypeError(f"new_skill_name: expected a str, but got {new_skill_name!r}")
+    graph = _as_graph(skills)
+    if new_skill_name in graph.skills():
+        raise ValueError(f"new_skill_name: expected a name other than the skills', "
+                         f"but got {new_skill_name!r}")
+    mach = _Machine(graph, env, stimulus_names, params)
+    ss, seed_value = _seed_sequence(seed)
+    outer_ss, env_ss = ss.spawn(2)
+    rng = np.random.default_rng(outer_ss)
+    env_rng = np.random.default_rng(env_ss)
+    st = _State(mach, params)
+    outcomes: list[str] = []
+    steps: list[int] = []
+    sequences: list[tuple[str, ...]] = []
+    terminated, term_state = False, None
+    for trial in range(1, max_trials + 1):
+        reset_seed = int(env_rng.integers(2**31 - 1))
+        before = st.failures.copy()
+        outcome, n, seq, _dec, inner_here = _episode(mach, st, env, reset_seed, options,
+                                                     max_steps, rng, True)
+        outcomes.append(outcome)
+        steps.append(n)
+        sequences.append(tuple(seq))
+        # S5: a state whose failure count reached n_accept becomes singular
+        if params.create_srus:
+            for s in np.flatnonzero((st.failures >= params.n_accept) & (st.failures > before)):
+                s = int(s)
+                if s in st.pending or any(s == t for t, _ in st.singular):
+                    continue
+                tried = st.visits[s, :mach.n_skills] > 0
+                if params.all_fail and not (st.q[s, :mach.n_skills][tried] < 0).all():
+                    continue
+                st.pending.add(s)
+                st.singular.append((s, trial))
+                log.info("SOS trial %d: state %s is singular", trial, mach.states[s])
+        # S10: inner trials counted; at n_accept_new, record the new SRU or give up (S11)
+        for s in sorted(inner_here):
+            st.inner_trials[s] += 1
+            if st.inner_trials[s] < params.n_accept_new:
+                continue
+            tried = np.flatnonzero(st.tried[s])
+            safe = tried[st.escapes[s, tried] > 0]
+            if safe.size == 0:
+                terminated, term_state = True, s
+                log.info("SOS trial %d: no candidate left state %s safely (S11)", trial,
+                         mach.states[s])
+                continue
+            a = int(max(safe, key=lambda j: (st.q_new[s, j], st.escapes[s, j], -j)))
+            st.pending.discard(s)
+            st.new_srus[s] = a
+            st.new_order.append((s, a, trial))
+            st.q[s, mach.new] = st.q_new[s, a]
+            log.info("SOS trial %d: new SRU in state %s, action %s", trial, mach.states[s],
+                     mach.centres[a].tolist())
+        log.debug("SOS trial %d: %s after %d steps, %s", trial, outcome, n, seq)
+        if callback is not None:
+            callback(trial, outcome, n)
+        if terminated or (stop_at_success and outcome == "success"):
+            break
+    new_skill = _new_skill(mach, st, new_skill_name)
+    return SOSResult(
+        skills=mach.skills,
+        states=tuple(mach.states),
+        owners=tuple(tuple(mach.option_names[o] for o in os) for os in mach.owners),
+        options=mach.option_names,
+        q=st.q.copy(),
+        q_new=st.q_new.copy(),
+        candidates=mach.centres.copy(),
+        new_skill=new_skill,
+        new_states=tuple(s for s, _, _ in st.new_order),
+        new_actions=tuple(a for _, a, _ in st.new_order),
+        new_sru_trials=tuple(t for _, _, t in st.new_order),
+        singular_states=tuple(s for s, _ in st.singular),
+        singular_trials=tuple(t for _, t in st.singular),
+        outcomes=tuple(outcomes),
+        steps=tuple(steps),
+        sequences=tuple(sequences),
+        failures=st.failures.copy(),
+        inner_trials=st.inner_trials.copy(),
+        visits=st.visits.copy(),
+        terminated=terminated,
+        terminated_state=term_state,
+        seed=seed_value,
+        stimuli=mach.stimuli,
+        responses=mach.responses,
+        params=params,
+        graph=_graph(mach, st, new_skill),
+    )
+
+
+def run_policy(result: SOSResult, env: Any, *, seed: Any = None,
+               options: dict[str, Any] | None = None, max_steps: int | None = None,
+               stimulus_names: Sequence[str] | None = None) -> PolicyRun:
+    """Replay a learned policy greedily for one episode (no exploration, no learning).
+
+    In each state the option of largest ``Q(s, m)`` among those applicable is executed (the
+    new SRU where one was recorded); in a singular state still without a new SRU, the
+    candidate of largest ``Q_new``.  Ties go to the first option.
+
+    Parameters
+    ----------
+    result : SOSResult
+    env : gymnasium.Env
+        The task (the same stimuli and responses as in :func:`synthesize`).
+    seed : int, optional
+        Passed to ``env.reset``.
+    options : dict, optional
+        Passed to ``env.reset``.
+    max_steps : int, optional
+        Cap on the control steps (a timeout).
+    stimulus_names : sequence of str, optional
+        As for :func:`synthesize`.
+
+    Returns
+    -------
+    PolicyRun
+    """
+    if not isinstance(result, SOSResult):
+        raise TypeError(f"result: expected an SOSResult, but got {result!r}")
+    max_steps = _int_arg(max_steps, "max_steps", True)
+    if seed is not None:
+        seed = _seed_sequence(seed)[1]
+    graph = _pool_graph(result)
+    mach = _Machine(graph, env, stimulus_names, result.params)
+    if tuple(mach.states) != result.states:
+        raise ValueError("result: its states do not match the skills' SRUs")
+    news = dict(zip(result.new_states, result.new_actions, strict=True))
+    done_inner = set(result.new_states)
+    pending = {s for s in result.singular_states if s not in done_inner}
+    outcome, n, seq, decisions, _ = _episode(
+        mach, None, env, seed, options, max_steps, None, False, q=result.q, new_srus=news,
+        pending=pending, q_new=result.q_new)
+    return PolicyRun(outcome, n, tuple(seq), tuple(decisions))
+
+
+def _pool_graph(result: SOSResult) -> SkillGraph:
+    """The learned skills' part of the result's graph (with its common SRUs)."""
+    H = result.graph.to_networkx()
+    keep = set(n for n in result.options if n != NEW_OPTION)
+    drop = [n for n, d in H.nodes(data=True)
+            if (d["kind"] == "skill" and n not in keep)
+            or (d["kind"] == "sru" and not any(u in keep for u in H.predecessors(n)
+                                               if H.nodes[u]["kind"] == "skill"))]
+    H.remove_nodes_from(drop)
+    H.remove_edges_from([(u, v) for u, v, d in H.edges(data=True) if d["kind"] == "transition"])
+    return SkillGraph(H)
