@@ -1,0 +1,287 @@
+"""The SOS algorithm on a small track: sequencing two skills and a new SRU where both fail.
+
+The track (``TrackEnv``) is a 2-D point that must follow a polyline
+``(0, 0) -> (2, 0) -> (2, 2) -> (4, 4) -> (6, 4)`` within 0.4 of it: east, north, north-east,
+east.  Skill ``east`` (vx, vy) = (1, 0) and skill ``north`` (0, 1) each work on their legs;
+on the diagonal (the state of SRU ``north/n2``) both leave the track, so only a new SRU
+(a candidate with vx, vy > 0) gets through.
+"""
+
+from __future__ import annotations
+
+from itertools import pairwise
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium import spaces
+from toyenv import BandEnv, drifting_skill
+
+from planner.sos import NEW_OPTION, SOSParams, candidate_actions, run_policy, synthesize
+from rulebase import SRU, Gaussian, Skill, SkillGraph, Variable
+
+TRACK = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [4.0, 4.0], [6.0, 4.0]])
+NAMES = ("x", "y")
+
+
+def track_distance(p: np.ndarray) -> float:
+    best = np.inf
+    for a, b in pairwise(TRACK):
+        d = b - a
+        t = np.clip(np.dot(p - a, d) / np.dot(d, d), 0.0, 1.0)
+        best = min(best, float(np.hypot(*(p - (a + t * d)))))
+    return best
+
+
+class TrackEnv(gym.Env):
+    """Follow the track to ``x >= 5.5``; leaving it by more than ``width`` is a failure."""
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
+
+    def __init__(self, width: float = 0.4, horizon: int = 300, noise: float = 0.005) -> None:
+        self.width, self.horizon, self.noise = width, horizon, noise
+        self.observation_space = spaces.Box(np.array([-1.0, -1.0], np.float32),
+                                            np.array([7.0, 5.0], np.float32))
+        self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self._p = self.np_random.uniform(-0.05, 0.05, 2)
+        self._t = 0
+        return self._p.astype(np.float32), {}
+
+    def step(self, action):
+        u = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
+        self._p = self._p + 0.1 * u + self.noise * self.np_random.standard_normal(2)
+        self._t += 1
+        failed = track_distance(self._p) > self.width
+        success = not failed and self._p[0] >= 5.5
+        truncated = not (failed or success) and self._t >= self.horizon
+        return (self._p.astype(np.float32), -1.0 if failed else 0.0, failed or success,
+                truncated, {"success": success})
+
+
+X, Y = Variable("x", -1.0, 7.0), Variable("y", -1.0, 5.0)
+VX, VY = Variable("vx", -1.0, 1.0), Variable("vy", -1.0, 1.0)
+
+
+def _skill(name: str, centres: list[tuple[float, float]], action: tuple[float, float]) -> Skill:
+    return Skill(name, (X, Y), (VX, VY), tuple(
+        SRU((Gaussian(cx, 1.5), Gaussian(cy, 1.5)),
+            (Gaussian(action[0], 0.2), Gaussian(action[1], 0.2)), f"{name[0]}{i + 1}")
+        for i, (cx, cy) in enumerate(centres)))
+
+
+EAST = _skill("east", [(1.0, 0.0), (5.0, 4.0)], (1.0, 0.0))
+NORTH = _skill("north", [(2.0, 1.0), (3.0, 3.0)], (0.0, 1.0))
+KW: dict[str, Any] = {"stimulus_names": NAMES}
+
+
+@pytest.fixture(scope="module")
+def learned():
+    return synthesize([EAST, NORTH], TrackEnv(), max_trials=90, seed=1, stop_at_success=False,
+                      **KW)
+
+
+def _state(result, node: str) -> int:
+    return result.states.index(node)
+
+
+def test_states_and_options(learned):
+    assert learned.states == ("east/e1", "east/e2", "north/n1", "north/n2")
+    assert learned.options == ("east", "north", NEW_OPTION)
+    assert learned.owners == (("east",), ("east",), ("north",), ("north",))
+    assert learned.q.shape == (4, 3) and learned.q_new.shape == (4, 16)
+    assert learned.candidates.shape == (16, 2)
+    assert learned.trials == 90 and len(learned.steps) == 90 and len(learned.sequences) == 90
+
+
+def test_q_prefers_the_right_skill_per_state(learned):
+    q, v = learned.q, learned.visits
+    # where both skills were taken, the one that works has the larger Q
+    for node, right, wrong in (("north/n1", 1, 0), ("east/e2", 0, 1)):
+        s = _state(learned, node)
+        assert v[s, right] > 0 and v[s, wrong] > 0
+        assert q[s, right] > q[s, wrong] and q[s, wrong] < -10
+    # at the start only east is applicable (north's SRUs fire < 0.5 there)
+    assert v[_state(learned, "east/e1"), 1] == 0
+    assert learned.policy() == {"east/e1": "east", "east/e2": "east", "north/n1": "north",
+                                "north/n2": NEW_OPTION}
+
+
+def test_a_new_sru_is_created_where_both_skills_fail(learned):
+    n2 = _state(learned, "north/n2")
+    assert learned.singular_states == (n2,)
+    p = learned.params
+    assert learned.failures[n2] >= p.n_accept
+    assert learned.new_states == (n2,)
+    assert learned.new_sru_trials[0] >= learned.singular_trials[0] + p.n_accept_new - 1
+    vx, vy = learned.candidates[learned.new_actions[0]]
+    assert vx > 0 and vy > 0 and vx == vy  # north-east, along the diagonal
+    new = learned.new_skill
+    assert new is not None and new.stimulus_names == NAMES and new.response_names == ("vx", "vy")
+    (sru,) = new.srus
+    # premise: where the inner loop decided in that state (the diagonal's start), with the
+    # winner SRU's widths; consequent: the candidate's centres and widths
+    assert sru.premise[0].mean == pytest.approx(2.0, abs=0.2)
+    assert sru.premise[1].mean == pytest.approx(2.0, abs=0.2)
+    assert [g.sigma for g in sru.premise] == [1.5, 1.5]
+    assert [g.mean for g in sru.consequent] == [vx, vy]
+    assert [g.sigma for g in sru.consequent] == [0.25, 0.25]
+    assert not learned.terminated
+
+
+def test_success_rate_rises(learned):
+    o = learned.outcomes
+    first = learned.first_success
+    # nothing passes the diagonal before it is singular and candidates are tried
+    assert first is not None and first > learned.singular_trials[0]
+    assert o[:10].count("success") == 0
+    assert o[-30:].count("success") >= 18
+    assert learned.figures()["success_rate"] == pytest.approx(o.count("success") / 90)
+
+
+def test_greedy_policy_passes(learned):
+    run = run_policy(learned, TrackEnv(), seed=3, **KW)
+    assert run.outcome == "success"
+    assert run.sequence == ("east", "north", NEW_OPTION, "east")
+    assert run.states[0] == _state(learned, "east/e1")
+
+
+def test_graph_has_the_policy_and_switches(learned, tmp_path):
+    g = learned.graph
+    assert g.skills() == ("east", "north", "new_srus")
+    tr = {(u, v): q for u, v, q in g.transitions()}
+    assert ("east/e1", "east") in tr and ("north/n1", "north") in tr
+    assert ("north/n2", "new_srus") in tr
+    assert ("east", "north") in tr  # a switch of skills
+    d = g.graph.edges["east/e1", "east"]
+    assert d["role"] == "policy" and d["greedy"] is True and d["visits"] > 0
+    assert d["q"] == pytest.approx(learned.q[0, 0])
+    g.to_graphml(tmp_path / "sos.graphml")
+    assert SkillGraph.read_graphml(tmp_path / "sos.graphml") == g
+
+
+def test_same_seed_same_result_other_seed_differs():
+    a = synthesize([EAST, NORTH], TrackEnv(), max_trials=25, seed=7, **KW)
+    b = synthesize([EAST, NORTH], TrackEnv(), max_trials=25, seed=7, **KW)
+    c = synthesize([EAST, NORTH], TrackEnv(), max_trials=25, seed=8, **KW)
+    assert a.outcomes == b.outcomes and a.steps == b.steps and a.sequences == b.sequences
+    np.testing.assert_array_equal(a.q, b.q)
+    np.testing.assert_array_equal(a.q_new, b.q_new)
+    assert a.new_skill == b.new_skill and a.graph == b.graph
+    assert (a.steps, a.q.tolist()) != (c.steps, c.q.tolist())
+
+
+def test_stops_at_first_success_by_default():
+    r = synthesize([EAST, NORTH], TrackEnv(), max_trials=80, seed=1, **KW)
+    assert r.success and r.trials == r.first_success and r.outcomes[-1] == "success"
+
+
+def test_skill_graph_input_is_the_same_as_the_skills():
+    a = synthesize([EAST, NORTH], TrackEnv(), max_trials=15, seed=2, **KW)
+    b = synthesize(SkillGraph.from_skills(EAST, NORTH), TrackEnv(), max_trials=15, seed=2, **KW)
+    assert a.outcomes == b.outcomes and np.array_equal(a.q, b.q)
+
+
+def test_without_new_srus_the_diagonal_is_never_passed():
+    r = synthesize([EAST, NORTH], TrackEnv(), max_trials=30, seed=1,
+                   params=SOSParams(create_srus=False), **KW)
+    assert not r.success and r.new_skill is None and r.singular_states == ()
+    assert r.failures[_state(r, "north/n2")] >= 20
+
+
+def test_strict_winner_reading_leaves_no_choice():
+    r = synthesize([EAST, NORTH], TrackEnv(), max_trials=20, seed=1,
+                   params=SOSParams(applicable_firing=None), **KW)
+    # in a state owned by east only east is taken, and so on
+    for s, owners in enumerate(r.owners):
+        for m, name in enumerate(r.options[:2]):
+            if name not in owners:
+                assert r.visits[s, m] == 0
+
+
+def test_gives_up_when_no_candidate_gets_away():
+    # one state (one SRU), and one candidate, u = 0, which the drift carries out (S11)
+    x0, u0 = Variable("x0", -1.0, 1.0), Variable("u0", -1.0, 1.0)
+    still = Skill("still", (x0,), (u0,), (SRU((Gaussian(0.0, 1.0),), (Gaussian(0.0, 0.2),)),))
+    params = SOSParams(n_accept=2, n_accept_new=3, partitions=1)
+    r = synthesize([still], BandEnv(1), max_trials=40, seed=0, params=params,
+                   stimulus_names=["x0"])
+    assert r.singular_states == (0,) and r.singular_trials == (2,)
+    assert r.terminated and r.terminated_state == 0 and r.inner_trials[0] == 3
+    assert r.new_skill is None and r.trials == 5 and r.outcomes == ("failure",) * 5
+    assert r.figures()["terminated_state"] == "still/sru"
+
+
+def test_candidate_actions_partition_each_response():
+    c, s = candidate_actions((VX, VY), (4, 4))
+    assert c.shape == (16, 2) and s.shape == (16, 2)
+    assert sorted(set(c[:, 0].tolist())) == [-0.75, -0.25, 0.25, 0.75]
+    assert np.all(s == 0.25)
+    assert candidate_actions((VX, VY), (2, 3))[0].shape == (6, 2)
+
+
+def test_toyenv_needs_stimulus_names():
+    band = BandEnv(1)
+    with pytest.raises(ValueError, match="stimulus_names"):
+        synthesize([drifting_skill(1, push=-0.4)], band, max_trials=2, seed=0)
+    r = synthesize([drifting_skill(1, push=-0.4)], band, max_trials=3, seed=0,
+                   stimulus_names=["x0"])
+    assert r.trials >= 1 and r.states == ("band/r0", "band/r1")
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "match"),
+    [
+        ({"stimulus_names": ("x", "z")}, ValueError, r"skill 'east' stimuli.*\['y'\] are missing"),
+        ({"stimulus_names": ("x",)}, ValueError, "expected 2 names"),
+        ({"max_trials": 0}, ValueError, "max_trials: expected an integer >= 1"),
+        ({"max_steps": -1}, ValueError, "max_steps"),
+        ({"seed": -1}, ValueError, "seed: expected None or an integer >= 0"),
+        ({"params": {"alpha": 0.5}}, TypeError, "params: expected SOSParams"),
+        ({"callback": 3}, TypeError, "callback"),
+        ({"new_skill_name": "east"}, ValueError, "new_skill_name"),
+    ],
+)
+def test_bad_arguments(kwargs, error, match):
+    kw = {**KW, **kwargs}
+    with pytest.raises(error, match=match):
+        synthesize([EAST, NORTH], TrackEnv(), **kw)
+
+
+def test_bad_skills():
+    env = TrackEnv()
+    with pytest.raises(ValueError, match="at least one learned skill"):
+        synthesize([], env, **KW)
+    with pytest.raises(TypeError, match=r"rulebase\.Skill"):
+        synthesize([EAST, "north"], env, **KW)
+    with pytest.raises(ValueError, match=r"unique skill names.*'east'"):
+        synthesize([EAST, EAST], env, **KW)
+    other = Skill("other", (X, Y), (VX, Variable("w", -1.0, 1.0)), EAST.srus)
+    with pytest.raises(ValueError, match=r"skill 'other' responses: expected the environment's"):
+        synthesize([EAST, other], env, **KW)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"alpha": 1.5}, r"alpha: expected a number in \[0, 1\]"),
+        ({"epsilon": -0.1}, "epsilon"),
+        ({"n_accept": 0}, "n_accept: expected an integer >= 1"),
+        ({"n_accept_new": 2.5}, "n_accept_new"),
+        ({"partitions": 0}, "partitions: expected integers >= 1"),
+        ({"failure_reward": 1.0}, "failure_reward: expected a negative number"),
+        ({"q_init": float("nan")}, "q_init: expected a finite number"),
+        ({"applicable_firing": 2.0}, "applicable_firing"),
+    ],
+)
+def test_bad_params(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        SOSParams(**kwargs)
+
+
+def test_partitions_must_match_the_responses():
+    with pytest.raises(ValueError, match="one count per response"):
+        synthesize([EAST, NORTH], TrackEnv(), params=SOSParams(partitions=(4, 4, 4)), **KW)
