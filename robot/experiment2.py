@@ -17,8 +17,12 @@ The pipeline of the paper's §5.2 (skill synthesis, part 1: common SRUs), end to
 6. :func:`planner.verify.find_common_srus`: lower the threshold by 0.01 from the highest
    ``S_rule``, merge each candidate (eq 1) in both skills, verify it by refinement tests on
    both tasks, keep it only if both achievement rates are 1;
-7. rule files of both skills before and after sharing, and the skill graph with the shared
-   SRUs (GraphML and node-link JSON).
+7. one greedy lap of the demonstrator, the refined skill and the skill with the shared SRUs
+   on each task's obstacle and on a smaller one (scale :data:`SMALLER_SCALE`, the paper's
+   Fig. 16(e)-(h));
+8. rule files of both skills before and after sharing, the skill graph with the shared
+   SRUs (GraphML and node-link JSON), figures (``figures/``: Figs. 16-17 as trajectories,
+   the common SRUs against the threshold) and MCAP logs of the shared skills' laps.
 
 Readings of the paper taken here:
 
@@ -56,6 +60,7 @@ import numpy as np
 
 __all__ = [
     "PAPER_THRESHOLDS",
+    "SMALLER_SCALE",
     "TASKS",
     "Exp2Config",
     "circle_env",
@@ -67,6 +72,10 @@ log = logging.getLogger(__name__)
 
 #: The two tasks, skill a first.
 TASKS = ("ellipse", "circle")
+
+#: Scale of the smaller ellipse and circle of the paper's Fig. 16(e)-(h) (the "smaller
+#: circle" of :class:`robot.envs.CircleTravelEnv`).
+SMALLER_SCALE = 0.6
 
 #: The paper's thresholds with their common-SRU counts (0.41 stands for "above 0.4").
 PAPER_THRESHOLDS: dict[float, int] = {0.41: 0, 0.38: 1, 0.27: 4, 0.05: 8}
@@ -99,6 +108,11 @@ class Exp2Config:
         The AHC's parameters (None: the paper's); default experiment 1's.
     method : {"lin-lee", "exact"}
         ``|A n B|`` of ``S_rule``.
+    verify_thresholds : tuple of float or None
+        The thresholds of the verified search (None: every 0.01 from the highest
+        ``S_rule`` down, the paper's procedure); e.g. ``(0.4, 0.38, 0.27, 0.05)``.
+    plots : bool
+        Write the figures and MCAP logs (the JSON figures do not depend on it).
     """
 
     demo_seconds: float = 240.0
@@ -112,6 +126,8 @@ class Exp2Config:
     demonstrator: dict[str, Any] = field(default_factory=dict)
     refine_params: Any = field(default_factory=lambda: _default_refine_params())
     method: str = "lin-lee"
+    verify_thresholds: tuple[float, ...] | None = None
+    plots: bool = True
 
     @classmethod
     def quick(cls) -> Exp2Config:
@@ -135,6 +151,16 @@ class Exp2Config:
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 <= v <= 1.0:
                 raise ValueError(f"Exp2Config {name}: expected a number in [0, 1], "
                                  f"but got {v!r}")
+        if not isinstance(self.plots, bool):
+            raise ValueError(f"Exp2Config plots: expected a bool, but got {self.plots!r}")
+        if self.verify_thresholds is not None:
+            ts = self.verify_thresholds
+            if isinstance(ts, (str, bytes)) or not isinstance(ts, (tuple, list)) or not ts or \
+                    not all(isinstance(t, (int, float)) and not isinstance(t, bool)
+                            and 0.0 <= t <= 1.0 for t in ts):
+                raise ValueError(f"Exp2Config verify_thresholds: expected None or a tuple of "
+                                 f"numbers in [0, 1], but got {ts!r}")
+            object.__setattr__(self, "verify_thresholds", tuple(float(t) for t in ts))
         if not (isinstance(self.demo_seconds, (int, float)) and self.demo_seconds > 0):
             raise ValueError(f"Exp2Config demo_seconds: expected a number > 0, "
                              f"but got {self.demo_seconds!r}")
@@ -234,7 +260,7 @@ def run_experiment2(
     ----------
     config : Exp2Config
     out : Path
-        Folder for demonstrations, rule files and the skill graph (created).
+        Folder for demonstrations, rule files, the skill graph, figures and logs (created).
     seed : int
         Everything random derives from it (:func:`stage_seeds`).
     executor : concurrent.futures.Executor, optional
@@ -251,7 +277,9 @@ def run_experiment2(
         level's test figures), ``similarity`` (the highest ``S_rule``, the candidate counts
         against the threshold, at the paper's thresholds too), ``common`` (the search:
         :meth:`planner.verify.CommonSRUResult.figures`), ``after_sharing`` (SRUs per
-        skill, pool sizes, achievement rates); plus ``_skills`` (objects for the report,
+        skill, pool sizes, achievement rates), ``laps`` (per task, the greedy lap of
+        ``demonstrator``, ``refined`` and ``shared`` on the ``task`` obstacle and the
+        ``smaller`` one) and ``smaller_scale``; plus ``_skills`` (objects for the report,
         not serialised).
     """
     from planner import InlineExecutor, evaluate
@@ -261,6 +289,9 @@ def run_experiment2(
     from rulebase.resolution import resolution_tree, tree_levels
 
     from .demonstrators import make_demonstrator, record_demonstrations
+    from .envs import make_env
+    from .mcap_log import McapLogger
+    from .simulate import run_episode
 
     if not isinstance(config, Exp2Config):
         raise TypeError(f"config: expected an Exp2Config, but got {type(config).__name__}")
@@ -360,7 +391,7 @@ def run_experiment2(
         n_tests=config.n_tests, max_trials=config.max_trials,
         required_rate=config.required_rate, params=config.refine_params,
         seed=seeds["common"]["verify"], max_steps=config.max_steps, method=config.method,
-        executor=ex, progress=tick)
+        thresholds=config.verify_thresholds, executor=ex, progress=tick)
     result["common"] = common.figures()
     result["after_sharing"] = {
         "srus": {TASKS[0]: common.skill_a.n_srus, TASKS[1]: common.skill_b.n_srus},
@@ -370,13 +401,98 @@ def run_experiment2(
         "achievement_rate": {TASKS[0]: common.rate_a, TASKS[1]: common.rate_b},
     }
 
-    # 7. files -----------------------------------------------------------------------------------
-    for task, sk in zip(TASKS, (common.skill_a, common.skill_b), strict=True):
+    # 7. one greedy lap of each skill, on the task's obstacle and on a smaller one ---------------
+    shared = {TASKS[0]: common.skill_a, TASKS[1]: common.skill_b}
+    runs: dict[tuple[str, str, float], Any] = {}
+    for task in TASKS:
+        s = seeds[task]
+        for scale in (1.0, SMALLER_SCALE):
+            env = make_env(task, scale=scale)
+            demo = make_demonstrator(task, seed=s["demo"], **config.demonstrator)
+            for who, controller in (("demonstrator", demo), ("refined", refined[task]),
+                                    ("shared", shared[task])):
+                runs[(task, who, scale)] = run_episode(controller, env, seed=s["eval"],
+                                                       options={"start_angle_deg": 0.0},
+                                                       max_steps=config.max_steps)
+            env.close()
+    result["laps"] = {
+        task: {
+            f"{who}_{'task' if scale == 1.0 else 'smaller'}": {
+                "success": bool(r.success), "reason": r.reason, "steps": int(r.steps),
+                "laps": float(r.progress)}
+            for (t, who, scale), r in runs.items() if t == task
+        }
+        for task in TASKS
+    }
+    result["smaller_scale"] = SMALLER_SCALE
+    tick("laps", 1)
+
+    # 8. files -----------------------------------------------------------------------------------
+    for task, sk in shared.items():
         save_skill(sk, out / f"{task}_shared.rules")
     common.graph.to_graphml(out / "skill_graph.graphml")
     common.graph.to_node_link(out / "skill_graph.json")
+    if config.plots:
+        _figures(out / "figures", runs, result, config)
+        logs = out / "logs"
+        logs.mkdir(exist_ok=True)
+        for task in TASKS:
+            env = make_env(task)
+            with McapLogger(logs / f"{task}_shared.mcap") as logger:
+                run_episode(shared[task], env, seed=seeds[task]["eval"],
+                            options={"start_angle_deg": 0.0}, logger=logger,
+                            max_steps=config.max_steps)
+            env.close()
     tick("files", 1)
     result["_skills"] = {"initial": initial, "levels": all_levels, "refined": refined,
                          "shared": {TASKS[0]: common.skill_a, TASKS[1]: common.skill_b},
                          "graph": common.graph}
     return result
+
+
+def _figures(folder: Path, runs: dict[tuple[str, str, float], Any], result: dict[str, Any],
+             config: Exp2Config) -> None:
+    """Fig. 16 (demonstrator and refined skill on each obstacle and a smaller one), Fig. 17
+    (the skills with the shared SRUs) and the candidate counts against the threshold."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .envs import make_env
+    from .plotting import plot_trajectories
+
+    folder.mkdir(parents=True, exist_ok=True)
+
+    def label(who: str, r: Any) -> str:
+        return f"{who} ({'lap' if r.success else r.reason})"
+
+    for task in TASKS:
+        n = result["refinement"][task]["used_srus"]
+        for scale, tag in ((1.0, "task"), (SMALLER_SCALE, "smaller")):
+            env = make_env(task, scale=scale)
+            who = ("demonstrator", "refined", "shared")
+            fig = plot_trajectories(
+                env.world, [runs[(task, w, scale)].trajectory for w in who],
+                labels=[label(w if w != "refined" else f"refined {n} SRUs", runs[(task, w, scale)])
+                        for w in who],
+                title=f"Figs. 16-17: {task}" + ("" if scale == 1.0 else f", scale {scale:g}"))
+            fig.savefig(folder / f"fig16_17_{task}_{tag}.png", dpi=110)
+            plt.close(fig)
+            env.close()
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    table = result["similarity"]["table"]
+    ax.step([r["threshold"] for r in table], [r["candidates"] for r in table], where="post",
+            label="candidates (this run)")
+    walk = result["common"]["thresholds"]
+    ax.step([r["threshold"] for r in walk], [r["accepted"] for r in walk], where="post",
+            label="verified common SRUs (this run)")
+    ax.plot(list(PAPER_THRESHOLDS), list(PAPER_THRESHOLDS.values()), "o", label="paper")
+    ax.invert_xaxis()
+    ax.set_xlabel("S_rule threshold")
+    ax.set_ylabel("common SRUs")
+    ax.set_title(f"Common SRUs of the {TASKS[0]} and {TASKS[1]} skills ({config.method})")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(folder / "common_srus_vs_threshold.png", dpi=110)
+    plt.close(fig)

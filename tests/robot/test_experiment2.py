@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 
 import pytest
 
@@ -13,7 +14,8 @@ from planner.verify import candidate_table
 from robot.experiment2 import PAPER_THRESHOLDS, TASKS, Exp2Config, run_experiment2, stage_seeds
 from rulebase import SkillGraph, load_skill
 
-TINY = Exp2Config(demo_seconds=40.0, n_tests=1, max_trials=2, learner={"epochs": 5})
+TINY = Exp2Config(demo_seconds=40.0, n_tests=1, max_trials=2, learner={"epochs": 5},
+                  verify_thresholds=(0.3, 0.2))
 
 
 @pytest.fixture(scope="module")
@@ -31,7 +33,8 @@ def test_result_is_json_ready_with_the_documented_parts(tiny):
     part = _json_part(r)
     assert json.loads(json.dumps(part)) == part
     assert set(part) == {"tasks", "demonstrations", "learning", "resolution", "levels",
-                         "refinement", "similarity", "common", "after_sharing"}
+                         "refinement", "similarity", "common", "after_sharing", "laps",
+                         "smaller_scale"}
     assert r["tasks"] == list(TASKS) == ["ellipse", "circle"]
     for task in TASKS:
         assert r["demonstrations"][task]["samples"] == 400
@@ -40,6 +43,18 @@ def test_result_is_json_ready_with_the_documented_parts(tiny):
         assert res["levels"][0] == res["leaves"] == 32 and res["levels"][-1] == 1
         assert [row["srus"] for row in r["levels"][task]] == res["levels"]
         assert {"first_trial_success", "outcome", "steps"} <= set(r["levels"][task][0])
+
+
+def test_every_controller_runs_a_lap_on_both_obstacles(tiny):
+    _, r = tiny
+    for task in TASKS:
+        laps = r["laps"][task]
+        assert set(laps) == {f"{who}_{where}" for who in ("demonstrator", "refined", "shared")
+                             for where in ("task", "smaller")}
+        assert laps["demonstrator_task"]["success"]
+        for lap in laps.values():
+            assert lap["success"] == (lap["laps"] >= 1.0)
+            assert lap["steps"] > 0
 
 
 def test_the_level_rule_is_followed(tiny):
@@ -78,7 +93,9 @@ def test_similarity_table_and_common_srus_agree(tiny):
     assert after["pool_after"] == after["pool_before"] - len(c["accepted"])
     assert after["common_srus"] == len(c["accepted"])
     decided = len(c["accepted"]) + len(c["rejected"])
-    assert decided == min(a.n_srus, b.n_srus)
+    assert decided == dict(table)[0.2]  # the verified walk went down to 0.2
+    assert [row["threshold"] for row in c["thresholds"]] == [0.3, 0.2]
+    assert [row["candidates"] for row in c["thresholds"]] == [dict(table)[0.3], dict(table)[0.2]]
     for v in c["accepted"]:
         assert v["rate_a"] >= 1.0 and v["rate_b"] >= 1.0
     for v in c["rejected"]:
@@ -102,14 +119,21 @@ def test_the_files_are_written_and_read_back(tiny):
         assert load_skill(out / f"{task}_shared.rules") == r["_skills"]["shared"][task]
         assert load_skill(out / f"{task}_{n:03d}_refined.rules") == \
             r["_skills"]["refined"][task]
-    assert {"skill_graph.graphml", "skill_graph.json"} <= names
+    assert {"skill_graph.graphml", "skill_graph.json", "figures", "logs"} <= names
+    figures = {p.name for p in (out / "figures").iterdir()}
+    assert {"common_srus_vs_threshold.png", "fig16_17_ellipse_task.png",
+            "fig16_17_circle_smaller.png"} <= figures
+    assert {p.name for p in (out / "logs").iterdir()} == {"ellipse_shared.mcap",
+                                                           "circle_shared.mcap"}
     assert SkillGraph.read_graphml(out / "skill_graph.graphml") == r["_skills"]["graph"]
 
 
 def test_same_seed_same_figures(tiny, tmp_path):
     _, r = tiny
-    again = run_experiment2(TINY, tmp_path, seed=1, executor=InlineExecutor())
+    again = run_experiment2(replace(TINY, plots=False), tmp_path, seed=1,
+                            executor=InlineExecutor())
     assert _json_part(again) == _json_part(r)
+    assert not (tmp_path / "figures").exists()
 
 
 def test_stage_seeds_are_distinct():
@@ -129,6 +153,9 @@ def test_stage_seeds_are_distinct():
         ({"required_rate": 1.5}, "required_rate"),
         ({"level_rate": -0.1}, "level_rate"),
         ({"demo_seconds": 0}, "demo_seconds"),
+        ({"verify_thresholds": (0.3, 1.2)}, "verify_thresholds"),
+        ({"verify_thresholds": ()}, "verify_thresholds"),
+        ({"plots": "no"}, "plots"),
     ],
 )
 def test_bad_configs_are_clear_errors(kwargs, match):
