@@ -272,6 +272,7 @@ def run_experiment2(
     -------
     dict
         The experiment's figures, JSON-ready (the ``experiment2`` part of ``summary.json``):
+        ``tasks``, ``budget`` (the configuration's tests, trials, rates and levels),
         ``demonstrations``, ``learning``, ``resolution``, ``levels`` (first greedy trial of
         every level), ``refinement`` (per task: the wanted and the used level, every tried
         level's test figures), ``similarity`` (the highest ``S_rule``, the candidate counts
@@ -302,8 +303,14 @@ def run_experiment2(
     out.mkdir(parents=True, exist_ok=True)
     seeds = stage_seeds(int(seed))
     ex = executor if executor is not None else InlineExecutor()
-    result: dict[str, Any] = {"tasks": list(TASKS), "demonstrations": {}, "learning": {},
-                              "resolution": {}, "levels": {}, "refinement": {}}
+    result: dict[str, Any] = {
+        "tasks": list(TASKS),
+        "budget": {"demo_seconds": float(config.demo_seconds), "n_tests": int(config.n_tests),
+                   "max_trials": int(config.max_trials),
+                   "required_rate": float(config.required_rate),
+                   "level_rate": float(config.level_rate),
+                   "levels": {t: int(config.levels[t]) for t in TASKS}},
+        "demonstrations": {}, "learning": {}, "resolution": {}, "levels": {}, "refinement": {}}
     initial: dict[str, Any] = {}
     all_levels: dict[str, dict[int, Any]] = {}
     refined: dict[str, Any] = {}

@@ -32,7 +32,10 @@ def test_result_is_json_ready_with_the_documented_parts(tiny):
     _, r = tiny
     part = _json_part(r)
     assert json.loads(json.dumps(part)) == part
-    assert set(part) == {"tasks", "demonstrations", "learning", "resolution", "levels",
+    assert part["budget"] == {"demo_seconds": 40.0, "n_tests": 1, "max_trials": 2,
+                              "required_rate": 1.0, "level_rate": 1.0,
+                              "levels": {"ellipse": 16, "circle": 8}}
+    assert set(part) == {"tasks", "budget", "demonstrations", "learning", "resolution", "levels",
                          "refinement", "similarity", "common", "after_sharing", "laps",
                          "smaller_scale"}
     assert r["tasks"] == list(TASKS) == ["ellipse", "circle"]
