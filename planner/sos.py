@@ -97,7 +97,7 @@ from rulebase.skill import SRU, Skill
 from rulebase.types import FloatArray, IntArray
 
 __all__ = ["NEW_OPTION", "PolicyRun", "SOSParams", "SOSResult", "candidate_actions",
-           "run_policy", "synthesize"]
+           "check_skills", "run_policy", "synthesize"]
 
 log = logging.getLogger(__name__)
 
@@ -792,6 +792,25 @@ def _graph(mach: _Machine, st: _State, new_skill: Skill | None) -> SkillGraph:
 
 
 # --------------------------------------------------------------------------- public
+def check_skills(skills: Sequence[Skill] | SkillGraph, env: Any, *,
+                 stimulus_names: Sequence[str] | None = None,
+                 params: SOSParams | None = None) -> tuple[str, ...]:
+    """Check that ``skills`` can run on ``env`` as :func:`synthesize` needs; return the states.
+
+    Raises the errors :func:`synthesize` would raise (``ValueError``, ``TypeError``), without
+    running an episode.
+
+    Returns
+    -------
+    tuple of str
+        The skill-graph node ids of the states (the pool of SRUs, in skill order).
+    """
+    params = SOSParams() if params is None else params
+    if not isinstance(params, SOSParams):
+        raise TypeError(f"params: expected SOSParams, but got {params!r}")
+    return tuple(_Machine(_as_graph(skills), env, stimulus_names, params).states)
+
+
 def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: int = 100,
                params: SOSParams | None = None, seed: Any = None,
                options: dict[str, Any] | None = None, max_steps: int | None = None,

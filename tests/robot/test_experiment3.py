@@ -1,0 +1,129 @@
+"""Experiment 3 end to end on a tiny configuration: the result's shape and the files."""
+
+from __future__ import annotations
+
+import json
+import pickle
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from planner import InlineExecutor
+from planner.sos import SOSParams
+from robot.experiment3 import Exp3Config, learn_skills, run_experiment3, stage_seeds
+from rulebase import SRU, Gaussian, Skill, SkillGraph, load_skill
+from rulebase.sets import Variable
+
+TINY = Exp3Config(
+    hallway_demo_seconds=60.0,
+    hallway_learner={"epochs": 5, "private_epochs": 2},
+    circle_demo_seconds=40.0,
+    n_tests=2,
+    max_trials=12,
+    max_steps=400,
+    sos_params=SOSParams(applicable_firing=0.2, n_accept=3, n_accept_new=4),
+)
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    out = tmp_path_factory.mktemp("exp3")
+    ticks = []
+    result = run_experiment3(TINY, out, seed=3, progress=lambda stage, n: ticks.append(stage))
+    return result, out, ticks
+
+
+def _public(result):
+    return {k: v for k, v in result.items() if not k.startswith("_")}
+
+
+def test_result_is_json_ready_with_the_papers_figures(tiny):
+    result, _, ticks = tiny
+    d = _public(result)
+    json.dumps(d)  # JSON-ready
+    assert set(d) >= {"skills", "tests", "summary", "paper", "params", "reported_test"}
+    assert d["skills_source"] == "learned"
+    assert set(d["skills"]) == {"hallway", "circle"}
+    assert d["skills"]["hallway"]["stimuli"] == ["right_wall", "left_wall", "centre", "heading"]
+    assert d["skills"]["circle"]["stimuli"] == ["obstacle_distance", "obstacle_heading"]
+    s = d["summary"]
+    assert s["tests"] == 2 and s["max_trials"] == 12 and s["candidates"] == 16
+    assert len(d["tests"]) == 2 and len(s["trials_used"]) == 2
+    assert 0.0 <= s["achievement_rate"] <= 1.0
+    succeeded = [t for t in s["trials_used"] if t is not None]
+    assert s["achievement_rate"] == len(succeeded) / 2
+    if succeeded:
+        assert s["trials_mean"] == pytest.approx(np.mean(succeeded))
+    else:
+        assert s["trials_mean"] is None and s["trials_var"] is None
+    for row in d["tests"]:
+        assert 1 <= row["trials"] <= 12
+        assert row["singular"] == bool(row["singular_states"])
+        assert len(row["singular_trials"]) == len(row["singular_states"])
+        assert len(row["new_sru_trials"]) == row["new_srus"]
+        assert set(row["trials_using"]) == {"hallway", "circle", "new"}
+    assert d["paper"]["robot_trials_mean"] == 35.0
+    assert ticks.count("tests") == 2 and ticks[0] == "skills"
+
+
+def test_files_read_back(tiny):
+    result, out, _ = tiny
+    rep = result["_result"]
+    assert load_skill(out / "hallway.rules") == result["_skills"]["hallway"]
+    assert load_skill(out / "circle.rules") == result["_skills"]["circle"]
+    g = SkillGraph.read_graphml(out / "skill_graph.graphml")
+    assert g == rep.graph and g.skills()[:2] == ("hallway", "circle")
+    assert SkillGraph.from_node_link(out / "skill_graph.json") == g
+    assert any(u.startswith(("hallway/", "circle/")) for u, _, _ in g.transitions())
+    d = result["reported_test"]
+    if rep.new_skill is not None:
+        assert d["files"]["new_srus"] == "new_srus.rules"
+        new = load_skill(out / "new_srus.rules")
+        assert new == rep.new_skill and new.n_srus == len(d["new_srus"])
+        assert new.stimulus_names == ("right_wall", "left_wall", "centre", "heading",
+                                      "obstacle_distance", "obstacle_heading")
+    else:
+        assert d["files"]["new_srus"] is None and not (out / "new_srus.rules").exists()
+    assert d["replay"]["outcome"] in ("success", "failure", "timeout")
+
+
+def test_results_do_not_depend_on_the_executor_and_given_skills(tiny, tmp_path):
+    result, _, _ = tiny
+    sk = result["_skills"]
+    again = run_experiment3(replace(TINY, n_tests=1), tmp_path, seed=3,
+                            executor=InlineExecutor(), skills=(sk["hallway"], sk["circle"]))
+    assert again["skills_source"] == "given"
+    assert again["tests"][0] == result["tests"][0]  # test 0 depends on (seed, 0) only
+    pickle.loads(pickle.dumps(result["_result"]))  # a test's result crosses process pools
+
+
+def test_learned_skills_are_seeded():
+    small = replace(TINY, circle_demo_seconds=20.0)
+    a = learn_skills(small, stage_seeds(1)[0])
+    b = learn_skills(small, stage_seeds(1)[0])
+    assert a == b
+
+
+def test_bad_config_and_arguments(tmp_path):
+    with pytest.raises(ValueError, match="n_tests"):
+        Exp3Config(n_tests=0)
+    with pytest.raises(ValueError, match="circle_demo_seconds"):
+        Exp3Config(circle_demo_seconds=-1.0)
+    with pytest.raises(ValueError, match="seed"):
+        run_experiment3(TINY, tmp_path, seed=-1)
+    x = Variable("x", 0.0, 1.0)
+    turn, speed = Variable("turn_rate", -1.5, 1.5), Variable("speed", 0.0, 0.7)
+    alien = Skill("alien", (x,), (turn, speed),
+                  (SRU((Gaussian(0.5, 0.1),), (Gaussian(0.0, 0.1), Gaussian(0.3, 0.1))),))
+    with pytest.raises(ValueError, match=r"skill 'alien' stimuli.*\['x'\] are missing"):
+        run_experiment3(TINY, tmp_path, skills=(alien, replace(alien, name="alien2")))
+    with pytest.raises(TypeError, match=r"rulebase\.Skill"):
+        run_experiment3(TINY, tmp_path, skills=("a", "b"))
+
+
+@pytest.mark.slow
+def test_quick_config_runs(tmp_path):
+    result = run_experiment3(Exp3Config.quick(), tmp_path, seed=0)
+    assert result["summary"]["tests"] == 3
+    json.dumps(_public(result))
