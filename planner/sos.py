@@ -151,6 +151,11 @@ class SOSParams:
         task using all existing learned skills"); it is checked again after each later
         failure there.  False: ``n(s)`` alone decides (the literal S5), so failures of
         exploratory choices in a state that the greedy skill handles also make it singular.
+    give_up : bool
+        True (S11): the synthesis ends when a singular state reaches ``n_accept_new``
+        trials and no candidate ever left it without a failure.  False: that state is
+        abandoned instead (listed in :attr:`SOSResult.abandoned_states`, handed back to the
+        learned skills, never singular again) and the trials go on.
     """
 
     alpha: float = 0.5
@@ -170,11 +175,12 @@ class SOSParams:
     punish_timeout: bool = True
     create_srus: bool = True
     all_fail: bool = True
+    give_up: bool = True
 
     def __post_init__(self) -> None:
         for f in fields(self):
             name, value = f.name, getattr(self, f.name)
-            if name in ("punish_timeout", "create_srus", "all_fail"):
+            if name in ("punish_timeout", "create_srus", "all_fail", "give_up"):
                 if not isinstance(value, (bool, np.bool_)):
                     raise TypeError(f"SOSParams {name}: expected a bool, but got {value!r}")
                 object.__setattr__(self, name, bool(value))
@@ -306,6 +312,8 @@ class SOSResult:
         ``n_new(s)``, trials in which the inner loop acted in each state.
     visits : ndarray of shape (n_states, n_skills + 1 + n_candidates)
         Decisions taken per state and option (skills, the new option, the candidates).
+    abandoned_states : tuple of int
+        Singular states where no candidate got away, given up (``give_up=False``).
     terminated : bool
         True if the synthesis ended at S11 (a singular state where no candidate ever got
         away); then :attr:`terminated_state` names it.
@@ -342,6 +350,7 @@ class SOSResult:
     failures: IntArray
     inner_trials: IntArray
     visits: IntArray
+    abandoned_states: tuple[int, ...]
     terminated: bool
     terminated_state: int | None
     seed: int
@@ -395,6 +404,7 @@ class SOSResult:
             "new_sru_trials": list(self.new_sru_trials),
             "new_sru_actions": [[float(v) for v in self.candidates[a]]
                                 for a in self.new_actions],
+            "abandoned_states": [st[s] for s in self.abandoned_states],
             "terminated": self.terminated,
             "terminated_state": None if self.terminated_state is None
             else st[self.terminated_state],
@@ -647,6 +657,7 @@ class _State:
         self.obs_sum = np.zeros((S, len(mach.stimuli)))
         self.obs_n = np.zeros(S, dtype=np.intp)
         self.pending: set[int] = set()  # singular, no new SRU yet
+        self.abandoned: list[int] = []  # singular, given up (give_up=False)
         self.singular: list[tuple[int, int]] = []
         self.new_srus: dict[int, int] = {}  # state -> candidate
         self.new_order: list[tuple[int, int, int]] = []  # (state, candidate, trial)
@@ -923,9 +934,13 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
             tried = np.flatnonzero(st.tried[s])
             safe = tried[st.escapes[s, tried] > 0]
             if safe.size == 0:
-                terminated, term_state = True, s
-                log.info("SOS trial %d: no candidate left state %s safely (S11)", trial,
+                log.info("SOS trial %d: no candidate left state %s safely", trial,
                          mach.states[s])
+                if params.give_up:  # S11
+                    terminated, term_state = True, s
+                else:
+                    st.pending.discard(s)
+                    st.abandoned.append(s)
                 continue
             a = int(max(safe, key=lambda j: (st.q_new[s, j], st.escapes[s, j], -j)))
             st.pending.discard(s)
@@ -960,6 +975,7 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
         failures=st.failures.copy(),
         inner_trials=st.inner_trials.copy(),
         visits=st.visits.copy(),
+        abandoned_states=tuple(st.abandoned),
         terminated=terminated,
         terminated_state=term_state,
         seed=seed_value,
@@ -1008,7 +1024,8 @@ def run_policy(result: SOSResult, env: Any, *, seed: Any = None,
         raise ValueError("result: its states do not match the skills' SRUs")
     news = dict(zip(result.new_states, result.new_actions, strict=True))
     done_inner = set(result.new_states)
-    pending = {s for s in result.singular_states if s not in done_inner}
+    pending = {s for s in result.singular_states
+               if s not in done_inner and s not in result.abandoned_states}
     outcome, n, seq, decisions, _ = _episode(
         mach, None, env, seed, options, max_steps, None, False, q=result.q, new_srus=news,
         pending=pending, q_new=result.q_new)

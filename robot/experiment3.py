@@ -24,10 +24,12 @@ Readings of the paper taken here (beyond :mod:`planner.sos`'s):
   (0.55 m); the episodes start 1 m from the edge at 0, -30, -60 and 30 degrees, so that the
   demonstrations include approaching the circle, and the learner's overlap is 1 (wider sets
   than experiment 1's 2) so that the skill fires beyond the narrow band of its demonstrations.
-- *Applicability.*  FALCON's learned sets are narrow: on its own successful run the
-  hallway skill's strongest SRU fires only 0.33-0.45 (measured, seed 0), so the SOS default
-  of 0.5 would leave the learned skills applicable only where they own the winner SRU.
-  Experiment 3 uses ``applicable_firing=0.2``.
+- *Applicability.*  FALCON's learned sets are narrow: driving down the centre line of the
+  obstacle task, before the obstacle, the hallway skill's strongest SRU fires only 0.33-0.45
+  (measured on experiment 1's quick skill, seed 0), and the circle skill learned with
+  experiment 1's overlap of 2 fired below 1e-3 everywhere on the way, so the SOS default of
+  0.5 leaves a skill applicable mostly where it owns the winner SRU.  Experiment 3 uses
+  ``applicable_firing=0.2``.
 - *The start.*  Every trial starts at the hallway's default pose (x = 1 m, on the centre line,
   heading along it, ``start_angle_deg=0``): the plain hallway skill then drives into the
   obstacle, as in the paper's first trials.
@@ -51,7 +53,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Exp3Config", "obstacle_env", "run_experiment3"]
+__all__ = ["PAPER", "Exp3Config", "learn_skills", "obstacle_env", "run_experiment3", "stage_seeds"]
 
 log = logging.getLogger(__name__)
 
@@ -75,8 +77,11 @@ def _default_sos_params() -> Any:
 class Exp3Config:
     """Settings of experiment 3 (see the module docstring for the readings).
 
-    The full run (the defaults) is 20 tests of up to 100 trials; ``quick()`` is 3 tests of up
-    to 60 trials with a shorter hallway learning.
+    The full run (the defaults) is 20 tests of up to 100 trials: measured on one core (seed
+    0, 5 of its tests), 23 s for 5 tests that all ended at S11 after 30 trials, 48 s for 5
+    tests that ran their 100 trials (``give_up=False``), so 1.5 to 3.5 minutes for 20 tests
+    plus ~10 s of learning.  ``quick()`` is 3 tests of up to 60 trials with a shorter hallway
+    learning: 19 s on one core (measured, seed 0).
     """
 
     #: Seconds of hallway demonstrations (experiment 1's demonstrator, memoryless).
@@ -112,7 +117,7 @@ class Exp3Config:
 
     @classmethod
     def quick(cls) -> Exp3Config:
-        """3 tests of up to 60 trials, hallway learning cut to 30 epochs (~30 s on one core)."""
+        """3 tests of up to 60 trials, hallway learning cut to 30 epochs (19 s on one core)."""
         return cls(n_tests=3, max_trials=60, hallway_learner={"epochs": 30})
 
     def __post_init__(self) -> None:
@@ -130,10 +135,11 @@ class Exp3Config:
                              "but got none")
 
 
-def stage_seeds(seed: int) -> tuple[int, int, int, int]:
-    """Seeds of the stages (hallway demonstrations and learning, circle, tests) from one seed."""
-    a, b, c, d = (int(s.generate_state(1)[0]) for s in np.random.SeedSequence(seed).spawn(4))
-    return a, b, c, d
+def stage_seeds(seed: int) -> tuple[int, int, int]:
+    """Seeds of the stages (the skills' demonstrations and learning, the greedy replay, the
+    tests) from one seed."""
+    a, b, c = (int(s.generate_state(1)[0]) for s in np.random.SeedSequence(seed).spawn(3))
+    return a, b, c
 
 
 def obstacle_env(**kwargs: Any) -> Any:
@@ -195,6 +201,7 @@ def _test_row(r: Any, i: int) -> dict[str, Any]:
         "new_sru_trials": f["new_sru_trials"],
         "new_sru_actions": f["new_sru_actions"],
         "terminated": f["terminated"],
+        "abandoned_states": f["abandoned_states"],
         "trials_using": {name: sum(name in s for s in r.sequences) for name in r.options},
         "seed": f["seed"],
     }
@@ -256,7 +263,7 @@ def run_experiment3(
     tick = progress or (lambda stage, n: None)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    s_skills, _s_spare, s_eval, s_tests = stage_seeds(int(seed))
+    s_skills, s_eval, s_tests = stage_seeds(int(seed))
     result: dict[str, Any] = {}
 
     # 1. the learned skills ----------------------------------------------------------------

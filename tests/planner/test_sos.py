@@ -213,6 +213,11 @@ def test_gives_up_when_no_candidate_gets_away():
     assert r.terminated and r.terminated_state == 0 and r.inner_trials[0] == 3
     assert r.new_skill is None and r.trials == 5 and r.outcomes == ("failure",) * 5
     assert r.figures()["terminated_state"] == "still/sru"
+    # give_up=False abandons that state instead and goes on
+    r = synthesize([still], BandEnv(1), max_trials=9, seed=0, stimulus_names=["x0"],
+                   params=SOSParams(n_accept=2, n_accept_new=3, partitions=1, give_up=False))
+    assert not r.terminated and r.abandoned_states == (0,) and r.trials == 9
+    assert r.new_skill is None and r.figures()["abandoned_states"] == ["still/sru"]
 
 
 def test_candidate_actions_partition_each_response():
