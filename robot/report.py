@@ -72,6 +72,47 @@ def _clean(obj: Any) -> Any:
     return obj
 
 
+#: The experiments :func:`reproduce` runs, in order: name -> (module, config class, runner).
+#: Each runner is ``run(config, out, *, seed, executor, progress) -> dict`` (JSON-ready but
+#: for keys starting with ``_``) and each config class has ``quick()``.
+EXPERIMENTS: dict[str, tuple[str, str, str]] = {
+    "experiment1": ("robot.experiment1", "Exp1Config", "run_experiment1"),
+    "experiment3": ("robot.experiment3", "Exp3Config", "run_experiment3"),
+}
+
+
+def _configs(quick: bool, config: Any, experiments: Any) -> dict[str, Any]:
+    import importlib
+
+    names = list(EXPERIMENTS) if experiments is None else list(experiments)
+    for name in names:
+        if name not in EXPERIMENTS:
+            raise ValueError(f"reproduce experiments: expected names among {list(EXPERIMENTS)}, "
+                             f"but got {name!r}")
+    given = config if isinstance(config, dict) else (
+        {} if config is None else {"experiment1": config})
+    for name in given:
+        if name not in EXPERIMENTS:
+            raise ValueError(f"reproduce config: expected keys among {list(EXPERIMENTS)}, "
+                             f"but got {name!r}")
+    out = {}
+    for name in names:
+        if name in given:
+            out[name] = given[name]
+        else:
+            module, cls, _ = EXPERIMENTS[name]
+            kind = getattr(importlib.import_module(module), cls)
+            out[name] = kind.quick() if quick else kind()
+    return out
+
+
+def _n_stages(name: str, config: Any) -> int | None:
+    if name == "experiment1":
+        return (4 + 8 + len(config.refine_levels) * len(config.angles)
+                + len(config.other_angles))
+    return None
+
+
 def reproduce(
     out: Path,
     *,
@@ -81,57 +122,88 @@ def reproduce(
     scheduler: str | None = None,
     progress: bool = True,
     config: Any = None,
+    experiments: Any = None,
 ) -> dict[str, Any]:
-    """Run every experiment the project has and write its files into ``out``.
+    """Run every experiment the project has (:data:`EXPERIMENTS`) and write their files.
 
-    ``config`` (an :class:`~robot.experiment1.Exp1Config`) overrides the settings that
-    ``quick`` chooses.  Returns the summary (what ``summary.json`` holds).
+    Parameters
+    ----------
+    out : Path
+        Folder of ``summary.json``, ``report.md`` and one sub-folder per experiment.
+    quick : bool
+        Each experiment's ``quick()`` settings instead of the paper's.
+    seed : int
+        Seed of everything random; each experiment derives its stages' seeds from it.
+    workers, scheduler
+        Where the seeded tests run (:func:`planner.make_executor`); the figures do not
+        depend on it.
+    progress : bool
+        Progress bars (tqdm).
+    config : Exp1Config or dict, optional
+        Settings that override ``quick``'s: an :class:`~robot.experiment1.Exp1Config`, or a
+        dict from experiment name to its config.
+    experiments : sequence of str, optional
+        The experiments to run (default all, in order).
+
+    Returns
+    -------
+    dict
+        The summary (what ``summary.json`` holds).
     """
-    from planner import make_executor
+    import importlib
 
-    from .experiment1 import Exp1Config, run_experiment1
+    from planner import make_executor
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    if config is None:
-        config = Exp1Config.quick() if quick else Exp1Config()
+    configs = _configs(quick, config, experiments)
     start = time.perf_counter()
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
-
-        n_steps = 4 + 8 + len(config.refine_levels) * len(config.angles) + len(config.other_angles)
-        bar = tqdm(total=n_steps, desc="experiment 1", unit="stage")
-
-    def tick(stage: str, n: int) -> None:
-        if bar is not None:
-            bar.set_postfix_str(stage)
-            bar.update(n)
-
+    results: dict[str, Any] = {}
+    times: dict[str, float] = {}
     executor = make_executor(workers, scheduler)
     try:
-        exp1 = run_experiment1(
-            config, out / "experiment1", seed=seed, executor=executor, progress=tick
-        )
+        for name, cfg in configs.items():
+            module, _, runner = EXPERIMENTS[name]
+            run = getattr(importlib.import_module(module), runner)
+            bar = None
+            if progress:
+                from tqdm.auto import tqdm
+
+                bar = tqdm(total=_n_stages(name, cfg), desc=name.replace("experiment",
+                                                                           "experiment "),
+                           unit="stage")
+
+            def tick(stage: str, n: int, bar: Any = bar) -> None:
+                if bar is not None:
+                    bar.set_postfix_str(stage)
+                    bar.update(n)
+
+            t0 = time.perf_counter()
+            try:
+                results[name] = run(cfg, out / name, seed=seed, executor=executor,
+                                    progress=tick)
+            finally:
+                if bar is not None:
+                    bar.close()
+            times[name] = time.perf_counter() - t0
     finally:
         executor.shutdown(wait=True)
-        if bar is not None:
-            bar.close()
     wall = time.perf_counter() - start
     summary = _clean(
         {
-            "experiment1": exp1,
+            **results,
             "seed": seed,
             "quick": quick,
             "workers": workers,
             "scheduler": scheduler,
-            "config": {"experiment1": _plain(config)},
+            "config": {name: _plain(cfg) for name, cfg in configs.items()},
+            "experiment_time_s": times,
             "wall_time_s": wall,
             "versions": _versions(),
         }
     )
     (out / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
-    write_report(summary, exp1, out / "report.md")
+    write_report(summary, results, out / "report.md")
     return summary
 
 
@@ -145,15 +217,31 @@ def _fmt(v: Any, nd: int = 2) -> str:
     return str(v)
 
 
-def write_report(summary: dict[str, Any], exp1: dict[str, Any], path: Path) -> None:
-    """``report.md``: the paper's numbers beside ours, from the summary."""
-    e = summary["experiment1"]
+def write_report(summary: dict[str, Any], results: dict[str, Any], path: Path) -> None:
+    """``report.md``: the paper's numbers beside ours, from the summary.
+
+    ``results`` are the experiments' own dicts (with their ``_`` objects, e.g. the skills).
+    """
+    times = summary.get("experiment_time_s", {})
     lines = [
         "# fuzzy-skills: the paper's experiments, reproduced",
         "",
         f"Seed {summary['seed']}, {'quick' if summary['quick'] else 'full'} settings, "
-        f"wall time {summary['wall_time_s']:.0f} s. Every number below is in `summary.json`.",
+        f"wall time {summary['wall_time_s']:.0f} s"
+        + (" (" + ", ".join(f"{k.replace('experiment', 'experiment ')} {v:.0f} s"
+                            for k, v in times.items()) + ")" if times else "")
+        + ". Every number below is in `summary.json`.",
         "",
+    ]
+    if "experiment1" in summary:
+        lines += _report_experiment1(summary["experiment1"], results.get("experiment1", {}))
+    if "experiment3" in summary:
+        lines += _report_experiment3(summary["experiment3"])
+    path.write_text("\n".join(lines))
+
+
+def _report_experiment1(e: dict[str, Any], exp1: dict[str, Any]) -> list[str]:
+    lines = [
         "## Experiment 1: passing a hallway",
         "",
         "| | paper | here |",
@@ -259,4 +347,55 @@ def write_report(summary: dict[str, Any], exp1: dict[str, Any], path: Path) -> N
         "figures (`figures/*.png`) and MCAP logs (`logs/*.mcap`, open them in Foxglove).",
         "",
     ]
-    path.write_text("\n".join(lines))
+    return lines
+
+
+def _report_experiment3(e: dict[str, Any]) -> list[str]:
+    s, paper, rep = e["summary"], e["paper"], e["reported_test"]
+    lines = [
+        "## Experiment 3: the hallway with a circular obstacle (SOS)",
+        "",
+        "The learned hallway and circle skills are sequenced by the self-organizing-skill "
+        "algorithm (`planner.synthesize`, nested Q-learning), which creates new SRUs in "
+        "singular states; readings in the docstrings of `planner.sos` and `robot.experiment3`.",
+        "",
+        "| | paper | here |",
+        "|---|---|---|",
+        f"| tests x max trials | robot 20 x 20 | {s['tests']} x {s['max_trials']} |",
+        f"| achievement rate | 1.00 | {_fmt(s['achievement_rate'])} |",
+        f"| trials to succeed, mean (variance) | robot {paper['robot_trials_mean']} "
+        f"({paper['robot_trials_var']}); simulation about "
+        f"{paper['simulation_sequencing_trials']} | "
+        f"{_fmt(s['trials_mean'])} ({_fmt(s['trials_var'])}) |",
+        f"| tests with a singular state | - | {_fmt(s['singular_rate'])} |",
+        f"| tests that created new SRUs | - | {_fmt(s['new_sru_rate'])} |",
+        f"| trials that created new SRUs | {paper['new_sru_trials'][0]}-"
+        f"{paper['new_sru_trials'][1]} | "
+        f"{', '.join(str(t) for t in s['new_sru_trials']) or '-'} |",
+        f"| tests ended at S11 (no candidate escapes) | - | {s['terminated']} |",
+        f"| candidate new SRUs | {paper['candidates']} | {s['candidates']} |",
+        "",
+    ]
+    if not s["achievement_rate"]:
+        lines += ["No test of SOS passed the hallway with the obstacle: experiment 3 is not "
+                  "reproduced.", ""]
+    lines += [
+        f"Reported test {rep['test']}: first success "
+        f"{rep['first_success'] if rep['first_success'] is not None else 'none'}; greedy "
+        f"replay of its policy: {rep['replay']['outcome']} after {rep['replay']['steps']} "
+        f"steps, options {' -> '.join(rep['replay']['sequence']) or '-'}.",
+        "",
+    ]
+    for sru in rep["new_srus"]:
+        stim = ", ".join(f"{k} {v:.2f}" for k, v in sru["stimuli"].items())
+        resp = ", ".join(f"{k} {v:.2f}" for k, v in sru["response"].items())
+        lines.append(f"- new SRU {sru['sru']} (trial {sru['trial']}, state {sru['state']}): "
+                     f"IF {stim} THEN {resp}")
+    lines += [
+        "",
+        "Files: `experiment3/` holds the skills (`hallway.rules`, `circle.rules`), the new SRUs "
+        "(`new_srus.rules`, when there are any) and the skill graph with the learned "
+        "transitions (`skill_graph.graphml`).",
+        "",
+    ]
+    return lines

@@ -21,12 +21,18 @@ def _run(args: argparse.Namespace) -> int:
         scheduler=args.scheduler,
         progress=not args.no_progress,
     )
-    e = summary["experiment1"]
-    rows = [
-        f"{r['srus']} SRUs @ {r['start_angle_deg']:g} deg: rate {r['achievement_rate']:.2f}"
-        for r in e["refinement"]
-    ]
-    print(f"experiment 1: {e['learning']['initial_srus']} initial SRUs; " + "; ".join(rows))
+    e = summary.get("experiment1")
+    if e is not None:
+        rows = [
+            f"{r['srus']} SRUs @ {r['start_angle_deg']:g} deg: rate {r['achievement_rate']:.2f}"
+            for r in e["refinement"]
+        ]
+        print(f"experiment 1: {e['learning']['initial_srus']} initial SRUs; " + "; ".join(rows))
+    e = summary.get("experiment3")
+    if e is not None:
+        s = e["summary"]
+        print(f"experiment 3: SOS passed in {s['achievement_rate']:.2f} of {s['tests']} tests; "
+              f"new SRUs at trials {s['new_sru_trials'] or 'none'}")
     print(
         f"wrote {Path(args.out) / 'summary.json'} and report.md in {summary['wall_time_s']:.0f} s"
     )
@@ -42,7 +48,8 @@ def register(sub: Any) -> None:
         description="Run the paper's experiments and write summary.json, "
         "report.md, rule files, the skill graph, figures and MCAP logs.",
     )
-    p.add_argument("--quick", action="store_true", help="fewer tests (about a minute on 2 cores)")
+    p.add_argument("--quick", action="store_true",
+                   help="fewer tests (under 3 minutes on 2 cores)")
     p.add_argument("--out", default="reproduce-out", help="output folder (default reproduce-out)")
     p.add_argument("--seed", type=int, default=0, help="seed of everything random (default 0)")
     p.add_argument(

@@ -6,21 +6,25 @@ from __future__ import annotations
 import json
 
 import pytest
+from test_experiment3 import TINY as TINY3
 
 from robot.experiment1 import Exp1Config
-from robot.report import reproduce
+from robot.report import EXPERIMENTS, reproduce
 
-TINY = Exp1Config(demo_seconds=40.0, n_tests=2, max_trials=2, other_tests=1,
-                  refine_levels=(8,), other_angles=(-30.0,), learner={"epochs": 5})
+TINY1 = Exp1Config(demo_seconds=40.0, n_tests=2, max_trials=2, other_tests=1,
+                   refine_levels=(8,), other_angles=(-30.0,), learner={"epochs": 5})
+TINY = {"experiment1": TINY1, "experiment3": TINY3}
 
 
 def _figures(summary):
-    """Everything but the wall time and where it ran."""
-    return {k: v for k, v in summary.items() if k not in ("wall_time_s", "workers", "scheduler")}
+    """Everything but the wall times and where it ran."""
+    return {k: v for k, v in summary.items()
+            if k not in ("wall_time_s", "experiment_time_s", "workers", "scheduler")}
 
 
 def test_summary_has_the_documented_shape(tmp_path):
     summary = reproduce(tmp_path, seed=3, workers=0, progress=False, config=TINY)
+    assert set(summary["experiment_time_s"]) == set(EXPERIMENTS)
     on_disk = json.loads((tmp_path / "summary.json").read_text())
     assert on_disk == summary
     for key in ("experiment1", "seed", "quick", "wall_time_s", "versions"):
@@ -37,6 +41,22 @@ def test_summary_has_the_documented_shape(tmp_path):
     files = {p.name for p in (tmp_path / "experiment1").rglob("*")}
     assert {"initial.rules", "level_008.rules", "skill_graph.graphml", "demos.csv",
             "fig15_activation.png", "demonstrator_30deg.mcap"} <= files
+    e3 = summary["experiment3"]
+    assert {"tests", "max_trials", "achievement_rate", "trials_mean", "trials_var",
+            "new_sru_trials"} <= set(e3["summary"])
+    assert "## Experiment 3" in report
+    assert (tmp_path / "experiment3" / "skill_graph.graphml").exists()
+
+
+def test_an_experiment_alone_and_unknown_names(tmp_path):
+    summary = reproduce(tmp_path, seed=3, workers=0, progress=False, config=TINY,
+                        experiments=["experiment3"])
+    assert "experiment1" not in summary and "experiment3" in summary
+    assert "## Experiment 1" not in (tmp_path / "report.md").read_text()
+    with pytest.raises(ValueError, match="experiment9"):
+        reproduce(tmp_path, progress=False, experiments=["experiment9"])
+    with pytest.raises(ValueError, match="experiment9"):
+        reproduce(tmp_path, progress=False, config={"experiment9": TINY1})
 
 
 @pytest.mark.slow
