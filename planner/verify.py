@@ -12,7 +12,8 @@ The procedure (falcon.md §5 items 13-14, with the readings below):
 1. The thresholds are walked from high to low: by default from the highest ``S_rule`` of
    any cross pair, rounded down to a multiple of 0.01, down to 0 in steps of 0.01 (the
    paper's "lowering the threshold"); or the given ``thresholds``, sorted from high to low.
-   The walk stops early once every SRU of the smaller skill has been decided.
+   The walk stops early once every SRU of the smaller skill has been decided (with
+   ``rematch``: shared).
 2. At each threshold the candidates are :func:`rulebase.common_sru_candidates` of the two
    skills *as given* (greedy one-to-one matching by decreasing ``S_rule``).  The matching
    at a lower threshold extends the one at a higher threshold, so each threshold offers
@@ -39,9 +40,16 @@ Readings chosen here:
   given (e.g. already refined) skills with the merges applied, never from the tuned
   skills of an earlier verification, so a result does not depend on which tests
   happened to succeed before.
-- *Rejected pairs stay rejected.*  A reverted pair is not offered again and its two SRUs
-  are not re-paired with other partners at lower thresholds: the candidates are the fixed
-  greedy matching of the given skills (which is what the candidate-count table counts).
+- *Rejected pairs stay rejected.*  A reverted pair is not offered again and, by default,
+  its two SRUs are not re-paired with other partners at lower thresholds: the candidates
+  are the fixed greedy matching of the given skills (which is what the candidate-count
+  table counts).  With ``rematch=True`` the greedy matching is redone among the SRUs not
+  yet shared instead: at each threshold the most similar untried pair of free SRUs is
+  verified, until no such pair reaches the threshold, so an SRU whose first partner was
+  reverted can still be shared with another one (the paper's pool of 16 from 24 needs
+  every circle SRU shared).  Without rejections both give the same result; with them
+  ``rematch`` may verify many more pairs at the low thresholds (each reverted pair costs
+  up to ``n_tests x max_trials`` trials).
 - *Short cut.*  With ``stop_early=True`` (default) task b is not tested when task a has
   already failed the required rate (``rate_b`` is then None).
 - *Rates after sharing.*  The rates of the last accepted verification are those of the
@@ -348,6 +356,25 @@ def _sweep_seed(seed: int, k: int, task: int) -> int:
     return int(np.random.SeedSequence([seed, k, task]).generate_state(1)[0])
 
 
+def _best_free_pair(S: Any, t: float, used_a: set[int], used_b: set[int],
+                    tried: set[tuple[int, int]], skill_a: Skill, skill_b: Skill
+                    ) -> CommonPair | None:
+    """The most similar pair with ``S_rule >= t`` of SRUs not yet shared and not yet tried
+    (ties: lower index in a, then in b), or None."""
+    best: tuple[float, int, int] | None = None
+    for i, j in zip(*np.nonzero(S >= t), strict=True):
+        i, j = int(i), int(j)
+        if i in used_a or j in used_b or (i, j) in tried:
+            continue
+        key = (-float(S[i, j]), i, j)
+        if best is None or key < best:
+            best = key
+    if best is None:
+        return None
+    _, i, j = best
+    return CommonPair(i, skill_a.srus[i].name, j, skill_b.srus[j].name, float(S[i, j]), t)
+
+
 def _check_int(value: Any, what: str, low: int) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
         raise ValueError(f"{what}: expected an integer >= {low}, but got {value!r}")
@@ -372,6 +399,7 @@ def find_common_srus(
     method: str = "lin-lee",
     check_baseline: bool = True,
     stop_early: bool = True,
+    rematch: bool = False,
     executor: cf.Executor | None = None,
     workers: int | None = None,
     progress: Callable[[str, int], Any] | None = None,
@@ -408,6 +436,12 @@ def find_common_srus(
         First test the given skills on both tasks (reported; merges are verified anyway).
     stop_early : bool
         Skip task b when task a already fails the required rate.
+    rematch : bool
+        False (default): the candidates are the fixed greedy matching of the given skills;
+        a reverted pair's SRUs are not offered again.  True: at each threshold the most
+        similar pair of SRUs not yet shared and not yet tried is verified, again and
+        again until none is left at the threshold, so an SRU whose first partner was
+        reverted may be shared with another (see the module docstring).
     executor : concurrent.futures.Executor, optional
         Where the tests run (not shut down).  Default: ``make_executor(workers)`` for the
         duration of the call.
@@ -463,7 +497,8 @@ def find_common_srus(
         raise ValueError(f"method: expected one of {METHODS}, but got {method!r}")
     if params is not None and not isinstance(params, RefineParams):
         raise TypeError(f"params: expected RefineParams, but got {params!r}")
-    for what, flag in (("check_baseline", check_baseline), ("stop_early", stop_early)):
+    for what, flag in (("check_baseline", check_baseline), ("stop_early", stop_early),
+                       ("rematch", rematch)):
         if not isinstance(flag, (bool, np.bool_)):
             raise TypeError(f"{what}: expected a bool, but got {flag!r}")
     walk = _walk(skill_a, skill_b, thresholds, method)
@@ -484,9 +519,32 @@ def find_common_srus(
     rejected: list[CommonVerdict] = []
     rows: list[ThresholdRow] = []
     baseline: tuple[TestStats, TestStats] | None = None
-    decided: set[tuple[int, int]] = set()
     limit = min(skill_a.n_srus, skill_b.n_srus)
-    k = 0
+    counter = [0]
+
+    def verify(pair: CommonPair) -> bool:
+        counter[0] += 1
+        k = counter[0]
+        g = merge_common(base_graph, na, nb, [v.pair for v in accepted] + [pair])
+        st_a = sweep(g.skill(na), env_a, options_a, k, 0)
+        st_b = None
+        if not (stop_early and st_a.achievement_rate < required):
+            st_b = sweep(g.skill(nb), env_b, options_b, k, 1)
+        ok = st_a.achievement_rate >= required and (
+            st_b is not None and st_b.achievement_rate >= required)
+        verdict = CommonVerdict(pair, ok, st_a.achievement_rate,
+                                None if st_b is None else st_b.achievement_rate, st_a, st_b)
+        (accepted if ok else rejected).append(verdict)
+        log.info("common SRUs: %s/%s + %s/%s (S_rule %.3f, threshold %.2f): rates %.3f, %s "
+                 "-> %s", na, pair.name_a, nb, pair.name_b, pair.similarity, pair.threshold,
+                 verdict.rate_a, verdict.rate_b, "kept" if ok else "reverted")
+        tick("verify", 1)
+        return ok
+
+    S = similarity_matrix(skill_a, skill_b, method)
+    decided: set[tuple[int, int]] = set()  # fixed matching: pairs verified
+    used_a: set[int] = set()  # rematch: SRUs already shared
+    used_b: set[int] = set()
     try:
         if check_baseline:
             baseline = (sweep(skill_a, env_a, options_a, 0, 0),
@@ -495,30 +553,26 @@ def find_common_srus(
                      baseline[0].achievement_rate, nb, baseline[1].achievement_rate)
             tick("baseline", 1)
         for t in walk:
-            if len(decided) >= limit:
+            if (len(accepted) if rematch else len(decided)) >= limit:
                 break
             cands = common_sru_candidates(skill_a, skill_b, t, method)
-            new = [p for p in cands if (p.index_a, p.index_b) not in decided]
-            for pair in new:
-                k += 1
-                decided.add((pair.index_a, pair.index_b))
-                trial_pairs = [v.pair for v in accepted] + [pair]
-                g = merge_common(base_graph, na, nb, trial_pairs)
-                st_a = sweep(g.skill(na), env_a, options_a, k, 0)
-                st_b = None
-                if not (stop_early and st_a.achievement_rate < required):
-                    st_b = sweep(g.skill(nb), env_b, options_b, k, 1)
-                ok = st_a.achievement_rate >= required and (
-                    st_b is not None and st_b.achievement_rate >= required)
-                verdict = CommonVerdict(pair, ok, st_a.achievement_rate,
-                                        None if st_b is None else st_b.achievement_rate,
-                                        st_a, st_b)
-                (accepted if ok else rejected).append(verdict)
-                log.info("common SRUs: %s/%s + %s/%s (S_rule %.3f, threshold %.2f): rates "
-                         "%.3f, %s -> %s", na, pair.name_a, nb, pair.name_b, pair.similarity,
-                         t, verdict.rate_a, verdict.rate_b, "kept" if ok else "reverted")
-                tick("verify", 1)
-            rows.append(ThresholdRow(float(t), len(cands), len(new), len(accepted)))
+            tested = 0
+            if not rematch:
+                for pair in [p for p in cands if (p.index_a, p.index_b) not in decided]:
+                    decided.add((pair.index_a, pair.index_b))
+                    tested += 1
+                    verify(pair)
+            else:
+                while True:
+                    pair = _best_free_pair(S, t, used_a, used_b, decided, skill_a, skill_b)
+                    if pair is None:
+                        break
+                    decided.add((pair.index_a, pair.index_b))
+                    tested += 1
+                    if verify(pair):
+                        used_a.add(pair.index_a)
+                        used_b.add(pair.index_b)
+            rows.append(ThresholdRow(float(t), len(cands), tested, len(accepted)))
     finally:
         if own:
             ex.shutdown(wait=True, cancel_futures=True)

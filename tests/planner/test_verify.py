@@ -254,3 +254,35 @@ def test_candidate_table_rejects_bad_inputs():
         candidate_table(A, B, method="x")
     with pytest.raises(ValueError, match="lowest"):
         default_thresholds(A, B, lowest=2.0)
+
+
+def test_rematch_offers_a_reverted_srus_other_partners():
+    # a third SRU in b: once (left, left) is reverted, a's left SRU is free again
+    b3 = _skill("b", [("left", -1.0, -1.0, 0.2), ("right", 1.0, -0.1, 0.3),
+                      ("mid", 0.0, -0.3, 0.3)])
+    assert run_tests(b3, ENV_B, workers=0, **KW).achievement_rate == 1.0
+    fixed = find_common_srus(A, ENV_A, b3, ENV_B, workers=0, check_baseline=False, **KW)
+    again = find_common_srus(A, ENV_A, b3, ENV_B, workers=0, check_baseline=False,
+                             rematch=True, **KW)
+
+    def tried(res):
+        return [(v.pair.name_a, v.pair.name_b) for v in res.accepted + res.rejected]
+
+    assert ("left", "left") in [(v.pair.name_a, v.pair.name_b) for v in fixed.rejected]
+    assert [a for a, _ in tried(fixed)].count("left") == 1
+    assert [a for a, _ in tried(again)].count("left") >= 2  # offered another partner
+    assert set(tried(fixed)) <= set(tried(again))
+    assert sum(r.tested for r in again.thresholds) == len(tried(again)) > len(tried(fixed))
+    # no SRU is shared twice, every kept pair passed both tasks
+    shared = [v.pair for v in again.accepted]
+    assert len({p.index_a for p in shared}) == len(shared) == len({p.index_b for p in shared})
+    assert all(v.rate_a == v.rate_b == 1.0 for v in again.accepted)
+    assert again.pool_after == 5 - len(shared)
+
+
+def test_without_rejections_rematch_changes_nothing():
+    fixed = find_common_srus(A, ENV_A, B, ENV_B, workers=0, required_rate=0.0, **KW)
+    again = find_common_srus(A, ENV_A, B, ENV_B, workers=0, required_rate=0.0, rematch=True,
+                             **KW)
+    assert again.figures() == fixed.figures()
+    assert again.graph == fixed.graph
