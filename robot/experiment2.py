@@ -85,6 +85,11 @@ PAPER_THRESHOLDS: dict[float, int] = {0.41: 0, 0.38: 1, 0.27: 4, 0.05: 8}
 class Exp2Config:
     """Settings of experiment 2 (the paper's budgets are the defaults of the full run).
 
+    Measured on this project's 2-core machine, serial (one process), seed 0: the full
+    configuration (100 tests x 100 trials) took 874 s of wall time (524 s of CPU, at nice
+    19 beside other jobs), about 7.5 min of it verifying the one reverted candidate, whose
+    failing tests each run all 100 trials; :meth:`quick` takes about 20 s.
+
     Attributes
     ----------
     demo_seconds : float
@@ -111,6 +116,9 @@ class Exp2Config:
     verify_thresholds : tuple of float or None
         The thresholds of the verified search (None: every 0.01 from the highest
         ``S_rule`` down, the paper's procedure); e.g. ``(0.4, 0.38, 0.27, 0.05)``.
+    rematch : bool
+        :func:`planner.verify.find_common_srus`'s ``rematch``: let the SRUs of a reverted
+        pair find other partners (default False: the fixed greedy matching).
     plots : bool
         Write the figures and MCAP logs (the JSON figures do not depend on it).
     """
@@ -127,11 +135,12 @@ class Exp2Config:
     refine_params: Any = field(default_factory=lambda: _default_refine_params())
     method: str = "lin-lee"
     verify_thresholds: tuple[float, ...] | None = None
+    rematch: bool = False
     plots: bool = True
 
     @classmethod
     def quick(cls) -> Exp2Config:
-        """Fewer tests and trials: the whole experiment in well under a minute on one core."""
+        """4 tests x 15 trials: the whole experiment in about 20 s on one core."""
         return cls(n_tests=4, max_trials=15)
 
     def __post_init__(self) -> None:
@@ -151,8 +160,10 @@ class Exp2Config:
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 <= v <= 1.0:
                 raise ValueError(f"Exp2Config {name}: expected a number in [0, 1], "
                                  f"but got {v!r}")
-        if not isinstance(self.plots, bool):
-            raise ValueError(f"Exp2Config plots: expected a bool, but got {self.plots!r}")
+        for name in ("plots", "rematch"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"Exp2Config {name}: expected a bool, "
+                                 f"but got {getattr(self, name)!r}")
         if self.verify_thresholds is not None:
             ts = self.verify_thresholds
             if isinstance(ts, (str, bytes)) or not isinstance(ts, (tuple, list)) or not ts or \
@@ -308,7 +319,7 @@ def run_experiment2(
         "budget": {"demo_seconds": float(config.demo_seconds), "n_tests": int(config.n_tests),
                    "max_trials": int(config.max_trials),
                    "required_rate": float(config.required_rate),
-                   "level_rate": float(config.level_rate),
+                   "level_rate": float(config.level_rate), "rematch": config.rematch,
                    "levels": {t: int(config.levels[t]) for t in TASKS}},
         "demonstrations": {}, "learning": {}, "resolution": {}, "levels": {}, "refinement": {}}
     initial: dict[str, Any] = {}
@@ -398,7 +409,8 @@ def run_experiment2(
         n_tests=config.n_tests, max_trials=config.max_trials,
         required_rate=config.required_rate, params=config.refine_params,
         seed=seeds["common"]["verify"], max_steps=config.max_steps, method=config.method,
-        thresholds=config.verify_thresholds, executor=ex, progress=tick)
+        thresholds=config.verify_thresholds, rematch=config.rematch, executor=ex,
+        progress=tick)
     result["common"] = common.figures()
     result["after_sharing"] = {
         "srus": {TASKS[0]: common.skill_a.n_srus, TASKS[1]: common.skill_b.n_srus},

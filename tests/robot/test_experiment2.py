@@ -33,7 +33,7 @@ def test_result_is_json_ready_with_the_documented_parts(tiny):
     part = _json_part(r)
     assert json.loads(json.dumps(part)) == part
     assert part["budget"] == {"demo_seconds": 40.0, "n_tests": 1, "max_trials": 2,
-                              "required_rate": 1.0, "level_rate": 1.0,
+                              "required_rate": 1.0, "level_rate": 1.0, "rematch": False,
                               "levels": {"ellipse": 16, "circle": 8}}
     assert set(part) == {"tasks", "budget", "demonstrations", "learning", "resolution", "levels",
                          "refinement", "similarity", "common", "after_sharing", "laps",
@@ -159,6 +159,7 @@ def test_stage_seeds_are_distinct():
         ({"verify_thresholds": (0.3, 1.2)}, "verify_thresholds"),
         ({"verify_thresholds": ()}, "verify_thresholds"),
         ({"plots": "no"}, "plots"),
+        ({"rematch": 1}, "rematch"),
     ],
 )
 def test_bad_configs_are_clear_errors(kwargs, match):
