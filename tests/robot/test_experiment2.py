@@ -187,3 +187,13 @@ def test_quick_config_runs_and_shares_srus(tmp_path):
     assert after["pool_after"] <= after["pool_before"]
     for v in r["common"]["accepted"]:
         assert not math.isnan(v["similarity"])
+
+
+@pytest.mark.slow
+def test_two_worker_processes_give_the_same_figures(tiny, tmp_path):
+    from planner import make_executor
+
+    _, r = tiny
+    with make_executor(2) as ex:
+        pool = run_experiment2(replace(TINY, plots=False), tmp_path, seed=1, executor=ex)
+    assert _json_part(pool) == _json_part(r)
