@@ -77,6 +77,7 @@ def _clean(obj: Any) -> Any:
 #: for keys starting with ``_``) and each config class has ``quick()``.
 EXPERIMENTS: dict[str, tuple[str, str, str]] = {
     "experiment1": ("robot.experiment1", "Exp1Config", "run_experiment1"),
+    "experiment2": ("robot.experiment2", "Exp2Config", "run_experiment2"),
     "experiment3": ("robot.experiment3", "Exp3Config", "run_experiment3"),
 }
 
@@ -235,6 +236,8 @@ def write_report(summary: dict[str, Any], results: dict[str, Any], path: Path) -
     ]
     if "experiment1" in summary:
         lines += _report_experiment1(summary["experiment1"], results.get("experiment1", {}))
+    if "experiment2" in summary:
+        lines += _report_experiment2(summary["experiment2"])
     if "experiment3" in summary:
         lines += _report_experiment3(summary["experiment3"])
     path.write_text("\n".join(lines))
@@ -345,6 +348,71 @@ def _report_experiment1(e: dict[str, Any], exp1: dict[str, Any]) -> list[str]:
         "Files: `experiment1/` holds the rule files (`.rules`, and the final skill as "
         "`.json`, `.fll`, `.fcl`, `.tex`), the skill graph (`.graphml`, node-link `.json`), "
         "figures (`figures/*.png`) and MCAP logs (`logs/*.mcap`, open them in Foxglove).",
+        "",
+    ]
+    return lines
+
+
+def _report_experiment2(e: dict[str, Any]) -> list[str]:
+    tasks = list(e["refinement"])
+    lines = [
+        "## Experiment 2: travelling around an ellipse and a circle (common SRUs)",
+        "",
+        "Each skill is learned from the orbit follower, reduced by its resolution tree, "
+        "refined by the AHC; then candidate pairs of SRUs (`S_rule` above a threshold) are "
+        "merged in both skills and kept only where refinement tests on both tasks still "
+        "reach the required achievement rate (`planner.find_common_srus`).",
+        "",
+        "| skill | initial SRUs | paper's level | level used | achievement rate, trials mean "
+        "(variance) |",
+        "|---|---|---|---|---|",
+    ]
+    for task in tasks:
+        r = e["refinement"][task]
+        used = next((row for row in r["tried"] if row["srus"] == r["used_srus"]), None)
+        figs = (f"{_fmt(used['achievement_rate'])}, {_fmt(used['trials_mean'])} "
+                f"({_fmt(used['trials_var'])}) over {used['tests']} x {used['max_trials']}"
+                if used else "-")
+        lines.append(f"| {task} | {e['learning'][task]['initial_srus']} | {r['wanted_srus']} | "
+                     f"{r['used_srus']} | {figs} |")
+    lines += [
+        "",
+        "Common-SRU candidates of the refined skills against the `S_rule` threshold "
+        f"(highest `S_rule` {e['similarity']['max']:.3f}):",
+        "",
+        "| threshold | candidates | paper |",
+        "|---|---|---|",
+    ]
+    for row in e["similarity"]["paper_thresholds"]:
+        lines.append(f"| {row['threshold']:.2f} | {row['candidates']} | {row['paper']} |")
+    c, after = e["common"], e["after_sharing"]
+    lines += [
+        "",
+        f"Verified: {len(c['accepted'])} common SRUs kept, {len(c['rejected'])} reverted; "
+        f"pool of SRUs {after['pool_before']} -> {after['pool_after']} (paper 24 -> 16); "
+        "achievement rates after sharing "
+        + ", ".join(f"{t} {_fmt(v)}" for t, v in after["achievement_rate"].items())
+        + " (paper 1).",
+        "",
+    ]
+    if c["accepted"] or c["rejected"]:
+        lines += ["| pair | S_rule | threshold | kept | rates (a, b) |", "|---|---|---|---|---|"]
+        for v in c["accepted"] + c["rejected"]:
+            lines.append(f"| {v['sru_a']} + {v['sru_b']} | {v['similarity']:.3f} | "
+                         f"{v['threshold']:.2f} | {'yes' if v['accepted'] else 'no'} | "
+                         f"{_fmt(v['rate_a'])}, {_fmt(v['rate_b'])} |")
+        lines.append("")
+    laps = []
+    for task, runs in e["laps"].items():
+        for who, r in runs.items():
+            laps.append(f"{task} {who.replace('_', ' on the ')}: "
+                        f"{'lap' if r['success'] else r['reason']}")
+    lines += [
+        "Greedy laps (Fig. 16): " + "; ".join(laps) + ".",
+        "",
+        "Files: `experiment2/` holds each skill's rule files (initial, level, refined, shared), "
+        "the skill graph with the shared SRUs (`skill_graph.graphml`), figures and MCAP logs "
+        "of the shared skills.",
         "",
     ]
     return lines

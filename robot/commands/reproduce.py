@@ -20,6 +20,7 @@ def _run(args: argparse.Namespace) -> int:
         workers=args.workers,
         scheduler=args.scheduler,
         progress=not args.no_progress,
+        experiments=args.experiments,
     )
     e = summary.get("experiment1")
     if e is not None:
@@ -62,6 +63,13 @@ def register(sub: Any) -> None:
         "--scheduler",
         default=None,
         help="a Dask scheduler address (tcp://host:8786) or 'local' (needs the dask extra)",
+    )
+    p.add_argument(
+        "--experiments",
+        nargs="+",
+        default=None,
+        metavar="NAME",
+        help="run only these (experiment1 experiment2 experiment3; default all)",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     p.add_argument("--json", action="store_true", help="also print summary.json")

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 
 import pytest
+from test_experiment2 import TINY as TINY2
 from test_experiment3 import TINY as TINY3
 
 from robot.experiment1 import Exp1Config
@@ -13,7 +14,7 @@ from robot.report import EXPERIMENTS, reproduce
 
 TINY1 = Exp1Config(demo_seconds=40.0, n_tests=2, max_trials=2, other_tests=1,
                    refine_levels=(8,), other_angles=(-30.0,), learner={"epochs": 5})
-TINY = {"experiment1": TINY1, "experiment3": TINY3}
+TINY = {"experiment1": TINY1, "experiment2": TINY2, "experiment3": TINY3}
 
 
 def _figures(summary):
@@ -44,7 +45,8 @@ def test_summary_has_the_documented_shape(tmp_path):
     e3 = summary["experiment3"]
     assert {"tests", "max_trials", "achievement_rate", "trials_mean", "trials_var",
             "new_sru_trials"} <= set(e3["summary"])
-    assert "## Experiment 3" in report
+    assert "## Experiment 3" in report and "## Experiment 2" in report
+    assert {"similarity", "common", "after_sharing"} <= set(summary["experiment2"])
     assert (tmp_path / "experiment3" / "skill_graph.graphml").exists()
 
 
