@@ -96,6 +96,9 @@ from rulebase.sets import Gaussian, Variable
 from rulebase.skill import SRU, Skill
 from rulebase.types import FloatArray, IntArray
 
+from .ahc import _check_max as _int_arg
+from .ahc import _outcome, _seed_sequence
+
 __all__ = ["NEW_OPTION", "PolicyRun", "SOSParams", "SOSResult", "candidate_actions",
            "check_skills", "run_policy", "synthesize"]
 
@@ -434,29 +437,6 @@ class PolicyRun:
 
 
 # --------------------------------------------------------------------------- helpers
-def _int_arg(value: Any, what: str, allow_none: bool) -> int | None:
-    if value is None and allow_none:
-        return None
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-        raise ValueError(f"{what}: expected an integer >= 1, but got {value!r}")
-    return int(value)
-
-
-def _seed_sequence(seed: Any) -> tuple[np.random.SeedSequence, int]:
-    if seed is None:
-        ss = np.random.SeedSequence()
-        return ss, int(ss.entropy)  # type: ignore[arg-type]
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed: expected None or an integer >= 0, but got {seed!r}")
-    return np.random.SeedSequence(int(seed)), int(seed)
-
-
-def _outcome(terminated: bool, info: dict[str, Any]) -> str:
-    if info.get("success"):
-        return "success"
-    return "failure" if terminated else "timeout"
-
-
 def _as_graph(skills: Any) -> SkillGraph:
     if isinstance(skills, SkillGraph):
         if not skills.skills():
