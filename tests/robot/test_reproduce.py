@@ -70,3 +70,48 @@ def test_same_figures_serial_two_workers_and_dask(tmp_path):
     dask = reproduce(tmp_path / "c", seed=5, workers=2, scheduler="local", progress=False,
                      config=TINY)
     assert _figures(serial) == _figures(dask)
+
+
+def _toyenv():
+    """The planner tests' band task (tests/planner/toyenv.py), loaded by path."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).parents[1] / "planner" / "toyenv.py"
+    spec = importlib.util.spec_from_file_location("toyenv", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_final_skill_is_the_first_success_that_also_passes_greedily():
+    from planner import RefineResult
+    from robot.experiment1 import _final_skill
+
+    toy = _toyenv()
+    fails, passes = toy.drifting_skill(1, push=0.0), toy.drifting_skill(1, push=-0.4)
+    env = toy.BandEnv(1)
+
+    def result(skill, success):
+        return RefineResult(skill if success else None, success, 3, (5, 5, 60),
+                            ("failure", "failure", "success" if success else "failure"), 0)
+
+    class Stats:
+        results = (result(fails, False), result(fails, True), result(passes, True))
+
+    config = Exp1Config(angles=(30.0, 60.0), max_steps=100)
+    choice = _final_skill(Stats, env, config, seed=1)
+    assert choice["test"] == 2 and choice["greedy_pass"] and choice["skill"] is passes
+    assert choice["greedy_outcomes"] == {"30": "success", "60": "success"}
+    assert choice["tests_checked"] == 2
+
+    class NoGreedy:
+        results = (result(fails, True),)
+
+    choice = _final_skill(NoGreedy, env, config, seed=1)
+    assert choice["test"] == 0 and not choice["greedy_pass"] and choice["skill"] is fails
+
+    class NoSuccess:
+        results = (result(fails, False),)
+
+    assert _final_skill(NoSuccess, env, config, seed=1) is None
