@@ -13,6 +13,17 @@ States and options
     common SRU is one state owned by both of its skills.  The options of the outer loop are
     the skills, plus, once new SRUs exist, the new skill (column ``n_skills`` of ``q``).
 
+    ``SOSParams.state_grid`` takes falcon.md 15's alternative (the paper's Fig. 9): the
+    state is the cell of a uniform grid over the stimuli named (``bins`` equal parts of
+    ``[low, high]`` each, outer values in the end cells; cell ids ``"grid/i,j,..."``).  No
+    skill owns a cell, so ``I(m)`` is the firing test alone (``applicable_firing=None``:
+    every skill in every cell); a new SRU's premise takes half a cell as the width on the
+    grid's stimuli; the result's graph then has the switch transitions only (cells are not
+    nodes of the skill graph).  Measured on the robot's obstacle hallway
+    (:mod:`robot.experiment3`), the winner SRU aliases poses that need different skills
+    (the hallway skill's one winner SRU spans the first 6 m of the approach to the
+    obstacle, where the switch to the circle skill must happen), which the grid avoids.
+
 Possible initial states ``I(m)``
     ``s`` is in ``I(m)`` when the winner SRU belongs to ``m`` (falcon.md 16).  That reading
     alone leaves the outer loop no choice wherever the skills share no SRU (each state then
@@ -25,13 +36,14 @@ Possible initial states ``I(m)``
     that have a new SRU.
 
 Executing an option (falcon.md 17)
-    A skill runs its controller (:meth:`rulebase.Skill.act` on its stimuli) at the
-    environment's rate until the state changes, the episode ends (failure, success,
-    timeout) or ``SOSParams.max_segment_steps`` steps have passed (then ``s' = s``): one
-    semi-MDP step.  A candidate or a new SRU applies its consequent centres as crisp
-    responses, as the candidates did while they were learned (S8).  Actions are clipped
-    to the action space; responses are matched to the environment's by name when it names
-    them (``env.responses``).
+    A skill runs its controller (:meth:`rulebase.Skill.act` on its stimuli) at the environment's
+    rate until the state changes, the episode ends (failure, success, timeout) or
+    ``SOSParams.max_segment_steps`` steps have passed (then ``s' = s``): one semi-MDP step.
+    ``min_segment_steps`` (beyond the paper; 1 by default) lets a change of state end the option
+    only after that many steps.  A candidate or a new SRU applies its consequent centres as
+    crisp responses, as the candidates did while they were learned (S8).  Actions are clipped to
+    the action space; responses are matched to the environment's by name when it names them
+    (``env.responses``).
 
 Q updates (falcon.md 18)
     The literal S4/S9 subtract ``Q`` twice; we use
@@ -50,27 +62,30 @@ Q updates (falcon.md 18)
     yet are tried in turn.
 
 Singular states and new SRUs (falcon.md 19-22)
-    ``n(s)`` counts the failures charged to the last decision state ``s`` of the outer loop.
-    When it reaches ``n_accept`` (10) and every learned skill taken in ``s`` has a negative
-    ``Q(s, m)`` (the paper's singular situation, where the robot "always fails the task
-    using all existing learned skills"; ``SOSParams(all_fail=False)`` is the bare count:
-    exploratory failures then make any state singular in time), ``s`` becomes singular (S5
-    -> S6): whenever the system is in a singular state without a new SRU, the inner loop
-    chooses among the ``prod N_i`` candidates (``N_i = 4`` per response: 16 for two
-    responses), whose centres split each response range ``[lo, hi]`` into ``N_i`` equal
+    ``n(s)`` counts the failures charged to the last decision state ``s`` of the outer loop
+    (``charge_steps=k > 0``, beyond the paper: to the last decision state whose option began at
+    least ``k`` control steps before the failure, so that a state in which the robot is already
+    doomed is not the one blamed). When it reaches ``n_accept`` (10) and every learned skill
+    taken in ``s`` has a negative ``Q(s, m)`` (the paper's singular situation, where the robot
+    "always fails the task using all existing learned skills"; ``SOSParams(all_fail=False)`` is
+    the bare count: exploratory failures then make any state singular in time), ``s`` becomes
+    singular (S5 -> S6; ``direct_fail=True`` reads "fails using every skill" as every skill
+    taken in ``s`` having had a failure charged to ``(s, m)`` itself, not a negative value that
+    came back from later states): whenever the system is in a singular state without a new SRU,
+    the inner loop chooses among the ``prod N_i`` candidates (``N_i = 4`` per response: 16 for
+    two responses), whose centres split each response range ``[lo, hi]`` into ``N_i`` equal
     parts, ``lo + (j - 1/2)(hi - lo)/N_i``, with widths ``(hi - lo) / (2 N_i)`` (half the
-    distance to the nearest centre). Control returns to the outer loop as soon as the state
-    is no longer such a state (S10's exit). S7's ``s <- s_new`` is a new trial that the
-    outer loop brings back to ``s_new``. ``n_new(s)`` counts the trials in which the inner
-    loop acted in ``s``; when it reaches ``n_accept_new`` (20; the paper's new SRUs took
-    trials 10 to 26), the new SRU of ``s`` is recorded if some candidate ever left ``s``
-    without a failure: its consequent is the tried candidate of largest ``Q_new(s, .)``
-    (ties: the one that left ``s`` safely most often), its premise the mean observed stimuli
-    at the inner loop's decisions in ``s`` (every stimulus of the environment), with the
-    widths of the winner SRU ``s`` on its skill's stimuli and the stimulus range on the
-    others (a covering set). The new SRU's option starts at ``Q(s, new) = Q_new(s, a*)``. If
-    no candidate ever left ``s`` safely, the synthesis ends (S11) and
-    :attr:`SOSResult.terminated` is set. A state becomes singular once.
+    distance to the nearest centre). Control returns to the outer loop as soon as the state is
+    no longer such a state (S10's exit). S7's ``s <- s_new`` is a new trial that the outer loop
+    brings back to ``s_new``. ``n_new(s)`` counts the trials in which the inner loop acted in
+    ``s``; when it reaches ``n_accept_new`` (20; the paper's new SRUs took trials 10 to 26), the
+    new SRU of ``s`` is recorded if some candidate ever left ``s`` without a failure: its
+    consequent is the tried candidate of largest ``Q_new(s, .)`` (ties: the one that left ``s``
+    safely most often), its premise the mean observed stimuli at the inner loop's decisions in
+    ``s`` (every stimulus of the environment), with the widths of the winner SRU ``s`` on its
+    skill's stimuli and the stimulus range on the others (a covering set). The new SRU's option
+    starts at ``Q(s, new) = Q_new(s, a*)``. If no candidate ever left ``s`` safely, the
+    synthesis ends (S11) and :attr:`SOSResult.terminated` is set. A state becomes singular once.
 
 Trials
     A trial is an episode from ``env.reset`` (seeded, ``options`` passed on).  By default the
@@ -107,8 +122,43 @@ log = logging.getLogger(__name__)
 #: Name of the option column of the new SRUs in :attr:`SOSResult.options`.
 NEW_OPTION = "new"
 
-_INT_FIELDS = ("n_accept", "n_accept_new", "max_segment_steps")
+_INT_FIELDS = ("n_accept", "n_accept_new", "max_segment_steps", "min_segment_steps")
 _UNIT_FIELDS = ("alpha", "gamma", "beta", "delta", "epsilon", "epsilon_new", "applicable_firing")
+
+
+def _check_grid(value: Any) -> tuple[tuple[Any, ...], ...]:
+    """``SOSParams.state_grid`` as a tuple of ``(name, bins, low or None, high or None)``."""
+    bad = (f"SOSParams state_grid: expected a non-empty sequence of (stimulus name, bins) or "
+           f"(stimulus name, bins, low, high), but got {value!r}")
+    if isinstance(value, (str, bytes)):
+        raise TypeError(bad)
+    try:
+        entries = tuple(tuple(e) if not isinstance(e, (str, bytes)) else None for e in value)
+    except TypeError:
+        raise TypeError(bad) from None
+    if not entries:
+        raise ValueError(bad)
+    out = []
+    for e in entries:
+        if e is None or len(e) not in (2, 4) or not isinstance(e[0], str):
+            raise TypeError(bad)
+        bins = e[1]
+        if isinstance(bins, bool) or not isinstance(bins, (int, np.integer)) or bins < 1:
+            raise ValueError(f"SOSParams state_grid: expected bins >= 1 for {e[0]!r}, "
+                             f"but got {bins!r}")
+        lo = hi = None
+        if len(e) == 4:
+            lo, hi = e[2], e[3]
+            if any(isinstance(v, bool) or not isinstance(v, (int, float, np.number))
+                   or not math.isfinite(v) for v in (lo, hi)) or not lo < hi:
+                raise ValueError(f"SOSParams state_grid: expected finite low < high for "
+                                 f"{e[0]!r}, but got {lo!r}, {hi!r}")
+            lo, hi = float(lo), float(hi)
+        out.append((e[0], int(bins), lo, hi))
+    names = [e[0] for e in out]
+    if len(set(names)) != len(names):
+        raise ValueError(f"SOSParams state_grid: expected each stimulus once, but got {names}")
+    return tuple(out)
 
 
 @dataclass(frozen=True, slots=True)
@@ -143,6 +193,16 @@ class SOSParams:
     max_segment_steps : int
         ``T_max``: control steps after which an option's execution ends even if the state
         did not change.  50 (5 s at 10 Hz).
+    min_segment_steps : int
+        Control steps an option runs at least before a change of state ends it (beyond the
+        paper, whose options end at the first change: 1).
+    state_grid : tuple of (str, int) or (str, int, float, float), or None
+        None (the paper's reading, falcon.md 15): the state is the winner SRU.  Otherwise
+        the state is the cell of a uniform grid (falcon.md 15's alternative, the paper's
+        Fig. 9): per entry, the stimulus named, cut into ``bins`` equal parts of
+        ``[low, high]`` (default: the stimulus's range; values outside go to the end
+        cells).  Then no skill owns a state: ``s`` is in ``I(m)`` when ``m``'s strongest
+        SRU fires at least ``applicable_firing`` (None: every skill is applicable).
     punish_timeout : bool
         A timeout is rewarded and counted like a failure.  True.
     create_srus : bool
@@ -154,6 +214,16 @@ class SOSParams:
         task using all existing learned skills"); it is checked again after each later
         failure there.  False: ``n(s)`` alone decides (the literal S5), so failures of
         exploratory choices in a state that the greedy skill handles also make it singular.
+    charge_steps : int
+        0 (the paper's reading, falcon.md 19): a failure is charged to the last decision
+        state.  ``k > 0``: to the last decision state whose option began at least ``k``
+        control steps before the failure (the first decision state if none did), so that a
+        state where the robot is already doomed does not take the blame.
+    direct_fail : bool
+        With ``all_fail``: False (default) reads "fails using every learned skill" as a
+        negative ``Q(s, m)`` for every skill taken in ``s``; True as every applicable skill
+        taken in ``s`` having had a failure charged to ``(s, m)`` (a negative value that
+        only came back from later states does not count).
     give_up : bool
         True (S11): the synthesis ends when a singular state reaches ``n_accept_new``
         trials and no candidate ever left it without a failure.  False: that state is
@@ -175,18 +245,29 @@ class SOSParams:
     partitions: int | tuple[int, ...] = 4
     applicable_firing: float | None = 0.5
     max_segment_steps: int = 50
+    min_segment_steps: int = 1
+    state_grid: tuple[tuple[Any, ...], ...] | None = None
     punish_timeout: bool = True
     create_srus: bool = True
     all_fail: bool = True
+    charge_steps: int = 0
+    direct_fail: bool = False
     give_up: bool = True
 
     def __post_init__(self) -> None:
         for f in fields(self):
             name, value = f.name, getattr(self, f.name)
-            if name in ("punish_timeout", "create_srus", "all_fail", "give_up"):
+            if name in ("punish_timeout", "create_srus", "all_fail", "give_up",
+                        "direct_fail"):
                 if not isinstance(value, (bool, np.bool_)):
                     raise TypeError(f"SOSParams {name}: expected a bool, but got {value!r}")
                 object.__setattr__(self, name, bool(value))
+            elif name == "charge_steps":
+                if isinstance(value, bool) or not isinstance(value, (int, np.integer)) \
+                        or value < 0:
+                    raise ValueError(f"SOSParams {name}: expected an integer >= 0, "
+                                     f"but got {value!r}")
+                object.__setattr__(self, name, int(value))
             elif name in _INT_FIELDS:
                 if isinstance(value, bool) or not isinstance(value, (int, np.integer)) \
                         or value < 1:
@@ -208,6 +289,10 @@ class SOSParams:
                 object.__setattr__(self, name, int(parts[0]) if isinstance(
                     value, (int, np.integer)) else tuple(int(p) for p in parts))
             elif name == "applicable_firing" and value is None:
+                continue
+            elif name == "state_grid":
+                if value is not None:
+                    object.__setattr__(self, name, _check_grid(value))
                 continue
             else:
                 if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) \
@@ -277,7 +362,8 @@ class SOSResult:
     skills : tuple of Skill
         The learned skills (the outer loop's options, in order).
     states : tuple of str
-        The skill-graph node id of each state's SRU (``"<skill>/<sru>"``), shape (n_states,).
+        The skill-graph node id of each state's SRU (``"<skill>/<sru>"``), or with
+        ``state_grid`` the cell id (``"grid/i,j,..."``), shape (n_states,).
     owners : tuple of tuple of str
         The skills that own each state's SRU.
     options : tuple of str
@@ -558,13 +644,32 @@ class _Machine:
         self.dtype = act.dtype
         # states: the pool of SRUs, each fired through its owners
         # the pool in skill order (a common SRU once, where its first owner has it)
-        self.states = tuple(dict.fromkeys(s for n in names for s in graph.srus(n)))
-        pos = {node: i for i, node in enumerate(self.states)}
+        pool = tuple(dict.fromkeys(s for n in names for s in graph.srus(n)))
+        pos = {node: i for i, node in enumerate(pool)}
         self.slots = [np.array([pos[node] for node in graph.srus(n)], dtype=np.intp)
                       for n in names]
-        self.owners = tuple(tuple(names.index(o) for o in graph.owners(node))
-                            for node in self.states)
+        self.grid = params.state_grid
+        if self.grid is None:
+            self.states = pool
+            self.owners = tuple(tuple(names.index(o) for o in graph.owners(node))
+                                for node in self.states)
+        else:  # a uniform grid: the cells, no owners
+            missing = [e[0] for e in self.grid if e[0] not in index]
+            if missing:
+                raise ValueError(f"SOSParams state_grid: expected stimuli among the "
+                                 f"environment's {list(index)}, but {missing} are missing")
+            self.grid_cols = np.array([index[e[0]] for e in self.grid], dtype=np.intp)
+            self.grid_bins = np.array([e[1] for e in self.grid], dtype=np.intp)
+            self.grid_lo = np.array([self.stimuli[index[e[0]]].low if e[2] is None else e[2]
+                                     for e in self.grid])
+            self.grid_hi = np.array([self.stimuli[index[e[0]]].high if e[3] is None else e[3]
+                                     for e in self.grid])
+            self.grid_width = (self.grid_hi - self.grid_lo) / self.grid_bins
+            cells = list(product(*(range(int(b)) for b in self.grid_bins)))
+            self.states = tuple("grid/" + ",".join(map(str, c)) for c in cells)
+            self.owners = tuple(() for _ in cells)
         self.n_states = len(self.states)
+        self.n_pool = len(pool)
         self.n_skills = len(self.skills)
         self.new = self.n_skills  # the option index of the new SRUs
         self.option_names = (*names, NEW_OPTION)
@@ -580,19 +685,29 @@ class _Machine:
         if x.shape[0] != len(self.stimuli) or not np.isfinite(x).all():
             raise ValueError(f"environment observation: expected {len(self.stimuli)} finite "
                              f"values, but got {obs!r}")
-        L = np.full(self.n_states, -np.inf)
+        L = np.full(self.n_pool, -np.inf)
         best = np.empty(self.n_skills)
         for m, sk in enumerate(self.skills):
             lf = sk.log_firing(x[self.columns[m]])
             np.maximum.at(L, self.slots[m], lf)
             best[m] = lf.max()
-        return x, int(np.argmax(L)), best
+        if self.grid is None:
+            return x, int(np.argmax(L)), best
+        return x, self.cell(x), best
+
+    def cell(self, x: FloatArray) -> int:
+        """The grid cell of the stimuli ``x`` (row-major over ``state_grid``)."""
+        k = np.floor((x[self.grid_cols] - self.grid_lo) / self.grid_width).astype(np.intp)
+        k = np.clip(k, 0, self.grid_bins - 1)
+        return int(np.ravel_multi_index(tuple(k), tuple(self.grid_bins)))
 
     def applicable(self, s: int, best: FloatArray) -> list[int]:
         """The skills applicable in state ``s`` at this observation (``s`` in ``I(m)``)."""
         out = set(self.owners[s])
         if self.log_threshold is not None:
             out.update(int(m) for m in np.flatnonzero(best >= self.log_threshold))
+        elif self.grid is not None:
+            return list(range(self.n_skills))
         return sorted(out)
 
     def skill_action(self, m: int, x: FloatArray) -> FloatArray:
@@ -633,6 +748,7 @@ class _State:
         self.inner_trials = np.zeros(S, dtype=np.intp)
         self.visits = np.zeros((S, M + 1 + A), dtype=np.intp)
         self.escapes = np.zeros((S, A), dtype=np.intp)
+        self.charged = np.zeros((S, M + 1 + A), dtype=np.intp)  # failures per (s, option)
         self.tried = np.zeros((S, A), dtype=bool)
         self.obs_sum = np.zeros((S, len(mach.stimuli)))
         self.obs_n = np.zeros(S, dtype=np.intp)
@@ -673,8 +789,10 @@ def _episode(mach: _Machine, st: _State | None, env: Any, reset_seed: int | None
     seq: list[str] = []
     decisions: list[int] = []
     inner_here: set[int] = set()
+    starts: list[tuple[int, int, int]] = []  # (step, state, option) of each decision
     last_option: int | None = None
     seg_cap = p.max_segment_steps
+    seg_min = min(p.min_segment_steps, seg_cap)
     while True:
         # ---- decide (S3 outer, S8 inner) -------------------------------------------
         inner = p.create_srus and s in pend
@@ -697,6 +815,7 @@ def _episode(mach: _Machine, st: _State | None, env: Any, reset_seed: int | None
                     and m != last_option and m < mach.new:
                 st.switches.setdefault((last_option, m), []).append(float(qt[s, m]))
         decisions.append(s)
+        starts.append((n, s, option))
         _merge(seq, name)
         if st is not None:
             st.visits[s, option] += 1
@@ -714,7 +833,7 @@ def _episode(mach: _Machine, st: _State | None, env: Any, reset_seed: int | None
             k += 1
             done = bool(terminated or truncated or (max_steps is not None and n >= max_steps))
             x, s2, best = mach.observe(obs)
-            if done or s2 != s or k >= seg_cap:
+            if done or (s2 != s and k >= seg_min) or k >= seg_cap:
                 break
         outcome = _outcome(bool(terminated), info) if done else ""
         failed = outcome == "failure" or (outcome == "timeout" and p.punish_timeout)
@@ -730,8 +849,18 @@ def _episode(mach: _Machine, st: _State | None, env: Any, reset_seed: int | None
             else:
                 target = r if done else r + p.gamma * _value(mach, st, s2, best)
                 st.q[s, option] += p.alpha * (target - st.q[s, option])
-                if failed:
-                    st.failures[s] += 1  # charged to the last decision state (S5)
+            if failed:
+                # S5: charged to the last decision state (or the one charge_steps before)
+                cs, co = s, option
+                if p.charge_steps > 0:
+                    cs, co = starts[0][1], starts[0][2]
+                    for n0, s0, o0 in reversed(starts):
+                        if n - n0 >= p.charge_steps:
+                            cs, co = s0, o0
+                            break
+                if not inner or cs != s:
+                    st.failures[cs] += 1
+                st.charged[cs, co] += 1
         if done:
             return outcome, n, seq, decisions, inner_here
         last_option = option if option < mach.new else None
@@ -746,11 +875,14 @@ def _new_skill(mach: _Machine, st: _State, name: str) -> Skill | None:
     for j, (s, a, _trial) in enumerate(st.new_order):
         mean = st.obs_sum[s] / max(int(st.obs_n[s]), 1)
         sig = np.array([v.span for v in mach.stimuli])
-        node = mach.states[s]
-        owner = mach.owners[s][0]
-        sru = mach.graph.sru(node)
-        for g, col in zip(sru.premise, mach.columns[owner], strict=True):
-            sig[col] = g.sigma
+        if mach.grid is None:
+            node = mach.states[s]
+            owner = mach.owners[s][0]
+            sru = mach.graph.sru(node)
+            for g, col in zip(sru.premise, mach.columns[owner], strict=True):
+                sig[col] = g.sigma
+        else:  # half a cell on the grid's stimuli
+            sig[mach.grid_cols] = mach.grid_width / 2.0
         premise = tuple(Gaussian(float(m), float(w)) for m, w in zip(mean, sig, strict=True))
         consequent = tuple(Gaussian(float(c), float(w)) for c, w in
                            zip(mach.centres[a], mach.cand_sigmas[a], strict=True))
@@ -764,7 +896,7 @@ def _graph(mach: _Machine, st: _State, new_skill: Skill | None) -> SkillGraph:
         g = g.add_skill(new_skill)
     names = mach.option_names
     edges: list[tuple[Any, ...]] = []
-    for s, node in enumerate(mach.states):
+    for s, node in enumerate(mach.states if mach.grid is None else ()):
         seen = [o for o in range(mach.n_skills + 1) if st.visits[s, o] > 0]
         if not seen:
             continue
@@ -901,7 +1033,10 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
                 if s in st.pending or any(s == t for t, _ in st.singular):
                     continue
                 tried = st.visits[s, :mach.n_skills] > 0
-                if params.all_fail and not (st.q[s, :mach.n_skills][tried] < 0).all():
+                if params.all_fail and params.direct_fail:
+                    if not (st.charged[s, :mach.n_skills][tried] > 0).all():
+                        continue
+                elif params.all_fail and not (st.q[s, :mach.n_skills][tried] < 0).all():
                     continue
                 st.pending.add(s)
                 st.singular.append((s, trial))

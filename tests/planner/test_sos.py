@@ -290,3 +290,89 @@ def test_bad_params(kwargs, match):
 def test_partitions_must_match_the_responses():
     with pytest.raises(ValueError, match="one count per response"):
         synthesize([EAST, NORTH], TrackEnv(), params=SOSParams(partitions=(4, 4, 4)), **KW)
+
+
+GRID = (("x", 12, 0.0, 6.0), ("y", 8, 0.0, 4.0))  # cells of 0.5 x 0.5
+
+
+def test_grid_states_are_cells_where_every_skill_applies():
+    r = synthesize([EAST, NORTH], TrackEnv(), max_trials=90, seed=1, stop_at_success=False,
+                   params=SOSParams(state_grid=GRID, applicable_firing=None), **KW)
+    assert len(r.states) == 96 and r.states[0] == "grid/0,0" and r.states[-1] == "grid/11,7"
+    assert r.owners == ((),) * 96 and r.q.shape == (96, 3)
+    start = r.states.index("grid/0,0")
+    assert r.visits[start, 0] > 0 and r.visits[start, 1] > 0  # both skills taken there
+    assert r.q[start, 0] > r.q[start, 1]  # east is right at the start
+    # a new SRU on the diagonal (x in [2, 4], y in [2, 4]), half a cell wide, then passes
+    assert r.new_skill is not None and r.first_success > r.singular_trials[0]
+    assert r.outcomes[-30:].count("success") >= 5
+    sru = r.new_skill.srus[0]
+    assert [g.sigma for g in sru.premise] == [0.25, 0.25]
+    i, j = map(int, r.states[r.new_states[0]][5:].split(","))
+    assert 4 <= i <= 8 and 4 <= j <= 7 and abs(i - j - 1) <= 2  # y = x - 2 on the diagonal
+    # the cells are not graph nodes: only the switch transitions are recorded
+    assert all(d["role"] == "switch" for *_, d in r.graph.graph.edges(data=True)
+               if d.get("kind") == "transition")
+    run = run_policy(r, TrackEnv(), seed=3, **KW)
+    assert run.states[0] == start and run.outcome in ("success", "failure", "timeout")
+
+
+def test_grid_cell_of_values_outside_the_range_is_an_end_cell():
+    p = SOSParams(state_grid=(("x", 2), ("y", 2, 0.0, 1.0)), applicable_firing=None)
+    from planner.sos import _as_graph, _Machine
+
+    m = _Machine(_as_graph([EAST, NORTH]), TrackEnv(), NAMES, p)
+    assert m.states == ("grid/0,0", "grid/0,1", "grid/1,0", "grid/1,1")
+    assert m.cell(np.array([-5.0, 9.0])) == 1 and m.cell(np.array([6.9, 0.2])) == 2
+    assert m.cell(np.array([3.0, 0.5])) == 3  # x's own range [-1, 7]: 3 is in the upper half
+
+
+def test_min_segment_steps_makes_fewer_decisions():
+    kw = {**KW, "max_trials": 10, "seed": 4, "stop_at_success": False}
+    grid = {"state_grid": GRID, "applicable_firing": None}
+    a = synthesize([EAST, NORTH], TrackEnv(), params=SOSParams(**grid), **kw)
+    b = synthesize([EAST, NORTH], TrackEnv(), params=SOSParams(min_segment_steps=8, **grid),
+                   **kw)
+    assert b.visits.sum() <= sum(-(-n // 8) for n in b.steps)
+    assert b.visits.sum() < a.visits.sum()
+
+
+def test_charge_steps_blames_an_earlier_decision_state():
+    kw = {**KW, "max_trials": 12, "seed": 1, "stop_at_success": False}
+    params = SOSParams(create_srus=False, charge_steps=10_000)
+    r = synthesize([EAST, NORTH], TrackEnv(), params=params, **kw)
+    fails = r.outcomes.count("failure") + r.outcomes.count("timeout")
+    e1 = _state(r, "east/e1")
+    assert fails > 0 and r.failures[e1] == fails and r.failures.sum() == fails
+    plain = synthesize([EAST, NORTH], TrackEnv(), params=SOSParams(create_srus=False), **kw)
+    assert plain.failures[e1] < fails
+
+
+def test_direct_fail_still_finds_the_diagonal():
+    r = synthesize([EAST, NORTH], TrackEnv(), max_trials=60, seed=1, stop_at_success=False,
+                   params=SOSParams(direct_fail=True), **KW)
+    assert r.singular_states == (_state(r, "north/n2"),) and r.new_skill is not None
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "match"),
+    [
+        ({"min_segment_steps": 0}, ValueError, "min_segment_steps: expected an integer >= 1"),
+        ({"charge_steps": -1}, ValueError, "charge_steps: expected an integer >= 0"),
+        ({"direct_fail": 1}, TypeError, "direct_fail: expected a bool"),
+        ({"state_grid": ()}, ValueError, "state_grid"),
+        ({"state_grid": "x"}, TypeError, "state_grid"),
+        ({"state_grid": (("x", 0),)}, ValueError, "bins >= 1"),
+        ({"state_grid": (("x", 2, 1.0, 0.0),)}, ValueError, "low < high"),
+        ({"state_grid": (("x", 2), ("x", 3))}, ValueError, "each stimulus once"),
+        ({"state_grid": ((3, 2),)}, TypeError, "state_grid"),
+    ],
+)
+def test_bad_new_params(kwargs, error, match):
+    with pytest.raises(error, match=match):
+        SOSParams(**kwargs)
+
+
+def test_grid_stimuli_must_be_the_environments():
+    with pytest.raises(ValueError, match=r"state_grid: expected stimuli.*\['z'\] are missing"):
+        synthesize([EAST, NORTH], TrackEnv(), params=SOSParams(state_grid=(("z", 2),)), **KW)
