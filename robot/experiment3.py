@@ -18,18 +18,54 @@ The pipeline of the paper's section 5.3:
 
 Readings of the paper taken here (beyond :mod:`planner.sos`'s):
 
+- *The hallway's width.*  The paper does not give the proportions of its obstacle hallway.
+  In our 2 m hallway the gaps beside the 0.45 m obstacle are 0.55 m for the 0.455 x 0.381 m
+  robot: measured (seed 0), no switch from the learned hallway skill to the orbit
+  demonstrator itself (:class:`robot.demonstrators.OrbitFollower`, about 300 settings of
+  distance, gains, speed, turn limit and switch point) got past it, the robot always
+  touching the far wall while it swings onto the orbit; in a 3 m hallway (1.05 m gaps) the
+  demonstrator passes from switch points 7.5 to 8.5 m, and the learned skills, switched by
+  hand (circle from x = 6 or 7 m, back to the hallway skill at 10 m), pass.  So the
+  obstacle task is ``HallwayObstacleEnv(width=3.0)`` (``Exp3Config.obstacle_env``); the
+  hallway skill is still learned in experiment 1's 2 m hallway.
 - *The circle-traveling skill.*  The paper's circle skill comes from experiment 2.  Ours is
   learned around a circle of the obstacle's radius (0.45 m), the demonstrator keeping
-  0.3 m from its edge, so that an orbit fits between the obstacle and the hallway's walls
-  (0.55 m); the episodes start 1 m from the edge at 0, -30, -60 and 30 degrees, so that the
-  demonstrations include approaching the circle, and the learner's overlap is 1 (wider sets
-  than experiment 1's 2) so that the skill fires beyond the narrow band of its demonstrations.
-- *Applicability.*  FALCON's learned sets are narrow: driving down the centre line of the
-  obstacle task, before the obstacle, the hallway skill's strongest SRU fires only 0.33-0.45
-  (measured on experiment 1's quick skill, seed 0), and the circle skill learned with
-  experiment 1's overlap of 2 fired below 1e-3 everywhere on the way, so the SOS default of
-  0.5 leaves a skill applicable mostly where it owns the winner SRU.  Experiment 3 uses
-  ``applicable_firing=0.2``.
+  0.3 m from its edge; the episodes start 1 m from the edge at 0, -30, -60, -90 and 30
+  degrees (-90: heading straight at the circle, as the robot meets the obstacle in the
+  hallway; without it the learned skill does not turn away and hits the obstacle from
+  every switch point), and the learner's overlap is 1.
+- *States and applicability.*  With the winner SRU as the state (falcon.md 15) one hallway
+  SRU wins over the first 6 m of the approach, where the switch to the circle skill must
+  happen, and on the centre line the circle skill's strongest SRU fires below 0.06 all the
+  way to the obstacle (measured, seed 0), so ``applicable_firing`` at 0.2 makes it
+  applicable only where it owns the winner SRU, about 1.7 m before the obstacle's edge:
+  too late to get round it.  Experiment 3 therefore takes falcon.md 15's alternative, a
+  uniform grid (:data:`STATE_GRID`: the distance to the obstacle's edge in 0.5 m cells up
+  to 4 m, the heading relative to its edge in 45-degree cells, each wall within 0.3 m,
+  0.6 m or farther: 576 cells) in which every skill is applicable
+  (``applicable_firing=None``).
+- *Exploration and S11.*  ``epsilon=0.01`` (the paper gives none; 0.1 switches skills so
+  often on the way that few trials get past the obstacle), and ``give_up=False``: a
+  singular state where no candidate got away (the cells just before a collision) is
+  abandoned rather than ending the test.
+- *What was measured* (seed 0's skills, 3 or 5 tests of 100 trials each, one core; rate =
+  tests that passed): the paper's readings in the 2 m hallway 0.00 (every test ends at S11);
+  3 m hallway, circle demos with -90 degrees, winner-SRU states: applicable_firing 0.2 ->
+  0.00 (3 tests; singular states and 3-4 new SRUs per test, none passes), 0.0 -> 0.00 (3),
+  0.0 with ``min_segment_steps`` 10 or 20 -> 0.00 (3 each), 0.2 with 10 -> 0.00 (3); the
+  grid, every skill applicable: epsilon 0.1 -> 0.00 (3), epsilon 0.02 -> 0.20 (5; the
+  passing test at trial 91; 0.15 over the 20 tests of the full config), epsilon 0.01 -> 0.40
+  (5), 0.25 (20), epsilon 0 -> 0.00 (5); epsilon 0.02 with ``direct_fail`` -> the same 0.20,
+  with ``charge_steps=15`` (and ``direct_fail``) -> 0.00 (3), with ``min_segment_steps=5``
+  -> 0.00 (3), without new SRUs (``create_srus=False``, epsilon 0.02) -> 0.20 (5); coarser
+  grids (distance and edge heading only, or with the hallway heading in 4 or 5 cells) ->
+  0.00 (3 each).  Trials end mostly against the walls after the obstacle or at it: the outer
+  loop's reward (0, or -100 on failure, gamma 0.5) reaches back only a few decisions, and
+  nothing rewards passing.
+  In the full config singular states appear in 17 of the 20 tests (mostly the cell facing a
+  wall far from the obstacle, both walls within 0.3 m), but the outer loop then learns to
+  keep out of them, so no singular state gets its 20 inner trials and no new SRU is recorded
+  within 100 trials; the greedy replay of the reported test does not pass.
 - *The start.*  Every trial starts at the hallway's default pose (x = 1 m, on the centre line,
   heading along it, ``start_angle_deg=0``): the plain hallway skill then drives into the
   obstacle, as in the paper's first trials.
@@ -53,7 +89,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["PAPER", "Exp3Config", "learn_skills", "obstacle_env", "run_experiment3", "stage_seeds"]
+__all__ = ["PAPER", "STATE_GRID", "Exp3Config", "learn_skills", "obstacle_env", "run_experiment3",
+           "stage_seeds"]
 
 log = logging.getLogger(__name__)
 
@@ -67,21 +104,29 @@ PAPER = {
 }
 
 
+#: The grid of the SOS states (see the module docstring): the distance to the obstacle's
+#: edge in 0.5 m cells up to 4 m, the heading relative to its edge in 45-degree cells, and
+#: each wall near (< 0.3 m), close (< 0.6 m) or farther.
+STATE_GRID = (("obstacle_distance", 8, 0.0, 4.0), ("obstacle_heading", 8),
+              ("right_wall", 3, 0.0, 0.9), ("left_wall", 3, 0.0, 0.9))
+
+
 def _default_sos_params() -> Any:
     from planner.sos import SOSParams
 
-    return SOSParams(applicable_firing=0.2)
+    return SOSParams(state_grid=STATE_GRID, applicable_firing=None, epsilon=0.01,
+                     give_up=False)
 
 
 @dataclass(frozen=True)
 class Exp3Config:
     """Settings of experiment 3 (see the module docstring for the readings).
 
-    The full run (the defaults) is 20 tests of up to 100 trials: measured on one core (seed
-    0, 5 of its tests), 23 s for 5 tests that all ended at S11 after 30 trials, 48 s for 5
-    tests that ran their 100 trials (``give_up=False``), so 1.5 to 3.5 minutes for 20 tests
-    plus ~10 s of learning.  ``quick()`` is 3 tests of up to 60 trials with a shorter hallway
-    learning: 19 s on one core (measured, seed 0).
+    The full run (the defaults) is 20 tests of up to 100 trials: 127 s on one core with the
+    skills' learning (``fuzzy-skills reproduce --experiments experiment3 --workers 1``, seed
+    0: achievement rate 0.25, trials 69.4 on average, variance 536, no new SRUs).
+    ``quick()`` is 3 tests of up to 60 trials with a shorter hallway learning: 14 s on one
+    core (seed 0: 1 of 3 tests passes, at trial 50).
     """
 
     #: Seconds of hallway demonstrations (experiment 1's demonstrator, memoryless).
@@ -99,11 +144,11 @@ class Exp3Config:
     #: Parameters of :class:`robot.demonstrators.OrbitFollower`.
     circle_demonstrator: dict[str, Any] = field(default_factory=lambda: {"distance": 0.3})
     #: Start angles (degrees) of the circle demonstrations.
-    circle_angles: tuple[float, ...] = (0.0, -30.0, -60.0, 30.0)
+    circle_angles: tuple[float, ...] = (0.0, -30.0, -60.0, -90.0, 30.0)
     #: Keyword arguments of the circle skill's :class:`rulebase.SkillLearner`.
     circle_learner: dict[str, Any] = field(default_factory=lambda: {"overlap": 1.0})
     #: Keyword arguments of :class:`robot.envs.HallwayObstacleEnv`.
-    obstacle_env: dict[str, Any] = field(default_factory=dict)
+    obstacle_env: dict[str, Any] = field(default_factory=lambda: {"width": 3.0})
     #: ``reset`` options of every trial.
     options: dict[str, Any] = field(default_factory=lambda: {"start_angle_deg": 0.0})
     #: Independent SOS tests (the paper's robot: 20).
@@ -117,7 +162,7 @@ class Exp3Config:
 
     @classmethod
     def quick(cls) -> Exp3Config:
-        """3 tests of up to 60 trials, hallway learning cut to 30 epochs (19 s on one core)."""
+        """3 tests of up to 60 trials, hallway learning cut to 30 epochs (14 s on one core)."""
         return cls(n_tests=3, max_trials=60, hallway_learner={"epochs": 30})
 
     def __post_init__(self) -> None:

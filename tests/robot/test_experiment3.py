@@ -11,7 +11,14 @@ import pytest
 
 from planner import InlineExecutor
 from planner.sos import SOSParams
-from robot.experiment3 import Exp3Config, learn_skills, run_experiment3, stage_seeds
+from robot.experiment3 import (
+    STATE_GRID,
+    Exp3Config,
+    learn_skills,
+    obstacle_env,
+    run_experiment3,
+    stage_seeds,
+)
 from rulebase import SRU, Gaussian, Skill, SkillGraph, load_skill
 from rulebase.sets import Variable
 
@@ -120,6 +127,23 @@ def test_bad_config_and_arguments(tmp_path):
         run_experiment3(TINY, tmp_path, skills=(alien, replace(alien, name="alien2")))
     with pytest.raises(TypeError, match=r"rulebase\.Skill"):
         run_experiment3(TINY, tmp_path, skills=("a", "b"))
+
+
+def test_default_readings_fit_the_obstacle_task():
+    c = Exp3Config()
+    assert c.obstacle_env == {"width": 3.0} and -90.0 in c.circle_angles
+    p = c.sos_params
+    assert p.state_grid == tuple((e[0], e[1], *(e[2:] or (None, None))) for e in STATE_GRID)
+    assert p.applicable_firing is None and p.epsilon == 0.01 and not p.give_up
+    env = obstacle_env(**c.obstacle_env)
+    try:
+        from planner.sos import check_skills
+
+        states = check_skills(learn_skills(replace(TINY, circle_demo_seconds=20.0),
+                                           stage_seeds(0)[0]), env, params=p)
+    finally:
+        env.close()
+    assert len(states) == 8 * 8 * 3 * 3 and states[0] == "grid/0,0,0,0"
 
 
 @pytest.mark.slow
