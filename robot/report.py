@@ -425,7 +425,10 @@ def _report_experiment3(e: dict[str, Any]) -> list[str]:
         "",
         "The learned hallway and circle skills are sequenced by the self-organizing-skill "
         "algorithm (`planner.synthesize`, nested Q-learning), which creates new SRUs in "
-        "singular states; readings in the docstrings of `planner.sos` and `robot.experiment3`.",
+        "singular states; readings in the docstrings of `planner.sos` and `robot.experiment3` "
+        "(among them: the obstacle hallway is 3 m wide, since in a 2 m one the robot cannot "
+        "pass beside the obstacle even under the demonstrator, and the states are a grid "
+        "over the stimuli rather than the most activated SRU).",
         "",
         "| | paper | here |",
         "|---|---|---|",
@@ -462,8 +465,9 @@ def _report_experiment3(e: dict[str, Any]) -> list[str]:
     lines += [
         "",
         "Files: `experiment3/` holds the skills (`hallway.rules`, `circle.rules`), the new SRUs "
-        "(`new_srus.rules`, when there are any) and the skill graph with the learned "
-        "transitions (`skill_graph.graphml`).",
+        "(`new_srus.rules`, when there are any) and the skill graph with the skill-to-skill "
+        "switches it learned (`skill_graph.graphml`; with a grid of states, the grid cells "
+        "are not graph nodes, so only the switches are edges).",
         "",
     ]
     return lines
