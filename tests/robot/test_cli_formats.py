@@ -48,7 +48,8 @@ def test_convert_by_suffix(tmp_path, capsys, suffix):
         (["show", "{bad}"], "fuzzy-skills show: error: .*line 2, column 1"),
         (
             ["example", "nope"],
-            r"fuzzy-skills example: error: example: expected one of \['hallway_example'\]",
+            r"fuzzy-skills example: error: example: expected one of "
+            r"\['hallway_example', 'hallway_refined_8'\]",
         ),
         (["show", "{tex}"], "export-only format"),
     ],
