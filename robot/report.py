@@ -331,7 +331,20 @@ def _report_experiment1(e: dict[str, Any], exp1: dict[str, Any]) -> list[str]:
         lines.append(f"| {n} | {near} | {mid} |")
     final = exp1.get("_skills", {}).get("final")
     if final is not None:
-        lines += ["", "### The final 8 SRUs (Table I)", "", "```", str(final).rstrip(), "```"]
+        lines += ["", "### The final 8 SRUs (Table I)", ""]
+        f = e.get("final")
+        if f:
+            greedy = ", ".join(f"{o} from {a} deg" for a, o in f["greedy_outcomes"].items())
+            lines += [
+                f"The tuned skill of refinement test {f['test']} from "
+                f"{e['refinement'][0]['start_angle_deg']:g} deg (passed on trial "
+                f"{f['trials_used']}); greedily (no exploration, no learning): {greedy}. "
+                f"{f['tests_checked']} successful tests were checked for a greedy pass "
+                f"({'found' if f['greedy_pass'] else 'none passed; the first success is used'})"
+                ": a test passes on a learning trial, with exploration on.",
+                "",
+            ]
+        lines += ["```", str(final).rstrip(), "```"]
     lines += [
         "",
         "## Differences from the paper",
