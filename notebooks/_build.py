@@ -125,9 +125,110 @@ if tuned is not None:
     ),
 ]
 
+SYNTHESIS = [
+    (
+        "md",
+        """# Skill synthesis: common SRUs and SOS (the paper's experiments 2 and 3)
+
+Two similar skills, travelling around an ellipse and around a circle, are learned from an orbit
+follower; the SRUs they can share are found by rule similarity and kept only where refinement on
+both tasks still succeeds. Then the self-organizing-skill algorithm (SOS) sequences a hallway skill
+and a circle skill to pass a hallway with an obstacle, creating new SRUs where both fail.
+
+`SMALL = True` keeps every step short (the tests run this notebook); `False` gives the paper's
+budgets.""",
+    ),
+    (
+        "code",
+        """import os
+
+import matplotlib.pyplot as plt
+
+import planner
+from robot import experiment2, experiment3  # importing robot registers the environments
+from robot.demonstrators import make_demonstrator, record_demonstrations
+from robot.envs import make_env
+from robot.plotting import plot_trajectories
+from robot.simulate import run_episode
+from rulebase import SkillLearner, reduce
+from rulebase.common import similarity_matrix
+
+SMALL = os.environ.get("FUZZY_SKILLS_SMALL", "1") == "1"
+SEED = 0
+config = experiment2.Exp2Config.quick() if SMALL else experiment2.Exp2Config()""",
+    ),
+    ("md", "## 1. Two orbit skills, learned and reduced to the paper's sizes (16 and 8 SRUs)"),
+    (
+        "code",
+        """skills = {}
+for task, size in (("ellipse", 16), ("circle", 8)):
+    demo = make_demonstrator(task, seed=SEED)
+    X, Y, names = record_demonstrations(task, seconds=60.0 if SMALL else config.demo_seconds,
+                                        seed=SEED, demonstrator=demo)
+    env = make_env(task)
+    learner = SkillLearner(random_state=SEED, name=task, **config.learner)
+    learner.fit(X, Y, stimuli=env.stimuli, responses=env.responses)
+    skills[task] = reduce(learner.skill_, size, seed=SEED)
+    r = run_episode(skills[task], env, seed=SEED)
+    print(f"{task}: {learner.skill_.n_srus} initial SRUs -> {skills[task].n_srus};",
+          "greedy lap:", "pass" if r.success else r.reason)
+    env.close()
+print(skills["circle"])""",
+    ),
+    ("md", "## 2. Rule similarity and common-SRU candidates"),
+    (
+        "code",
+        """S = similarity_matrix(skills["ellipse"], skills["circle"])
+plt.imshow(S, cmap="viridis")
+plt.xlabel("circle SRU")
+plt.ylabel("ellipse SRU")
+plt.colorbar(label="S_rule")
+print(planner.candidate_table(skills["ellipse"], skills["circle"], [0.41, 0.38, 0.27, 0.05]))""",
+    ),
+    ("md", "## 3. Common SRUs, verified by refinement on both tasks"),
+    (
+        "code",
+        """common = planner.find_common_srus(
+    skills["ellipse"], experiment2.ellipse_env, skills["circle"], experiment2.circle_env,
+    thresholds=(0.3, 0.2) if SMALL else None, n_tests=2 if SMALL else 100,
+    max_trials=5 if SMALL else 100, params=config.refine_params, seed=SEED, workers=0)
+for v in common.accepted + common.rejected:
+    print(v.pair.name_a, "+", v.pair.name_b, f"S_rule {v.pair.similarity:.3f}",
+          "kept" if v.accepted else "reverted", v.rate_a, v.rate_b)
+print("pool of SRUs:", common.pool_before, "->", common.pool_after)
+common.graph.draw();""",
+    ),
+    ("md", "## 4. SOS: a hallway with an obstacle"),
+    (
+        "code",
+        """c3 = experiment3.Exp3Config.quick()
+hallway, circle = experiment3.learn_skills(c3, SEED)
+env = experiment3.obstacle_env(**c3.obstacle_env)
+result = planner.synthesize([hallway, circle], env, max_trials=20 if SMALL else 100,
+                            params=c3.sos_params, seed=SEED, options=dict(c3.options),
+                            max_steps=c3.max_steps)
+print("first success:", result.first_success, "| singular states:", result.singular_states,
+      "| new SRUs at trials:", result.new_sru_trials)
+plt.plot(result.steps, ".-")
+plt.xlabel("trial")
+plt.ylabel("control steps");""",
+    ),
+    (
+        "code",
+        """run = planner.run_policy(result, env, seed=SEED, options=dict(c3.options),
+                         max_steps=c3.max_steps)
+print(run.outcome, "after", run.steps, "steps; options:", " -> ".join(run.sequence))
+plot_trajectories(env.world, env.trajectory, title="SOS policy, greedy replay")
+if result.new_skill is not None:
+    print(result.new_skill)""",
+    ),
+]
+
 import robot.experiment1  # noqa: E402,F401  (checked importable when building)
 
 if __name__ == "__main__":
-    path = HERE / "01_skill_decomposition.ipynb"
-    nbformat.write(notebook(DECOMPOSITION), path)
-    print("wrote", path)
+    for name, cells in (("01_skill_decomposition", DECOMPOSITION),
+                        ("02_skill_synthesis", SYNTHESIS)):
+        path = HERE / f"{name}.ipynb"
+        nbformat.write(notebook(cells), path)
+        print("wrote", path)
