@@ -107,13 +107,6 @@ def _configs(quick: bool, config: Any, experiments: Any) -> dict[str, Any]:
     return out
 
 
-def _n_stages(name: str, config: Any) -> int | None:
-    if name == "experiment1":
-        return (4 + 8 + len(config.refine_levels) * len(config.angles)
-                + len(config.other_angles))
-    return None
-
-
 def reproduce(
     out: Path,
     *,
@@ -170,9 +163,9 @@ def reproduce(
             if progress:
                 from tqdm.auto import tqdm
 
-                bar = tqdm(total=_n_stages(name, cfg), desc=name.replace("experiment",
-                                                                           "experiment "),
-                           unit="stage")
+                # no total: the number of stages depends on what is learned (the tree's
+                # levels, the common-SRU candidates)
+                bar = tqdm(desc=name.replace("experiment", "experiment "), unit="stage")
 
             def tick(stage: str, n: int, bar: Any = bar) -> None:
                 if bar is not None:
