@@ -29,6 +29,12 @@ def _run(args: argparse.Namespace) -> int:
             for r in e["refinement"]
         ]
         print(f"experiment 1: {e['learning']['initial_srus']} initial SRUs; " + "; ".join(rows))
+    e = summary.get("experiment2")
+    if e is not None:
+        a = e["after_sharing"]
+        print(f"experiment 2: {a['common_srus']} common SRUs verified, pool {a['pool_before']} -> "
+              f"{a['pool_after']}; rates after sharing "
+              + ", ".join(f"{t} {v:.2f}" for t, v in a["achievement_rate"].items()))
     e = summary.get("experiment3")
     if e is not None:
         s = e["summary"]
