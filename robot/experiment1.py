@@ -491,9 +491,9 @@ def _final_skill(stats: Any, env: Any, config: Exp1Config, seed: int) -> dict[st
             for a in config.angles
         }
         row = {"skill": r.skill, "test": i, "trials_used": r.trials_used,
-               "greedy_outcomes": outcomes, "tests_checked": checked}
+               "greedy_outcomes": outcomes}
         if all(o == "success" for o in outcomes.values()):
-            return {**row, "greedy_pass": True}
+            return {**row, "greedy_pass": True, "tests_checked": checked}
         if first is None:
             first = row
     return None if first is None else {**first, "greedy_pass": False, "tests_checked": checked}

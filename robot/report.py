@@ -82,9 +82,14 @@ EXPERIMENTS: dict[str, tuple[str, str, str]] = {
 }
 
 
-def _configs(quick: bool, config: Any, experiments: Any) -> dict[str, Any]:
+def _module(name: str) -> Any:
+    """The module of experiment ``name`` (imported on first use)."""
     import importlib
 
+    return importlib.import_module(EXPERIMENTS[name][0])
+
+
+def _configs(quick: bool, config: Any, experiments: Any) -> dict[str, Any]:
     names = list(EXPERIMENTS) if experiments is None else list(experiments)
     for name in names:
         if name not in EXPERIMENTS:
@@ -101,8 +106,7 @@ def _configs(quick: bool, config: Any, experiments: Any) -> dict[str, Any]:
         if name in given:
             out[name] = given[name]
         else:
-            module, cls, _ = EXPERIMENTS[name]
-            kind = getattr(importlib.import_module(module), cls)
+            kind = getattr(_module(name), EXPERIMENTS[name][1])
             out[name] = kind.quick() if quick else kind()
     return out
 
@@ -144,8 +148,6 @@ def reproduce(
     dict
         The summary (what ``summary.json`` holds).
     """
-    import importlib
-
     from planner import make_executor
 
     out = Path(out)
@@ -157,8 +159,7 @@ def reproduce(
     executor = make_executor(workers, scheduler)
     try:
         for name, cfg in configs.items():
-            module, _, runner = EXPERIMENTS[name]
-            run = getattr(importlib.import_module(module), runner)
+            run = getattr(_module(name), EXPERIMENTS[name][2])
             bar = None
             if progress:
                 from tqdm.auto import tqdm
@@ -228,7 +229,8 @@ def write_report(summary: dict[str, Any], results: dict[str, Any], path: Path) -
         "",
     ]
     if "experiment1" in summary:
-        lines += _report_experiment1(summary["experiment1"], results.get("experiment1", {}))
+        lines += _report_experiment1(summary["experiment1"], results.get("experiment1", {}),
+                                     summary["config"]["experiment1"]["angles"][0])
     if "experiment2" in summary:
         lines += _report_experiment2(summary["experiment2"])
     if "experiment3" in summary:
@@ -236,7 +238,7 @@ def write_report(summary: dict[str, Any], results: dict[str, Any], path: Path) -
     path.write_text("\n".join(lines))
 
 
-def _report_experiment1(e: dict[str, Any], exp1: dict[str, Any]) -> list[str]:
+def _report_experiment1(e: dict[str, Any], exp1: dict[str, Any], final_angle: float) -> list[str]:
     lines = [
         "## Experiment 1: passing a hallway",
         "",
@@ -329,8 +331,8 @@ def _report_experiment1(e: dict[str, Any], exp1: dict[str, Any]) -> list[str]:
         if f:
             greedy = ", ".join(f"{o} from {a} deg" for a, o in f["greedy_outcomes"].items())
             lines += [
-                f"The tuned skill of refinement test {f['test']} from "
-                f"{e['refinement'][0]['start_angle_deg']:g} deg (passed on trial "
+                f"The tuned skill of refinement test {f['test']} from {final_angle:g} deg "
+                f"(passed on trial "
                 f"{f['trials_used']}); greedily (no exploration, no learning): {greedy}. "
                 f"{f['tests_checked']} successful tests were checked for a greedy pass "
                 f"({'found' if f['greedy_pass'] else 'none passed; the first success is used'})"

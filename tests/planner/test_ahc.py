@@ -104,19 +104,23 @@ def test_pseudo_error_moves_the_output_toward_rewarded_actions(rhat, sign):
         assert not np.allclose(a, b)
 
 
+def _actor_moves(net, rhat, x0=0.3):
+    """One actor step at ``x0`` (applied action 0.1 above the output, sigma 0.05): the
+    change of every parameter array."""
+    x = np.array([[x0]])
+    f, _, _ = net.forward(x)
+    y = f.y[0].copy()
+    before = [a.copy() for a in net.arrays]
+    net.actor(x, f, y + 0.1, y, 0.05, rhat)
+    return [a - b for a, b in zip(net.arrays, before, strict=True)]
+
+
 def test_max_step_caps_every_change():
     cap = 1e-4
     ahc = _one_rule_ahc(RefineParams(max_step=cap))
     free = _one_rule_ahc(RefineParams())
-    x = np.array([[0.3]])
-    change = {}
-    for net in (ahc, free):
-        f, _, _ = net.forward(x)
-        y = f.y[0].copy()
-        before = [a.copy() for a in net.arrays]
-        net.actor(x, f, y + 0.1, y, 0.05, 1.0)
-        change[net] = max(float(np.abs(a - b).max()) for a, b in
-                          zip(net.arrays, before, strict=True))
+    change = {net: max(float(np.abs(m).max()) for m in _actor_moves(net, rhat=1.0))
+              for net in (ahc, free)}
     assert change[ahc] == pytest.approx(cap)
     assert change[free] > 10 * cap
 
@@ -130,14 +134,7 @@ def test_paper_params_are_the_papers():
 def test_natural_premise_step_is_the_plain_one_times_the_inverse_fisher():
     plain = _one_rule_ahc(RefineParams())
     natural = _one_rule_ahc(RefineParams(premise_step="natural"))
-    x = np.array([[0.3]])
-    moves = {}
-    for net in (plain, natural):
-        f, _, _ = net.forward(x)
-        y = f.y[0].copy()
-        before = [a.copy() for a in net.arrays]
-        net.actor(x, f, y + 0.1, y, 0.05, 0.5)
-        moves[net] = [a - b for a, b in zip(net.arrays, before, strict=True)]
+    moves = {net: _actor_moves(net, rhat=0.5) for net in (plain, natural)}
     s2 = 0.4**2  # every premise width of _one_rule_ahc
     np.testing.assert_allclose(moves[natural][0], s2 * moves[plain][0], atol=1e-15)
     np.testing.assert_allclose(moves[natural][1], 0.5 * s2 * moves[plain][1], atol=1e-15)
