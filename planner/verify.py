@@ -285,7 +285,11 @@ def default_thresholds(skill_a: Skill, skill_b: Skill, method: str = "lin-lee",
     (0.8, 0.79, 0.78, 0.77)
     """
     lo = _check_unit(lowest, "lowest")
-    S = similarity_matrix(skill_a, skill_b, method)
+    return _thresholds_below(similarity_matrix(skill_a, skill_b, method), lo)
+
+
+def _thresholds_below(S: Any, lo: float) -> tuple[float, ...]:
+    """:func:`default_thresholds` from the similarity matrix ``S``."""
     top = float(S.max()) if S.size else 0.0
     k_hi = math.floor(top / THRESHOLD_STEP + 1e-9)
     k_lo = math.ceil(lo / THRESHOLD_STEP - 1e-9)
@@ -301,10 +305,10 @@ def _check_unit(value: Any, what: str) -> float:
     return v
 
 
-def _walk(skill_a: Skill, skill_b: Skill, thresholds: Iterable[float] | None,
-          method: str) -> tuple[float, ...]:
+def _walk(S: Any, thresholds: Iterable[float] | None) -> tuple[float, ...]:
+    """The thresholds to walk, high to low (default: every 0.01 below ``S``'s maximum)."""
     if thresholds is None:
-        return default_thresholds(skill_a, skill_b, method)
+        return _thresholds_below(S, 0.0)
     if isinstance(thresholds, (str, bytes)) or not isinstance(thresholds, Iterable):
         raise TypeError(f"thresholds: expected an iterable of numbers in [0, 1], "
                         f"but got {thresholds!r}")
@@ -345,8 +349,9 @@ def candidate_table(skill_a: Skill, skill_b: Skill, thresholds: Iterable[float] 
     _check_skills(skill_a, skill_b)
     if method not in METHODS:
         raise ValueError(f"method: expected one of {METHODS}, but got {method!r}")
-    return [(t, len(common_sru_candidates(skill_a, skill_b, t, method)))
-            for t in _walk(skill_a, skill_b, thresholds, method)]
+    S = similarity_matrix(skill_a, skill_b, method)
+    return [(t, len(common_sru_candidates(skill_a, skill_b, t, similarity=S)))
+            for t in _walk(S, thresholds)]
 
 
 # ------------------------------------------------------------------ the search
@@ -501,7 +506,8 @@ def find_common_srus(
                        ("rematch", rematch)):
         if not isinstance(flag, (bool, np.bool_)):
             raise TypeError(f"{what}: expected a bool, but got {flag!r}")
-    walk = _walk(skill_a, skill_b, thresholds, method)
+    S = similarity_matrix(skill_a, skill_b, method)
+    walk = _walk(S, thresholds)
     tick = progress or (lambda stage, n: None)
 
     base_graph = SkillGraph.from_skills(skill_a, skill_b)
@@ -541,7 +547,6 @@ def find_common_srus(
         tick("verify", 1)
         return ok
 
-    S = similarity_matrix(skill_a, skill_b, method)
     decided: set[tuple[int, int]] = set()  # fixed matching: pairs verified
     used_a: set[int] = set()  # rematch: SRUs already shared
     used_b: set[int] = set()
@@ -555,7 +560,7 @@ def find_common_srus(
         for t in walk:
             if (len(accepted) if rematch else len(decided)) >= limit:
                 break
-            cands = common_sru_candidates(skill_a, skill_b, t, method)
+            cands = common_sru_candidates(skill_a, skill_b, t, similarity=S)
             tested = 0
             if not rematch:
                 for pair in [p for p in cands if (p.index_a, p.index_b) not in decided]:

@@ -109,7 +109,8 @@ def _check_threshold(threshold: Any) -> float:
 
 
 def common_sru_candidates(
-    skill_a: Skill, skill_b: Skill, threshold: float, method: str = "lin-lee"
+    skill_a: Skill, skill_b: Skill, threshold: float, method: str = "lin-lee", *,
+    similarity: Any = None,
 ) -> list[CommonPair]:
     """Cross-skill SRU pairs with ``S_rule >= threshold``, matched one to one greedily.
 
@@ -120,6 +121,9 @@ def common_sru_candidates(
     threshold : float
         In ``[0, 1]``.
     method : {"lin-lee", "exact"}
+    similarity : ndarray of shape (n_a, n_b), optional
+        ``similarity_matrix(skill_a, skill_b, method)`` if the caller has it already (a
+        walk over many thresholds computes it once).
 
     Returns
     -------
@@ -138,7 +142,13 @@ def common_sru_candidates(
     [('r1', 'r0', 0.802)]
     """
     t = _check_threshold(threshold)
-    S = similarity_matrix(skill_a, skill_b, method)
+    if similarity is None:
+        S = similarity_matrix(skill_a, skill_b, method)
+    else:
+        S = np.asarray(similarity, dtype=np.float64)
+        if S.shape != (skill_a.n_srus, skill_b.n_srus):
+            raise ValueError(f"common_sru_candidates similarity: expected shape "
+                             f"({skill_a.n_srus}, {skill_b.n_srus}), but got {S.shape}")
     i, j = np.nonzero(S >= t)
     s = S[i, j]
     order = np.lexsort((j, i, -s))  # decreasing S_rule, then index in a, then in b

@@ -65,6 +65,17 @@ def test_candidates_match_a_brute_force_greedy_matching(seed):
         assert sims == sorted(sims, reverse=True)
 
 
+def test_a_given_similarity_matrix_gives_the_same_candidates():
+    a, b = pair_of_skills(3, 12, 9)
+    for method in ("lin-lee", "exact"):
+        S = similarity_matrix(a, b, method)
+        for t in (0.0, 0.1, 0.3):
+            assert (common_sru_candidates(a, b, t, similarity=S)
+                    == common_sru_candidates(a, b, t, method))
+    with pytest.raises(ValueError, match=r"expected shape \(12, 9\), but got \(9, 12\)"):
+        common_sru_candidates(a, b, 0.1, similarity=S.T)
+
+
 @settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 10_000), t1=st.floats(0, 1), t2=st.floats(0, 1),
        method=st.sampled_from(["lin-lee", "exact"]))
