@@ -4,6 +4,7 @@
 id                                     task
 =====================================  =============================================
 ``fuzzy_skills/HallwayPass-v0``        pass a 2 m x 20 m hallway that ends in a right turn
+                                       (``turn_length=0``: straight, open at its end)
 ``fuzzy_skills/CircleTravel-v0``       travel around a circle (one lap, clockwise)
 ``fuzzy_skills/EllipseTravel-v0``      travel around an ellipse (one lap, clockwise)
 ``fuzzy_skills/HallwayObstacle-v0``    pass the hallway with a round obstacle in it
@@ -313,7 +314,7 @@ class _HallwayBase(RobotEnv):
         assert h is not None
         self._progress = h.progress(x, y)
         if h.passed(x, y):
-            return True, False, "passed the turn"
+            return True, False, "passed the hallway" if h.straight else "passed the turn"
         if not h.inside(x, y):
             return False, True, "left the hallway"
         return False, False, ""

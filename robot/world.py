@@ -58,7 +58,7 @@ Segment = tuple[float, float, float, float]
 
 @dataclass(frozen=True, slots=True)
 class HallwaySpec:
-    """The hallway's shape: a corridor along +x that ends in a right turn.
+    """The hallway's shape: a corridor along +x that ends in a right turn, or open.
 
     Parameters
     ----------
@@ -68,8 +68,11 @@ class HallwaySpec:
         Width of the corridor and of the turn leg (m).
     turn_length : float
         Length of the leg after the right turn (m), along -y from the corridor's right wall.
+        0: no turn; the corridor is open at its far end (:attr:`straight`).
     finish_depth : float
-        The task is passed when the robot's centre is this far (m) into the turn leg.
+        The task is passed when the robot's centre is this far (m) into the turn leg (a
+        straight hallway: when it is this far from the open end, ``x >= length -
+        finish_depth``, so that its laser still sees both walls).
     """
 
     length: float = 20.0
@@ -77,20 +80,32 @@ class HallwaySpec:
     turn_length: float = 4.0
     finish_depth: float = 1.5
 
+    @property
+    def straight(self) -> bool:
+        """True for a hallway without the right turn, open at its far end."""
+        return self.turn_length == 0.0
+
     def progress(self, x: float, y: float) -> float:
         """Rough distance travelled along the corridor (m): ``x`` up to the turn, then depth."""
+        if self.straight:
+            return min(x, self.length)
         p = min(x, self.length - 0.5 * self.width)
         if x >= self.length - self.width:
             p += max(0.0, -y)
         return p
 
     def passed(self, x: float, y: float) -> bool:
-        """True once the centre ``(x, y)`` is ``finish_depth`` into the turn leg."""
+        """True once the centre ``(x, y)`` is ``finish_depth`` into the turn leg (or out of
+        ``finish_depth`` from the open end of a straight hallway)."""
+        if self.straight:
+            return x >= self.length - self.finish_depth
         return x > self.length - self.width and y < -0.5 * self.width - self.finish_depth
 
     def inside(self, x: float, y: float) -> bool:
         """True if ``(x, y)`` lies in the corridor or the turn leg (door recesses excluded)."""
         half = 0.5 * self.width
+        if self.straight:
+            return 0.0 <= x and -half <= y <= half
         in_main = 0.0 <= x <= self.length and -half <= y <= half
         in_leg = (
             self.length - self.width <= x <= self.length and -half - self.turn_length <= y <= half
@@ -265,7 +280,7 @@ def hallway_world(
     obstacle: tuple[float, float, float] | None = None,
     name: str = "hallway",
 ) -> World:
-    """A corridor along +x ending in a right turn, with door recesses.
+    """A corridor along +x ending in a right turn (or open: ``turn_length=0``), with door recesses.
 
     Parameters
     ----------
@@ -284,11 +299,13 @@ def hallway_world(
     """
     L = _pos(length, "hallway length")
     W = _pos(width, "hallway width")
-    T = _pos(turn_length, "hallway turn_length")
+    T = as_finite_float(turn_length, "hallway turn_length")
+    if T < 0.0:
+        raise ValueError(f"hallway turn_length: expected a number >= 0, but got {T!r}")
     F = _pos(finish_depth, "hallway finish_depth")
     if L <= 2 * W:
         raise ValueError(f"hallway length: expected more than twice the width {W!r}, but got {L!r}")
-    if F >= T:
+    if T and F >= T:
         raise ValueError(
             f"hallway finish_depth: expected less than turn_length {T!r}, but got {F!r}"
         )
@@ -301,12 +318,15 @@ def hallway_world(
         (left if side == "left" else right).append(item)
     segs: list[Segment] = [(0.0, -h, 0.0, h)]  # back wall
     segs += _wall_with_doors(0.0, L, h, +1.0, left)  # left wall
-    segs += _wall_with_doors(0.0, L - W, -h, -1.0, right)  # right wall, to the corner
-    segs += [
-        (L, h, L, -h - T),  # end (outer) wall
-        (L - W, -h, L - W, -h - T),  # inner wall of the turn leg
-        (L - W, -h - T, L, -h - T),
-    ]  # bottom of the leg
+    if T == 0.0:  # straight, open at the far end
+        segs += _wall_with_doors(0.0, L, -h, -1.0, right)
+    else:
+        segs += _wall_with_doors(0.0, L - W, -h, -1.0, right)  # right wall, to the corner
+        segs += [
+            (L, h, L, -h - T),  # end (outer) wall
+            (L - W, -h, L - W, -h - T),  # inner wall of the turn leg
+            (L - W, -h - T, L, -h - T),
+        ]  # bottom of the leg
     circles: tuple[tuple[float, float, float], ...] = ()
     target = None
     if obstacle is not None:

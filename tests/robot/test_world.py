@@ -35,9 +35,25 @@ def test_hallway_has_door_recesses_and_turn_by_default():
     assert not w.hallway.inside(10.0, -3.0)
 
 
+def test_straight_hallway_is_open_at_its_end_and_passed_before_it():
+    w = hallway_world(turn_length=0.0)
+    h = w.hallway
+    assert h.straight and not hallway_world().hallway.straight
+    segs = w.segment_array()
+    # no end wall and no turn leg: every wall segment lies within the corridor's width
+    assert np.isclose(segs[:, [1, 3]].min(), -1.0 - 0.25) and segs[:, [0, 2]].max() == 20.0
+    assert not any(np.isclose(x1, 20.0) and np.isclose(x2, 20.0) for x1, _, x2, _ in segs)
+    assert h.passed(18.5, 0.0) and not h.passed(18.4, 0.0)  # finish_depth 1.5 before the end
+    assert h.inside(10.0, 0.9) and not h.inside(10.0, 1.1) and not h.inside(10.0, -3.0)
+    assert h.progress(12.0, 0.5) == 12.0
+    assert hallway_world(turn_length=0.0, finish_depth=6.0).hallway.passed(14.0, 0.0)
+
+
 def test_bad_parameters_are_refused():
     with pytest.raises(ValueError, match="expected a number > 0"):
         hallway_world(width=-1.0)
+    with pytest.raises(ValueError, match="turn_length: expected a number >= 0"):
+        hallway_world(turn_length=-1.0)
     with pytest.raises(ValueError, match="door"):
         hallway_world(doors=(("left", 30.0, 0.9, 0.2),))
     with pytest.raises(ValueError, match="expected one of"):
