@@ -69,7 +69,18 @@ class HallwayDemonstrator:
         while a wall is nearer than ``near`` and goes straight otherwise, and when the way
         ahead closes (centre range below ``front`` with a side open beyond 1 m) it turns
         toward the more open side.  Its turns are then a function of the stimuli, which a
-        feed-forward skill can learn; experiment 1 uses it (see :mod:`robot.experiment1`).
+        feed-forward skill can learn.
+    graded : bool
+        With ``follow_through=False``: the rule read as a person steers, the nearer the
+        wall the harder the turn away.  The turn rate grows linearly from 0 when the nearer
+        wall is at ``near`` to ``turn_rate`` at ``close`` (and the speed falls from ``speed``
+        to ``turn_speed``), minus ``align`` times the heading (a person also turns back
+        toward the hallway's direction); the end-wall rule is unchanged.  Experiment 1 uses
+        it (see :mod:`robot.experiment1`).
+    close : float
+        The wall distance (m) at which a graded turn is at full rate.
+    align : float
+        Gain of the graded rule's heading term (rad/s per rad).
     """
 
     def __init__(
@@ -83,9 +94,15 @@ class HallwayDemonstrator:
         turn_speed: float = 0.3,
         noise: float = 0.03,
         follow_through: bool = True,
+        graded: bool = False,
+        close: float = 0.45,
+        align: float = 0.0,
     ) -> None:
         self.seed = seed
         self.follow_through = bool(follow_through)
+        self.graded = bool(graded)
+        self.close = float(close)
+        self.align = float(align)
         self.near = float(near)
         self.swing = math.radians(swing_deg)
         self.front = float(front)
@@ -93,6 +110,9 @@ class HallwayDemonstrator:
         self.speed = float(speed)
         self.turn_speed = float(turn_speed)
         self.noise = float(noise)
+        if self.graded and not self.close < self.near:
+            raise ValueError(f"HallwayDemonstrator close: expected less than near {near!r}, "
+                             f"but got {close!r}")
         self.reset(seed)
 
     def reset(self, seed: int | None = None) -> None:
@@ -104,6 +124,8 @@ class HallwayDemonstrator:
     def __call__(self, obs: Any) -> FloatArray:
         right, left, centre, heading = (float(v) for v in np.asarray(obs, dtype=np.float64)[:4])
         if not self.follow_through:
+            if self.graded:
+                return self._graded(right, left, centre, heading)
             return self._memoryless(right, left, centre)
         if heading < -0.25 * math.pi:  # past the right turn: the leg's axis is -90 degrees
             heading += 0.5 * math.pi
@@ -144,6 +166,21 @@ class HallwayDemonstrator:
             turn, speed = self.turn_rate, self.turn_speed
         elif left < self.near:
             turn, speed = -self.turn_rate, self.turn_speed
+        turn += float(self._rng.normal(0.0, self.noise))
+        return np.array([turn, speed])
+
+    def _graded(self, right: float, left: float, centre: float, heading: float) -> FloatArray:
+        """The rule as a person steers: the nearer the wall, the harder the turn away."""
+        if centre < self.front and (right > 1.0 or left > 1.0):
+            turn = -self.turn_rate if right >= left else self.turn_rate
+            speed = self.turn_speed
+        else:
+            f = min(1.0, max(0.0, (self.near - min(right, left)) / (self.near - self.close)))
+            away = 1.0 if right <= left else -1.0
+            turn = float(np.clip(away * self.turn_rate * f - self.align * heading,
+                                 -self.turn_rate, self.turn_rate))
+            f = abs(turn) / self.turn_rate if self.turn_rate > 0 else 0.0
+            speed = self.speed - (self.speed - self.turn_speed) * f
         turn += float(self._rng.normal(0.0, self.noise))
         return np.array([turn, speed])
 

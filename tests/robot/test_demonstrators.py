@@ -80,3 +80,21 @@ def test_memoryless_demonstrator_passes_and_turns_from_the_stimuli_alone(angle):
     quiet = HallwayDemonstrator(seed=0, follow_through=False, near=0.55, noise=0.0)
     x = np.array([0.4, 1.2, 5.0, 0.3])
     assert quiet(x)[0] == quiet(x)[0] > 0  # near the right wall: turn left
+
+
+@pytest.mark.parametrize("angle", [30.0, 60.0, -45.0])
+def test_graded_demonstrator_passes_the_straight_hallway_turning_harder_nearer_a_wall(angle):
+    demo = HallwayDemonstrator(seed=0, follow_through=False, graded=True, near=0.9, close=0.45,
+                               align=0.75)
+    env = make_env("hallway", turn_length=0.0)
+    result = run_episode(demo, env, seed=0, options={"start_angle_deg": angle})
+    assert result.success and result.reason == "passed the hallway", result.reason
+    quiet = HallwayDemonstrator(seed=0, follow_through=False, graded=True, near=0.9, close=0.45,
+                                noise=0.0)
+    turns = [quiet(np.array([d, 1.6, 8.0, 0.0]))[0] for d in (1.0, 0.8, 0.6, 0.45, 0.3)]
+    assert turns[0] == 0.0 and np.all(np.diff(turns) >= 0) and turns[-1] == quiet.turn_rate
+    assert quiet(np.array([1.6, 0.6, 8.0, 0.0]))[0] < 0  # near the left wall: turn right
+    aligned = HallwayDemonstrator(seed=0, follow_through=False, graded=True, align=0.5, noise=0.0)
+    assert aligned(np.array([1.0, 1.0, 8.0, 0.4]))[0] == pytest.approx(-0.2)
+    with pytest.raises(ValueError, match="close: expected less than near"):
+        HallwayDemonstrator(graded=True, near=0.5, close=0.6)
