@@ -9,9 +9,14 @@ skill of 124.
 Readings of the paper (research/falcon.md §5 items 5-9, with the details they leave open):
 
 - *Distance* (T2).  Euclidean distance between the SRUs' premise means, each stimulus
-  normalised over its variable's range, ``(m - low) / (high - low)``, so that no stimulus
-  dominates by its unit.  Only the premise counts: the paper groups "SRUs whose locations
-  are measured in the perceptual-stimuli space".
+  normalised, ``(m - low) / (high - low)``, so that no stimulus dominates by its unit.
+  By default ``low, high`` is the variable's range; ``ranges=`` gives others, such as the
+  range of the training data (falcon.md 5, item 4: "scale every variable to [0, 1] over the
+  training data", as the paper's Table I is normalised "by real data"), which experiment 1
+  uses: a laser's 0-8 m range squeezes a 2 m hallway's wall distances into a quarter of
+  the unit, and the clusters then follow the long centre range instead of the walls.
+  Only the premise counts: the paper groups "SRUs whose locations are measured in the
+  perceptual-stimuli space".
 - *T1* (item 5).  The two initial centres are two distinct SRUs drawn by
   ``np.random.default_rng(seed)``; the 2-means runs from ``restarts`` (10) such draws and
   keeps the lowest error ``E`` (the first on ties; repeated draws are computed once).  One
@@ -170,6 +175,7 @@ def resolution_tree(
     restarts: int = 10,
     max_iter: int = 100,
     tol: float = 1e-9,
+    ranges: Any = None,
 ) -> nx.DiGraph:
     """The resolution binary tree of ``skill`` (steps T1-T11; readings in the module docstring).
 
@@ -183,6 +189,9 @@ def resolution_tree(
         2-means restarts per split (T1), the best by lowest error E is kept.
     max_iter, tol : int, float
         T5's stopping rule: at most ``max_iter`` iterations, stop when ``|dE| <= tol``.
+    ranges : array-like of shape (n_stimuli, 2), optional
+        ``(low, high)`` of each stimulus for the normalised distance of T2 (default: the
+        variables' ranges), e.g. ``np.c_[X.min(0), X.max(0)]`` of the training data ``X``.
 
     Returns
     -------
@@ -218,8 +227,7 @@ def resolution_tree(
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
             raise ValueError(f"resolution_tree {what}: expected an int >= 1, but got {value!r}")
     a = skill.arrays()
-    low = np.array([v.low for v in skill.stimuli])
-    span = np.array([v.span for v in skill.stimuli])
+    low, span = _distance_scale(skill, ranges)
     X = (a.premise_mean - low) / span  # (n, p), normalised premise means
     rng = np.random.default_rng(seed)
     levels = level_sizes(skill.n_srus)
@@ -284,6 +292,25 @@ def resolution_tree(
     return nx.freeze(T)
 
 
+def _distance_scale(skill: Skill, ranges: Any) -> tuple[FloatArray, FloatArray]:
+    """``(low, high - low)`` of each stimulus for T2's normalised distance."""
+    if ranges is None:
+        return (np.array([v.low for v in skill.stimuli]),
+                np.array([v.span for v in skill.stimuli]))
+    try:
+        r = np.asarray(ranges, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"resolution_tree ranges: expected numbers of shape "
+                         f"({len(skill.stimuli)}, 2), but got {ranges!r}") from exc
+    if r.shape != (len(skill.stimuli), 2):
+        raise ValueError(f"resolution_tree ranges: expected shape ({len(skill.stimuli)}, 2) "
+                         f"(low, high per stimulus), but got {r.shape}")
+    if not np.isfinite(r).all() or not (r[:, 1] > r[:, 0]).all():
+        raise ValueError(f"resolution_tree ranges: expected finite (low, high) with "
+                         f"high > low, but got {r.tolist()}")
+    return r[:, 0].copy(), r[:, 1] - r[:, 0]
+
+
 def _level_nodes(tree: nx.DiGraph, level: int) -> list[str]:
     """The real (non-dummy) nodes of one level, left to right."""
     return sorted(n for n, d in tree.nodes(data=True) if d["level"] == level and not d["dummy"])
@@ -314,15 +341,16 @@ def tree_levels(tree: nx.DiGraph) -> dict[int, Skill]:
 
 
 def resolution_levels(
-    skill: Skill, seed: int | np.random.Generator | None = None
+    skill: Skill, seed: int | np.random.Generator | None = None, *, ranges: Any = None
 ) -> dict[int, Skill]:
     """The skill at every resolution: ``{128: skill, 64: ..., ..., 1: ...}`` for 124 SRUs.
 
     Keys are levels (the number of tree nodes at a depth); the bottom level holds the
     skill's own SRUs without the dummies (124 at level 128), the others exactly ``level``
-    SRUs.  See :func:`resolution_tree` for ``seed`` and the module docstring for the names.
+    SRUs.  See :func:`resolution_tree` for ``seed`` and ``ranges`` and the module docstring
+    for the names.
     """
-    return tree_levels(resolution_tree(skill, seed))
+    return tree_levels(resolution_tree(skill, seed, ranges=ranges))
 
 
 def reduce(skill: Skill, n_srus: int, seed: int | np.random.Generator | None = None) -> Skill:

@@ -185,6 +185,29 @@ def test_distances_use_normalised_premise_means():
         frozenset(range(6)), frozenset(range(6, 12))}
 
 
+def test_ranges_choose_the_normalisation_of_the_distance():
+    # a: two groups 0.2 apart in a range of 10; b: two other groups 0.8 apart in [0, 1].
+    # Over the variables' ranges b decides the first split; over a's data range (0.2 wide)
+    # a does.
+    a, b, y = Variable("a", 0.0, 10.0), Variable("b", 0.0, 1.0), Variable("y", 0.0, 1.0)
+    ga, gb = np.tile([0.0, 0.2], 4), np.repeat([0.1, 0.9], 4)
+    srus = tuple(SRU((Gaussian(float(u), 0.1), Gaussian(float(v), 0.1)), (Gaussian(0.5, 0.1),),
+                     f"s{i}") for i, (u, v) in enumerate(zip(ga, gb, strict=True)))
+    sk = Skill("ranges", (a, b), (y,), srus)
+    split = {frozenset(resolution_tree(sk, seed=0).nodes[c]["members"])
+             for c in children(resolution_tree(sk, seed=0), "r")}
+    assert split == {frozenset(range(4)), frozenset(range(4, 8))}  # by b
+    T = resolution_tree(sk, seed=0, ranges=[[0.0, 0.2], [0.0, 1.0]])
+    assert {frozenset(T.nodes[c]["members"]) for c in children(T, "r")} == {
+        frozenset({0, 2, 4, 6}), frozenset({1, 3, 5, 7})}  # by a
+    assert resolution_tree(sk, seed=0, ranges=[[0.0, 10.0], [0.0, 1.0]]).nodes["r"] == \
+        resolution_tree(sk, seed=0).nodes["r"]  # the variables' ranges are the default
+    for bad, match in (([[0.0, 1.0]], r"shape \(2, 2\)"), ([[1.0, 0.0], [0.0, 1.0]], "high > low"),
+                       ([[0.0, np.inf], [0.0, 1.0]], "finite"), ("wide", "numbers")):
+        with pytest.raises(ValueError, match=match):
+            resolution_tree(sk, seed=0, ranges=bad)
+
+
 def test_coincident_srus_still_split_evenly():
     T = resolution_tree(one_d([0.5] * 5), seed=0)
     assert T.graph["n_leaves"] == 8 and T.graph["n_dummies"] == 3
