@@ -1,18 +1,20 @@
 """AHC refinement of experiment 1's resolution levels on the hallway: the paper's figures.
 
-Builds the levels as ``fuzzy-skills reproduce --quick`` does (the same seeds: 120 s of
-demonstrations, FALCON with 40 epochs, the resolution tree), or reads them from a folder of
-``level_NNN.rules`` files, then runs :func:`planner.run_tests` on the chosen levels and
-start angles and prints the achievement rate, the mean and population variance of the
-trials used, and the time taken.
+Builds the levels as ``fuzzy-skills reproduce`` does (experiment 1's stages and seeds:
+demonstrations, FALCON, the resolution tree; ``--config`` changes :class:`Exp1Config`
+fields, e.g. the demonstrator, the hallway or the tree's normalisation), or reads them from
+a folder of ``level_NNN.rules`` files, then runs :func:`planner.run_tests` on the chosen
+levels and start angles in the experiment's hallway and prints the achievement rate, the
+mean and population variance of the trials used, and the time taken.
 
 Run::
 
     /work/venv/bin/python benchmarks/refinement_hallway.py --levels 8 4 2 --angles 30 60 \\
-        --tests 10 --trials 100 --params '{"clipped_reference": true}'
+        --tests 10 --trials 100 --config '{"rbt_ranges": "variables"}'
 
-``--params`` is a JSON object of :class:`planner.RefineParams` fields (default: the
-paper's values); ``--max-steps`` caps a trial's control steps (default: experiment 1's).
+``--params`` is a JSON object of :class:`planner.RefineParams` fields (default: experiment
+1's; ``'{}'``: the paper's values); ``--max-steps`` caps a trial's control steps (default:
+experiment 1's).
 """
 
 from __future__ import annotations
@@ -24,22 +26,24 @@ import time
 from pathlib import Path
 
 
-def build_levels(seed: int = 0) -> dict[int, object]:
-    """The resolution levels of the quick experiment 1 (its stages and seeds)."""
-    from robot.experiment1 import Exp1Config, demonstrate, learn, stage_seeds
-    from rulebase import resolution_tree
+def build_levels(config: object, seed: int = 0) -> dict[int, object]:
+    """The resolution levels of experiment 1 under ``config`` (its stages and seeds)."""
+    from robot.experiment1 import demonstrate, learn, stage_seeds, tree
     from rulebase.resolution import tree_levels
 
-    config = Exp1Config.quick()
     s_demo, s_learn, s_tree, _, _ = stage_seeds(seed)
     X, Y, _ = demonstrate(config, s_demo)
     skill = learn(config, X, Y, s_learn).skill_
-    return tree_levels(resolution_tree(skill, seed=s_tree))
+    levels = tree_levels(tree(config, skill, X, s_tree))
+    print(f"{skill.n_srus} initial SRUs, levels {sorted(levels, reverse=True)}")
+    return levels
 
 
 def main(argv: list[str] | None = None) -> int:
+    from dataclasses import replace
+
     from planner import RefineParams, run_tests
-    from robot.experiment1 import Exp1Config, hallway_env
+    from robot.experiment1 import Exp1Config
     from rulebase import load_skill
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -52,24 +56,32 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--params", default=None,
                     help="JSON object of RefineParams fields ('{}': the paper's values); "
                          "default: experiment 1's parameters (Exp1Config().refine_params)")
-    ap.add_argument("--max-steps", type=int, default=Exp1Config().max_steps)
+    ap.add_argument("--max-steps", type=int, default=None,
+                    help="cap on a trial's control steps (default: the config's)")
     ap.add_argument("--rules-dir", type=Path, default=None,
                     help="read level_NNN.rules from here instead of building the levels")
+    ap.add_argument("--config", default="{}",
+                    help="JSON object of Exp1Config fields for the levels and the hallway "
+                         "(default: the experiment's)")
+    ap.add_argument("--pipeline-seed", type=int, default=0,
+                    help="seed of the demonstrations, learning and tree (reproduce's --seed)")
     args = ap.parse_args(argv)
-    params = (Exp1Config().refine_params if args.params is None
+    config = replace(Exp1Config(), **json.loads(args.config))
+    params = (config.refine_params if args.params is None
               else RefineParams(**json.loads(args.params)))
     if args.rules_dir is not None:
         levels = {n: load_skill(args.rules_dir / f"level_{n:03d}.rules") for n in args.levels}
     else:
-        levels = build_levels()
+        levels = build_levels(config, args.pipeline_seed)
+    max_steps = config.max_steps if args.max_steps is None else args.max_steps
     print(f"params {params}; {args.tests} tests x {args.trials} "
-          f"trials, max_steps {args.max_steps}, seed {args.seed}")
+          f"trials, max_steps {max_steps}, seed {args.seed}")
     for n in args.levels:
         for angle in args.angles:
             t0 = time.perf_counter()
-            st = run_tests(levels[n], hallway_env, n_tests=args.tests, seed=args.seed,
+            st = run_tests(levels[n], config.env_factory(), n_tests=args.tests, seed=args.seed,
                            max_trials=args.trials, options={"start_angle_deg": angle},
-                           params=params, max_steps=args.max_steps, workers=args.workers)
+                           params=params, max_steps=max_steps, workers=args.workers)
             steps = sum(r.total_steps for r in st.results)
             print(f"{n:3d} SRUs {angle:5.1f} deg: rate {st.achievement_rate:.2f}  "
                   f"mean {st.trials_mean:6.2f}  var {st.trials_var:7.2f}  "

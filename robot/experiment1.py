@@ -2,8 +2,8 @@
 
 The pipeline of the paper's §5.1, end to end:
 
-1. record demonstrations of the hallway rule ("when the robot nears a wall, it turns toward
-   the other side", :class:`robot.demonstrators.HallwayDemonstrator`) at 10 Hz;
+1. record demonstrations of the hallway rule ("when the robot approaches a wall, it will
+   turn toward the other side", :class:`robot.demonstrators.HallwayDemonstrator`) at 10 Hz;
 2. learn the initial SRUs with FALCON (:class:`rulebase.SkillLearner`, 5 terms per stimulus,
    10 per response);
 3. build the resolution binary tree (:func:`rulebase.resolution_tree`) and take every level;
@@ -17,12 +17,41 @@ The pipeline of the paper's §5.1, end to end:
    -90 to 90 degrees in 10 degree steps, for 128, 32 and 8 SRUs (the paper's Fig. 15);
 8. the final 8 SRUs as rules with their readings (Table I).
 
+The hallway, the demonstrator and the tree's distance (measured; the figures below are
+8 SRUs' achievement rates from 30 / 60 degrees, 20 tests of up to 100 trials, seed 1, with
+``benchmarks/refinement_hallway.py --levels 8 --tests 20 --config ...`` on the levels of
+seed 0; before the AHC options of ``refine_params`` lost the actor trace, see below):
+
+- *A straight hallway* (:data:`HALLWAY_WORLD`).  The paper's experiment 3 says that the
+  hallway-passing skill never met the end of the hallway: "the robot bumped against the
+  wall at the end of the hallway ... (this situation has not been ever learned in
+  experiments 1 and 2)".  With a right turn at the end (``world={"turn_length": 4.0}``),
+  the merged SRUs of the small levels carry the end's "way ahead closes, turn right" into
+  the corridor: refinement tests failed over and over with the robot turned 90-140 degrees
+  right into the right wall, and the full run's 8 SRUs reached 0.69 / 0.55 (100 tests).
+- *The rule graded, as a person steers* (``graded=True``): the turn away grows from 0 at
+  0.9 m from the nearer wall to 1 rad/s at 0.45 m, and ``align`` (0.75 rad/s per rad) turns
+  back toward the hallway's direction.  The rule as worded, bang-bang at 0.55 m, turns in 3 %
+  of the samples, and every merged level says "straight".  Graded, without the heading term
+  (480 s of demonstrations): 1.00 / 0.90; ``align`` 0.3: 1.00 / 0.65, 0.5: 1.00 / 0.95,
+  0.75: 1.00 / 1.00, 1.0: every level down to 4 SRUs passes on its first trial, with no
+  reinforcement learning left to do.
+- *The tree's distance normalised over the demonstrations' range* (``rbt_ranges="data"``),
+  as the paper's Table I is "normalized by real data": over the laser's 0-8 m range the
+  2 m hallway's wall distances fill a quarter of the unit and the clusters follow the long
+  centre range (``"variables"``, graded without ``align``: 1.00 / 0.90 in 29.7 trials from
+  30 degrees; ``"data"``: 1.00 / 0.85 in 1.75).
+- *The AHC without the actor trace* (``refine_params``): with the levels above, from 60
+  degrees, the trace of 0.9 of the earlier default gave 1.00 in 22.6 trials (variance 564),
+  no trace 1.00 in 10.4 (85); 100 tests (seed 3): 1.00 in 11.4 (159), the longest 73
+  trials.  The paper's values alone (``RefineParams.paper()``): 0.35.
+
 Readings of the paper taken here:
 
 - *Which 8-SRU skill is "final"* (Table I, the other angles): the tuned skill of the first
-  refinement test from 30 degrees (in test order, so it does not depend on the executor)
-  that succeeded and whose skill also passes greedily from every start angle of the
-  experiment; the first successful test if none does (``summary.json``
+  refinement test, from 30 and then from 60 degrees (in test order, so it does not depend
+  on the executor), that succeeded and whose skill also passes greedily from every start
+  angle of the experiment; the first successful test if none does (``summary.json``
   ``experiment1.final`` says which).
 - *Fig. 15's "activated"*: an SRU is activated at a pose when its firing strength is at least
   :data:`ACTIVATION_THRESHOLD`; poses lie on a grid over the straight part of the hallway.
@@ -32,6 +61,7 @@ Readings of the paper taken here:
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 from collections.abc import Callable
@@ -43,6 +73,7 @@ import numpy as np
 
 __all__ = [
     "ACTIVATION_THRESHOLD",
+    "HALLWAY_WORLD",
     "Exp1Config",
     "activation_profile",
     "hallway_env",
@@ -53,12 +84,19 @@ log = logging.getLogger(__name__)
 
 ACTIVATION_THRESHOLD = 0.5
 
+#: Experiment 1's hallway (:func:`robot.world.hallway_world` arguments): straight, open at
+#: its far end, passed 1.5 m before it.  The paper's hallway-passing skill has never met the
+#: right turn at the end of the hallway: in experiment 3 "the robot bumped against the wall
+#: at the end of the hallway ... (this situation has not been ever learned in experiments 1
+#: and 2)", and the SOS algorithm creates new SRUs for it.
+HALLWAY_WORLD: dict[str, Any] = {"turn_length": 0.0}
+
 
 @dataclass(frozen=True)
 class Exp1Config:
     """Settings of experiment 1 (the paper's are the defaults of the full run)."""
 
-    demo_seconds: float = 240.0
+    demo_seconds: float = 480.0
     angles: tuple[float, ...] = (30.0, 60.0)
     other_angles: tuple[float, ...] = (-30.0, -45.0, -60.0, 45.0)
     refine_levels: tuple[int, ...] = (8, 4, 2)
@@ -74,29 +112,49 @@ class Exp1Config:
     #: The AHC's parameters (None: :meth:`planner.RefineParams.paper`).  Default: the
     #: paper's rates, gamma and exploration, with the options of :mod:`planner.ahc` that the
     #: measurements there support (clipped reference, stimulus terms in the critic,
-    #: natural-gradient premise steps, an actor trace, the critic's lambda 0.8 -- the value
-    #: the paper's OCR also shows -- and beta 0.5).
+    #: natural-gradient premise steps, the critic's lambda 0.8 -- the value the paper's OCR
+    #: also shows -- and beta 0.5; no actor trace, as in the paper).
     refine_params: Any = field(default_factory=lambda: _default_refine_params())
     #: Parameters of the demonstrator (:class:`robot.demonstrators.HallwayDemonstrator`):
-    #: the paper's rule as worded, memoryless.  With the default sweeping demonstrator the
-    #: recorded turn follows the heading (it keeps turning while it sweeps), the resolution
-    #: tree averages the wall distances away, and no 8-SRU level could be refined.
+    #: the paper's rule, memoryless and graded as a person steers (the nearer the wall, the
+    #: harder the turn away, and back toward the hallway's direction); the module docstring
+    #: says why.
     demonstrator: dict[str, Any] = field(
-        default_factory=lambda: {"follow_through": False, "near": 0.55, "front": 1.3})
+        default_factory=lambda: {"follow_through": False, "graded": True, "near": 0.9,
+                                 "close": 0.45, "align": 0.75, "front": 1.3})
+    #: The hallway: :data:`HALLWAY_WORLD` with these overrides (``{"turn_length": 4.0}``:
+    #: the hallway with the right turn at the end, as experiment 3 uses).
+    world: dict[str, Any] = field(default_factory=dict)
+    #: T2's distance of the resolution tree normalised over ``"data"``, the range of the
+    #: demonstrations (the paper's Table I is "normalized by real data"), or ``"variables"``,
+    #: the stimuli's ranges (the laser's 0-8 m).
+    rbt_ranges: str = "data"
 
     @classmethod
     def quick(cls) -> Exp1Config:
         """Fewer tests and trials: the whole experiment in about a minute on 2 cores."""
-        return cls(
-            demo_seconds=240.0, n_tests=6, max_trials=40, other_tests=2
-        )
+        return cls(n_tests=6, max_trials=40, other_tests=2)
+
+    def __post_init__(self) -> None:
+        if self.rbt_ranges not in ("data", "variables"):
+            raise ValueError(f"Exp1Config rbt_ranges: expected 'data' or 'variables', "
+                             f"but got {self.rbt_ranges!r}")
+
+    @property
+    def hallway(self) -> dict[str, Any]:
+        """The hallway's :func:`robot.world.hallway_world` arguments."""
+        return {**HALLWAY_WORLD, **self.world}
+
+    def env_factory(self) -> Callable[[], Any]:
+        """A picklable factory of fresh hallway environments (for the refinement tests)."""
+        return functools.partial(hallway_env, **self.world)
 
 
 def _default_refine_params() -> Any:
     from planner import RefineParams
 
     return RefineParams(clipped_reference=True, critic_terms=7, premise_step="natural",
-                        actor_trace=0.9, lam=0.8, beta=0.5)
+                        lam=0.8, beta=0.5)
 
 
 def stage_seeds(seed: int) -> tuple[int, int, int, int, int]:
@@ -111,23 +169,32 @@ def demonstrate(config: Exp1Config, seed: int) -> tuple[Any, Any, tuple[str, ...
 
     demo = make_demonstrator("hallway", seed=seed, **config.demonstrator)
     return record_demonstrations("hallway", seconds=config.demo_seconds, seed=seed,
-                                 demonstrator=demo)
+                                 demonstrator=demo, env_kwargs=config.hallway)
 
 
 def learn(config: Exp1Config, X: Any, Y: Any, seed: int) -> Any:
     """Stage 2: the fitted :class:`rulebase.SkillLearner` on the hallway's variables."""
     from rulebase import SkillLearner
 
-    env = hallway_env()
+    env = hallway_env(**config.world)
     learner = SkillLearner(random_state=seed, name="hallway", **config.learner)
     return learner.fit(X, Y, stimuli=env.stimuli, responses=env.responses)
 
 
-def hallway_env() -> Any:
-    """A fresh hallway environment (module level, so process pools and Dask can pickle it)."""
+def tree(config: Exp1Config, skill: Any, X: Any, seed: int) -> Any:
+    """Stage 3: the resolution tree of ``skill``, distances normalised as ``config`` says."""
+    from rulebase import resolution_tree
+
+    ranges = np.c_[X.min(axis=0), X.max(axis=0)] if config.rbt_ranges == "data" else None
+    return resolution_tree(skill, seed=seed, ranges=ranges)
+
+
+def hallway_env(**world: Any) -> Any:
+    """A fresh environment of experiment 1's hallway, :data:`HALLWAY_WORLD` updated by
+    ``world`` (module level, so process pools and Dask can pickle it)."""
     from .envs import make_env
 
-    return make_env("hallway")
+    return make_env("hallway", **{**HALLWAY_WORLD, **world})
 
 
 def activation_profile(
@@ -138,6 +205,7 @@ def activation_profile(
     headings_deg: tuple[float, ...] = tuple(range(-90, 91, 10)),
     threshold: float = ACTIVATION_THRESHOLD,
     seed: int = 0,
+    world: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """The paper's Fig. 15: activated SRUs across the hallway, summed over headings.
 
@@ -154,6 +222,10 @@ def activation_profile(
         Headings summed over.
     threshold : float
         Firing strength at which an SRU counts as activated.
+    seed : int
+        Seed of the laser's noise.
+    world : dict, optional
+        Overrides of :data:`HALLWAY_WORLD`.
 
     Returns
     -------
@@ -162,7 +234,7 @@ def activation_profile(
     """
     from .laser import hallway_stimuli
 
-    env = hallway_env()
+    env = hallway_env(**(world or {}))
     try:
         half = 0.5 * env.world.hallway.width
         margin = 0.25
@@ -233,7 +305,7 @@ def run_experiment1(
         plus ``_skills`` and ``_trajectories`` (objects for the report; not serialised).
     """
     from planner import InlineExecutor, run_tests
-    from rulebase import SkillGraph, resolution_tree, save_skill
+    from rulebase import SkillGraph, save_skill
     from rulebase.resolution import resolution_provenance, tree_levels
 
     from .demonstrators import make_demonstrator
@@ -245,7 +317,8 @@ def run_experiment1(
     out.mkdir(parents=True, exist_ok=True)
     s_demo, s_learn, s_tree, s_eval, s_tests = stage_seeds(seed)
     ex = executor if executor is not None else InlineExecutor()
-    env = hallway_env()
+    env = hallway_env(**config.world)
+    make = config.env_factory()
     result: dict[str, Any] = {}
 
     # 1. demonstrations --------------------------------------------------------------
@@ -289,9 +362,9 @@ def run_experiment1(
     tick("learning", 1)
 
     # 3. resolution tree ---------------------------------------------------------------
-    tree = resolution_tree(initial, seed=s_tree)
-    levels = tree_levels(tree)
-    graph = resolution_provenance(SkillGraph.from_skills(initial), tree)
+    rbt = tree(config, initial, X, s_tree)
+    levels = tree_levels(rbt)
+    graph = resolution_provenance(SkillGraph.from_skills(initial), rbt)
     result["resolution"] = {
         "leaves": max(levels),
         "dummies": max(levels) - initial.n_srus,
@@ -331,7 +404,7 @@ def run_experiment1(
         for angle in config.angles:
             stats = run_tests(
                 levels[n],
-                hallway_env,
+                make,
                 n_tests=config.n_tests,
                 seed=s_tests + 1000 * n + int(angle) % 360,
                 max_trials=config.max_trials,
@@ -348,8 +421,8 @@ def run_experiment1(
 
     # 6. the refined 8-SRU skill from other angles -------------------------------------------
     final = None
-    key = (8, config.angles[0])
-    choice = _final_skill(refined[key], env, config, s_eval) if key in refined else None
+    runs8 = {a: refined[(8, a)] for a in config.angles if (8, a) in refined}
+    choice = _final_skill(runs8, env, config, s_eval) if runs8 else None
     if choice is not None:
         final = replace(choice["skill"], name="hallway_8")
         result["final"] = {k: v for k, v in choice.items() if k != "skill"}
@@ -362,7 +435,7 @@ def run_experiment1(
             r = run_episode(final, env, seed=s_eval, options={"start_angle_deg": angle})
             stats = run_tests(
                 final,
-                hallway_env,
+                make,
                 n_tests=config.other_tests,
                 seed=s_tests + 7 + int(angle) % 360,
                 max_trials=config.max_trials,
@@ -394,7 +467,8 @@ def run_experiment1(
     if final is not None:
         act_levels = {**act_levels, 8: final}
     result["activation"] = {
-        str(n): activation_profile(sk, seed=s_eval) for n, sk in act_levels.items()
+        str(n): activation_profile(sk, seed=s_eval, world=config.world)
+        for n, sk in act_levels.items()
     }
     tick("activation", 1)
 
@@ -469,33 +543,39 @@ def run_experiment1(
     return result
 
 
-def _final_skill(stats: Any, env: Any, config: Exp1Config, seed: int) -> dict[str, Any] | None:
+def _final_skill(runs: dict[float, Any], env: Any, config: Exp1Config,
+                 seed: int) -> dict[str, Any] | None:
     """The refined 8-SRU skill that the later stages use (the other angles, Table I).
 
-    The first successful test (in test order) whose tuned skill also passes the hallway
-    greedily (no exploration, no learning) from every angle of ``config.angles``; if none
-    does, the first successful test.  A test succeeds on a learning trial, with exploration
-    on, and its tuned skill (the parameters after that trial) need not pass without it.
+    ``runs`` maps start angles to the refinement statistics of the 8 SRUs from there, in
+    the order of ``config.angles``.  The first successful test (angle by angle, in test
+    order) whose tuned skill also passes the hallway greedily (no exploration, no learning)
+    from every angle of ``config.angles``; if none does, the first successful test.  A test
+    succeeds on a learning trial, with exploration on, and its tuned skill (the parameters
+    after that trial) need not pass without it: from 30 degrees most tests pass on their
+    first trial, before the AHC has changed much, so the tests from 60 degrees are searched
+    too.
     """
     from planner import evaluate
 
     first = None
     checked = 0
-    for i, r in enumerate(stats.results):
-        if not r.success or r.skill is None:
-            continue
-        checked += 1
-        outcomes = {
-            f"{a:g}": evaluate(r.skill, env, options={"start_angle_deg": a}, seed=seed,
-                               max_steps=config.max_steps)[0]
-            for a in config.angles
-        }
-        row = {"skill": r.skill, "test": i, "trials_used": r.trials_used,
-               "greedy_outcomes": outcomes}
-        if all(o == "success" for o in outcomes.values()):
-            return {**row, "greedy_pass": True, "tests_checked": checked}
-        if first is None:
-            first = row
+    for angle, stats in runs.items():
+        for i, r in enumerate(stats.results):
+            if not r.success or r.skill is None:
+                continue
+            checked += 1
+            outcomes = {
+                f"{a:g}": evaluate(r.skill, env, options={"start_angle_deg": a}, seed=seed,
+                                   max_steps=config.max_steps)[0]
+                for a in config.angles
+            }
+            row = {"skill": r.skill, "start_angle_deg": angle, "test": i,
+                   "trials_used": r.trials_used, "greedy_outcomes": outcomes}
+            if all(o == "success" for o in outcomes.values()):
+                return {**row, "greedy_pass": True, "tests_checked": checked}
+            if first is None:
+                first = row
     return None if first is None else {**first, "greedy_pass": False, "tests_checked": checked}
 
 

@@ -331,7 +331,8 @@ def _report_experiment1(e: dict[str, Any], exp1: dict[str, Any], final_angle: fl
         if f:
             greedy = ", ".join(f"{o} from {a} deg" for a, o in f["greedy_outcomes"].items())
             lines += [
-                f"The tuned skill of refinement test {f['test']} from {final_angle:g} deg "
+                f"The tuned skill of refinement test {f['test']} from "
+                f"{f.get('start_angle_deg', final_angle):g} deg "
                 f"(passed on trial "
                 f"{f['trials_used']}); greedily (no exploration, no learning): {greedy}. "
                 f"{f['tests_checked']} successful tests were checked for a greedy pass "
@@ -347,6 +348,15 @@ def _report_experiment1(e: dict[str, Any], exp1: dict[str, Any], final_angle: fl
         "- The robot, the laser and the hallway are our pymunk simulation, not Player/Stage "
         "and Purdue's EE building; the demonstrator is a programmed rule, so the number of "
         "initial SRUs depends on how much of the stimulus space the demonstrations cover.",
+        "- The hallway is straight (open at its far end, passed 1.5 m before it): the paper's "
+        "experiment 3 says the hallway skill never learned the right turn at the end of the "
+        "hallway. The demonstrator reads the rule as a person steers (the nearer the wall, the "
+        "harder the turn away, and back toward the hallway's direction), and the resolution "
+        "tree's distances are normalised over the demonstrations' range, as the paper's Table "
+        "I is (`robot.experiment1` says what was measured with the other readings).",
+        "- The AHC runs with options beyond the paper's (`Exp1Config.refine_params`; "
+        "`planner.ahc` measures each): with the paper's values alone, 8 SRUs pass from 60 deg "
+        "in about a third of the tests.",
         "- The paper does not give FALCON's learning rates, the rule-elimination threshold "
         "or the exploration schedule of the critic; the readings taken are in the "
         "docstrings of `rulebase.learning`, `rulebase.resolution` and `planner.ahc`.",

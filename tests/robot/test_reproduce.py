@@ -99,19 +99,24 @@ def test_final_skill_is_the_first_success_that_also_passes_greedily():
     class Stats:
         results = (result(fails, False), result(fails, True), result(passes, True))
 
-    config = Exp1Config(angles=(30.0, 60.0), max_steps=100)
-    choice = _final_skill(Stats, env, config, seed=1)
-    assert choice["test"] == 2 and choice["greedy_pass"] and choice["skill"] is passes
-    assert choice["greedy_outcomes"] == {"30": "success", "60": "success"}
-    assert choice["tests_checked"] == 2
-
     class NoGreedy:
         results = (result(fails, True),)
-
-    choice = _final_skill(NoGreedy, env, config, seed=1)
-    assert choice["test"] == 0 and not choice["greedy_pass"] and choice["skill"] is fails
 
     class NoSuccess:
         results = (result(fails, False),)
 
-    assert _final_skill(NoSuccess, env, config, seed=1) is None
+    config = Exp1Config(angles=(30.0, 60.0), max_steps=100)
+    choice = _final_skill({30.0: Stats, 60.0: NoGreedy}, env, config, seed=1)
+    assert choice["test"] == 2 and choice["greedy_pass"] and choice["skill"] is passes
+    assert choice["start_angle_deg"] == 30.0
+    assert choice["greedy_outcomes"] == {"30": "success", "60": "success"}
+    assert choice["tests_checked"] == 2
+    # the tests of the second angle are searched when none of the first passes greedily
+    choice = _final_skill({30.0: NoGreedy, 60.0: Stats}, env, config, seed=1)
+    assert choice["start_angle_deg"] == 60.0 and choice["test"] == 2 and choice["greedy_pass"]
+    assert choice["tests_checked"] == 3
+
+    choice = _final_skill({30.0: NoGreedy}, env, config, seed=1)
+    assert choice["test"] == 0 and not choice["greedy_pass"] and choice["skill"] is fails
+
+    assert _final_skill({30.0: NoSuccess, 60.0: NoSuccess}, env, config, seed=1) is None

@@ -1,0 +1,39 @@
+"""Experiment 1's settings: the straight hallway, the tree's normalisation, the factory."""
+
+import pickle
+
+import numpy as np
+import pytest
+
+from robot.experiment1 import HALLWAY_WORLD, Exp1Config, hallway_env, tree
+
+
+def test_experiment1_runs_in_a_straight_hallway_that_experiment3_overrides():
+    config = Exp1Config()
+    assert config.hallway == HALLWAY_WORLD == {"turn_length": 0.0}
+    env = pickle.loads(pickle.dumps(config.env_factory()))()  # picklable, for process pools
+    assert env.unwrapped.world.hallway.straight
+    turn = Exp1Config(world={"turn_length": 4.0})
+    assert not turn.env_factory()().unwrapped.world.hallway.straight
+    assert not hallway_env(turn_length=4.0).unwrapped.world.hallway.straight
+
+
+def test_tree_normalises_over_the_data_or_the_variables():
+    from rulebase import Gaussian, SRU, Skill, Variable
+
+    a, b, y = Variable("a", 0.0, 10.0), Variable("b", 0.0, 1.0), Variable("y", 0.0, 1.0)
+    ga, gb = np.tile([0.0, 0.2], 4), np.repeat([0.1, 0.9], 4)
+    sk = Skill("t", (a, b), (y,), tuple(
+        SRU((Gaussian(float(u), 0.1), Gaussian(float(v), 0.1)), (Gaussian(0.5, 0.1),), f"s{i}")
+        for i, (u, v) in enumerate(zip(ga, gb, strict=True))))
+    X = np.array([[0.0, 0.0], [0.2, 2.0]])  # the "demonstrations": a spans 0.2, b 2
+
+    def first_split(config):
+        t = tree(config, sk, X, 0)
+        return {frozenset(t.nodes[c]["members"]) for c in ("r0", "r1")}
+
+    assert first_split(Exp1Config()) == {frozenset({0, 2, 4, 6}), frozenset({1, 3, 5, 7})}
+    assert first_split(Exp1Config(rbt_ranges="variables")) == {
+        frozenset(range(4)), frozenset(range(4, 8))}
+    with pytest.raises(ValueError, match="rbt_ranges: expected 'data' or 'variables'"):
+        Exp1Config(rbt_ranges="laser")
