@@ -3,6 +3,7 @@
 The notebooks are stored without outputs; the tests execute them with small settings.
 """
 
+import hashlib
 from pathlib import Path
 
 import nbformat
@@ -21,6 +22,8 @@ def notebook(cells):
         nbformat.v4.new_markdown_cell(src) if kind == "md" else nbformat.v4.new_code_cell(src)
         for kind, src in cells
     ]
+    for i, cell in enumerate(nb.cells):  # ids from the content: a rebuild changes nothing else
+        cell.id = hashlib.sha1(f"{i}:{cell.source}".encode()).hexdigest()[:8]
     return nb
 
 
@@ -30,7 +33,8 @@ DECOMPOSITION = [
         """# Skill decomposition: the hallway (the paper's experiment 1)
 
 A programmed demonstrator plays the paper's human ("when you near a wall, turn toward the other
-side"). FALCON learns its behaviour as initial SRUs, the resolution binary tree reduces them, and
+side", graded as a person steers: the nearer the wall, the harder the turn) in a straight
+hallway. FALCON learns its behaviour as initial SRUs, the resolution binary tree reduces them, and
 the adaptive heuristic critic tunes a small level until the robot passes the hallway.
 
 `SMALL = True` keeps every step short (the tests run this notebook); set it to `False` for the
@@ -42,25 +46,25 @@ paper's settings.""",
 import matplotlib.pyplot as plt
 
 import robot  # registers the Gymnasium environments
-import robot.experiment1
-from robot.envs import make_env
-from robot.demonstrators import make_demonstrator, record_demonstrations
+from robot.experiment1 import Exp1Config, demonstrate, hallway_env, learn, tree
+from robot.demonstrators import make_demonstrator
 from robot.simulate import run_episode
 from robot.plotting import plot_trajectories
-from rulebase import SkillLearner, SkillGraph, resolution_tree
+from rulebase import SkillGraph
 from rulebase.resolution import tree_levels, resolution_provenance
 import planner
 
 SMALL = os.environ.get("FUZZY_SKILLS_SMALL", "1") == "1"
 SEED = 0
-env = make_env("hallway")""",
+config = Exp1Config(demo_seconds=120 if SMALL else 480, learner={"epochs": 40} if SMALL else {})
+env = hallway_env()""",
     ),
     ("md", "## 1. Demonstrations at 10 Hz"),
     (
         "code",
-        """X, Y, names = record_demonstrations("hallway", seconds=120 if SMALL else 240, seed=SEED)
+        """X, Y, names = demonstrate(config, SEED)
 print(X.shape, Y.shape, names)
-demo = run_episode(make_demonstrator("hallway", seed=SEED), env, seed=SEED,
+demo = run_episode(make_demonstrator("hallway", seed=SEED, **config.demonstrator), env, seed=SEED,
                    options={"start_angle_deg": 30})
 print("demonstrator:", demo.reason, f"zig-zag {demo.zigzag:.2f}")
 plot_trajectories(env.world, demo.trajectory, title="the demonstrator (Fig. 11a)");""",
@@ -68,8 +72,7 @@ plot_trajectories(env.world, demo.trajectory, title="the demonstrator (Fig. 11a)
     ("md", "## 2. FALCON: initial SRUs"),
     (
         "code",
-        """learner = SkillLearner(random_state=SEED, name="hallway", epochs=40 if SMALL else 100)
-learner.fit(X, Y, stimuli=env.stimuli, responses=env.responses)
+        """learner = learn(config, X, Y, SEED)
 initial = learner.skill_
 print(initial.n_srus, "initial SRUs")
 print("\\n".join(str(initial).splitlines()[:14]))""",
@@ -84,14 +87,14 @@ plt.yscale("log");""",
     ("md", "## 3. The resolution binary tree"),
     (
         "code",
-        """tree = resolution_tree(initial, seed=SEED)
-levels = tree_levels(tree)
+        """rbt = tree(config, initial, X, SEED)  # distances normalised over the demos' range
+levels = tree_levels(rbt)
 for n in sorted(levels, reverse=True):
     print(f"level {n:4d}: {levels[n].n_srus} SRUs")""",
     ),
     (
         "code",
-        """graph = resolution_provenance(SkillGraph.from_skills(levels[8]), tree)
+        """graph = resolution_provenance(SkillGraph.from_skills(levels[8]), rbt)
 graph.draw();""",
     ),
     ("md", "## 4. Every level once, from 30 degrees"),
@@ -107,10 +110,10 @@ plot_trajectories(env.world, [r.trajectory for r in runs.values()],
     ("md", "## 5. Reinforcement refinement of 8 SRUs (AHC)"),
     (
         "code",
-        """stats = planner.run_tests(levels[8], robot.experiment1.hallway_env,
+        """stats = planner.run_tests(levels[8], hallway_env,
                           n_tests=2 if SMALL else 100, seed=SEED,
-                          max_trials=20 if SMALL else 100,
-                          options={"start_angle_deg": 30}, workers=0)
+                          max_trials=20 if SMALL else 100, params=config.refine_params,
+                          max_steps=config.max_steps, options={"start_angle_deg": 30}, workers=0)
 print("achievement rate", stats.achievement_rate)
 print("trials used", [r.trials_used for r in stats.results])""",
     ),
