@@ -43,16 +43,17 @@ paper's settings.""",
     (
         "code",
         """import os
+
 import matplotlib.pyplot as plt
 
-import robot  # registers the Gymnasium environments
-from robot.experiment1 import Exp1Config, demonstrate, hallway_env, learn, tree
-from robot.demonstrators import make_demonstrator
-from robot.simulate import run_episode
-from robot.plotting import plot_trajectories
-from rulebase import SkillGraph
-from rulebase.resolution import tree_levels, resolution_provenance
 import planner
+import robot  # noqa: F401  (registers the Gymnasium environments)
+from robot.demonstrators import make_demonstrator
+from robot.experiment1 import Exp1Config, demonstrate, hallway_env, learn, tree
+from robot.plotting import plot_trajectories
+from robot.simulate import run_episode
+from rulebase import SkillGraph
+from rulebase.resolution import resolution_provenance, tree_levels
 
 SMALL = os.environ.get("FUZZY_SKILLS_SMALL", "1") == "1"
 SEED = 0

@@ -19,7 +19,7 @@ def test_experiment1_runs_in_a_straight_hallway_that_experiment3_overrides():
 
 
 def test_tree_normalises_over_the_data_or_the_variables():
-    from rulebase import Gaussian, SRU, Skill, Variable
+    from rulebase import SRU, Gaussian, Skill, Variable
 
     a, b, y = Variable("a", 0.0, 10.0), Variable("b", 0.0, 1.0), Variable("y", 0.0, 1.0)
     ga, gb = np.tile([0.0, 0.2], 4), np.repeat([0.1, 0.9], 4)
