@@ -45,6 +45,7 @@ def _demo(args: argparse.Namespace) -> int:
         else tuple(float(a) for a in args.start_angles.split(",") if a.strip())
     )
     env_kwargs = {"scale": args.scale} if args.scale is not None else {}
+    env_kwargs.update(_straight(args))
     X, Y, names = record_demonstrations(
         args.task, seconds=args.seconds, seed=args.seed, start_angles=angles, env_kwargs=env_kwargs
     )
@@ -55,6 +56,15 @@ def _demo(args: argparse.Namespace) -> int:
         f"{', '.join(names)} to {out}"
     )
     return 0
+
+
+def _straight(args: argparse.Namespace) -> dict[str, Any]:
+    """``--straight``: experiment 1's hallway, without the right turn at the end."""
+    if not args.straight:
+        return {}
+    if args.task != "hallway":
+        raise ValueError(f"--straight: expected --task hallway, but got {args.task!r}")
+    return {"turn_length": 0.0}
 
 
 def _simulate(args: argparse.Namespace) -> int:
@@ -72,6 +82,7 @@ def _simulate(args: argparse.Namespace) -> int:
         kwargs["scale"] = args.scale
     if args.seconds is not None:
         kwargs["time_limit"] = args.seconds
+    kwargs.update(_straight(args))
     env = make_env(args.task, **kwargs)
     options = {"start_angle_deg": args.start_angle}
     if args.mcap:
@@ -159,6 +170,8 @@ def register(subparsers: Any) -> None:
         help="comma-separated start angles in degrees (default: the task's set)",
     )
     p.add_argument("--scale", type=float, default=None, help="obstacle scale (circle, ellipse)")
+    p.add_argument("--straight", action="store_true",
+                   help="hallway without the right turn at the end (experiment 1's)")
     p.add_argument("-o", "--output", required=True, help="output .csv or .npz")
     p.set_defaults(func=_demo)
 
@@ -174,6 +187,8 @@ def register(subparsers: Any) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--scale", type=float, default=None, help="obstacle scale (circle, ellipse)")
     p.add_argument("--seconds", type=float, default=None, help="time limit (s)")
+    p.add_argument("--straight", action="store_true",
+                   help="hallway without the right turn at the end (experiment 1's)")
     p.add_argument("--mcap", default=None, help="write the run to this MCAP file")
     p.add_argument("--png", default=None, help="draw the trajectory over the map")
     p.add_argument("--json", action="store_true", help="print the outcome as JSON")

@@ -133,3 +133,15 @@ def test_simulate_accepts_every_task_name(task, tmp_path):
     from robot.envs import make_env
 
     assert make_env(task).task in ("hallway", "circle", "ellipse", "hallway-obstacle")
+
+
+def test_simulate_straight_runs_experiment1s_hallway(tmp_path, capsys):
+    from rulebase.io import example_path
+
+    code = main(["simulate", str(example_path("hallway_refined_8")), "--straight",
+                 "--start-angle", "60", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0 and out["success"] and out["reason"] == "passed the hallway", out
+    assert main(["simulate", str(example_path("hallway_refined_8")), "--straight",
+                 "--task", "circle"]) == 2
+    assert "--straight: expected --task hallway" in capsys.readouterr().err
