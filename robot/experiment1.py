@@ -41,10 +41,16 @@ seed 0; before the AHC options of ``refine_params`` lost the actor trace, see be
   2 m hallway's wall distances fill a quarter of the unit and the clusters follow the long
   centre range (``"variables"``, graded without ``align``: 1.00 / 0.90 in 29.7 trials from
   30 degrees; ``"data"``: 1.00 / 0.85 in 1.75).
-- *The AHC without the actor trace* (``refine_params``): with the levels above, from 60
-  degrees, the trace of 0.9 of the earlier default gave 1.00 in 22.6 trials (variance 564),
-  no trace 1.00 in 10.4 (85); 100 tests (seed 3): 1.00 in 11.4 (159), the longest 73
-  trials.  The paper's values alone (``RefineParams.paper()``): 0.35.
+- *The AHC without the actor trace, each update capped* (``refine_params``): with the
+  levels above, from 60 degrees, the trace of 0.9 of the earlier default gave 1.00 in 22.6
+  trials (variance 564), no trace 1.00 in 10.4 (85); 100 tests (seed 3): 1.00 in 11.4
+  (159), the longest 73 trials, but in the full run (seed 0) one test of 100 failed: the AHC
+  had over-corrected and the robot turned into the right wall for 96 trials.  Capping every
+  parameter's step at 0.02 (``max_step``; normalised units) trades speed for a short tail:
+  100 tests of up to 50 trials (seed 3) 1.00 in 18.8 trials (variance 70, the longest 50);
+  0.03: 0.99, 0.04: 0.98; lower rates (0.15) or exploration (0.05) instead: 0.95.  With
+  the cap, 100 tests of up to 100 trials (seed 4): 1.00 in 20.5 (96); without it 1.00 in
+  10.8 (129).  The paper's values alone (``RefineParams.paper()``): 0.35 (20 tests).
 
 Readings of the paper taken here:
 
@@ -100,6 +106,7 @@ class Exp1Config:
     angles: tuple[float, ...] = (30.0, 60.0)
     other_angles: tuple[float, ...] = (-30.0, -45.0, -60.0, 45.0)
     refine_levels: tuple[int, ...] = (8, 4, 2)
+    #: Levels of Fig. 15; one above the tree's bottom level counts as the bottom level.
     activation_levels: tuple[int, ...] = (128, 32, 8)
     n_tests: int = 100
     max_trials: int = 100
@@ -113,7 +120,8 @@ class Exp1Config:
     #: paper's rates, gamma and exploration, with the options of :mod:`planner.ahc` that the
     #: measurements there support (clipped reference, stimulus terms in the critic,
     #: natural-gradient premise steps, the critic's lambda 0.8 -- the value the paper's OCR
-    #: also shows -- and beta 0.5; no actor trace, as in the paper).
+    #: also shows -- and beta 0.5, each update capped at 0.02 (normalised); no actor trace,
+    #: as in the paper).
     refine_params: Any = field(default_factory=lambda: _default_refine_params())
     #: Parameters of the demonstrator (:class:`robot.demonstrators.HallwayDemonstrator`):
     #: the paper's rule, memoryless and graded as a person steers (the nearer the wall, the
@@ -154,7 +162,7 @@ def _default_refine_params() -> Any:
     from planner import RefineParams
 
     return RefineParams(clipped_reference=True, critic_terms=7, premise_step="natural",
-                        lam=0.8, beta=0.5)
+                        lam=0.8, beta=0.5, max_step=0.02)
 
 
 def stage_seeds(seed: int) -> tuple[int, int, int, int, int]:
@@ -463,7 +471,9 @@ def run_experiment1(
     result["other_angles"] = other_rows
 
     # 7. Fig. 15 ---------------------------------------------------------------------------
-    act_levels = {n: levels[n] for n in config.activation_levels if n in levels}
+    # a level above the tree's bottom is read as the bottom (the paper's 128 is its bottom)
+    act_levels = {min(n, max(levels)): levels[min(n, max(levels))]
+                  for n in config.activation_levels}
     if final is not None:
         act_levels = {**act_levels, 8: final}
     result["activation"] = {
