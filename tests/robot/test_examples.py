@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from planner import evaluate
-from robot.envs import make_env
+from robot.experiment1 import hallway_env
 from rulebase import load_skill, parse_skill
 from rulebase.io import example_names, example_path
 
@@ -17,10 +17,10 @@ def test_every_example_loads_and_round_trips(name):
     assert parse_skill(str(skill)) == skill  # the text export reads back exactly
 
 
-@pytest.mark.parametrize("angle", [30.0, 60.0, -60.0, 45.0])
-def test_the_refined_hallway_example_passes_the_hallway_greedily(angle):
+@pytest.mark.parametrize("angle", [30.0, 60.0, -30.0, -45.0, -60.0, 45.0])
+def test_the_refined_hallway_example_passes_experiment1s_hallway_greedily(angle):
     skill = load_skill(example_path("hallway_refined_8"))
-    env = make_env("hallway")
+    env = hallway_env()
     try:
         assert skill.stimulus_names == tuple(v.name for v in env.stimuli)
         outcome, steps = evaluate(skill, env, options={"start_angle_deg": angle}, seed=0,
