@@ -179,8 +179,8 @@ class HallwayDemonstrator:
             away = 1.0 if right <= left else -1.0
             turn = float(np.clip(away * self.turn_rate * f - self.align * heading,
                                  -self.turn_rate, self.turn_rate))
-            f = abs(turn) / self.turn_rate if self.turn_rate > 0 else 0.0
-            speed = self.speed - (self.speed - self.turn_speed) * f
+            share = abs(turn) / self.turn_rate if self.turn_rate > 0 else 0.0
+            speed = self.speed - (self.speed - self.turn_speed) * share
         turn += float(self._rng.normal(0.0, self.noise))
         return np.array([turn, speed])
 

@@ -19,22 +19,23 @@ The pipeline of the paper's §5.1, end to end:
 
 The hallway, the demonstrator and the tree's distance (measured; the figures below are
 8 SRUs' achievement rates from 30 / 60 degrees, 20 tests of up to 100 trials, seed 1, with
-``benchmarks/refinement_hallway.py --levels 8 --tests 20 --config ...`` on the levels of
-seed 0; before the AHC options of ``refine_params`` lost the actor trace, see below):
+``benchmarks/refinement_hallway.py --levels 8 --tests 20 --config ... --params ...`` on the
+levels of seed 0, with the AHC options before the last item's change: ``actor_trace=0.9``
+and no cap):
 
 - *A straight hallway* (:data:`HALLWAY_WORLD`).  The paper's experiment 3 says that the
   hallway-passing skill never met the end of the hallway: "the robot bumped against the
   wall at the end of the hallway ... (this situation has not been ever learned in
   experiments 1 and 2)".  With a right turn at the end (``world={"turn_length": 4.0}``),
   the merged SRUs of the small levels carry the end's "way ahead closes, turn right" into
-  the corridor: refinement tests failed over and over with the robot turned 90-140 degrees
-  right into the right wall, and the full run's 8 SRUs reached 0.69 / 0.55 (100 tests).
+  the corridor: refinement tests failed over and over with the robot turned about 90-150
+  degrees right into the right wall, and the full run's 8 SRUs reached 0.69 / 0.55 (100 tests).
 - *The rule graded, as a person steers* (``graded=True``): the turn away grows from 0 at
   0.9 m from the nearer wall to 1 rad/s at 0.45 m, and ``align`` (0.75 rad/s per rad) turns
-  back toward the hallway's direction.  The rule as worded, bang-bang at 0.55 m, turns in 3 %
-  of the samples, and every merged level says "straight".  Graded, without the heading term
-  (480 s of demonstrations): 1.00 / 0.90; ``align`` 0.3: 1.00 / 0.65, 0.5: 1.00 / 0.95,
-  0.75: 1.00 / 1.00, 1.0: every level down to 4 SRUs passes on its first trial, with no
+  back toward the hallway's direction.  With 480 s of demonstrations and the
+  data-normalised tree below: the rule as worded (bang-bang at 0.55 m) 0.90 / 0.90; graded
+  without the heading term 1.00 / 0.85; ``align`` 0.3: 1.00 / 0.65, 0.5: 1.00 / 0.95, 0.75:
+  1.00 / 1.00, 1.0: every level down to 4 SRUs passes on its first trial, with no
   reinforcement learning left to do.
 - *The tree's distance normalised over the demonstrations' range* (``rbt_ranges="data"``),
   as the paper's Table I is "normalized by real data": over the laser's 0-8 m range the
@@ -472,8 +473,8 @@ def run_experiment1(
 
     # 7. Fig. 15 ---------------------------------------------------------------------------
     # a level above the tree's bottom is read as the bottom (the paper's 128 is its bottom)
-    act_levels = {min(n, max(levels)): levels[min(n, max(levels))]
-                  for n in config.activation_levels}
+    bottom = max(levels)
+    act_levels = {min(n, bottom): levels[min(n, bottom)] for n in config.activation_levels}
     if final is not None:
         act_levels = {**act_levels, 8: final}
     result["activation"] = {
