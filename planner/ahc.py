@@ -179,6 +179,14 @@ class RefineParams:
         Without it a binary critic is content with any behaviour that never fails, e.g. a
         robot that stops in the hallway.  False bootstraps ``p`` at a timeout instead.  The
         trial's outcome is ``"timeout"`` either way.
+    response_exploration : tuple of float, optional
+        A factor on the exploration of each response, in the skill's order (None: 1 for
+        every response).  0 holds a response: it is never perturbed, so its pseudo-error
+        ``yhat - clip(y)`` is 0 and its consequent sets never move (with
+        ``clipped_reference``; without it, an output beyond a bound still moves them).  The
+        premise sets still move by the other responses' pseudo-errors.  A learner rewarded
+        only for not failing finds that a slower robot fails later; holding the speed keeps
+        the demonstrated one.
     """
 
     rate_response_mean: float = 0.3
@@ -197,6 +205,7 @@ class RefineParams:
     clipped_reference: bool = False
     noise_correlation: float = 0.0
     punish_timeout: bool = True
+    response_exploration: tuple[float, ...] | None = None
 
     @classmethod
     def paper(cls) -> RefineParams:
@@ -221,8 +230,17 @@ class RefineParams:
             raise ValueError(f"RefineParams critic_terms: expected an integer >= 0, "
                              f"but got {self.critic_terms!r}")
         object.__setattr__(self, "critic_terms", int(self.critic_terms))
+        if self.response_exploration is not None:
+            scale = self.response_exploration
+            if isinstance(scale, (str, bytes)) or not hasattr(scale, "__len__") or not all(
+                    not isinstance(v, bool) and isinstance(v, (int, float, np.number))
+                    and math.isfinite(v) and v >= 0 for v in scale) or len(scale) == 0:
+                raise ValueError(f"RefineParams response_exploration: expected None or a "
+                                 f"non-empty sequence of finite numbers >= 0, but got {scale!r}")
+            object.__setattr__(self, "response_exploration", tuple(float(v) for v in scale))
         for f in fields(self):
-            if f.name in ("punish_timeout", "clipped_reference", "premise_step", "critic_terms"):
+            if f.name in ("punish_timeout", "clipped_reference", "premise_step", "critic_terms",
+                          "response_exploration"):
                 continue
             value = getattr(self, f.name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) \
@@ -564,6 +582,12 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
     rho = params.noise_correlation
     rho_c = math.sqrt(1.0 - rho * rho)
     dtype = env.action_space.dtype
+    scale = params.response_exploration
+    if scale is not None and len(scale) != len(skill.responses):
+        raise ValueError(
+            f"RefineParams response_exploration: expected {len(skill.responses)} factors (the "
+            f"skill's responses {list(skill.response_names)}), but got {len(scale)}")
+    scale = None if scale is None else np.asarray(scale)
 
     steps: list[int] = []
     outcomes: list[str] = []
@@ -581,6 +605,8 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
             if rho:
                 u = eps if u is None else rho * u + rho_c * eps
                 eps = u
+            if scale is not None:
+                eps = eps * scale
             a, yhat = spaces.action(y + sig * eps)
             if clip_reference:  # the perturbation actually applied: noise past a bound is none
                 y = spaces.action(y)[1]

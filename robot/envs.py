@@ -60,6 +60,7 @@ from .laser import (
     RayCaster,
     hallway_stimuli,
     orbit_stimuli,
+    wrap_angle,
 )
 from .pioneer import PioneerSpec, Simulator, responses_for
 from .trajectory import Trajectory, TrajectoryRecorder
@@ -296,6 +297,9 @@ class RobotEnv(gymnasium.Env):
 
 class _HallwayBase(RobotEnv):
     _option_keys = frozenset({"start_angle_deg", "start_x", "start_y", "start_pose"})
+    #: Heading (rad, from the hallway's first leg) beyond which the robot has turned back
+    #: and failed; None: never.
+    _turn_back: float | None = None
 
     def _start_pose(self, options: dict[str, Any]) -> tuple[float, float, float]:
         if not options:  # a random start from the seeded generator
@@ -317,6 +321,8 @@ class _HallwayBase(RobotEnv):
             return True, False, "passed the hallway" if h.straight else "passed the turn"
         if not h.inside(x, y):
             return False, True, "left the hallway"
+        if self._turn_back is not None and abs(wrap_angle(theta)) > self._turn_back:
+            return False, True, "turned back"
         return False, False, ""
 
 
@@ -328,6 +334,12 @@ class HallwayPassEnv(_HallwayBase):
     render_mode : {"rgb_array", None}
     time_limit : float
         Seconds (default 120).
+    turn_back_deg : float or None
+        A heading (degrees from the hallway's first leg, either way) beyond which the robot
+        has turned back: the episode fails with ``info["reason"] == "turned back"``.
+        Default None: it may turn as it likes, and fails only by a collision or by leaving
+        the hallway.  A robot that turns round on the spot neither collides nor passes, so
+        a learner rewarded only for not failing can settle there until the time limit.
     **world : Any
         Passed to :func:`robot.world.hallway_world` (length, width, doors, ...).
     """
@@ -341,8 +353,15 @@ class HallwayPassEnv(_HallwayBase):
         pioneer: PioneerSpec | None = None,
         laser: LaserSpec | None = None,
         heading_noise: float = 0.005,
+        turn_back_deg: float | None = None,
         **world: Any,
     ) -> None:
+        if turn_back_deg is not None:
+            t = float(turn_back_deg)
+            if not (math.isfinite(t) and 0.0 < t <= 180.0):
+                raise ValueError(f"HallwayPassEnv turn_back_deg: expected a number of degrees "
+                                 f"in (0, 180] or None, but got {turn_back_deg!r}")
+            self._turn_back = t * _DEG
         super().__init__(
             hallway_world(**world), render_mode, time_limit, pioneer, laser, heading_noise
         )

@@ -91,12 +91,13 @@ log = logging.getLogger(__name__)
 
 ACTIVATION_THRESHOLD = 0.5
 
-#: Experiment 1's hallway (:func:`robot.world.hallway_world` arguments): straight, open at
+#: Experiment 1's hallway (:class:`robot.envs.HallwayPassEnv` arguments): straight, open at
 #: its far end, passed 1.5 m before it.  The paper's hallway-passing skill has never met the
 #: right turn at the end of the hallway: in experiment 3 "the robot bumped against the wall
 #: at the end of the hallway ... (this situation has not been ever learned in experiments 1
-#: and 2)", and the SOS algorithm creates new SRUs for it.
-HALLWAY_WORLD: dict[str, Any] = {"turn_length": 0.0}
+#: and 2)", and the SOS algorithm creates new SRUs for it.  A robot that has turned more
+#: than 90 degrees from the hallway's direction has turned back, and failed.
+HALLWAY_WORLD: dict[str, Any] = {"turn_length": 0.0, "turn_back_deg": 90.0}
 
 
 @dataclass(frozen=True)
@@ -130,7 +131,7 @@ class Exp1Config:
     #: says why.
     demonstrator: dict[str, Any] = field(
         default_factory=lambda: {"follow_through": False, "graded": True, "near": 0.9,
-                                 "close": 0.45, "align": 0.75, "front": 1.3})
+                                 "close": 0.45, "front": 1.3})
     #: The hallway: :data:`HALLWAY_WORLD` with these overrides (``{"turn_length": 4.0}``:
     #: the hallway with the right turn at the end, as experiment 3 uses).
     world: dict[str, Any] = field(default_factory=dict)
@@ -163,7 +164,8 @@ def _default_refine_params() -> Any:
     from planner import RefineParams
 
     return RefineParams(clipped_reference=True, critic_terms=7, premise_step="natural",
-                        lam=0.8, beta=0.5, max_step=0.02)
+                        lam=0.8, beta=0.5, max_step=0.02, exploration=0.3,
+                        response_exploration=(1.0, 0.0))
 
 
 def stage_seeds(seed: int) -> tuple[int, int, int, int, int]:

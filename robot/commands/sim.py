@@ -64,7 +64,9 @@ def _straight(args: argparse.Namespace) -> dict[str, Any]:
         return {}
     if args.task != "hallway":
         raise ValueError(f"--straight: expected --task hallway, but got {args.task!r}")
-    return {"turn_length": 0.0}
+    from ..experiment1 import HALLWAY_WORLD
+
+    return dict(HALLWAY_WORLD)
 
 
 def _simulate(args: argparse.Namespace) -> int:
