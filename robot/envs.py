@@ -336,7 +336,9 @@ class HallwayPassEnv(_HallwayBase):
         Seconds (default 120).
     turn_back_deg : float or None
         A heading (degrees from the hallway's first leg, either way) beyond which the robot
-        has turned back: the episode fails with ``info["reason"] == "turned back"``.
+        has turned back: the episode fails with ``info["reason"] == "turned back"``.  The
+        right turn at the end of the hallway is a heading of -90 degrees: leave it None
+        there, or above 90.
         Default None: it may turn as it likes, and fails only by a collision or by leaving
         the hallway.  A robot that turns round on the spot neither collides nor passes, so
         a learner rewarded only for not failing can settle there until the time limit.
@@ -357,11 +359,12 @@ class HallwayPassEnv(_HallwayBase):
         **world: Any,
     ) -> None:
         if turn_back_deg is not None:
-            t = float(turn_back_deg)
-            if not (math.isfinite(t) and 0.0 < t <= 180.0):
+            t = turn_back_deg
+            if isinstance(t, bool) or not isinstance(t, (int, float, np.number)) or not (
+                    math.isfinite(t) and 0.0 < t <= 180.0):
                 raise ValueError(f"HallwayPassEnv turn_back_deg: expected a number of degrees "
                                  f"in (0, 180] or None, but got {turn_back_deg!r}")
-            self._turn_back = t * _DEG
+            self._turn_back = float(t) * _DEG
         super().__init__(
             hallway_world(**world), render_mode, time_limit, pioneer, laser, heading_noise
         )

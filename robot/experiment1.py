@@ -17,11 +17,12 @@ The pipeline of the paper's §5.1, end to end:
    -90 to 90 degrees in 10 degree steps, for 128, 32 and 8 SRUs (the paper's Fig. 15);
 8. the final 8 SRUs as rules with their readings (Table I).
 
-The hallway, the demonstrator and the tree's distance (measured; the figures below are
-8 SRUs' achievement rates from 30 / 60 degrees, 20 tests of up to 100 trials, seed 1, with
+The hallway, the demonstrator, the tree's distance and the AHC (measured; the figures are
+8 SRUs' achievement rates from 30 / 60 degrees over 20 tests of up to 100 trials, seed 1,
 ``benchmarks/refinement_hallway.py --levels 8 --tests 20 --config ... --params ...`` on the
-levels of seed 0, with the AHC options before the last item's change: ``actor_trace=0.9``
-and no cap):
+levels of seed 0; the first three items were measured before the last three, without the
+turn-back failure, with the speed explored, ``exploration=0.1`` and, in the second and third,
+``actor_trace=0.9`` and no cap):
 
 - *A straight hallway* (:data:`HALLWAY_WORLD`).  The paper's experiment 3 says that the
   hallway-passing skill never met the end of the hallway: "the robot bumped against the
@@ -31,35 +32,47 @@ and no cap):
   the corridor: refinement tests failed over and over with the robot turned about 90-150
   degrees right into the right wall, and the full run's 8 SRUs reached 0.69 / 0.55 (100 tests).
 - *The rule graded, as a person steers* (``graded=True``): the turn away grows from 0 at
-  0.9 m from the nearer wall to 1 rad/s at 0.45 m, and ``align`` (0.75 rad/s per rad) turns
-  back toward the hallway's direction.  With 480 s of demonstrations and the
-  data-normalised tree below: the rule as worded (bang-bang at 0.55 m) 0.90 / 0.90; graded
-  without the heading term 1.00 / 0.85; ``align`` 0.3: 1.00 / 0.65, 0.5: 1.00 / 0.95, 0.75:
-  1.00 / 1.00, 1.0: every level down to 4 SRUs passes on its first trial, with no
-  reinforcement learning left to do.
+  0.9 m from the nearer wall to 1 rad/s at 0.45 m, and nothing turns the robot back toward
+  the hallway's direction, so it sweeps from wall to wall as the paper's demonstrator does
+  (0.28 heading reversals per metre from 30 degrees) and the large levels copy the sweep.
+  The rule as worded (bang-bang at 0.55 m): 0.90 / 0.90; graded: 1.00 / 0.85.  A heading
+  term ``align`` (rad/s per rad of heading) made the refinement easy (0.3: 1.00 / 0.65, 0.5:
+  1.00 / 0.95, 0.75: 1.00 / 1.00, 1.0: every level down to 4 SRUs passes on its first
+  trial), but with 0.75 the demonstrator hardly zig-zags (0.06 reversals per metre) and the
+  small levels zig-zag more than it (0.17-0.28), the opposite of the paper's observation.
 - *The tree's distance normalised over the demonstrations' range* (``rbt_ranges="data"``),
   as the paper's Table I is "normalized by real data": over the laser's 0-8 m range the
   2 m hallway's wall distances fill a quarter of the unit and the clusters follow the long
-  centre range (``"variables"``, graded without ``align``: 1.00 / 0.90 in 29.7 trials from
+  centre range (``"variables"``, graded with ``align`` 0: 1.00 / 0.90 in 29.7 trials from
   30 degrees; ``"data"``: 1.00 / 0.85 in 1.75).
-- *The AHC without the actor trace, each update capped* (``refine_params``): with the
-  levels above, from 60 degrees, the trace of 0.9 of the earlier default gave 1.00 in 22.6
-  trials (variance 564), no trace 1.00 in 10.4 (85); 100 tests (seed 3): 1.00 in 11.4
-  (159), the longest 73 trials, but in the full run (seed 0) one test of 100 failed: the AHC
-  had over-corrected and the robot turned into the right wall for 96 trials.  Capping every
-  parameter's step at 0.02 (``max_step``; normalised units) trades speed for a short tail:
-  100 tests of up to 50 trials (seed 3) 1.00 in 18.8 trials (variance 70, the longest 50);
-  0.03: 0.99, 0.04: 0.98; lower rates (0.15) or exploration (0.05) instead: 0.95.  With
-  the cap, 100 tests of up to 100 trials (seed 4): 1.00 in 20.5 (96); without it 1.00 in
-  10.8 (129).  The paper's values alone (``RefineParams.paper()``): 0.35 (20 tests).
+- *A robot that has turned back has failed* (``turn_back_deg=90`` in :data:`HALLWAY_WORLD`).
+  From 60 degrees the AHC of the earlier default (the speed explored, each update capped at
+  0.02, no actor trace) reached 0.90; in a failing test it had turned the robot round, and
+  it spun on the spot until the 90 s timeout in 67 of its 100 trials, a behaviour that never
+  fails and whose one -1 at the timeout the critic cannot trace back to the turn.
+- *Only the turn rate is explored and tuned* (``response_exploration=(1, 0)``): with the
+  turn-back failure alone, still 0.90; the failing tests had slowed some SRUs to 0.04-0.09
+  m/s (from 0.5), for a critic that only counts failures a slower robot fails later, and it
+  crawled into the wall.  Holding the speed: 1.00 in 40.4 trials (variance 724), without the
+  turn-back failure 0.90.
+- *The exploration of the turn rate at 0.3* (normalised; the paper's 0.1): 100 tests of up
+  to 100 trials from 60 / 30 degrees, seeds 1 and 5: 0.2 gave 1.00 in 29.7 / 3.1 trials and
+  0.99 / 1.00; 0.3 gives 1.00 in 19.1 / 3.8 and 1.00 in 21.3 / 4.2; correlated noise
+  (``noise_correlation=0.8``) 1.00 / 1.00 in 20.1 / 13.6 trials.  Each parameter's step stays
+  capped at 0.02 (``max_step``, normalised units): on the earlier levels (graded with
+  ``align`` 0.75) the full run without it failed one test of 100 from 60 degrees after
+  over-correcting (the robot turned into the right wall for 96 trials); capped at 0.02, 100
+  tests (seed 3) of up to 50 trials 1.00, 0.03: 0.99, 0.04: 0.98.  The paper's values alone
+  (``RefineParams.paper()``) on the earlier levels: 0.35.
 
 Readings of the paper taken here:
 
 - *Which 8-SRU skill is "final"* (Table I, the other angles): the tuned skill of the first
   refinement test, from 30 and then from 60 degrees (in test order, so it does not depend
   on the executor), that succeeded and whose skill also passes greedily from every start
-  angle of the experiment; the first successful test if none does (``summary.json``
-  ``experiment1.final`` says which).
+  angle of the experiment (30, 60, -30, -45, -60, 45); if none does, the first that passes
+  from the most (``summary.json`` ``experiment1.final`` says which, and how many tests were
+  checked).  Fig. 14 shows one skill passing from each angle.
 - *Fig. 15's "activated"*: an SRU is activated at a pose when its firing strength is at least
   :data:`ACTIVATION_THRESHOLD`; poses lie on a grid over the straight part of the hallway.
 - *The other angles* (Fig. 14 only shows trajectories): we report both the greedy first
@@ -132,8 +145,9 @@ class Exp1Config:
     demonstrator: dict[str, Any] = field(
         default_factory=lambda: {"follow_through": False, "graded": True, "near": 0.9,
                                  "close": 0.45, "front": 1.3})
-    #: The hallway: :data:`HALLWAY_WORLD` with these overrides (``{"turn_length": 4.0}``:
-    #: the hallway with the right turn at the end, as experiment 3 uses).
+    #: The hallway: :data:`HALLWAY_WORLD` with these overrides (``{"turn_length": 4.0,
+    #: "turn_back_deg": None}``: the hallway with the right turn at the end, as experiment 3
+    #: uses).
     world: dict[str, Any] = field(default_factory=dict)
     #: T2's distance of the resolution tree normalised over ``"data"``, the range of the
     #: demonstrations (the paper's Table I is "normalized by real data"), or ``"variables"``,
@@ -563,16 +577,17 @@ def _final_skill(runs: dict[float, Any], env: Any, config: Exp1Config,
     ``runs`` maps start angles to the refinement statistics of the 8 SRUs from there, in
     the order of ``config.angles``.  The first successful test (angle by angle, in test
     order) whose tuned skill also passes the hallway greedily (no exploration, no learning)
-    from every angle of ``config.angles``; if none does, the first successful test.  A test
-    succeeds on a learning trial, with exploration on, and its tuned skill (the parameters
-    after that trial) need not pass without it: from 30 degrees most tests pass on their
-    first trial, before the AHC has changed much, so the tests from 60 degrees are searched
-    too.
+    from every start angle of the experiment, ``config.angles`` and ``config.other_angles``;
+    if none does, the first of those that pass from the most angles.  A test succeeds on a
+    learning trial, with exploration on, and its tuned skill (the parameters after that
+    trial) need not pass without it: from 30 degrees most tests pass within a few trials,
+    before the AHC has changed much, so the tests from 60 degrees are searched too.
     """
     from planner import evaluate
 
-    first = None
+    best = None
     checked = 0
+    angles = (*config.angles, *config.other_angles)
     for angle, stats in runs.items():
         for i, r in enumerate(stats.results):
             if not r.success or r.skill is None:
@@ -581,15 +596,16 @@ def _final_skill(runs: dict[float, Any], env: Any, config: Exp1Config,
             outcomes = {
                 f"{a:g}": evaluate(r.skill, env, options={"start_angle_deg": a}, seed=seed,
                                    max_steps=config.max_steps)[0]
-                for a in config.angles
+                for a in angles
             }
+            passed = sum(o == "success" for o in outcomes.values())
             row = {"skill": r.skill, "start_angle_deg": angle, "test": i,
                    "trials_used": r.trials_used, "greedy_outcomes": outcomes}
-            if all(o == "success" for o in outcomes.values()):
+            if passed == len(angles):
                 return {**row, "greedy_pass": True, "tests_checked": checked}
-            if first is None:
-                first = row
-    return None if first is None else {**first, "greedy_pass": False, "tests_checked": checked}
+            if best is None or passed > best[0]:
+                best = (passed, row)
+    return None if best is None else {**best[1], "greedy_pass": False, "tests_checked": checked}
 
 
 def _table1(skill: Any) -> list[dict[str, Any]]:

@@ -207,7 +207,7 @@ def learn_skills(config: Exp3Config, seed: int) -> tuple[Any, Any]:
     c1 = Exp1Config(demo_seconds=config.hallway_demo_seconds,
                     learner=dict(config.hallway_learner),
                     demonstrator=dict(config.hallway_demonstrator),
-                    world={"turn_length": 4.0})
+                    world={"turn_length": 4.0, "turn_back_deg": None})
     X, Y, _ = demonstrate(c1, s_hd)
     hallway = learn(c1, X, Y, s_hl).skill_
     demo = make_demonstrator("circle", seed=s_cd % (2**31), **config.circle_demonstrator)

@@ -330,13 +330,17 @@ def _report_experiment1(e: dict[str, Any], exp1: dict[str, Any], final_angle: fl
         f = e.get("final")
         if f:
             greedy = ", ".join(f"{o} from {a} deg" for a, o in f["greedy_outcomes"].items())
+            found = ("found" if f["greedy_pass"] else
+                     "none passed from every angle; the first of those that pass from the most "
+                     "is used")
             lines += [
                 f"The tuned skill of refinement test {f['test']} from "
                 f"{f.get('start_angle_deg', final_angle):g} deg "
                 f"(passed on trial "
                 f"{f['trials_used']}); greedily (no exploration, no learning): {greedy}. "
-                f"{f['tests_checked']} successful tests were checked for a greedy pass "
-                f"({'found' if f['greedy_pass'] else 'none passed; the first success is used'})"
+                f"{f['tests_checked']} successful tests were checked for a greedy pass from every "
+                "angle "
+                f"({found})"
                 ": a test passes on a learning trial, with exploration on.",
                 "",
             ]
@@ -350,13 +354,17 @@ def _report_experiment1(e: dict[str, Any], exp1: dict[str, Any], final_angle: fl
         "initial SRUs depends on how much of the stimulus space the demonstrations cover.",
         "- The hallway is straight (open at its far end, passed 1.5 m before it): the paper's "
         "experiment 3 says the hallway skill never learned the right turn at the end of the "
-        "hallway. The demonstrator reads the rule as a person steers (the nearer the wall, the "
-        "harder the turn away, and back toward the hallway's direction), and the resolution "
-        "tree's distances are normalised over the demonstrations' range, as the paper's Table "
-        "I is (`robot.experiment1` says what was measured with the other readings).",
+        "hallway; a robot that has turned more than 90 deg from the hallway's direction has "
+        "turned back and failed. The demonstrator reads the rule as a person steers (the "
+        "nearer the wall, the harder the turn away; it zig-zags from wall to wall as the "
+        "paper's does), and the resolution tree's distances are normalised over the "
+        "demonstrations' range, as the paper's Table I is (`robot.experiment1` says what was "
+        "measured with the other readings).",
         "- The AHC runs with options beyond the paper's (`Exp1Config.refine_params`; "
-        "`planner.ahc` measures each): with the paper's values alone, 8 SRUs pass from 60 deg "
-        "in about a third of the tests.",
+        "`planner.ahc` measures each): it explores and tunes the turn rate only (the speed "
+        "stays as learned: a critic that only counts failures teaches a robot to crawl), with "
+        "more exploration (0.3); with the paper's values alone, 8 SRUs pass from 60 deg in "
+        "about a third of the tests.",
         "- The paper does not give FALCON's learning rates, the rule-elimination threshold "
         "or the exploration schedule of the critic; the readings taken are in the "
         "docstrings of `rulebase.learning`, `rulebase.resolution` and `planner.ahc`.",

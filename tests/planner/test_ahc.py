@@ -41,7 +41,10 @@ def test_params_default_to_the_papers():
 @pytest.mark.parametrize("kw", [{"gamma": 1.5}, {"beta": -0.1}, {"lam": float("nan")},
                                 {"exploration": "0.1"}, {"min_sigma": 0.0},
                                 {"punish_timeout": "yes"}, {"max_step": 0.0},
-                                {"premise_step": "fisher"}, {"actor_trace": 1.5}])
+                                {"premise_step": "fisher"}, {"actor_trace": 1.5},
+                                {"response_exploration": (1.0, -1.0)},
+                                {"response_exploration": (float("nan"),)},
+                                {"response_exploration": ()}, {"response_exploration": "10"}])
 def test_params_reject_bad_values(kw):
     with pytest.raises(ValueError, match="expected"):
         RefineParams(**kw)
@@ -298,6 +301,34 @@ def test_exploration_is_independent_per_response_and_scaled_by_its_range():
     np.testing.assert_allclose(noise.mean(axis=0), [0.0, 0.0], atol=0.03)
     np.testing.assert_allclose(noise.std(axis=0), [0.05 * 2, 0.05 * 10], rtol=0.05)
     assert abs(np.corrcoef(noise.T)[0, 1]) < 0.06
+
+
+def test_response_exploration_scales_each_response_and_zero_holds_it():
+    x = Variable("x", 0.0, 1.0)
+    u0, u1 = Variable("u0", -1.0, 1.0), Variable("u1", 0.0, 10.0)
+    skill = Skill("const", (x,), (u0, u1),
+                  (SRU((Gaussian(0.5, 0.3),), (Gaussian(0.0, 0.2), Gaussian(5.0, 1.0)), "only"),))
+    frozen = RefineParams(rate_response_mean=0, rate_response_sigma=0, rate_stimulus_mean=0,
+                          rate_stimulus_sigma=0, beta=0, exploration=0.1,
+                          response_exploration=(2.0, 0.0))
+    env = _Recorder()
+    refine(skill, env, max_trials=1, max_steps=4000, seed=1, params=frozen)
+    noise = np.array(env.actions) - np.array([0.0, 5.0])
+    np.testing.assert_allclose(noise[:, 0].std(), 2 * 0.05 * 2, rtol=0.05)
+    assert np.all(noise[:, 1] == 0.0)
+    # learning: the held response's consequents never move, the explored one's do
+    learning = RefineParams(rate_response_mean=1.0, rate_response_sigma=1.0, exploration=0.3,
+                            clipped_reference=True, response_exploration=(1.0, 0.0))
+    base = skill.arrays()
+    for seed in range(3):
+        tuned = refine(skill, _Recorder(), max_trials=1, max_steps=200, seed=seed,
+                       params=learning).skill.arrays()  # the timeout's -1
+        assert np.array_equal(tuned.consequent_mean[:, 1], base.consequent_mean[:, 1])
+        assert np.array_equal(tuned.consequent_sigma[:, 1], base.consequent_sigma[:, 1])
+        assert not np.array_equal(tuned.consequent_mean[:, 0], base.consequent_mean[:, 0])
+    with pytest.raises(ValueError, match=r"expected 2 factors .*'u0', 'u1'.*but got 1"):
+        refine(skill, _Recorder(), max_trials=1, max_steps=5,
+               params=RefineParams(response_exploration=(1.0,)))
 
 
 def test_actions_are_clipped_to_the_action_space():

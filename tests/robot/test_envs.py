@@ -55,6 +55,28 @@ def test_start_angle_option_and_info():
         env.step([0.0, float("nan")])
 
 
+def test_turning_back_fails_only_when_asked():
+    def spin(env):  # turn on the spot from 60 degrees
+        env.reset(seed=0, options={"start_angle_deg": 60})
+        for step in range(1, 101):
+            *_, term, trunc, info = env.step(np.array([1.5, 0.0], dtype=np.float32))
+            if term or trunc:
+                return step, info
+        return step, info
+
+    step, info = spin(gymnasium.make("fuzzy_skills/HallwayPass-v0", turn_back_deg=90))
+    # 1.5 rad/s from 60 degrees passes 90 within half a second
+    assert info["failure"] and info["reason"] == "turned back" and step <= 5
+    assert math.degrees(abs(info["pose"][2])) > 90
+    step, info = spin(gymnasium.make("fuzzy_skills/HallwayPass-v0"))
+    assert step == 100 and not info["failure"]  # spinning forever is no failure by default
+    step, info = spin(gymnasium.make("fuzzy_skills/HallwayPass-v0", turn_back_deg=180))
+    assert step == 100 and not info["failure"]
+    for bad in (0, -10, 200, float("nan"), "90"):
+        with pytest.raises(ValueError, match=r"turn_back_deg: expected a number of degrees"):
+            gymnasium.make("fuzzy_skills/HallwayPass-v0", turn_back_deg=bad)
+
+
 def test_time_limit_truncates():
     env = gymnasium.make("fuzzy_skills/CircleTravel-v0", time_limit=1.0)
     env.reset(seed=0, options={"start_angle_deg": 0})

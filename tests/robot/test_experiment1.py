@@ -10,7 +10,7 @@ from robot.experiment1 import HALLWAY_WORLD, Exp1Config, hallway_env, tree
 
 def test_experiment1_runs_in_a_straight_hallway_that_experiment3_overrides():
     config = Exp1Config()
-    assert config.hallway == HALLWAY_WORLD == {"turn_length": 0.0}
+    assert config.hallway == HALLWAY_WORLD == {"turn_length": 0.0, "turn_back_deg": 90.0}
     env = pickle.loads(pickle.dumps(config.env_factory()))()  # picklable, for process pools
     assert env.unwrapped.world.hallway.straight
     turn = Exp1Config(world={"turn_length": 4.0})

@@ -105,7 +105,7 @@ def test_final_skill_is_the_first_success_that_also_passes_greedily():
     class NoSuccess:
         results = (result(fails, False),)
 
-    config = Exp1Config(angles=(30.0, 60.0), max_steps=100)
+    config = Exp1Config(angles=(30.0, 60.0), other_angles=(), max_steps=100)
     choice = _final_skill({30.0: Stats, 60.0: NoGreedy}, env, config, seed=1)
     assert choice["test"] == 2 and choice["greedy_pass"] and choice["skill"] is passes
     assert choice["start_angle_deg"] == 30.0
@@ -120,3 +120,35 @@ def test_final_skill_is_the_first_success_that_also_passes_greedily():
     assert choice["test"] == 0 and not choice["greedy_pass"] and choice["skill"] is fails
 
     assert _final_skill({30.0: NoSuccess, 60.0: NoSuccess}, env, config, seed=1) is None
+
+
+def test_final_skill_passes_from_every_angle_or_from_the_most(monkeypatch):
+    import planner
+    from planner import RefineResult
+    from robot.experiment1 import _final_skill
+
+    # which start angles each tuned skill passes greedily
+    passes = {"a": {30.0, 60.0}, "b": {30.0, 60.0, -30.0, -60.0}, "c": {30.0, 60.0, -30.0},
+              "d": {30.0, 60.0, -30.0, -60.0}}
+    seen = []
+
+    def evaluate(skill, env, options=None, seed=None, max_steps=None):
+        seen.append((skill, options["start_angle_deg"]))
+        return ("success" if options["start_angle_deg"] in passes[skill] else "failure"), 10
+
+    monkeypatch.setattr(planner, "evaluate", evaluate)
+
+    def stats(*names):
+        return type("S", (), {"results": tuple(RefineResult(n, True, 2, (5, 9), (
+            "failure", "success"), 0) for n in names)})
+
+    config = Exp1Config(angles=(30.0, 60.0), other_angles=(-30.0, -60.0))
+    choice = _final_skill({30.0: stats("a", "b"), 60.0: stats("c")}, None, config, seed=0)
+    assert choice["skill"] == "b" and choice["greedy_pass"] and choice["tests_checked"] == 2
+    assert choice["greedy_outcomes"] == {"30": "success", "60": "success", "-30": "success",
+                                         "-60": "success"}
+    assert {a for s, a in seen if s == "a"} == {30.0, 60.0, -30.0, -60.0}
+    # none passes from all: the first of those that pass from the most angles
+    passes["b"] = passes["d"] = {30.0, 60.0, -30.0}
+    choice = _final_skill({30.0: stats("a", "b"), 60.0: stats("c", "d")}, None, config, seed=0)
+    assert choice["skill"] == "b" and not choice["greedy_pass"] and choice["tests_checked"] == 4
