@@ -67,12 +67,12 @@ turn-back failure, with the speed explored, ``exploration=0.1`` and, in the seco
 
 Readings of the paper taken here:
 
-- *Which 8-SRU skill is "final"* (Table I, the other angles): the tuned skill of the first
-  refinement test, from 30 and then from 60 degrees (in test order, so it does not depend
-  on the executor), that succeeded and whose skill also passes greedily from every start
-  angle of the experiment (30, 60, -30, -45, -60, 45); if none does, the first that passes
-  from the most (``summary.json`` ``experiment1.final`` says which, and how many tests were
-  checked).  Fig. 14 shows one skill passing from each angle.
+- *Which 8-SRU skill is "final"* (Table I, the other angles): of the tuned skills of the
+  successful refinement tests from 30 and 60 degrees, the one that passes greedily from the
+  most start angles of the experiment (30, 60, -30, -45, -60, 45), then zig-zags least
+  (``summary.json`` ``experiment1.final`` says which test, its greedy outcomes and zig-zag,
+  and how many tests were checked).  The paper's Fig. 14 shows one skill passing from each
+  angle, and its aim is a skill that passes "without moving in a zig-zag fashion".
 - *Fig. 15's "activated"*: an SRU is activated at a pose when its firing strength is at least
   :data:`ACTIVATION_THRESHOLD`; poses lie on a grid over the straight part of the hallway.
 - *The other angles* (Fig. 14 only shows trajectories): we report both the greedy first
@@ -575,17 +575,17 @@ def _final_skill(runs: dict[float, Any], env: Any, config: Exp1Config,
     """The refined 8-SRU skill that the later stages use (the other angles, Table I).
 
     ``runs`` maps start angles to the refinement statistics of the 8 SRUs from there, in
-    the order of ``config.angles``.  The first successful test (angle by angle, in test
-    order) whose tuned skill also passes the hallway greedily (no exploration, no learning)
-    from every start angle of the experiment, ``config.angles`` and ``config.other_angles``;
-    if none does, the first of those that pass from the most angles.  A test succeeds on a
-    learning trial, with exploration on, and its tuned skill (the parameters after that
-    trial) need not pass without it: from 30 degrees most tests pass within a few trials,
-    before the AHC has changed much, so the tests from 60 degrees are searched too.
+    the order of ``config.angles``.  Every successful test's tuned skill is run greedily (no
+    exploration, no learning) from every start angle of the experiment, ``config.angles``
+    and ``config.other_angles``; the choice is the one that passes from the most angles,
+    then zig-zags least (the mean of :func:`robot.simulate.zigzag` over the angles it
+    passes from), then comes first (angle by angle, in test order, so it does not depend on
+    the executor).  A test succeeds on a learning trial, with exploration on, and its tuned
+    skill (the parameters after that trial) need not pass without it.
     """
-    from planner import evaluate
+    from .simulate import run_episode
 
-    best = None
+    best: tuple[Any, ...] | None = None
     checked = 0
     angles = (*config.angles, *config.other_angles)
     for angle, stats in runs.items():
@@ -593,19 +593,20 @@ def _final_skill(runs: dict[float, Any], env: Any, config: Exp1Config,
             if not r.success or r.skill is None:
                 continue
             checked += 1
-            outcomes = {
-                f"{a:g}": evaluate(r.skill, env, options={"start_angle_deg": a}, seed=seed,
-                                   max_steps=config.max_steps)[0]
-                for a in angles
-            }
-            passed = sum(o == "success" for o in outcomes.values())
-            row = {"skill": r.skill, "start_angle_deg": angle, "test": i,
-                   "trials_used": r.trials_used, "greedy_outcomes": outcomes}
-            if passed == len(angles):
-                return {**row, "greedy_pass": True, "tests_checked": checked}
-            if best is None or passed > best[0]:
-                best = (passed, row)
-    return None if best is None else {**best[1], "greedy_pass": False, "tests_checked": checked}
+            eps = {f"{a:g}": run_episode(r.skill, env, seed=seed, options={"start_angle_deg": a},
+                                         max_steps=config.max_steps) for a in angles}
+            passed = [e for e in eps.values() if e.success]
+            zigzag = float(np.mean([e.zigzag for e in passed])) if passed else math.inf
+            key = (-len(passed), zigzag)
+            if best is None or key < best[0]:
+                row = {"skill": r.skill, "start_angle_deg": angle, "test": i,
+                       "trials_used": r.trials_used,
+                       "greedy_outcomes": {a: "success" if e.success else "failure"
+                                           for a, e in eps.items()},
+                       "greedy_pass": len(passed) == len(angles),
+                       "greedy_zigzag": zigzag if passed else None}
+                best = (key, row)
+    return None if best is None else {**best[1], "tests_checked": checked}
 
 
 def _table1(skill: Any) -> list[dict[str, Any]]:

@@ -330,18 +330,18 @@ def _report_experiment1(e: dict[str, Any], exp1: dict[str, Any], final_angle: fl
         f = e.get("final")
         if f:
             greedy = ", ".join(f"{o} from {a} deg" for a, o in f["greedy_outcomes"].items())
-            found = ("found" if f["greedy_pass"] else
-                     "none passed from every angle; the first of those that pass from the most "
-                     "is used")
+            zz = f.get("greedy_zigzag")
+            found = (f"it passes from every angle, zig-zag {zz:.2f}" if f["greedy_pass"] else
+                     "none passes from every angle; this one from the most")
             lines += [
                 f"The tuned skill of refinement test {f['test']} from "
                 f"{f.get('start_angle_deg', final_angle):g} deg "
                 f"(passed on trial "
                 f"{f['trials_used']}); greedily (no exploration, no learning): {greedy}. "
-                f"{f['tests_checked']} successful tests were checked for a greedy pass from every "
-                "angle "
-                f"({found})"
-                ": a test passes on a learning trial, with exploration on.",
+                f"Of {f['tests_checked']} successful tests, the one that passes greedily from "
+                f"the most start angles, then zig-zags least ({found})"
+                ". A test passes on a learning trial, with exploration on; its tuned skill "
+                "need not pass greedily.",
                 "",
             ]
         lines += ["```", str(final).rstrip(), "```"]

@@ -72,83 +72,46 @@ def test_same_figures_serial_two_workers_and_dask(tmp_path):
     assert _figures(serial) == _figures(dask)
 
 
-def _toyenv():
-    """The planner tests' band task (tests/planner/toyenv.py), loaded by path."""
-    import importlib.util
-    from pathlib import Path
-
-    path = Path(__file__).parents[1] / "planner" / "toyenv.py"
-    spec = importlib.util.spec_from_file_location("toyenv", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-def test_final_skill_is_the_first_success_that_also_passes_greedily():
+def test_final_skill_passes_from_the_most_angles_then_zigzags_least(monkeypatch):
+    import robot.simulate
     from planner import RefineResult
     from robot.experiment1 import _final_skill
 
-    toy = _toyenv()
-    fails, passes = toy.drifting_skill(1, push=0.0), toy.drifting_skill(1, push=-0.4)
-    env = toy.BandEnv(1)
-
-    def result(skill, success):
-        return RefineResult(skill if success else None, success, 3, (5, 5, 60),
-                            ("failure", "failure", "success" if success else "failure"), 0)
-
-    class Stats:
-        results = (result(fails, False), result(fails, True), result(passes, True))
-
-    class NoGreedy:
-        results = (result(fails, True),)
-
-    class NoSuccess:
-        results = (result(fails, False),)
-
-    config = Exp1Config(angles=(30.0, 60.0), other_angles=(), max_steps=100)
-    choice = _final_skill({30.0: Stats, 60.0: NoGreedy}, env, config, seed=1)
-    assert choice["test"] == 2 and choice["greedy_pass"] and choice["skill"] is passes
-    assert choice["start_angle_deg"] == 30.0
-    assert choice["greedy_outcomes"] == {"30": "success", "60": "success"}
-    assert choice["tests_checked"] == 2
-    # the tests of the second angle are searched when none of the first passes greedily
-    choice = _final_skill({30.0: NoGreedy, 60.0: Stats}, env, config, seed=1)
-    assert choice["start_angle_deg"] == 60.0 and choice["test"] == 2 and choice["greedy_pass"]
-    assert choice["tests_checked"] == 3
-
-    choice = _final_skill({30.0: NoGreedy}, env, config, seed=1)
-    assert choice["test"] == 0 and not choice["greedy_pass"] and choice["skill"] is fails
-
-    assert _final_skill({30.0: NoSuccess, 60.0: NoSuccess}, env, config, seed=1) is None
-
-
-def test_final_skill_passes_from_every_angle_or_from_the_most(monkeypatch):
-    import planner
-    from planner import RefineResult
-    from robot.experiment1 import _final_skill
-
-    # which start angles each tuned skill passes greedily
+    # the tuned skills: the angles each passes greedily from, and its zig-zag there
     passes = {"a": {30.0, 60.0}, "b": {30.0, 60.0, -30.0, -60.0}, "c": {30.0, 60.0, -30.0},
               "d": {30.0, 60.0, -30.0, -60.0}}
+    zigzag = {"a": 0.1, "b": 0.5, "c": 0.1, "d": 0.3}
     seen = []
 
-    def evaluate(skill, env, options=None, seed=None, max_steps=None):
-        seen.append((skill, options["start_angle_deg"]))
-        return ("success" if options["start_angle_deg"] in passes[skill] else "failure"), 10
+    def run_episode(skill, env, seed=None, options=None, logger=None, max_steps=None):
+        angle = options["start_angle_deg"]
+        seen.append((skill, angle, max_steps))
+        ok = angle in passes[skill]
+        return type("E", (), {"success": ok, "zigzag": zigzag[skill] if ok else 0.0})
 
-    monkeypatch.setattr(planner, "evaluate", evaluate)
+    monkeypatch.setattr(robot.simulate, "run_episode", run_episode)
 
-    def stats(*names):
-        return type("S", (), {"results": tuple(RefineResult(n, True, 2, (5, 9), (
-            "failure", "success"), 0) for n in names)})
+    def stats(*names, fail=()):
+        return type("S", (), {"results": tuple(
+            RefineResult(None if n in fail else n, n not in fail, 2, (5, 9),
+                         ("failure", "failure" if n in fail else "success"), 0)
+            for n in names)})
 
-    config = Exp1Config(angles=(30.0, 60.0), other_angles=(-30.0, -60.0))
-    choice = _final_skill({30.0: stats("a", "b"), 60.0: stats("c")}, None, config, seed=0)
-    assert choice["skill"] == "b" and choice["greedy_pass"] and choice["tests_checked"] == 2
+    config = Exp1Config(angles=(30.0, 60.0), other_angles=(-30.0, -60.0), max_steps=77)
+    choice = _final_skill({30.0: stats("a", "b", "x", fail="x"), 60.0: stats("c", "d")},
+                          None, config, seed=0)
+    # b and d pass from all four angles; d zig-zags less
+    assert choice["skill"] == "d" and choice["start_angle_deg"] == 60.0 and choice["test"] == 1
+    assert choice["greedy_pass"] and choice["greedy_zigzag"] == pytest.approx(0.3)
+    assert choice["tests_checked"] == 4 and choice["trials_used"] == 2
     assert choice["greedy_outcomes"] == {"30": "success", "60": "success", "-30": "success",
                                          "-60": "success"}
-    assert {a for s, a in seen if s == "a"} == {30.0, 60.0, -30.0, -60.0}
-    # none passes from all: the first of those that pass from the most angles
+    assert {(s, a) for s, a, _ in seen} == {(n, a) for n in "abcd" for a in (30, 60, -30, -60)}
+    assert {m for *_, m in seen} == {77}
+    # none passes from all: the most angles, then the least zig-zag, then the first
     passes["b"] = passes["d"] = {30.0, 60.0, -30.0}
+    zigzag["d"] = 0.1
     choice = _final_skill({30.0: stats("a", "b"), 60.0: stats("c", "d")}, None, config, seed=0)
-    assert choice["skill"] == "b" and not choice["greedy_pass"] and choice["tests_checked"] == 4
+    assert choice["skill"] == "c" and not choice["greedy_pass"]
+    assert choice["greedy_outcomes"]["-60"] == "failure"
+    assert _final_skill({30.0: stats("x", fail="x")}, None, config, seed=0) is None
