@@ -8,7 +8,8 @@ The pipeline of the paper's §5.1, end to end:
    10 per response);
 3. build the resolution binary tree (:func:`rulebase.resolution_tree`) and take every level;
 4. run every level once from 30 and 60 degrees: does it pass on the first trial, and how much
-   does it zig-zag (:func:`robot.simulate.zigzag`);
+   does it zig-zag (:func:`robot.simulate.zigzag`, heading reversals per metre, and
+   :func:`robot.simulate.lateral_sweep`, how far it swings from side to side);
 5. refine the levels of 8, 4 and 2 SRUs by the adaptive heuristic critic over independent
    tests of up to ``max_trials`` trials from 30 and 60 degrees (:func:`planner.run_tests`);
 6. test the refined 8-SRU skill from -30, -45, -60 and 45 degrees (further refinement tests
@@ -55,23 +56,27 @@ turn-back failure, with the speed explored, ``exploration=0.1`` and, in the seco
   m/s (from 0.5), for a critic that only counts failures a slower robot fails later, and it
   crawled into the wall.  Holding the speed: 1.00 in 40.4 trials (variance 724), without the
   turn-back failure 0.90.
-- *The exploration of the turn rate at 0.3* (normalised; the paper's 0.1): 100 tests of up
-  to 100 trials from 60 / 30 degrees, seeds 1 and 5: 0.2 gave 1.00 in 29.7 / 3.1 trials and
-  0.99 / 1.00; 0.3 gives 1.00 in 19.1 / 3.8 and 1.00 in 21.3 / 4.2; correlated noise
-  (``noise_correlation=0.8``) 1.00 / 1.00 in 20.1 / 13.6 trials.  Each parameter's step stays
-  capped at 0.02 (``max_step``, normalised units): on the earlier levels (graded with
-  ``align`` 0.75) the full run without it failed one test of 100 from 60 degrees after
-  over-correcting (the robot turned into the right wall for 96 trials); capped at 0.02, 100
-  tests (seed 3) of up to 50 trials 1.00, 0.03: 0.99, 0.04: 0.98.  The paper's values alone
-  (``RefineParams.paper()``) on the earlier levels: 0.35.
+- *The exploration of the turn rate at 0.3* (normalised; the paper's 0.1), *correlated
+  from step to step* (``noise_correlation=0.5``): 100 tests of up to 100 trials from 60 / 30
+  degrees, seeds 1 and 5 (the levels of seed 0): white noise of 0.3 gave 0.99 in 21.1 /
+  4.2 trials (variance 137 at 60 degrees) and 1.00 in 22.8 / 4.5 (138); 0.4: 1.00 in 21.6 /
+  6.8 (133) and 1.00 in 21.1 / 6.7 (94); with the correlation 0.5: 1.00 in 16.9 / 8.5
+  (52) and 1.00 in 17.3 / 8.55 (49); 0.8: 1.00 in 26.0 / 20.4 and 26.4 / 19.9 (at 30
+  degrees the first trials fail more often under a perturbation that lasts).  Each
+  parameter's step stays capped at 0.02 (``max_step``, normalised units): 0.03 (white
+  noise of 0.3): 0.99 in 22.5 / 4.6 (seed 1).  On the earlier levels (graded with
+  ``align`` 0.75) the full run without the cap had failed one test of 100 from 60 degrees
+  after over-correcting (the robot turned into the right wall for 96 trials); capped at
+  0.02, 100 tests (seed 3) of up to 50 trials 1.00, 0.03: 0.99, 0.04: 0.98.  The paper's
+  values alone (``RefineParams.paper()``) on the earlier levels: 0.35.
 
 Readings of the paper taken here:
 
 - *Which 8-SRU skill is "final"* (Table I, the other angles): of the tuned skills of the
   successful refinement tests from 30 and 60 degrees, the one that passes greedily from the
-  most start angles of the experiment (30, 60, -30, -45, -60, 45), then zig-zags least
-  (``summary.json`` ``experiment1.final`` says which test, its greedy outcomes and zig-zag,
-  and how many tests were checked).  The paper's Fig. 14 shows one skill passing from each
+  most start angles of the experiment (30, 60, -30, -45, -60, 45), then sweeps least from
+  side to side (``summary.json`` ``experiment1.final`` says which test, its greedy outcomes,
+  sweep and zig-zag, and how many tests were checked).  The paper's Fig. 14 shows one skill passing from each
   angle, and its aim is a skill that passes "without moving in a zig-zag fashion".
 - *Fig. 15's "activated"*: an SRU is activated at a pose when its firing strength is at least
   :data:`ACTIVATION_THRESHOLD`; poses lie on a grid over the straight part of the hallway.
@@ -179,7 +184,7 @@ def _default_refine_params() -> Any:
 
     return RefineParams(clipped_reference=True, critic_terms=7, premise_step="natural",
                         lam=0.8, beta=0.5, max_step=0.02, exploration=0.3,
-                        response_exploration=(1.0, 0.0))
+                        noise_correlation=0.5, response_exploration=(1.0, 0.0))
 
 
 def stage_seeds(seed: int) -> tuple[int, int, int, int, int]:
@@ -364,6 +369,7 @@ def run_experiment1(
         "samples": int(X.shape[0]),
         "seconds": float(X.shape[0] * 0.1),
         "zigzag": {f"{a:g}": float(r.zigzag) for a, r in demo_runs.items()},
+        "sweep_m": {f"{a:g}": float(r.sweep) for a, r in demo_runs.items()},
         "passed": {f"{a:g}": bool(r.success) for a, r in demo_runs.items()},
     }
     tick("demonstrations", 1)
@@ -413,6 +419,7 @@ def run_experiment1(
                     "start_angle_deg": angle,
                     "first_trial_success": bool(r.success),
                     "zigzag": float(r.zigzag),
+                    "sweep_m": float(r.sweep),
                     "reason": r.reason,
                     "progress_m": float(r.progress),
                 }
@@ -475,6 +482,7 @@ def run_experiment1(
                     "start_angle_deg": angle,
                     "first_trial_success": bool(r.success),
                     "zigzag": float(r.zigzag),
+                    "sweep_m": float(r.sweep),
                     **_figures_of(stats),
                 }
             )
@@ -578,10 +586,10 @@ def _final_skill(runs: dict[float, Any], env: Any, config: Exp1Config,
     the order of ``config.angles``.  Every successful test's tuned skill is run greedily (no
     exploration, no learning) from every start angle of the experiment, ``config.angles``
     and ``config.other_angles``; the choice is the one that passes from the most angles,
-    then zig-zags least (the mean of :func:`robot.simulate.zigzag` over the angles it
-    passes from), then comes first (angle by angle, in test order, so it does not depend on
-    the executor).  A test succeeds on a learning trial, with exploration on, and its tuned
-    skill (the parameters after that trial) need not pass without it.
+    then sweeps least from side to side (the mean of :func:`robot.simulate.lateral_sweep`
+    over the angles it passes from), then comes first (angle by angle, in test order, so it
+    does not depend on the executor).  A test succeeds on a learning trial, with exploration
+    on, and its tuned skill (the parameters after that trial) need not pass without it.
     """
     from .simulate import run_episode
 
@@ -596,15 +604,17 @@ def _final_skill(runs: dict[float, Any], env: Any, config: Exp1Config,
             eps = {f"{a:g}": run_episode(r.skill, env, seed=seed, options={"start_angle_deg": a},
                                          max_steps=config.max_steps) for a in angles}
             passed = [e for e in eps.values() if e.success]
-            zigzag = float(np.mean([e.zigzag for e in passed])) if passed else math.inf
-            key = (-len(passed), zigzag)
+            sweep = float(np.mean([e.sweep for e in passed])) if passed else math.inf
+            key = (-len(passed), sweep)
             if best is None or key < best[0]:
                 row = {"skill": r.skill, "start_angle_deg": angle, "test": i,
                        "trials_used": r.trials_used,
                        "greedy_outcomes": {a: "success" if e.success else "failure"
                                            for a, e in eps.items()},
                        "greedy_pass": len(passed) == len(angles),
-                       "greedy_zigzag": zigzag if passed else None}
+                       "greedy_sweep_m": sweep if passed else None,
+                       "greedy_zigzag": (float(np.mean([e.zigzag for e in passed]))
+                                         if passed else None)}
                 best = (key, row)
     return None if best is None else {**best[1], "tests_checked": checked}
 

@@ -257,22 +257,25 @@ def _report_experiment1(e: dict[str, Any], exp1: dict[str, Any], final_angle: fl
         "### Every level once (first trial, before reinforcement learning)",
         "",
         f"Paper: {PAPER['first_trial']}; fewer SRUs zig-zag less. Zig-zag here: "
-        "heading reversals per metre of path (`robot.simulate.zigzag`).",
+        "heading reversals per metre of path (`robot.simulate.zigzag`), and the sweep, the "
+        "standard deviation of the lateral position (`robot.simulate.lateral_sweep`): a "
+        "wobble of a few centimetres and a sweep from wall to wall can reverse as often.",
         "",
-        "| SRUs | start | first trial | zig-zag | ended |",
-        "|---|---|---|---|---|",
+        "| SRUs | start | first trial | zig-zag | sweep (m) | ended |",
+        "|---|---|---|---|---|---|",
     ]
     for row in e["levels"]:
         lines.append(
             f"| {row['srus']} | {row['start_angle_deg']:g} deg | "
             f"{_fmt(row['first_trial_success'])} | {_fmt(row['zigzag'])} | "
-            f"{row['reason']} |"
+            f"{_fmt(row.get('sweep_m'))} | {row['reason']} |"
         )
-    demo = e["demonstrations"]["zigzag"]
+    demo = e["demonstrations"]
     lines += [
         "",
-        "Demonstrator's zig-zag: "
-        + ", ".join(f"{_fmt(v)} at {a} deg" for a, v in demo.items())
+        "Demonstrator's zig-zag (sweep): "
+        + ", ".join(f"{_fmt(v)} ({_fmt(demo.get('sweep_m', {}).get(a))} m) at {a} deg"
+                    for a, v in demo["zigzag"].items())
         + ".",
         "",
         "### Reinforcement refinement (AHC)",
@@ -297,13 +300,15 @@ def _report_experiment1(e: dict[str, Any], exp1: dict[str, Any], final_angle: fl
             "",
             "### The refined 8 SRUs from other start angles (Fig. 14)",
             "",
-            "| start | first trial | zig-zag | refinement tests: rate, trials mean (var) |",
-            "|---|---|---|---|",
+            "| start | first trial | zig-zag | sweep (m) | refinement tests: rate, trials mean "
+            "(var) |",
+            "|---|---|---|---|---|",
         ]
         for row in e["other_angles"]:
             lines.append(
                 f"| {row['start_angle_deg']:g} deg | {_fmt(row['first_trial_success'])}"
-                f" | {_fmt(row['zigzag'])} | {_fmt(row['achievement_rate'])}, "
+                f" | {_fmt(row['zigzag'])} | {_fmt(row.get('sweep_m'))} | "
+                f"{_fmt(row['achievement_rate'])}, "
                 f"{_fmt(row['trials_mean'])} ({_fmt(row['trials_var'])}) |"
             )
     lines += [
@@ -330,8 +335,8 @@ def _report_experiment1(e: dict[str, Any], exp1: dict[str, Any], final_angle: fl
         f = e.get("final")
         if f:
             greedy = ", ".join(f"{o} from {a} deg" for a, o in f["greedy_outcomes"].items())
-            zz = f.get("greedy_zigzag")
-            found = (f"it passes from every angle, zig-zag {zz:.2f}" if f["greedy_pass"] else
+            found = (f"it passes from every angle, zig-zag {_fmt(f.get('greedy_zigzag'))}, sweep "
+                     f"{_fmt(f.get('greedy_sweep_m'))} m" if f["greedy_pass"] else
                      "none passes from every angle; this one from the most")
             lines += [
                 f"The tuned skill of refinement test {f['test']} from "
@@ -339,7 +344,7 @@ def _report_experiment1(e: dict[str, Any], exp1: dict[str, Any], final_angle: fl
                 f"(passed on trial "
                 f"{f['trials_used']}); greedily (no exploration, no learning): {greedy}. "
                 f"Of {f['tests_checked']} successful tests, the one that passes greedily from "
-                f"the most start angles, then zig-zags least ({found})"
+                f"the most start angles, then sweeps least ({found})"
                 ". A test passes on a learning trial, with exploration on; its tuned skill "
                 "need not pass greedily.",
                 "",
@@ -363,8 +368,8 @@ def _report_experiment1(e: dict[str, Any], exp1: dict[str, Any], final_angle: fl
         "- The AHC runs with options beyond the paper's (`Exp1Config.refine_params`; "
         "`planner.ahc` measures each): it explores and tunes the turn rate only (the speed "
         "stays as learned: a critic that only counts failures teaches a robot to crawl), with "
-        "more exploration (0.3); with the paper's values alone, 8 SRUs pass from 60 deg in "
-        "about a third of the tests.",
+        "more exploration (0.3), correlated from step to step (0.5), and every update "
+        "capped.",
         "- The paper does not give FALCON's learning rates, the rule-elimination threshold "
         "or the exploration schedule of the critic; the readings taken are in the "
         "docstrings of `rulebase.learning`, `rulebase.resolution` and `planner.ahc`.",

@@ -18,7 +18,8 @@ from rulebase.types import FloatArray
 
 from .trajectory import Trajectory
 
-__all__ = ["EpisodeResult", "as_policy", "heading_reversals", "run_episode", "zigzag"]
+__all__ = ["EpisodeResult", "as_policy", "heading_reversals", "lateral_sweep", "run_episode",
+           "zigzag"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -54,6 +55,11 @@ class EpisodeResult:
     def zigzag(self) -> float:
         """:func:`zigzag` of the trajectory."""
         return zigzag(self.trajectory)
+
+    @property
+    def sweep(self) -> float:
+        """:func:`lateral_sweep` of the trajectory (across the x axis)."""
+        return lateral_sweep(self.trajectory)
 
 
 def as_policy(controller: Any, env: Any) -> Any:
@@ -221,3 +227,29 @@ def zigzag(trajectory: Trajectory, threshold_deg: float = 5.0) -> float:
     if length < 0.01:
         return 0.0
     return heading_reversals(trajectory, threshold_deg) / length
+
+
+def lateral_sweep(trajectory: Trajectory, axis: float = 0.0) -> float:
+    """How far the path swings from side to side: the standard deviation (m) of the position
+    across the direction ``axis``, over the samples of the trajectory.
+
+    :func:`zigzag` counts swings and not their size: a path that wobbles by a few
+    centimetres and one that sweeps from wall to wall can reverse as often.  Across a
+    straight hallway along x (``axis=0``) this is the spread of ``y``.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+    axis : float
+        Direction of travel (rad) the sweep is measured across.
+
+    Returns
+    -------
+    float
+        Metres (0 for fewer than 2 samples).
+    """
+    pose = np.asarray(trajectory.pose, dtype=np.float64)
+    if pose.shape[0] < 2:
+        return 0.0
+    lateral = pose[:, 1] * math.cos(axis) - pose[:, 0] * math.sin(axis)
+    return float(lateral.std())

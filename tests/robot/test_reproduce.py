@@ -72,22 +72,23 @@ def test_same_figures_serial_two_workers_and_dask(tmp_path):
     assert _figures(serial) == _figures(dask)
 
 
-def test_final_skill_passes_from_the_most_angles_then_zigzags_least(monkeypatch):
+def test_final_skill_passes_from_the_most_angles_then_sweeps_least(monkeypatch):
     import robot.simulate
     from planner import RefineResult
     from robot.experiment1 import _final_skill
 
-    # the tuned skills: the angles each passes greedily from, and its zig-zag there
+    # the tuned skills: the angles each passes greedily from, and its sweep there
     passes = {"a": {30.0, 60.0}, "b": {30.0, 60.0, -30.0, -60.0}, "c": {30.0, 60.0, -30.0},
               "d": {30.0, 60.0, -30.0, -60.0}}
-    zigzag = {"a": 0.1, "b": 0.5, "c": 0.1, "d": 0.3}
+    sweep = {"a": 0.1, "b": 0.5, "c": 0.1, "d": 0.3}
     seen = []
 
     def run_episode(skill, env, seed=None, options=None, logger=None, max_steps=None):
         angle = options["start_angle_deg"]
         seen.append((skill, angle, max_steps))
         ok = angle in passes[skill]
-        return type("E", (), {"success": ok, "zigzag": zigzag[skill] if ok else 0.0})
+        return type("E", (), {"success": ok, "sweep": sweep[skill] if ok else 0.0,
+                              "zigzag": 2 * sweep[skill] if ok else 0.0})
 
     monkeypatch.setattr(robot.simulate, "run_episode", run_episode)
 
@@ -100,17 +101,18 @@ def test_final_skill_passes_from_the_most_angles_then_zigzags_least(monkeypatch)
     config = Exp1Config(angles=(30.0, 60.0), other_angles=(-30.0, -60.0), max_steps=77)
     choice = _final_skill({30.0: stats("a", "b", "x", fail="x"), 60.0: stats("c", "d")},
                           None, config, seed=0)
-    # b and d pass from all four angles; d zig-zags less
+    # b and d pass from all four angles; d sweeps less
     assert choice["skill"] == "d" and choice["start_angle_deg"] == 60.0 and choice["test"] == 1
-    assert choice["greedy_pass"] and choice["greedy_zigzag"] == pytest.approx(0.3)
+    assert choice["greedy_pass"] and choice["greedy_sweep_m"] == pytest.approx(0.3)
+    assert choice["greedy_zigzag"] == pytest.approx(0.6)
     assert choice["tests_checked"] == 4 and choice["trials_used"] == 2
     assert choice["greedy_outcomes"] == {"30": "success", "60": "success", "-30": "success",
                                          "-60": "success"}
     assert {(s, a) for s, a, _ in seen} == {(n, a) for n in "abcd" for a in (30, 60, -30, -60)}
     assert {m for *_, m in seen} == {77}
-    # none passes from all: the most angles, then the least zig-zag, then the first
+    # none passes from all: the most angles, then the least sweep, then the first
     passes["b"] = passes["d"] = {30.0, 60.0, -30.0}
-    zigzag["d"] = 0.1
+    sweep["d"] = 0.1
     choice = _final_skill({30.0: stats("a", "b"), 60.0: stats("c", "d")}, None, config, seed=0)
     assert choice["skill"] == "c" and not choice["greedy_pass"]
     assert choice["greedy_outcomes"]["-60"] == "failure"

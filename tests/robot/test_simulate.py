@@ -1,10 +1,10 @@
-"""run_episode with skills and policies; the zig-zag figure."""
+"""run_episode with skills and policies; the zig-zag and sweep figures."""
 
 import numpy as np
 import pytest
 
 from robot.envs import make_env
-from robot.simulate import heading_reversals, run_episode, zigzag
+from robot.simulate import heading_reversals, lateral_sweep, run_episode, zigzag
 from robot.trajectory import Trajectory
 from rulebase import SRU, Gaussian, Skill, Variable
 
@@ -32,6 +32,27 @@ def test_zigzag_counts_reversals_per_metre():
     assert zigzag(straight) == 0.0
     one_turn = _trajectory(np.linspace(0.0, -np.pi / 2, 200))
     assert zigzag(one_turn) == 0.0
+
+
+def test_lateral_sweep_is_the_spread_across_the_direction_of_travel():
+    x = np.linspace(0.0, 20.0, 401)
+    n = x.size
+
+    def path(xs, ys):
+        return Trajectory(np.arange(n) * 0.1, np.column_stack([xs, ys, np.zeros(n)]),
+                          np.zeros((n, 1)), np.zeros((n - 1, 2)), ("a",), ("turn_rate", "speed"))
+
+    # a sweep of amplitude A has standard deviation A / sqrt(2); the same reversals, 10x smaller
+    wide, narrow = (path(x, a * np.sin(2 * np.pi * x / 4.0)) for a in (0.7, 0.07))
+    assert lateral_sweep(wide) == pytest.approx(0.7 / np.sqrt(2), rel=0.01)
+    assert lateral_sweep(narrow) == pytest.approx(lateral_sweep(wide) / 10)
+    assert lateral_sweep(path(x, np.full(n, 0.4))) == 0.0  # off centre, but straight
+    # along y instead: measured across that axis
+    along_y = path(0.7 * np.sin(2 * np.pi * x / 4.0), x)
+    assert lateral_sweep(along_y, axis=np.pi / 2) == pytest.approx(lateral_sweep(wide))
+    one = Trajectory(np.zeros(1), np.zeros((1, 3)), np.zeros((1, 1)), np.zeros((0, 2)), ("a",),
+                     ("turn_rate", "speed"))
+    assert lateral_sweep(one) == 0.0
 
 
 def _hallway_skill():
