@@ -34,8 +34,9 @@ DECOMPOSITION = [
 
 A programmed demonstrator plays the paper's human ("when you near a wall, turn toward the other
 side", graded as a person steers: the nearer the wall, the harder the turn) in a straight
-hallway; like the paper's demonstrations, it sweeps from wall to wall. FALCON learns its behaviour as initial SRUs, the resolution binary tree reduces them, and
-the adaptive heuristic critic tunes a small level until the robot passes the hallway.
+hallway; like the paper's demonstrations, it sweeps from wall to wall. FALCON learns its
+behaviour as initial SRUs, the resolution binary tree reduces them, and the adaptive heuristic
+critic tunes a small level until the robot passes the hallway.
 
 `SMALL = True` keeps every step short (the tests run this notebook); set it to `False` for the
 paper's settings.""",

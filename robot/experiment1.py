@@ -76,8 +76,9 @@ Readings of the paper taken here:
   successful refinement tests from 30 and 60 degrees, the one that passes greedily from the
   most start angles of the experiment (30, 60, -30, -45, -60, 45), then sweeps least from
   side to side (``summary.json`` ``experiment1.final`` says which test, its greedy outcomes,
-  sweep and zig-zag, and how many tests were checked).  The paper's Fig. 14 shows one skill passing from each
-  angle, and its aim is a skill that passes "without moving in a zig-zag fashion".
+  sweep and zig-zag, and how many tests were checked).  The paper's Fig. 14 shows one skill
+  passing from each angle, and its aim is a skill that passes "without moving in a zig-zag
+  fashion".
 - *Fig. 15's "activated"*: an SRU is activated at a pose when its firing strength is at least
   :data:`ACTIVATION_THRESHOLD`; poses lie on a grid over the straight part of the hallway.
 - *The other angles* (Fig. 14 only shows trajectories): we report both the greedy first
