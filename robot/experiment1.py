@@ -68,7 +68,8 @@ turn-back failure, with the speed explored, ``exploration=0.1`` and, in the seco
   ``align`` 0.75) the full run without the cap had failed one test of 100 from 60 degrees
   after over-correcting (the robot turned into the right wall for 96 trials); capped at
   0.02, 100 tests (seed 3) of up to 50 trials 1.00, 0.03: 0.99, 0.04: 0.98.  The paper's
-  values alone (``RefineParams.paper()``) on the earlier levels: 0.35.
+  values alone (``RefineParams.paper()``, ``--params '{}'``): 0.60 / 0.00 (on the earlier
+  levels 0.35 from 60 degrees).
 
 Readings of the paper taken here:
 

@@ -369,7 +369,8 @@ def _report_experiment1(e: dict[str, Any], exp1: dict[str, Any], final_angle: fl
         "`planner.ahc` measures each): it explores and tunes the turn rate only (the speed "
         "stays as learned: a critic that only counts failures teaches a robot to crawl), with "
         "more exploration (0.3), correlated from step to step (0.5), and every update "
-        "capped.",
+        "capped; with the paper's values alone, 8 SRUs pass from 60 deg in none of 20 tests "
+        "and from 30 deg in 12.",
         "- The paper does not give FALCON's learning rates, the rule-elimination threshold "
         "or the exploration schedule of the critic; the readings taken are in the "
         "docstrings of `rulebase.learning`, `rulebase.resolution` and `planner.ahc`.",
