@@ -40,7 +40,8 @@ turn-back failure, with the speed explored, ``exploration=0.1`` and, in the seco
   term ``align`` (rad/s per rad of heading) made the refinement easy (0.3: 1.00 / 0.65, 0.5:
   1.00 / 0.95, 0.75: 1.00 / 1.00, 1.0: every level down to 4 SRUs passes on its first
   trial), but with 0.75 the demonstrator hardly zig-zags (0.06 reversals per metre) and the
-  small levels zig-zag more than it (0.17-0.28), the opposite of the paper's observation.
+  levels of 32 to 8 SRUs zig-zag more than it (0.17-0.28), the opposite of the paper's
+  observation.
 - *The tree's distance normalised over the demonstrations' range* (``rbt_ranges="data"``),
   as the paper's Table I is "normalized by real data": over the laser's 0-8 m range the
   2 m hallway's wall distances fill a quarter of the unit and the clusters follow the long
