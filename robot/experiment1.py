@@ -143,13 +143,14 @@ class Exp1Config:
     #: paper's rates, gamma and exploration, with the options of :mod:`planner.ahc` that the
     #: measurements there support (clipped reference, stimulus terms in the critic,
     #: natural-gradient premise steps, the critic's lambda 0.8 -- the value the paper's OCR
-    #: also shows -- and beta 0.5, each update capped at 0.02 (normalised); no actor trace,
-    #: as in the paper).
+    #: also shows -- and beta 0.5, each update capped at 0.02 (normalised), no actor trace
+    #: as in the paper; only the turn rate explored and tuned, at 0.3 with noise correlated
+    #: at 0.5; the module docstring says why).
     refine_params: Any = field(default_factory=lambda: _default_refine_params())
     #: Parameters of the demonstrator (:class:`robot.demonstrators.HallwayDemonstrator`):
     #: the paper's rule, memoryless and graded as a person steers (the nearer the wall, the
-    #: harder the turn away, and back toward the hallway's direction); the module docstring
-    #: says why.
+    #: harder the turn away; nothing turns it back toward the hallway's direction, so it
+    #: sweeps from wall to wall); the module docstring says why.
     demonstrator: dict[str, Any] = field(
         default_factory=lambda: {"follow_through": False, "graded": True, "near": 0.9,
                                  "close": 0.45, "front": 1.3})
@@ -174,7 +175,7 @@ class Exp1Config:
 
     @property
     def hallway(self) -> dict[str, Any]:
-        """The hallway's :func:`robot.world.hallway_world` arguments."""
+        """The hallway environment's arguments (:class:`robot.envs.HallwayPassEnv`)."""
         return {**HALLWAY_WORLD, **self.world}
 
     def env_factory(self) -> Callable[[], Any]:

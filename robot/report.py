@@ -229,8 +229,7 @@ def write_report(summary: dict[str, Any], results: dict[str, Any], path: Path) -
         "",
     ]
     if "experiment1" in summary:
-        lines += _report_experiment1(summary["experiment1"], results.get("experiment1", {}),
-                                     summary["config"]["experiment1"]["angles"][0])
+        lines += _report_experiment1(summary["experiment1"], results.get("experiment1", {}))
     if "experiment2" in summary:
         lines += _report_experiment2(summary["experiment2"])
     if "experiment3" in summary:
@@ -238,7 +237,7 @@ def write_report(summary: dict[str, Any], results: dict[str, Any], path: Path) -
     path.write_text("\n".join(lines))
 
 
-def _report_experiment1(e: dict[str, Any], exp1: dict[str, Any], final_angle: float) -> list[str]:
+def _report_experiment1(e: dict[str, Any], exp1: dict[str, Any]) -> list[str]:
     lines = [
         "## Experiment 1: passing a hallway",
         "",
@@ -268,13 +267,13 @@ def _report_experiment1(e: dict[str, Any], exp1: dict[str, Any], final_angle: fl
         lines.append(
             f"| {row['srus']} | {row['start_angle_deg']:g} deg | "
             f"{_fmt(row['first_trial_success'])} | {_fmt(row['zigzag'])} | "
-            f"{_fmt(row.get('sweep_m'))} | {row['reason']} |"
+            f"{_fmt(row['sweep_m'])} | {row['reason']} |"
         )
     demo = e["demonstrations"]
     lines += [
         "",
         "Demonstrator's zig-zag (sweep): "
-        + ", ".join(f"{_fmt(v)} ({_fmt(demo.get('sweep_m', {}).get(a))} m) at {a} deg"
+        + ", ".join(f"{_fmt(v)} ({_fmt(demo['sweep_m'][a])} m) at {a} deg"
                     for a, v in demo["zigzag"].items())
         + ".",
         "",
@@ -307,7 +306,7 @@ def _report_experiment1(e: dict[str, Any], exp1: dict[str, Any], final_angle: fl
         for row in e["other_angles"]:
             lines.append(
                 f"| {row['start_angle_deg']:g} deg | {_fmt(row['first_trial_success'])}"
-                f" | {_fmt(row['zigzag'])} | {_fmt(row.get('sweep_m'))} | "
+                f" | {_fmt(row['zigzag'])} | {_fmt(row['sweep_m'])} | "
                 f"{_fmt(row['achievement_rate'])}, "
                 f"{_fmt(row['trials_mean'])} ({_fmt(row['trials_var'])}) |"
             )
@@ -335,13 +334,12 @@ def _report_experiment1(e: dict[str, Any], exp1: dict[str, Any], final_angle: fl
         f = e.get("final")
         if f:
             greedy = ", ".join(f"{o} from {a} deg" for a, o in f["greedy_outcomes"].items())
-            found = (f"it passes from every angle, zig-zag {_fmt(f.get('greedy_zigzag'))}, sweep "
-                     f"{_fmt(f.get('greedy_sweep_m'))} m" if f["greedy_pass"] else
+            found = (f"it passes from every angle, zig-zag {_fmt(f['greedy_zigzag'])}, sweep "
+                     f"{_fmt(f['greedy_sweep_m'])} m" if f["greedy_pass"] else
                      "none passes from every angle; this one from the most")
             lines += [
                 f"The tuned skill of refinement test {f['test']} from "
-                f"{f.get('start_angle_deg', final_angle):g} deg "
-                f"(passed on trial "
+                f"{f['start_angle_deg']:g} deg (passed on trial "
                 f"{f['trials_used']}); greedily (no exploration, no learning): {greedy}. "
                 f"Of {f['tests_checked']} successful tests, the one that passes greedily from "
                 f"the most start angles, then sweeps least ({found})"
@@ -369,8 +367,9 @@ def _report_experiment1(e: dict[str, Any], exp1: dict[str, Any], final_angle: fl
         "`planner.ahc` measures each): it explores and tunes the turn rate only (the speed "
         "stays as learned: a critic that only counts failures teaches a robot to crawl), with "
         "more exploration (0.3), correlated from step to step (0.5), and every update "
-        "capped; with the paper's values alone, 8 SRUs pass from 60 deg in none of 20 tests "
-        "and from 30 deg in 12.",
+        "capped; with the paper's values alone, 8 SRUs of seed 0 pass from 60 deg in none of "
+        "20 tests and from 30 deg in 12 (`benchmarks/refinement_hallway.py --levels 8 --tests "
+        "20 --params '{}'`).",
         "- The paper does not give FALCON's learning rates, the rule-elimination threshold "
         "or the exploration schedule of the critic; the readings taken are in the "
         "docstrings of `rulebase.learning`, `rulebase.resolution` and `planner.ahc`.",

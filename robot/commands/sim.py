@@ -59,7 +59,8 @@ def _demo(args: argparse.Namespace) -> int:
 
 
 def _straight(args: argparse.Namespace) -> dict[str, Any]:
-    """``--straight``: experiment 1's hallway, without the right turn at the end."""
+    """``--straight``: experiment 1's hallway (:data:`robot.experiment1.HALLWAY_WORLD`):
+    without the right turn at the end, and turning back is a failure."""
     if not args.straight:
         return {}
     if args.task != "hallway":
@@ -173,7 +174,7 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("--scale", type=float, default=None, help="obstacle scale (circle, ellipse)")
     p.add_argument("--straight", action="store_true",
-                   help="hallway without the right turn at the end (experiment 1's)")
+                   help="experiment 1's hallway: no right turn at the end, turning back fails")
     p.add_argument("-o", "--output", required=True, help="output .csv or .npz")
     p.set_defaults(func=_demo)
 
@@ -190,7 +191,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("--scale", type=float, default=None, help="obstacle scale (circle, ellipse)")
     p.add_argument("--seconds", type=float, default=None, help="time limit (s)")
     p.add_argument("--straight", action="store_true",
-                   help="hallway without the right turn at the end (experiment 1's)")
+                   help="experiment 1's hallway: no right turn at the end, turning back fails")
     p.add_argument("--mcap", default=None, help="write the run to this MCAP file")
     p.add_argument("--png", default=None, help="draw the trajectory over the map")
     p.add_argument("--json", action="store_true", help="print the outcome as JSON")

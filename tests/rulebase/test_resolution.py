@@ -194,14 +194,15 @@ def test_ranges_choose_the_normalisation_of_the_distance():
     srus = tuple(SRU((Gaussian(float(u), 0.1), Gaussian(float(v), 0.1)), (Gaussian(0.5, 0.1),),
                      f"s{i}") for i, (u, v) in enumerate(zip(ga, gb, strict=True)))
     sk = Skill("ranges", (a, b), (y,), srus)
-    split = {frozenset(resolution_tree(sk, seed=0).nodes[c]["members"])
-             for c in children(resolution_tree(sk, seed=0), "r")}
+    default = resolution_tree(sk, seed=0)
+    split = {frozenset(default.nodes[c]["members"]) for c in children(default, "r")}
     assert split == {frozenset(range(4)), frozenset(range(4, 8))}  # by b
     T = resolution_tree(sk, seed=0, ranges=[[0.0, 0.2], [0.0, 1.0]])
     assert {frozenset(T.nodes[c]["members"]) for c in children(T, "r")} == {
         frozenset({0, 2, 4, 6}), frozenset({1, 3, 5, 7})}  # by a
-    assert resolution_tree(sk, seed=0, ranges=[[0.0, 10.0], [0.0, 1.0]]).nodes["r"] == \
-        resolution_tree(sk, seed=0).nodes["r"]  # the variables' ranges are the default
+    given = resolution_tree(sk, seed=0, ranges=[[0.0, 10.0], [0.0, 1.0]])
+    assert ({n: d["members"] for n, d in given.nodes(data=True)}  # the variables' ranges
+            == {n: d["members"] for n, d in default.nodes(data=True)})  # are the default
     for bad, match in (([[0.0, 1.0]], r"shape \(2, 2\)"), ([[1.0, 0.0], [0.0, 1.0]], "high > low"),
                        ([[0.0, np.inf], [0.0, 1.0]], "finite"), ("wide", "numbers")):
         with pytest.raises(ValueError, match=match):
