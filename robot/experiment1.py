@@ -99,6 +99,8 @@ from typing import Any
 
 import numpy as np
 
+from rulebase.types import FloatArray
+
 __all__ = [
     "ACTIVATION_THRESHOLD",
     "HALLWAY_WORLD",
@@ -106,6 +108,7 @@ __all__ = [
     "activation_profile",
     "hallway_env",
     "run_experiment1",
+    "turn_profile",
 ]
 
 log = logging.getLogger(__name__)
@@ -231,6 +234,31 @@ def hallway_env(**world: Any) -> Any:
     return make_env("hallway", **{**HALLWAY_WORLD, **world})
 
 
+def _across_hallway(
+    env: Any, n_positions: int, x: float, headings_deg: tuple[float, ...], seed: int
+) -> tuple[FloatArray, list[FloatArray]]:
+    """Lateral positions across ``env``'s hallway (kept 0.25 m, the robot's half width, from
+    the walls) and, at each, the observations the laser gives at every heading."""
+    from .laser import hallway_stimuli
+
+    half = 0.5 * env.world.hallway.width
+    margin = 0.25
+    ys = np.linspace(-half + margin, half - margin, n_positions)
+    rng = np.random.default_rng(seed)
+    caster = env.caster
+    # the stimuli the laser would give at each pose (the body is not placed, so poses that a
+    # real robot could not take across the hallway are allowed)
+    obs = [
+        np.array([
+            hallway_stimuli(caster.scan(x, float(y), math.radians(h), rng), math.radians(h), 0.0,
+                            caster.spec.max_range)
+            for h in headings_deg
+        ])
+        for y in ys
+    ]
+    return ys / half, obs
+
+
 def activation_profile(
     skill: Any,
     *,
@@ -266,33 +294,60 @@ def activation_profile(
     dict
         ``position`` (normalised, -1 right to 1 left) and ``activated`` (count per position).
     """
-    from .laser import hallway_stimuli
-
     env = hallway_env(**(world or {}))
     try:
-        half = 0.5 * env.world.hallway.width
-        margin = 0.25
-        ys = np.linspace(-half + margin, half - margin, n_positions)
-        rng = np.random.default_rng(seed)
-        caster = env.caster
-        counts = []
-        for y in ys:
-            # the stimuli the laser would give at each pose (the body is not placed, so
-            # poses that a real robot could not take across the hallway are allowed)
-            X = [
-                hallway_stimuli(
-                    caster.scan(x, float(y), math.radians(h), rng),
-                    math.radians(h),
-                    0.0,
-                    caster.spec.max_range,
-                )
-                for h in headings_deg
-            ]
-            counts.append(int((skill.firing(np.array(X)) >= threshold).sum()))
+        position, obs = _across_hallway(env, n_positions, x, headings_deg, seed)
+        counts = [int((skill.firing(X) >= threshold).sum()) for X in obs]
     finally:
         env.close()
     # the paper's axis: -1 at the right wall, +1 at the left wall; right is -y here
-    return {"position": [float(v) for v in ys / half], "activated": counts}
+    return {"position": [float(v) for v in position], "activated": counts}
+
+
+def turn_profile(
+    controller: Any,
+    *,
+    n_positions: int = 11,
+    x: float = 6.0,
+    heading_deg: float = 0.0,
+    seed: int = 0,
+    world: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """The turn rate a controller commands across the hallway at one heading.
+
+    Read beside the zig-zag figures: the rule "turn toward the other side" has no term that
+    turns the robot back to the hallway's direction, so its path is an oscillation whose
+    pace and width are set by how hard it turns away from the walls.  ``turn_away`` sums that
+    up: the mean turn rate away from the nearer wall (rad/s; negative turns toward it).
+
+    Parameters
+    ----------
+    controller : Skill or callable
+        A hallway skill or a policy ``obs -> action`` (a demonstrator, made without noise
+        for a clean profile).
+    n_positions, x, seed, world
+        As for :func:`activation_profile`.
+    heading_deg : float
+        The robot's heading relative to the hallway (degrees, left positive).
+
+    Returns
+    -------
+    dict
+        ``position`` (normalised, -1 right wall to 1 left wall), ``turn_rate`` (rad/s, left
+        positive, per position) and ``turn_away`` (rad/s, over the positions off the centre).
+    """
+    from .simulate import as_policy
+
+    env = hallway_env(**(world or {}))
+    try:
+        policy, _, _ = as_policy(controller, env)
+        position, obs = _across_hallway(env, n_positions, x, (float(heading_deg),), seed)
+        turn = [float(np.asarray(policy(X[0]), dtype=np.float64)[0]) for X in obs]
+    finally:
+        env.close()
+    away = [-np.sign(p) * w for p, w in zip(position, turn, strict=True) if abs(p) > 1e-9]
+    return {"position": [float(v) for v in position], "turn_rate": turn,
+            "turn_away": float(np.mean(away)) if away else 0.0}
 
 
 def _figures_of(stats: Any) -> dict[str, Any]:
@@ -374,6 +429,7 @@ def run_experiment1(
         "seconds": float(X.shape[0] * 0.1),
         "zigzag": {f"{a:g}": float(r.zigzag) for a, r in demo_runs.items()},
         "sweep_m": {f"{a:g}": float(r.sweep) for a, r in demo_runs.items()},
+        "command_variation": {f"{a:g}": float(r.command_variation) for a, r in demo_runs.items()},
         "passed": {f"{a:g}": bool(r.success) for a, r in demo_runs.items()},
     }
     tick("demonstrations", 1)
@@ -410,6 +466,14 @@ def run_experiment1(
     tick("resolution", 1)
 
     # 4. every level once from each angle ------------------------------------------------
+    # the turn each level (and the demonstrator, without its noise) commands across the
+    # hallway at heading 0: how hard it turns away from the walls sets its zig-zag
+    quiet = make_demonstrator("hallway", seed=s_demo, **{**config.demonstrator, "noise": 0.0})
+    profiles = {"demonstrator": turn_profile(quiet, seed=s_eval, world=config.world)}
+    profiles.update({str(n): turn_profile(levels[n], seed=s_eval, world=config.world)
+                     for n in sorted(levels, reverse=True)})
+    result["turn_profiles"] = profiles
+    result["demonstrations"]["turn_away_rad_s"] = profiles["demonstrator"]["turn_away"]
     level_rows = []
     level_runs: dict[tuple[int, float], Any] = {}
     for n in sorted(levels, reverse=True):
@@ -424,6 +488,8 @@ def run_experiment1(
                     "first_trial_success": bool(r.success),
                     "zigzag": float(r.zigzag),
                     "sweep_m": float(r.sweep),
+                    "command_variation": float(r.command_variation),
+                    "turn_away_rad_s": profiles[str(n)]["turn_away"],
                     "reason": r.reason,
                     "progress_m": float(r.progress),
                 }
@@ -487,6 +553,7 @@ def run_experiment1(
                     "first_trial_success": bool(r.success),
                     "zigzag": float(r.zigzag),
                     "sweep_m": float(r.sweep),
+                    "command_variation": float(r.command_variation),
                     **_figures_of(stats),
                 }
             )
@@ -556,6 +623,7 @@ def run_experiment1(
         fig.savefig(figs / "fig13_14_refined.png", dpi=110)
         plt.close(fig)
     _plot_activation(result["activation"], figs / "fig15_activation.png")
+    _plot_turn_profiles(profiles, figs / "turn_profiles.png")
     _plot_refinement(refinement, figs / "refinement_trials.png")
     logs = out / "logs"
     logs.mkdir(exist_ok=True)
@@ -654,6 +722,25 @@ def _plot_activation(activation: dict[str, Any], path: Path) -> None:
     ax.set_ylabel("activated SRUs (summed over headings)")
     ax.set_title("Fig. 15: SRU activations across the hallway")
     ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _plot_turn_profiles(profiles: dict[str, Any], path: Path) -> None:
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    for name, prof in profiles.items():
+        if name == "demonstrator" or int(name) >= 8:
+            label = name if name == "demonstrator" else f"{name} SRUs"
+            ax.plot(prof["position"], prof["turn_rate"], "k--" if name == "demonstrator" else ".-",
+                    label=f"{label} (away {prof['turn_away']:.2f})")
+    ax.axhline(0.0, color="0.8", lw=0.8)
+    ax.set_xlabel("lateral position (-1 right wall, +1 left wall)")
+    ax.set_ylabel("turn rate at heading 0 (rad/s, left +)")
+    ax.set_title("The turn away from the walls, by level")
+    ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

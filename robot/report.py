@@ -255,27 +255,36 @@ def _report_experiment1(e: dict[str, Any], exp1: dict[str, Any]) -> list[str]:
         "",
         "### Every level once (first trial, before reinforcement learning)",
         "",
-        f"Paper: {PAPER['first_trial']}; fewer SRUs zig-zag less. Zig-zag here: "
-        "heading reversals per metre of path (`robot.simulate.zigzag`), and the sweep, the "
-        "standard deviation of the lateral position (`robot.simulate.lateral_sweep`): a "
-        "wobble of a few centimetres and a sweep from wall to wall can reverse as often.",
+        f"Paper: {PAPER['first_trial']}; fewer SRUs zig-zag less (\"less zig-zag actions ... "
+        "a more straight-line hallway passing skill\"). Three figures here: on the path, the "
+        "heading reversals per metre (`robot.simulate.zigzag`) and the sweep, the standard "
+        "deviation of the lateral position (`robot.simulate.lateral_sweep`: a wobble of a few "
+        "centimetres and a sweep from wall to wall can reverse as often); on the actions, the "
+        "turn command's total variation per metre (`robot.simulate.command_variation`, rad/s "
+        "per m). Beside them, how hard the level turns away from the nearer wall across the "
+        "hallway at heading 0 (mean, rad/s; `robot.experiment1.turn_profile`, figure "
+        "`turn_profiles.png`): the rule has no term that turns the robot back to the "
+        "hallway's direction, so a weaker turn away swings slower and wider.",
         "",
-        "| SRUs | start | first trial | zig-zag | sweep (m) | ended |",
-        "|---|---|---|---|---|---|",
+        "| SRUs | start | first trial | zig-zag | sweep (m) | command variation | turn away "
+        "(rad/s) | ended |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for row in e["levels"]:
         lines.append(
             f"| {row['srus']} | {row['start_angle_deg']:g} deg | "
             f"{_fmt(row['first_trial_success'])} | {_fmt(row['zigzag'])} | "
-            f"{_fmt(row['sweep_m'])} | {row['reason']} |"
+            f"{_fmt(row['sweep_m'])} | {_fmt(row['command_variation'])} | "
+            f"{_fmt(row['turn_away_rad_s'])} | {row['reason']} |"
         )
     demo = e["demonstrations"]
     lines += [
         "",
-        "Demonstrator's zig-zag (sweep): "
-        + ", ".join(f"{_fmt(v)} ({_fmt(demo['sweep_m'][a])} m) at {a} deg"
+        "Demonstrator's zig-zag (sweep; command variation, its turn noise included): "
+        + ", ".join(f"{_fmt(v)} ({_fmt(demo['sweep_m'][a])} m; "
+                    f"{_fmt(demo['command_variation'][a])}) at {a} deg"
                     for a, v in demo["zigzag"].items())
-        + ".",
+        + f"; its turn away (without the noise) {_fmt(demo['turn_away_rad_s'])} rad/s.",
         "",
         "### Reinforcement refinement (AHC)",
         "",
@@ -299,14 +308,15 @@ def _report_experiment1(e: dict[str, Any], exp1: dict[str, Any]) -> list[str]:
             "",
             "### The refined 8 SRUs from other start angles (Fig. 14)",
             "",
-            "| start | first trial | zig-zag | sweep (m) | refinement tests: rate, trials mean "
-            "(var) |",
-            "|---|---|---|---|---|",
+            "| start | first trial | zig-zag | sweep (m) | command variation | refinement "
+            "tests: rate, trials mean (var) |",
+            "|---|---|---|---|---|---|",
         ]
         for row in e["other_angles"]:
             lines.append(
                 f"| {row['start_angle_deg']:g} deg | {_fmt(row['first_trial_success'])}"
                 f" | {_fmt(row['zigzag'])} | {_fmt(row['sweep_m'])} | "
+                f"{_fmt(row['command_variation'])} | "
                 f"{_fmt(row['achievement_rate'])}, "
                 f"{_fmt(row['trials_mean'])} ({_fmt(row['trials_var'])}) |"
             )

@@ -18,8 +18,8 @@ from rulebase.types import FloatArray
 
 from .trajectory import Trajectory
 
-__all__ = ["EpisodeResult", "as_policy", "heading_reversals", "lateral_sweep", "run_episode",
-           "zigzag"]
+__all__ = ["EpisodeResult", "as_policy", "command_variation", "heading_reversals",
+           "lateral_sweep", "run_episode", "zigzag"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -60,6 +60,11 @@ class EpisodeResult:
     def sweep(self) -> float:
         """:func:`lateral_sweep` of the trajectory (across the x axis)."""
         return lateral_sweep(self.trajectory)
+
+    @property
+    def command_variation(self) -> float:
+        """:func:`command_variation` of the first response (the turn rate)."""
+        return command_variation(self.trajectory)
 
 
 def as_policy(controller: Any, env: Any) -> Any:
@@ -253,3 +258,38 @@ def lateral_sweep(trajectory: Trajectory, axis: float = 0.0) -> float:
         return 0.0
     lateral = pose[:, 1] * math.cos(axis) - pose[:, 0] * math.sin(axis)
     return float(lateral.std())
+
+
+def command_variation(trajectory: Trajectory, response: int | str = 0) -> float:
+    """How much the commands zig-zag: the total variation of one response per metre of path,
+    ``sum |a[k+1] - a[k]| / path length``.
+
+    :func:`zigzag` and :func:`lateral_sweep` read the path; this reads the actions (the
+    paper's "less zig-zag actions").  A skill whose command flips with every wiggle of the
+    laser's noise scores high even where its path is straight; a smooth controller scores
+    low even when it sweeps slowly from wall to wall.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+    response : int or str
+        The response's column or name (default: the first, the turn rate).
+
+    Returns
+    -------
+    float
+        Response units per metre (0 for a path shorter than 1 cm or fewer than 2 steps).
+    """
+    if isinstance(response, str):
+        if response not in trajectory.response_names:
+            raise ValueError(f"command_variation: expected a response among "
+                             f"{list(trajectory.response_names)}, but got {response!r}")
+        response = trajectory.response_names.index(response)
+    actions = np.asarray(trajectory.actions, dtype=np.float64)
+    if not 0 <= response < actions.shape[1]:
+        raise ValueError(f"command_variation: expected a response column in "
+                         f"[0, {actions.shape[1]}), but got {response}")
+    length = trajectory.path_length
+    if length < 0.01 or actions.shape[0] < 2:
+        return 0.0
+    return float(np.abs(np.diff(actions[:, response])).sum() / length)

@@ -37,3 +37,25 @@ def test_tree_normalises_over_the_data_or_the_variables():
         frozenset(range(4)), frozenset(range(4, 8))}
     with pytest.raises(ValueError, match="rbt_ranges: expected 'data' or 'variables'"):
         Exp1Config(rbt_ranges="laser")
+
+
+def test_turn_profile_reads_the_turn_away_from_the_nearer_wall():
+    from robot.demonstrators import make_demonstrator
+    from robot.experiment1 import turn_profile
+
+    config = Exp1Config()
+    quiet = make_demonstrator("hallway", seed=0, **{**config.demonstrator, "noise": 0.0})
+    prof = turn_profile(quiet, n_positions=7)
+    assert prof["position"][0] == -0.75 and prof["position"][-1] == 0.75
+    # the graded rule: a full turn (1 rad/s) left near the right wall, right near the left one
+    assert prof["turn_rate"][0] == pytest.approx(1.0)
+    assert prof["turn_rate"][-1] == pytest.approx(-1.0)
+    assert prof["turn_rate"][3] == pytest.approx(0.0, abs=1e-9)  # the middle: straight on
+    assert 0.5 < prof["turn_away"] < 1.0
+
+    def toward(obs):  # turns toward the nearer wall at 0.2 rad/s
+        return np.array([0.2 * np.sign(obs[0] - obs[1]), 0.5])
+
+    assert turn_profile(toward, n_positions=7)["turn_away"] == pytest.approx(-0.2)
+    still = turn_profile(lambda obs: np.array([0.0, 0.5]), n_positions=5)
+    assert still["turn_away"] == 0.0 and still["turn_rate"] == [0.0] * 5

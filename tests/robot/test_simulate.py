@@ -4,7 +4,13 @@ import numpy as np
 import pytest
 
 from robot.envs import make_env
-from robot.simulate import heading_reversals, lateral_sweep, run_episode, zigzag
+from robot.simulate import (
+    command_variation,
+    heading_reversals,
+    lateral_sweep,
+    run_episode,
+    zigzag,
+)
 from robot.trajectory import Trajectory
 from rulebase import SRU, Gaussian, Skill, Variable
 
@@ -53,6 +59,28 @@ def test_lateral_sweep_is_the_spread_across_the_direction_of_travel():
     one = Trajectory(np.zeros(1), np.zeros((1, 3)), np.zeros((1, 1)), np.zeros((0, 2)), ("a",),
                      ("turn_rate", "speed"))
     assert lateral_sweep(one) == 0.0
+
+
+def test_command_variation_is_the_commands_total_variation_per_metre():
+    n = 201  # 200 steps of 0.1 m: 20 m of path
+    x = np.linspace(0.0, 20.0, n)
+
+    def run(turn):
+        actions = np.column_stack([turn, np.full(n - 1, 0.5)])
+        return Trajectory(np.arange(n) * 0.1, np.column_stack([x, np.zeros(n), np.zeros(n)]),
+                          np.zeros((n, 1)), actions, ("a",), ("turn_rate", "speed"))
+
+    flip = run(np.where(np.arange(n - 1) % 2 == 0, 0.2, -0.2))  # 199 jumps of 0.4 rad/s
+    assert command_variation(flip) == pytest.approx(199 * 0.4 / 20.0)
+    assert command_variation(flip, "turn_rate") == command_variation(flip)
+    assert command_variation(flip, "speed") == 0.0
+    ramp = run(np.linspace(-1.0, 1.0, n - 1))  # smooth: the variation is the range, 2 rad/s
+    assert command_variation(ramp) == pytest.approx(2.0 / 20.0)
+    assert command_variation(run(np.full(n - 1, 0.7))) == 0.0  # a steady turn does not zig-zag
+    with pytest.raises(ValueError, match=r"expected a response among .* got 'heading'"):
+        command_variation(flip, "heading")
+    with pytest.raises(ValueError, match=r"expected a response column in \[0, 2\), but got 2"):
+        command_variation(flip, 2)
 
 
 def _hallway_skill():
