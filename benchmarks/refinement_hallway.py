@@ -12,6 +12,14 @@ Run::
     /work/venv/bin/python benchmarks/refinement_hallway.py --levels 8 4 2 --angles 30 60 \\
         --tests 10 --trials 100 --config '{"rbt_ranges": "variables"}'
 
+``--first-trials`` first runs every level (and the demonstrator) once from each angle, as the
+experiment's stage 4 does, and prints whether it passes, its zig-zag (heading reversals per
+metre), sweep (m), command variation (rad/s per m) and turn away from the walls (rad/s);
+``--tests 0`` stops there::
+
+    /work/venv/bin/python benchmarks/refinement_hallway.py --first-trials --tests 0 \
+        --config '{"demonstrator": {"graded": true, "follow_through": false, "align": 0.5}}'
+
 ``--params`` is a JSON object of :class:`planner.RefineParams` fields (default: experiment
 1's; ``'{}'``: the paper's values); ``--max-steps`` caps a trial's control steps (default:
 experiment 1's).
@@ -39,6 +47,29 @@ def build_levels(config: object, seed: int = 0) -> dict[int, object]:
     return levels
 
 
+def first_trials(config: object, levels: dict[int, object], angles: list[float],
+                 seed: int) -> None:
+    """Print every level's first trial from each angle (experiment 1's stage 4)."""
+    from robot.demonstrators import make_demonstrator
+    from robot.experiment1 import stage_seeds, turn_profile
+    from robot.simulate import run_episode
+
+    s_demo, _, _, s_eval, _ = stage_seeds(seed)
+    env = config.env_factory()()
+    quiet = make_demonstrator("hallway", seed=s_demo, **{**config.demonstrator, "noise": 0.0})
+    controllers = {"demo": (make_demonstrator("hallway", seed=s_demo, **config.demonstrator),
+                            quiet)}
+    controllers.update({str(n): (levels[n], levels[n]) for n in sorted(levels, reverse=True)})
+    for name, (controller, profiled) in controllers.items():
+        away = turn_profile(profiled, seed=s_eval, world=config.world)["turn_away"]
+        for angle in angles:
+            r = run_episode(controller, env, seed=s_eval, options={"start_angle_deg": angle})
+            print(f"{name:>5} {angle:5.1f} deg: {'pass' if r.success else 'fail'}  zig-zag "
+                  f"{r.zigzag:.2f}  sweep {r.sweep:.2f}  command variation "
+                  f"{r.command_variation:.2f}  turn away {away:.2f}", flush=True)
+    env.close()
+
+
 def main(argv: list[str] | None = None) -> int:
     from dataclasses import replace
 
@@ -63,6 +94,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--config", default="{}",
                     help="JSON object of Exp1Config fields for the levels and the hallway "
                          "(default: the experiment's)")
+    ap.add_argument("--first-trials", action="store_true",
+                    help="first run every level and the demonstrator once from each angle")
     ap.add_argument("--pipeline-seed", type=int, default=0,
                     help="seed of the demonstrations, learning and tree (reproduce's --seed)")
     args = ap.parse_args(argv)
@@ -73,10 +106,14 @@ def main(argv: list[str] | None = None) -> int:
         levels = {n: load_skill(args.rules_dir / f"level_{n:03d}.rules") for n in args.levels}
     else:
         levels = build_levels(config, args.pipeline_seed)
+    if args.first_trials:
+        if args.rules_dir is not None:
+            ap.error("--first-trials needs the levels built (not --rules-dir)")
+        first_trials(config, levels, args.angles, args.pipeline_seed)
     max_steps = config.max_steps if args.max_steps is None else args.max_steps
     print(f"params {params}; {args.tests} tests x {args.trials} "
           f"trials, max_steps {max_steps}, seed {args.seed}")
-    for n in args.levels:
+    for n in args.levels if args.tests > 0 else []:
         for angle in args.angles:
             t0 = time.perf_counter()
             st = run_tests(levels[n], config.env_factory(), n_tests=args.tests, seed=args.seed,

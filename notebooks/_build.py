@@ -50,7 +50,7 @@ import matplotlib.pyplot as plt
 import planner
 import robot  # noqa: F401  (registers the Gymnasium environments)
 from robot.demonstrators import make_demonstrator
-from robot.experiment1 import Exp1Config, demonstrate, hallway_env, learn, tree
+from robot.experiment1 import Exp1Config, demonstrate, hallway_env, learn, tree, turn_profile
 from robot.plotting import plot_trajectories
 from robot.simulate import run_episode
 from rulebase import SkillGraph
@@ -105,9 +105,27 @@ graph.draw();""",
         """runs = {n: run_episode(levels[n], env, seed=SEED, options={"start_angle_deg": 30})
         for n in sorted(levels, reverse=True) if n >= 8}
 for n, r in runs.items():
-    print(f"{n:4d} SRUs: {'pass' if r.success else r.reason:10s} zig-zag {r.zigzag:.2f}")
+    print(f"{n:4d} SRUs: {'pass' if r.success else r.reason:10s} zig-zag {r.zigzag:.2f}"
+          f" sweep {r.sweep:.2f} m, command variation {r.command_variation:.2f}")
 plot_trajectories(env.world, [r.trajectory for r in runs.values()],
                   labels=[f"{n} SRUs" for n in runs], title="levels (Fig. 12)");""",
+    ),
+    (
+        "md",
+        """How hard each level turns away from the walls (at heading 0): each merge of the tree
+averages an SRU that turns with one that goes straight, so the turn away weakens level by
+level. The rule has no term that turns the robot back to the hallway's direction, so a weaker
+turn swings slower (fewer reversals) and wider (a larger sweep).""",
+    ),
+    (
+        "code",
+        """quiet = make_demonstrator("hallway", seed=SEED, **{**config.demonstrator, "noise": 0.0})
+for name, c in [("demonstrator", quiet)] + [(f"{n} SRUs", levels[n]) for n in runs]:
+    prof = turn_profile(c)
+    plt.plot(prof["position"], prof["turn_rate"], label=f"{name} ({prof['turn_away']:.2f})")
+plt.xlabel("lateral position (-1 right wall, +1 left wall)")
+plt.ylabel("turn rate (rad/s)")
+plt.legend(fontsize=7);""",
     ),
     ("md", "## 5. Reinforcement refinement of 8 SRUs (AHC)"),
     (

@@ -8,8 +8,10 @@ The pipeline of the paper's §5.1, end to end:
    10 per response);
 3. build the resolution binary tree (:func:`rulebase.resolution_tree`) and take every level;
 4. run every level once from 30 and 60 degrees: does it pass on the first trial, and how much
-   does it zig-zag (:func:`robot.simulate.zigzag`, heading reversals per metre, and
-   :func:`robot.simulate.lateral_sweep`, how far it swings from side to side);
+   does it zig-zag (:func:`robot.simulate.zigzag`, heading reversals per metre,
+   :func:`robot.simulate.lateral_sweep`, how far it swings from side to side, and
+   :func:`robot.simulate.command_variation`, how much its turn command zig-zags), and how hard
+   it turns away from the walls (:func:`turn_profile`);
 5. refine the levels of 8, 4 and 2 SRUs by the adaptive heuristic critic over independent
    tests of up to ``max_trials`` trials from 30 and 60 degrees (:func:`planner.run_tests`);
 6. test the refined 8-SRU skill from -30, -45, -60 and 45 degrees (further refinement tests
@@ -73,6 +75,31 @@ turn-back failure, with the speed explored, ``exploration=0.1`` and, in the seco
   levels 0.35 from 60 degrees).
 
 Readings of the paper taken here:
+
+- *"Fewer SRUs zig-zag less"* ("less zig-zag actions ... a more straight-line hallway passing
+  skill", for the levels below the tree's bottom): not reproduced, and the cause is measured.
+  Each merge of the tree (eq. 1, unweighted) averages an SRU that turns with one that goes
+  straight, so the turn away from the nearer wall at heading 0 (``turn_profile``'s
+  ``turn_away``) weakens level by level: seed 0, demonstrator 0.67 rad/s, 256 SRUs 0.32, 128
+  0.24, 64 0.20, 32 0.15, 16 and 8 0.08, 4 0.04 (seeds 1 and 2: 0.39 at 256 to 0.05 and 0.09
+  at 8).  The rule has no term that turns the robot back to the hallway's direction, so its
+  path is an undamped swing whose pace and width the turn sets: from 30 degrees (seed 0) the
+  levels of 256 to 32 SRUs reverse 0.28-0.34 times per metre and sweep 0.10-0.14 m, 16 and 8
+  reverse 0.17 per metre but sweep 0.29 and 0.38 m, and 4 hit the wall; at seeds 1 and 2
+  every level that passes reverses 0.33-0.34 per metre (a 23 m pass reverses a whole number
+  of times, so the figure moves in steps of about 0.04).  Their commands do zig-zag less: the
+  turn command's variation falls from 0.24 rad/s per metre at 256 SRUs to 0.06 at 8 (seed 0;
+  the demonstrator's own, with its turn noise, 0.74), from 0.19 at 256 to 0.12 at 32 (seed 1)
+  and 0.23 to 0.14 at 16 (seed 2), not monotonically between neighbours (seed 1's 128: 0.21,
+  seed 2's 32: 0.20).  A demonstrator with a heading term damps the swing, and the merges
+  lose that too: ``align`` 0.3, the levels of 256 to 64 SRUs reverse 0.06 per metre as it
+  does, 32 0.17, 16 0.34, 8 0.22 (sweep 0.06 to 0.20 m); ``align`` 0.5, 128 and 64 0.06, 32
+  0.34, 16 0.45, 8 0.40 (``benchmarks/refinement_hallway.py --first-trials --tests 0
+  --angles 30 --config '{"demonstrator": {"follow_through": false, "graded": true, "near":
+  0.9, "close": 0.45, "front": 1.3, "align": 0.5}}'``; without ``align``, the defaults).
+  So with a memoryless simulated rule the small levels pass slower and wider, or wobble
+  more, but not straighter; the paper's demonstrations (a Pioneer in Purdue's EE building)
+  are not available to try.
 
 - *Which 8-SRU skill is "final"* (Table I, the other angles): of the tuned skills of the
   successful refinement tests from 30 and 60 degrees, the one that passes greedily from the

@@ -373,6 +373,7 @@ def _report_experiment1(e: dict[str, Any], exp1: dict[str, Any]) -> list[str]:
         "paper's does), and the resolution tree's distances are normalised over the "
         "demonstrations' range, as the paper's Table I is (`robot.experiment1` says what was "
         "measured with the other readings).",
+        *_zigzag_difference(e),
         "- The AHC runs with options beyond the paper's (`Exp1Config.refine_params`; "
         "`planner.ahc` measures each): it explores and tunes the turn rate only (the speed "
         "stays as learned: a critic that only counts failures teaches a robot to crawl), with "
@@ -392,6 +393,37 @@ def _report_experiment1(e: dict[str, Any], exp1: dict[str, Any]) -> list[str]:
         "",
     ]
     return lines
+
+
+def _zigzag_difference(e: dict[str, Any]) -> list[str]:
+    """The paper's "fewer SRUs zig-zag less", read off this run's levels at the first angle."""
+    angle = e["levels"][0]["start_angle_deg"]
+    rows = {r["srus"]: r for r in e["levels"] if r["start_angle_deg"] == angle}
+    bottom = max(rows)
+    passing = [n for n in rows if rows[n]["first_trial_success"] and n < bottom]
+    if not rows[bottom]["first_trial_success"] or not passing:
+        return []
+    small = rows[min(passing)]
+    big = rows[bottom]
+
+    def figs(r: dict[str, Any]) -> str:
+        return (f"{r['srus']} SRUs turn away at {_fmt(r['turn_away_rad_s'])} rad/s, zig-zag "
+                f"{_fmt(r['zigzag'])}, sweep {_fmt(r['sweep_m'])} m, command variation "
+                f"{_fmt(r['command_variation'])}")
+
+    straighter = small["sweep_m"] < big["sweep_m"] and small["zigzag"] <= big["zigzag"]
+    weaker = small["turn_away_rad_s"] < big["turn_away_rad_s"]
+    return [
+        f"- Fewer SRUs {'pass' if straighter else 'do not pass'} straighter here (the sweep and "
+        "the reversals). Each merge of the resolution tree (eq. 1, unweighted) averages an "
+        "SRU that turns with one that goes straight, so the turn away from the walls "
+        f"{'weakens' if weaker else 'can weaken'} level by level; from {angle:g} deg, "
+        f"{figs(big)}; the smallest level that passes, {figs(small)}. The rule has no term "
+        "that turns the robot back to the hallway's direction, so a weaker turn swings "
+        "slower and wider; with a heading term in the demonstrator the small levels lose "
+        "its damping and wobble more instead (`robot.experiment1` gives the figures; "
+        "`benchmarks/refinement_hallway.py --first-trials --tests 0` measures them)."
+    ]
 
 
 def _report_experiment2(e: dict[str, Any]) -> list[str]:

@@ -117,3 +117,24 @@ def test_final_skill_passes_from_the_most_angles_then_sweeps_least(monkeypatch):
     assert choice["skill"] == "c" and not choice["greedy_pass"]
     assert choice["greedy_outcomes"]["-60"] == "failure"
     assert _final_skill({30.0: stats("x", fail="x")}, None, config, seed=0) is None
+
+
+def test_the_report_reads_the_zigzag_claim_off_the_levels():
+    from robot.report import _zigzag_difference
+
+    def row(n, ok, zz, sweep, away):
+        return {"srus": n, "start_angle_deg": 30.0, "first_trial_success": ok, "zigzag": zz,
+                "sweep_m": sweep, "command_variation": 0.1, "turn_away_rad_s": away}
+
+    wider = {"levels": [row(64, True, 0.34, 0.14, 0.3), row(8, True, 0.17, 0.38, 0.08),
+                        row(4, False, 0.0, 0.23, 0.04)]}
+    (text,) = _zigzag_difference(wider)
+    assert text.startswith("- Fewer SRUs do not pass straighter here")
+    assert "64 SRUs turn away at 0.30 rad/s" in text and "passes, 8 SRUs" in text
+    straighter = {"levels": [row(64, True, 0.34, 0.14, 0.3), row(8, True, 0.17, 0.08, 0.08)]}
+    assert _zigzag_difference(straighter)[0].startswith("- Fewer SRUs pass straighter here")
+    # nothing to compare when the bottom level or every smaller one fails
+    bottom_fails = [row(64, False, 0, 0.2, 0.3), row(8, True, 0, 0.1, 0)]
+    assert _zigzag_difference({"levels": bottom_fails}) == []
+    smaller_fail = [row(64, True, 0.3, 0.1, 0.3), row(8, False, 0, 0.2, 0)]
+    assert _zigzag_difference({"levels": smaller_fail}) == []
