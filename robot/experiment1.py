@@ -738,6 +738,20 @@ def _table1(skill: Any) -> list[dict[str, Any]]:
     return rows
 
 
+def _finish(fig: Any, ax: Any, path: Path, xlabel: str, ylabel: str, title: str,
+            legend_size: float | None = None) -> None:
+    """Label a figure's axes, add the legend, write it to ``path`` and close it."""
+    import matplotlib.pyplot as plt
+
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.legend(fontsize=legend_size)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def _plot_activation(activation: dict[str, Any], path: Path) -> None:
     import matplotlib.pyplot as plt
 
@@ -745,13 +759,8 @@ def _plot_activation(activation: dict[str, Any], path: Path) -> None:
     styles = {"128": "--", "32": ":", "8": "-"}
     for n, prof in activation.items():
         ax.plot(prof["position"], prof["activated"], styles.get(n, "-."), label=f"{n} SRUs")
-    ax.set_xlabel("lateral position (-1 right wall, +1 left wall)")
-    ax.set_ylabel("activated SRUs (summed over headings)")
-    ax.set_title("Fig. 15: SRU activations across the hallway")
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _finish(fig, ax, path, "lateral position (-1 right wall, +1 left wall)",
+            "activated SRUs (summed over headings)", "Fig. 15: SRU activations across the hallway")
 
 
 def _plot_turn_profiles(profiles: dict[str, Any], path: Path) -> None:
@@ -764,13 +773,9 @@ def _plot_turn_profiles(profiles: dict[str, Any], path: Path) -> None:
             ax.plot(prof["position"], prof["turn_rate"], "k--" if name == "demonstrator" else ".-",
                     label=f"{label} (away {prof['turn_away']:.2f})")
     ax.axhline(0.0, color="0.8", lw=0.8)
-    ax.set_xlabel("lateral position (-1 right wall, +1 left wall)")
-    ax.set_ylabel("turn rate at heading 0 (rad/s, left +)")
-    ax.set_title("The turn away from the walls, by level")
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _finish(fig, ax, path, "lateral position (-1 right wall, +1 left wall)",
+            "turn rate at heading 0 (rad/s, left +)", "The turn away from the walls, by level",
+            legend_size=7)
 
 
 def _plot_refinement(rows: list[dict[str, Any]], path: Path) -> None:
@@ -780,10 +785,5 @@ def _plot_refinement(rows: list[dict[str, Any]], path: Path) -> None:
     for row in rows:
         used = [t if t is not None else math.nan for t in row["trials_used"]]
         ax.plot(sorted(used), ".-", label=f"{row['srus']} SRUs, {row['start_angle_deg']:g} deg")
-    ax.set_xlabel("test (sorted)")
-    ax.set_ylabel("trials to pass")
-    ax.set_title("AHC refinement: trials per test")
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _finish(fig, ax, path, "test (sorted)", "trials to pass", "AHC refinement: trials per test",
+            legend_size=7)
