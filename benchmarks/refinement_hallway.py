@@ -15,10 +15,11 @@ Run::
 ``--first-trials`` first runs every level (and the demonstrator) once from each angle, as the
 experiment's stage 4 does, and prints whether it passes, its zig-zag (heading reversals per
 metre), sweep (m), command variation (rad/s per m) and turn away from the walls (rad/s);
-``--tests 0`` stops there::
+``--tests 0`` stops there (a demonstrator given in ``--config`` replaces the whole dict)::
 
-    /work/venv/bin/python benchmarks/refinement_hallway.py --first-trials --tests 0 \
-        --config '{"demonstrator": {"graded": true, "follow_through": false, "align": 0.5}}'
+    /work/venv/bin/python benchmarks/refinement_hallway.py --first-trials --tests 0 \\
+        --config '{"demonstrator": {"follow_through": false, "graded": true, "near": 0.9,
+        "close": 0.45, "front": 1.3, "align": 0.5}}'
 
 ``--params`` is a JSON object of :class:`planner.RefineParams` fields (default: experiment
 1's; ``'{}'``: the paper's values); ``--max-steps`` caps a trial's control steps (default:
@@ -50,24 +51,24 @@ def build_levels(config: object, seed: int = 0) -> dict[int, object]:
 def first_trials(config: object, levels: dict[int, object], angles: list[float],
                  seed: int) -> None:
     """Print every level's first trial from each angle (experiment 1's stage 4)."""
-    from robot.demonstrators import make_demonstrator
     from robot.experiment1 import stage_seeds, turn_profile
     from robot.simulate import run_episode
 
     s_demo, _, _, s_eval, _ = stage_seeds(seed)
-    env = config.env_factory()()
-    quiet = make_demonstrator("hallway", seed=s_demo, **{**config.demonstrator, "noise": 0.0})
-    controllers = {"demo": (make_demonstrator("hallway", seed=s_demo, **config.demonstrator),
-                            quiet)}
+    controllers = {"demo": (config.make_demonstrator(s_demo),
+                            config.make_demonstrator(s_demo, noise=0.0))}
     controllers.update({str(n): (levels[n], levels[n]) for n in sorted(levels, reverse=True)})
-    for name, (controller, profiled) in controllers.items():
-        away = turn_profile(profiled, seed=s_eval, world=config.world)["turn_away"]
-        for angle in angles:
-            r = run_episode(controller, env, seed=s_eval, options={"start_angle_deg": angle})
-            print(f"{name:>5} {angle:5.1f} deg: {'pass' if r.success else 'fail'}  zig-zag "
-                  f"{r.zigzag:.2f}  sweep {r.sweep:.2f}  command variation "
-                  f"{r.command_variation:.2f}  turn away {away:.2f}", flush=True)
-    env.close()
+    env = config.env_factory()()
+    try:
+        for name, (controller, profiled) in controllers.items():
+            away = turn_profile(profiled, seed=s_eval, world=config.world)["turn_away"]
+            for angle in angles:
+                r = run_episode(controller, env, seed=s_eval, options={"start_angle_deg": angle})
+                print(f"{name:>5} {angle:5.1f} deg: {'pass' if r.success else 'fail'}  zig-zag "
+                      f"{r.zigzag:.2f}  sweep {r.sweep:.2f}  command variation "
+                      f"{r.command_variation:.2f}  turn away {away:.2f}", flush=True)
+    finally:
+        env.close()
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -99,6 +100,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--pipeline-seed", type=int, default=0,
                     help="seed of the demonstrations, learning and tree (reproduce's --seed)")
     args = ap.parse_args(argv)
+    if args.tests < 0 or (args.tests == 0 and not args.first_trials):
+        ap.error(f"--tests: expected an integer >= 1 (0 with --first-trials), but got "
+                 f"{args.tests}")
     config = replace(Exp1Config(), **json.loads(args.config))
     params = (config.refine_params if args.params is None
               else RefineParams(**json.loads(args.params)))
@@ -107,13 +111,11 @@ def main(argv: list[str] | None = None) -> int:
     else:
         levels = build_levels(config, args.pipeline_seed)
     if args.first_trials:
-        if args.rules_dir is not None:
-            ap.error("--first-trials needs the levels built (not --rules-dir)")
         first_trials(config, levels, args.angles, args.pipeline_seed)
     max_steps = config.max_steps if args.max_steps is None else args.max_steps
     print(f"params {params}; {args.tests} tests x {args.trials} "
           f"trials, max_steps {max_steps}, seed {args.seed}")
-    for n in args.levels if args.tests > 0 else []:
+    for n in args.levels if args.tests else []:
         for angle in args.angles:
             t0 = time.perf_counter()
             st = run_tests(levels[n], config.env_factory(), n_tests=args.tests, seed=args.seed,

@@ -49,7 +49,6 @@ import matplotlib.pyplot as plt
 
 import planner
 import robot  # noqa: F401  (registers the Gymnasium environments)
-from robot.demonstrators import make_demonstrator
 from robot.experiment1 import Exp1Config, demonstrate, hallway_env, learn, tree, turn_profile
 from robot.plotting import plot_trajectories
 from robot.simulate import run_episode
@@ -66,7 +65,7 @@ env = hallway_env()""",
         "code",
         """X, Y, names = demonstrate(config, SEED)
 print(X.shape, Y.shape, names)
-demo = run_episode(make_demonstrator("hallway", seed=SEED, **config.demonstrator), env, seed=SEED,
+demo = run_episode(config.make_demonstrator(SEED), env, seed=SEED,
                    options={"start_angle_deg": 30})
 print("demonstrator:", demo.reason, f"zig-zag {demo.zigzag:.2f}")
 plot_trajectories(env.world, demo.trajectory, title="the demonstrator (Fig. 11a)");""",
@@ -113,13 +112,15 @@ plot_trajectories(env.world, [r.trajectory for r in runs.values()],
     (
         "md",
         """How hard each level turns away from the walls (at heading 0): each merge of the tree
-averages an SRU that turns with one that goes straight, so the turn away weakens level by
-level. The rule has no term that turns the robot back to the hallway's direction, so a weaker
-turn swings slower (fewer reversals) and wider (a larger sweep).""",
+averages an SRU that turns with one that goes straight, so the small levels turn away more
+weakly than the large ones (not at every step down). The rule has no term that turns the
+robot back to the hallway's direction; in the full run (seed 0) 16 and 8 SRUs, which turn
+away at a quarter of the bottom level's rate, swing slower (fewer reversals) and wider (a
+larger sweep), and weaker still, the robot meets the wall.""",
     ),
     (
         "code",
-        """quiet = make_demonstrator("hallway", seed=SEED, **{**config.demonstrator, "noise": 0.0})
+        """quiet = config.make_demonstrator(SEED, noise=0.0)  # the rule without its turn noise
 for name, c in [("demonstrator", quiet)] + [(f"{n} SRUs", levels[n]) for n in runs]:
     prof = turn_profile(c)
     plt.plot(prof["position"], prof["turn_rate"], label=f"{name} ({prof['turn_away']:.2f})")

@@ -77,29 +77,35 @@ turn-back failure, with the speed explored, ``exploration=0.1`` and, in the seco
 Readings of the paper taken here:
 
 - *"Fewer SRUs zig-zag less"* ("less zig-zag actions ... a more straight-line hallway passing
-  skill", for the levels below the tree's bottom): not reproduced, and the cause is measured.
-  Each merge of the tree (eq. 1, unweighted) averages an SRU that turns with one that goes
-  straight, so the turn away from the nearer wall at heading 0 (``turn_profile``'s
-  ``turn_away``) weakens level by level: seed 0, demonstrator 0.67 rad/s, 256 SRUs 0.32, 128
-  0.24, 64 0.20, 32 0.15, 16 and 8 0.08, 4 0.04 (seeds 1 and 2: 0.39 at 256 to 0.05 and 0.09
-  at 8).  The rule has no term that turns the robot back to the hallway's direction, so its
-  path is an undamped swing whose pace and width the turn sets: from 30 degrees (seed 0) the
-  levels of 256 to 32 SRUs reverse 0.28-0.34 times per metre and sweep 0.10-0.14 m, 16 and 8
-  reverse 0.17 per metre but sweep 0.29 and 0.38 m, and 4 hit the wall; at seeds 1 and 2
-  every level that passes reverses 0.33-0.34 per metre (a 23 m pass reverses a whole number
-  of times, so the figure moves in steps of about 0.04).  Their commands do zig-zag less: the
-  turn command's variation falls from 0.24 rad/s per metre at 256 SRUs to 0.06 at 8 (seed 0;
-  the demonstrator's own, with its turn noise, 0.74), from 0.19 at 256 to 0.12 at 32 (seed 1)
-  and 0.23 to 0.14 at 16 (seed 2), not monotonically between neighbours (seed 1's 128: 0.21,
-  seed 2's 32: 0.20).  A demonstrator with a heading term damps the swing, and the merges
-  lose that too: ``align`` 0.3, the levels of 256 to 64 SRUs reverse 0.06 per metre as it
-  does, 32 0.17, 16 0.34, 8 0.22 (sweep 0.06 to 0.20 m); ``align`` 0.5, 128 and 64 0.06, 32
-  0.34, 16 0.45, 8 0.40 (``benchmarks/refinement_hallway.py --first-trials --tests 0
-  --angles 30 --config '{"demonstrator": {"follow_through": false, "graded": true, "near":
-  0.9, "close": 0.45, "front": 1.3, "align": 0.5}}'``; without ``align``, the defaults).
-  So with a memoryless simulated rule the small levels pass slower and wider, or wobble
-  more, but not straighter; the paper's demonstrations (a Pioneer in Purdue's EE building)
-  are not available to try.
+  skill", for the levels below the tree's bottom): reproduced in the actions, not in the
+  path, and the cause is measured.  Each merge of the tree (eq. 1, unweighted) averages an
+  SRU that turns with one that goes straight, so the small levels turn away from the nearer
+  wall (at heading 0, ``turn_profile``'s ``turn_away``) more weakly than the large ones,
+  though not at every step down: seed 0, demonstrator 0.67 rad/s, 256 SRUs 0.32, 128 0.24,
+  64 0.20, 32 0.15, 16 and 8 0.08, 4 0.04; seed 1, 0.39, 0.27, 0.20, 0.17, 0.09, 0.05;
+  seed 2, 0.39, 0.29, 0.20, 0.27, 0.23, 0.09.  The rule has no term that turns the robot
+  back to the hallway's direction, so its path is an undamped swing.  From 30 degrees (seed
+  0) the levels of 256 to 32 SRUs reverse 0.28-0.34 times per metre and sweep 0.10-0.14 m
+  (the turn away halves from 256 to 32 and the swing does not change); 16 and 8, turning
+  away at a quarter of the bottom level's rate, reverse 0.17 per metre and sweep 0.29 and
+  0.38 m; 4 hit the wall.  At seeds 1 and 2 every level that passes reverses 0.33-0.34 per
+  metre, and the levels that turn away at 0.05-0.09 rad/s hit the wall (seed 1's 16 and 8,
+  seed 2's 8), where seed 0's 16 and 8 (0.08) got through.
+  A pass of about 18 m reverses a whole number of times (5 or 6 for the demonstrator), so
+  the figure moves in steps of about 0.06: 0.28 against 0.34 is one reversal in one run.
+  The commands do zig-zag less: the turn command's variation falls from 0.24 rad/s per metre
+  at 256 SRUs to 0.06 at 8 (seed 0; the demonstrator's own, with its turn noise, 0.74),
+  from 0.19 at 256 to 0.12 at 32 (seed 1) and 0.23 to 0.14 at 16 (seed 2), not at every
+  step (seed 0's 32: 0.19 after 64's 0.18; seed 1's 128: 0.21; seed 2's 32: 0.20).  A
+  demonstrator with a heading term damps the swing, and the merges lose that: ``align``
+  0.3, the levels of 256 to 64 SRUs reverse 0.06 per metre as it does, 32 0.17, 16 0.34,
+  8 0.22 (sweep 0.06 to 0.20 m), 4 fail; ``align`` 0.5, 128 and 64 0.06, 32 0.34, 16
+  0.45, 8 0.40, 4 0.51 (sweep 0.20 m), 2 fail (``benchmarks/refinement_hallway.py
+  --first-trials --tests 0 --angles 30 --config '{"demonstrator": {"follow_through": false,
+  "graded": true, "near": 0.9, "close": 0.45, "front": 1.3, "align": 0.5}}'``; without
+  ``align``, the defaults).  So with a memoryless simulated rule the small levels pass
+  slower and wider, or wobble more, but not straighter; the paper's demonstrations (a
+  Pioneer in Purdue's EE building) are not available to try.
 
 - *Which 8-SRU skill is "final"* (Table I, the other angles): of the tuned skills of the
   successful refinement tests from 30 and 60 degrees, the one that passes greedily from the
@@ -208,6 +214,13 @@ class Exp1Config:
         """The hallway environment's arguments (:class:`robot.envs.HallwayPassEnv`)."""
         return {**HALLWAY_WORLD, **self.world}
 
+    def make_demonstrator(self, seed: int | None, **overrides: Any) -> Any:
+        """The experiment's demonstrator (:attr:`demonstrator`, updated by ``overrides``;
+        ``noise=0.0`` gives the rule without its turn noise)."""
+        from .demonstrators import make_demonstrator
+
+        return make_demonstrator("hallway", seed=seed, **{**self.demonstrator, **overrides})
+
     def env_factory(self) -> Callable[[], Any]:
         """A picklable factory of fresh hallway environments (for the refinement tests)."""
         return functools.partial(hallway_env, **self.world)
@@ -229,9 +242,9 @@ def stage_seeds(seed: int) -> tuple[int, int, int, int, int]:
 
 def demonstrate(config: Exp1Config, seed: int) -> tuple[Any, Any, tuple[str, ...]]:
     """Stage 1: ``config.demo_seconds`` of the demonstrator at 10 Hz, ``(X, Y, names)``."""
-    from .demonstrators import make_demonstrator, record_demonstrations
+    from .demonstrators import record_demonstrations
 
-    demo = make_demonstrator("hallway", seed=seed, **config.demonstrator)
+    demo = config.make_demonstrator(seed)
     return record_demonstrations("hallway", seconds=config.demo_seconds, seed=seed,
                                  demonstrator=demo, env_kwargs=config.hallway)
 
@@ -266,8 +279,15 @@ def _across_hallway(
 ) -> tuple[FloatArray, list[FloatArray]]:
     """Lateral positions across ``env``'s hallway (kept 0.25 m, the robot's half width, from
     the walls) and, at each, the observations the laser gives at every heading."""
+    from rulebase._validation import as_finite_float
+
     from .laser import hallway_stimuli
 
+    if isinstance(n_positions, bool) or not isinstance(n_positions, (int, np.integer)) \
+            or n_positions < 2:
+        raise ValueError(f"n_positions: expected an integer >= 2, but got {n_positions!r}")
+    x = as_finite_float(x, "x")
+    headings_deg = tuple(as_finite_float(h, "heading (degrees)") for h in headings_deg)
     half = 0.5 * env.world.hallway.width
     margin = 0.25
     ys = np.linspace(-half + margin, half - margin, n_positions)
@@ -352,10 +372,16 @@ def turn_profile(
     controller : Skill or callable
         A hallway skill or a policy ``obs -> action`` (a demonstrator, made without noise
         for a clean profile).
-    n_positions, x, seed, world
-        As for :func:`activation_profile`.
+    n_positions : int
+        Lateral positions, as for :func:`activation_profile` (at least 2).
+    x : float
+        Position along the hallway (m).
     heading_deg : float
         The robot's heading relative to the hallway (degrees, left positive).
+    seed : int
+        Seed of the laser's noise.
+    world : dict, optional
+        Overrides of :data:`HALLWAY_WORLD`.
 
     Returns
     -------
@@ -367,9 +393,14 @@ def turn_profile(
 
     env = hallway_env(**(world or {}))
     try:
-        policy, _, _ = as_policy(controller, env)
-        position, obs = _across_hallway(env, n_positions, x, (float(heading_deg),), seed)
-        turn = [float(np.asarray(policy(X[0]), dtype=np.float64)[0]) for X in obs]
+        policy, skill, _ = as_policy(controller, env)
+        position, obs = _across_hallway(env, n_positions, x, (heading_deg,), seed)
+        reset = getattr(controller, "reset", None) if skill is None else None
+        turn = []
+        for X in obs:
+            if callable(reset):  # a policy with memory starts afresh at every pose
+                reset(seed)
+            turn.append(float(np.asarray(policy(X[0]), dtype=np.float64)[0]))
     finally:
         env.close()
     away = [-np.sign(p) * w for p, w in zip(position, turn, strict=True) if abs(p) > 1e-9]
@@ -424,7 +455,6 @@ def run_experiment1(
     from rulebase import SkillGraph, save_skill
     from rulebase.resolution import resolution_provenance, tree_levels
 
-    from .demonstrators import make_demonstrator
     from .mcap_log import McapLogger
     from .plotting import plot_trajectories
     from .simulate import run_episode
@@ -449,7 +479,7 @@ def run_experiment1(
     )
     demo_runs = {}
     for angle in config.angles:
-        demo = make_demonstrator("hallway", seed=s_demo, **config.demonstrator)
+        demo = config.make_demonstrator(s_demo)
         demo_runs[angle] = run_episode(demo, env, seed=s_eval, options={"start_angle_deg": angle})
     result["demonstrations"] = {
         "samples": int(X.shape[0]),
@@ -495,8 +525,8 @@ def run_experiment1(
     # 4. every level once from each angle ------------------------------------------------
     # the turn each level (and the demonstrator, without its noise) commands across the
     # hallway at heading 0: how hard it turns away from the walls sets its zig-zag
-    quiet = make_demonstrator("hallway", seed=s_demo, **{**config.demonstrator, "noise": 0.0})
-    profiles = {"demonstrator": turn_profile(quiet, seed=s_eval, world=config.world)}
+    profiles = {"demonstrator": turn_profile(config.make_demonstrator(s_demo, noise=0.0),
+                                             seed=s_eval, world=config.world)}
     profiles.update({str(n): turn_profile(levels[n], seed=s_eval, world=config.world)
                      for n in sorted(levels, reverse=True)})
     result["turn_profiles"] = profiles
@@ -656,7 +686,7 @@ def run_experiment1(
     logs.mkdir(exist_ok=True)
     with McapLogger(logs / "demonstrator_30deg.mcap") as logger:
         run_episode(
-            make_demonstrator("hallway", seed=s_demo, **config.demonstrator),
+            config.make_demonstrator(s_demo),
             env,
             seed=s_eval,
             options={"start_angle_deg": config.angles[0]},
@@ -738,15 +768,16 @@ def _table1(skill: Any) -> list[dict[str, Any]]:
     return rows
 
 
-def _finish(fig: Any, ax: Any, path: Path, xlabel: str, ylabel: str, title: str,
-            legend_size: float | None = None) -> None:
+def _finish_plot(fig: Any, ax: Any, path: Path, xlabel: str, ylabel: str, title: str,
+                 legend_size: float | None = None) -> None:
     """Label a figure's axes, add the legend, write it to ``path`` and close it."""
     import matplotlib.pyplot as plt
 
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title(title)
-    ax.legend(fontsize=legend_size)
+    if ax.get_legend_handles_labels()[0]:  # a stage with nothing to plot has no legend
+        ax.legend(fontsize=legend_size)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -759,8 +790,9 @@ def _plot_activation(activation: dict[str, Any], path: Path) -> None:
     styles = {"128": "--", "32": ":", "8": "-"}
     for n, prof in activation.items():
         ax.plot(prof["position"], prof["activated"], styles.get(n, "-."), label=f"{n} SRUs")
-    _finish(fig, ax, path, "lateral position (-1 right wall, +1 left wall)",
-            "activated SRUs (summed over headings)", "Fig. 15: SRU activations across the hallway")
+    _finish_plot(fig, ax, path, "lateral position (-1 right wall, +1 left wall)",
+                 "activated SRUs (summed over headings)",
+                 "Fig. 15: SRU activations across the hallway")
 
 
 def _plot_turn_profiles(profiles: dict[str, Any], path: Path) -> None:
@@ -773,9 +805,9 @@ def _plot_turn_profiles(profiles: dict[str, Any], path: Path) -> None:
             ax.plot(prof["position"], prof["turn_rate"], "k--" if name == "demonstrator" else ".-",
                     label=f"{label} (away {prof['turn_away']:.2f})")
     ax.axhline(0.0, color="0.8", lw=0.8)
-    _finish(fig, ax, path, "lateral position (-1 right wall, +1 left wall)",
-            "turn rate at heading 0 (rad/s, left +)", "The turn away from the walls, by level",
-            legend_size=7)
+    _finish_plot(fig, ax, path, "lateral position (-1 right wall, +1 left wall)",
+                 "turn rate at heading 0 (rad/s, left +)", "The turn away from the walls, by level",
+                 legend_size=7)
 
 
 def _plot_refinement(rows: list[dict[str, Any]], path: Path) -> None:
@@ -785,5 +817,5 @@ def _plot_refinement(rows: list[dict[str, Any]], path: Path) -> None:
     for row in rows:
         used = [t if t is not None else math.nan for t in row["trials_used"]]
         ax.plot(sorted(used), ".-", label=f"{row['srus']} SRUs, {row['start_angle_deg']:g} deg")
-    _finish(fig, ax, path, "test (sorted)", "trials to pass", "AHC refinement: trials per test",
-            legend_size=7)
+    _finish_plot(fig, ax, path, "test (sorted)", "trials to pass",
+                 "AHC refinement: trials per test", legend_size=7)

@@ -263,8 +263,7 @@ def _report_experiment1(e: dict[str, Any], exp1: dict[str, Any]) -> list[str]:
         "turn command's total variation per metre (`robot.simulate.command_variation`, rad/s "
         "per m). Beside them, how hard the level turns away from the nearer wall across the "
         "hallway at heading 0 (mean, rad/s; `robot.experiment1.turn_profile`, figure "
-        "`turn_profiles.png`): the rule has no term that turns the robot back to the "
-        "hallway's direction, so a weaker turn away swings slower and wider.",
+        "`turn_profiles.png`).",
         "",
         "| SRUs | start | first trial | zig-zag | sweep (m) | command variation | turn away "
         "(rad/s) | ended |",
@@ -414,15 +413,15 @@ def _zigzag_difference(e: dict[str, Any]) -> list[str]:
     straighter = small["sweep_m"] < big["sweep_m"] and small["zigzag"] <= big["zigzag"]
     weaker = small["turn_away_rad_s"] < big["turn_away_rad_s"]
     return [
-        f"- Fewer SRUs {'pass' if straighter else 'do not pass'} straighter here (the sweep and "
-        "the reversals). Each merge of the resolution tree (eq. 1, unweighted) averages an "
-        "SRU that turns with one that goes straight, so the turn away from the walls "
-        f"{'weakens' if weaker else 'can weaken'} level by level; from {angle:g} deg, "
-        f"{figs(big)}; the smallest level that passes, {figs(small)}. The rule has no term "
-        "that turns the robot back to the hallway's direction, so a weaker turn swings "
-        "slower and wider; with a heading term in the demonstrator the small levels lose "
-        "its damping and wobble more instead (`robot.experiment1` gives the figures; "
-        "`benchmarks/refinement_hallway.py --first-trials --tests 0` measures them)."
+        f"- Fewer SRUs {'pass' if straighter else 'do not pass'} straighter here (less sweep, "
+        f"no more reversals): from {angle:g} deg, {figs(big)}; the smallest level that passes, "
+        f"{figs(small)}. Each merge of the resolution tree (eq. 1, unweighted) averages an SRU "
+        "that turns with one that goes straight; "
+        + (f"here {small['srus']} SRUs turn away from the walls more weakly than {bottom}. "
+           if weaker else f"here {small['srus']} SRUs do not turn away more weakly than "
+           f"{bottom}. ")
+        + "`robot.experiment1` says what this does to the swing, with other demonstrators "
+        "(`benchmarks/refinement_hallway.py --first-trials --tests 0` measures them)."
     ]
 
 

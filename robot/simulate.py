@@ -286,6 +286,9 @@ def command_variation(trajectory: Trajectory, response: int | str = 0) -> float:
                              f"{list(trajectory.response_names)}, but got {response!r}")
         response = trajectory.response_names.index(response)
     actions = np.asarray(trajectory.actions, dtype=np.float64)
+    if isinstance(response, bool) or not isinstance(response, (int, np.integer)):
+        raise TypeError(f"command_variation: expected a response name or column index, but "
+                        f"got {response!r}")
     if not 0 <= response < actions.shape[1]:
         raise ValueError(f"command_variation: expected a response column in "
                          f"[0, {actions.shape[1]}), but got {response}")

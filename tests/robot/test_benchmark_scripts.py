@@ -4,6 +4,8 @@ import importlib.util
 import re
 from pathlib import Path
 
+import pytest
+
 BENCH = Path(__file__).resolve().parents[2] / "benchmarks"
 
 
@@ -25,3 +27,33 @@ def test_refinement_hallway_prints_every_levels_first_trial(capsys):
     assert [r[0] for r in rows] == ["demo"] + [str(n) for n in levels]
     assert rows[0][1] == "pass"  # the demonstrator passes its own hallway
     assert "0 tests x 100 trials" in out and "SRUs  30.0 deg: rate" not in out
+
+
+def test_refinement_hallway_rejects_a_count_of_tests_below_one(capsys):
+    bench = _load("refinement_hallway")
+    for argv in (["--tests", "-1", "--first-trials"], ["--tests", "0"]):
+        with pytest.raises(SystemExit):
+            bench.main(argv)
+        err = capsys.readouterr().err
+        assert "--tests: expected an integer >= 1 (0 with --first-trials)" in err
+
+
+def test_refinement_hallway_first_trials_are_the_experiments_stage_4(capsys, tmp_path):
+    from robot.experiment1 import Exp1Config, run_experiment1
+
+    tiny = '{"demo_seconds": 40, "learner": {"epochs": 5}}'
+    bench = _load("refinement_hallway")
+    bench.main(["--first-trials", "--tests", "0", "--angles", "30", "--config", tiny])
+    out = capsys.readouterr().out
+    printed = {m[0]: m[1:] for m in re.findall(
+        r"^\s*(\d+)\s+30\.0 deg: (pass|fail)  zig-zag (\S+)  sweep (\S+)  command variation "
+        r"(\S+)  turn away (\S+)$", out, re.M)}
+    config = Exp1Config(demo_seconds=40.0, learner={"epochs": 5}, n_tests=1, max_trials=1,
+                        other_tests=1, refine_levels=(), other_angles=())
+    e = run_experiment1(config, tmp_path, seed=0)
+    rows = {str(r["srus"]): r for r in e["levels"] if r["start_angle_deg"] == 30.0}
+    assert set(printed) == set(rows)
+    for n, r in rows.items():
+        assert printed[n] == ("pass" if r["first_trial_success"] else "fail",
+                              f"{r['zigzag']:.2f}", f"{r['sweep_m']:.2f}",
+                              f"{r['command_variation']:.2f}", f"{r['turn_away_rad_s']:.2f}")

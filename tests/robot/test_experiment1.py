@@ -59,3 +59,11 @@ def test_turn_profile_reads_the_turn_away_from_the_nearer_wall():
     assert turn_profile(toward, n_positions=7)["turn_away"] == pytest.approx(-0.2)
     still = turn_profile(lambda obs: np.array([0.0, 0.5]), n_positions=5)
     assert still["turn_away"] == 0.0 and still["turn_rate"] == [0.0] * 5
+    # heading toward the left wall: the graded rule still turns away from the nearer wall
+    toward_left = turn_profile(quiet, n_positions=7, heading_deg=20.0)
+    assert toward_left["turn_rate"][-1] < 0.0 < toward_left["turn_rate"][0]
+    for bad in (1, 0, 2.5, True):
+        with pytest.raises(ValueError, match="n_positions: expected an integer >= 2"):
+            turn_profile(quiet, n_positions=bad)
+    with pytest.raises(ValueError, match=r"heading .* expected a finite number"):
+        turn_profile(quiet, heading_deg=float("nan"))

@@ -133,6 +133,12 @@ def test_the_report_reads_the_zigzag_claim_off_the_levels():
     assert "64 SRUs turn away at 0.30 rad/s" in text and "passes, 8 SRUs" in text
     straighter = {"levels": [row(64, True, 0.34, 0.14, 0.3), row(8, True, 0.17, 0.08, 0.08)]}
     assert _zigzag_difference(straighter)[0].startswith("- Fewer SRUs pass straighter here")
+    assert "8 SRUs turn away from the walls more weakly than 64" in text
+    # less sweep but more reversals is not straighter; a stronger turn is said as it is
+    wobble = {"levels": [row(64, True, 0.34, 0.14, 0.1), row(8, True, 0.51, 0.08, 0.2)]}
+    (text,) = _zigzag_difference(wobble)
+    assert text.startswith("- Fewer SRUs do not pass straighter here")
+    assert "8 SRUs do not turn away more weakly than 64" in text
     # nothing to compare when the bottom level or every smaller one fails
     bottom_fails = [row(64, False, 0, 0.2, 0.3), row(8, True, 0, 0.1, 0)]
     assert _zigzag_difference({"levels": bottom_fails}) == []

@@ -81,6 +81,12 @@ def test_command_variation_is_the_commands_total_variation_per_metre():
         command_variation(flip, "heading")
     with pytest.raises(ValueError, match=r"expected a response column in \[0, 2\), but got 2"):
         command_variation(flip, 2)
+    for bad in (1.0, True):
+        with pytest.raises(TypeError, match="expected a response name or column index"):
+            command_variation(flip, bad)
+    one_step = Trajectory(np.arange(2) * 0.1, np.array([[0.0, 0.0, 0.0], [0.05, 0.0, 0.0]]),
+                          np.zeros((2, 1)), np.array([[0.3, 0.5]]), ("a",), ("turn_rate", "speed"))
+    assert command_variation(one_step) == 0.0  # no change of command in one step
 
 
 def _hallway_skill():
