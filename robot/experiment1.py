@@ -362,26 +362,21 @@ def turn_profile(
 ) -> dict[str, Any]:
     """The turn rate a controller commands across the hallway at one heading.
 
-    Read beside the zig-zag figures: the rule "turn toward the other side" has no term that
-    turns the robot back to the hallway's direction, so its path is an oscillation whose
-    pace and width are set by how hard it turns away from the walls.  ``turn_away`` sums that
-    up: the mean turn rate away from the nearer wall (rad/s; negative turns toward it).
+    Read beside the zig-zag figures: the rule "turn toward the other side" says how hard to
+    turn away from a wall, and each merge of the resolution tree averages a turning SRU with
+    a straight one (the module docstring measures what that does to the path).
+    ``turn_away`` sums the profile up: the mean turn rate away from the nearer wall (rad/s;
+    negative turns toward it).
 
     Parameters
     ----------
     controller : Skill or callable
         A hallway skill or a policy ``obs -> action`` (a demonstrator, made without noise
-        for a clean profile).
-    n_positions : int
-        Lateral positions, as for :func:`activation_profile` (at least 2).
-    x : float
-        Position along the hallway (m).
+        for a clean profile; one with ``reset`` is reset at every position).
     heading_deg : float
         The robot's heading relative to the hallway (degrees, left positive).
-    seed : int
-        Seed of the laser's noise.
-    world : dict, optional
-        Overrides of :data:`HALLWAY_WORLD`.
+    n_positions, x, seed, world : int, float, int, dict
+        As for :func:`activation_profile` (``n_positions`` at least 2).
 
     Returns
     -------
