@@ -147,7 +147,7 @@ def _check_grid(value: Any) -> tuple[tuple[Any, ...], ...]:
             raise ValueError(f"SOSParams state_grid: expected bins >= 1 for {e[0]!r}, "
                              f"but got {bins!r}")
         lo = hi = None
-        if len(e) == 4:
+        if len(e) == 4 and not (e[2] is None and e[3] is None):  # None, None: the normal form
             lo, hi = e[2], e[3]
             if any(isinstance(v, bool) or not isinstance(v, (int, float, np.number))
                    or not math.isfinite(v) for v in (lo, hi)) or not lo < hi:

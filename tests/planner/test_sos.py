@@ -327,6 +327,17 @@ def test_grid_cell_of_values_outside_the_range_is_an_end_cell():
     assert m.cell(np.array([3.0, 0.5])) == 3  # x's own range [-1, 7]: 3 is in the upper half
 
 
+def test_params_with_a_grid_can_be_replaced():
+    import dataclasses
+
+    p = SOSParams(state_grid=(("x", 2), ("y", 2, 0.0, 1.0)), applicable_firing=None)
+    q = dataclasses.replace(p, q_init=0.0)  # the normal form, ("x", 2, None, None), passes again
+    assert q.state_grid == p.state_grid == (("x", 2, None, None), ("y", 2, 0.0, 1.0))
+    assert q.q_init == 0.0
+    with pytest.raises(ValueError, match="low < high for 'x'"):
+        SOSParams(state_grid=(("x", 2, None, 1.0),))
+
+
 def test_min_segment_steps_makes_fewer_decisions():
     kw = {**KW, "max_trials": 10, "seed": 4, "stop_at_success": False}
     grid = {"state_grid": GRID, "applicable_firing": None}
