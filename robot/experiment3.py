@@ -111,6 +111,12 @@ STATE_GRID = (("obstacle_distance", 8, 0.0, 4.0), ("obstacle_heading", 8),
               ("right_wall", 3, 0.0, 0.9), ("left_wall", 3, 0.0, 0.9))
 
 
+def _exp1_demonstrator() -> dict[str, Any]:
+    from .experiment1 import Exp1Config
+
+    return dict(Exp1Config().demonstrator)
+
+
 def _default_sos_params() -> Any:
     from planner.sos import SOSParams
 
@@ -129,13 +135,18 @@ class Exp3Config:
     core (seed 0: 1 of 3 tests passes, at trial 50).
     """
 
-    #: Seconds of hallway demonstrations (experiment 1's demonstrator, memoryless).
+    #: Seconds of hallway demonstrations.
     hallway_demo_seconds: float = 240.0
     #: Keyword arguments of the hallway skill's :class:`rulebase.SkillLearner`.
     hallway_learner: dict[str, Any] = field(default_factory=dict)
-    #: Parameters of :class:`robot.demonstrators.HallwayDemonstrator`.
-    hallway_demonstrator: dict[str, Any] = field(
-        default_factory=lambda: {"follow_through": False, "near": 0.55, "front": 1.3})
+    #: Parameters of :class:`robot.demonstrators.HallwayDemonstrator`: experiment 1's
+    #: (:attr:`robot.experiment1.Exp1Config.demonstrator`, the rule graded as a person steers).
+    hallway_demonstrator: dict[str, Any] = field(default_factory=lambda: _exp1_demonstrator())
+    #: The hallway of the hallway skill's demonstrations (:class:`robot.envs.HallwayPassEnv`
+    #: arguments): the obstacle task's, 3 m wide with the right turn at its end, without the
+    #: obstacle.
+    hallway_world: dict[str, Any] = field(
+        default_factory=lambda: {"width": 3.0, "turn_length": 4.0, "turn_back_deg": None})
     #: Seconds of circle demonstrations.
     circle_demo_seconds: float = 120.0
     #: Keyword arguments of :class:`robot.envs.CircleTravelEnv` for the demonstrations.
@@ -207,7 +218,7 @@ def learn_skills(config: Exp3Config, seed: int) -> tuple[Any, Any]:
     c1 = Exp1Config(demo_seconds=config.hallway_demo_seconds,
                     learner=dict(config.hallway_learner),
                     demonstrator=dict(config.hallway_demonstrator),
-                    world={"turn_length": 4.0, "turn_back_deg": None})
+                    world=dict(config.hallway_world))
     X, Y, _ = demonstrate(c1, s_hd)
     hallway = learn(c1, X, Y, s_hl).skill_
     demo = make_demonstrator("circle", seed=s_cd % (2**31), **config.circle_demonstrator)
