@@ -26,8 +26,19 @@ Readings of the paper taken here (beyond :mod:`planner.sos`'s):
   touching the far wall while it swings onto the orbit; in a 3 m hallway (1.05 m gaps) the
   demonstrator passes from switch points 7.5 to 8.5 m, and the learned skills, switched by
   hand (circle from x = 6 or 7 m, back to the hallway skill at 10 m), pass.  So the
-  obstacle task is ``HallwayObstacleEnv(width=3.0)`` (``Exp3Config.obstacle_env``); the
-  hallway skill is still learned in experiment 1's 2 m hallway.
+  obstacle task is ``HallwayObstacleEnv(width=3.0)`` (``Exp3Config.obstacle_env``).
+- *The hallway-passing skill.*  The paper's comes from experiment 1; ours is learned from
+  experiment 1's demonstrator (the rule graded as a person steers) in the obstacle task's
+  hallway without the obstacle (3 m wide, with the right turn at its end;
+  ``Exp3Config.hallway_world``), so that it knows the hallway it has to pass.  Until
+  2026-12-15 it was learned from the rule as worded (bang-bang, turning away within 0.55 m)
+  in a 2 m hallway: that skill, started past the obstacle (x = 11 or 12 m, five lateral
+  positions) in the 3 m hallway, passed only when heading along the hallway (7 of 50 poses
+  with headings -60 to 60 degrees), so whenever the circle skill left the robot at an angle
+  the sequence failed; the full config passed 5, 2 and 11 of 20 tests (seeds 0, 1, 2).  The
+  bang-bang rule itself collides in the 3 m hallway (its demonstration episodes fail), and
+  experiment 1's straight hallway 3 m wide (no turn learned, the paper's story of new SRUs
+  at the end) gave singular states in all 20 tests, no new SRU and no pass (seed 0).
 - *The circle-traveling skill.*  The paper's circle skill comes from experiment 2.  Ours is
   learned around a circle of the obstacle's radius (0.45 m), the demonstrator keeping
   0.3 m from its edge; the episodes start 1 m from the edge at 0, -30, -60, -90 and 30
@@ -48,24 +59,28 @@ Readings of the paper taken here (beyond :mod:`planner.sos`'s):
   often on the way that few trials get past the obstacle), and ``give_up=False``: a
   singular state where no candidate got away (the cells just before a collision) is
   abandoned rather than ending the test.
-- *What was measured* (seed 0's skills, 3 or 5 tests of 100 trials each, one core; rate =
-  tests that passed): the paper's readings in the 2 m hallway 0.00 (every test ends at S11);
-  3 m hallway, circle demos with -90 degrees, winner-SRU states: applicable_firing 0.2 ->
-  0.00 (3 tests; singular states and 3-4 new SRUs per test, none passes), 0.0 -> 0.00 (3),
-  0.0 with ``min_segment_steps`` 10 or 20 -> 0.00 (3 each), 0.2 with 10 -> 0.00 (3); the
-  grid, every skill applicable: epsilon 0.1 -> 0.00 (3), epsilon 0.02 -> 0.20 (5; the
-  passing test at trial 91; 0.15 over the 20 tests of the full config), epsilon 0.01 -> 0.40
-  (5), 0.25 (20), epsilon 0 -> 0.00 (5); epsilon 0.02 with ``direct_fail`` -> the same 0.20,
-  with ``charge_steps=15`` (and ``direct_fail``) -> 0.00 (3), with ``min_segment_steps=5``
-  -> 0.00 (3), without new SRUs (``create_srus=False``, epsilon 0.02) -> 0.20 (5); coarser
-  grids (distance and edge heading only, or with the hallway heading in 4 or 5 cells) ->
-  0.00 (3 each).  Trials end mostly against the walls after the obstacle or at it: the outer
-  loop's reward (0, or -100 on failure, gamma 0.5) reaches back only a few decisions, and
-  nothing rewards passing.
-  In the full config singular states appear in 17 of the 20 tests (mostly the cell facing a
-  wall far from the obstacle, both walls within 0.3 m), but the outer loop then learns to
-  keep out of them, so no singular state gets its 20 inner trials and no new SRU is recorded
-  within 100 trials; the greedy replay of the reported test does not pass.
+- *What was measured* (with the earlier hallway skill, see above; seed 0's skills, 3 or 5
+  tests of 100 trials each, one core; rate = tests that passed): the paper's readings in the
+  2 m hallway 0.00 (every test ends at S11); 3 m hallway, circle demos with -90 degrees,
+  winner-SRU states: applicable_firing 0.2 -> 0.00 (3 tests; singular states and 3-4 new SRUs
+  per test, none passes), 0.0 -> 0.00 (3), 0.0 with ``min_segment_steps`` 10 or 20 -> 0.00 (3
+  each), 0.2 with 10 -> 0.00 (3); the grid, every skill applicable: epsilon 0.1 -> 0.00 (3),
+  epsilon 0.02 -> 0.20 (5; the passing test at trial 91; 0.15 over the 20 tests of the full
+  config), epsilon 0.01 -> 0.40 (5), 0.25 (20), epsilon 0 -> 0.00 (5); epsilon 0.02 with
+  ``direct_fail`` -> the same 0.20, with ``charge_steps=15`` (and ``direct_fail``) -> 0.00
+  (3), with ``min_segment_steps=5`` -> 0.00 (3), without new SRUs (``create_srus=False``,
+  epsilon 0.02) -> 0.20 (5); coarser grids (distance and edge heading only, or with the
+  hallway heading in 4 or 5 cells) -> 0.00 (3 each); ``q_init`` 0 instead of 0.01 -> 0.25
+  (20).  Over the first 10 tests of the full config the trials ended before 6 m in 13 %, at
+  the obstacle (9-9.5 m) in 37 %, and past it (from 10.5 m) in 35 %: the hallway skill, handed
+  the robot at an angle, hit a wall.
+- *Measured with the present hallway skill* (the full config, 20 tests of up to 100 trials):
+  seeds 0, 1, 2 pass 18, 1 and 17 of 20 tests (49.4, 80 and 31.1 trials on average).
+  Singular states appear in 19, 20 and 3 tests; at seed 1 eight tests recorded a new SRU
+  (trials 38-62), at seeds 0 and 2 none: the outer loop learns to keep out of the singular
+  states before they get their 20 inner trials.  The greedy replay of the reported test
+  (epsilon 0, from the learned Q) did not pass at seed 0 (timeout) nor at seed 2
+  (collision): the trial that passed had exploration on.
 - *The start.*  Every trial starts at the hallway's default pose (x = 1 m, on the centre line,
   heading along it, ``start_angle_deg=0``): the plain hallway skill then drives into the
   obstacle, as in the paper's first trials.
@@ -128,11 +143,11 @@ def _default_sos_params() -> Any:
 class Exp3Config:
     """Settings of experiment 3 (see the module docstring for the readings).
 
-    The full run (the defaults) is 20 tests of up to 100 trials: 127 s on one core with the
+    The full run (the defaults) is 20 tests of up to 100 trials: 82 s on one core with the
     skills' learning (``fuzzy-skills reproduce --experiments experiment3 --workers 1``, seed
-    0: achievement rate 0.25, trials 69.4 on average, variance 536, no new SRUs).
-    ``quick()`` is 3 tests of up to 60 trials with a shorter hallway learning: 14 s on one
-    core (seed 0: 1 of 3 tests passes, at trial 50).
+    0: achievement rate 0.90, trials 49.4 on average, variance 631, no new SRUs; seeds 1 and
+    2: 0.05 and 0.85).  ``quick()`` is 3 tests of up to 60 trials: about 20 s on one core
+    (seeds 0, 1, 2: 1, 0 and 3 of 3 tests pass).
     """
 
     #: Seconds of hallway demonstrations.
@@ -173,8 +188,9 @@ class Exp3Config:
 
     @classmethod
     def quick(cls) -> Exp3Config:
-        """3 tests of up to 60 trials, hallway learning cut to 30 epochs (14 s on one core)."""
-        return cls(n_tests=3, max_trials=60, hallway_learner={"epochs": 30})
+        """3 tests of up to 60 trials (about 20 s on one core).  The hallway skill is learned
+        in full: cut to 30 epochs, 0, 0 and 1 of 3 tests passed (seeds 0, 1, 2)."""
+        return cls(n_tests=3, max_trials=60)
 
     def __post_init__(self) -> None:
         for name in ("n_tests", "max_trials"):

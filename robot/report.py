@@ -499,8 +499,9 @@ def _report_experiment3(e: dict[str, Any]) -> list[str]:
         "algorithm (`planner.synthesize`, nested Q-learning), which creates new SRUs in "
         "singular states; readings in the docstrings of `planner.sos` and `robot.experiment3` "
         "(among them: the obstacle hallway is 3 m wide, since in a 2 m one the robot cannot "
-        "pass beside the obstacle even under the demonstrator, and the states are a grid "
-        "over the stimuli rather than the most activated SRU).",
+        "pass beside the obstacle even under the demonstrator, the hallway skill is learned "
+        "from experiment 1's demonstrator in that hallway without the obstacle, and the "
+        "states are a grid over the stimuli rather than the most activated SRU).",
         "",
         "| | paper | here |",
         "|---|---|---|",

@@ -132,6 +132,12 @@ def test_bad_config_and_arguments(tmp_path):
 def test_default_readings_fit_the_obstacle_task():
     c = Exp3Config()
     assert c.obstacle_env == {"width": 3.0} and -90.0 in c.circle_angles
+    # the hallway skill: experiment 1's demonstrator, in the obstacle task's hallway
+    from robot.experiment1 import Exp1Config
+
+    assert c.hallway_demonstrator == Exp1Config().demonstrator
+    assert c.hallway_world["width"] == c.obstacle_env["width"]
+    assert c.hallway_world["turn_length"] > 0  # with the turn at its end, as the task has
     p = c.sos_params
     assert p.state_grid == tuple((e[0], e[1], *(e[2:] or (None, None))) for e in STATE_GRID)
     assert p.applicable_firing is None and p.epsilon == 0.01 and not p.give_up
