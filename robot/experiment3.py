@@ -77,8 +77,9 @@ Readings of the paper taken here (beyond :mod:`planner.sos`'s):
 - *Measured with the present hallway skill* (the full config, 20 tests of up to 100 trials):
   seeds 0, 1, 2 pass 18, 1 and 17 of 20 tests (49.4, 80 and 31.1 trials on average).
   Singular states appear in 19, 20 and 3 tests; at seed 1 eight tests recorded a new SRU
-  (trials 38-62), at seeds 0 and 2 none: the outer loop learns to keep out of the singular
-  states before they get their 20 inner trials.  The greedy replay of the reported test
+  (trials 38-62), at seeds 0 and 2 none (with the earlier skill the outer loop had learned
+  to keep out of the singular states before they got their 20 inner trials; not measured
+  again).  The greedy replay of the reported test
   (epsilon 0, from the learned Q) did not pass at seed 0 (timeout) nor at seed 2
   (collision): the trial that passed had exploration on.
 - *The start.*  Every trial starts at the hallway's default pose (x = 1 m, on the centre line,
