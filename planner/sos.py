@@ -129,7 +129,7 @@ _UNIT_FIELDS = ("alpha", "gamma", "beta", "delta", "epsilon", "epsilon_new", "ap
 def _check_grid(value: Any) -> tuple[tuple[Any, ...], ...]:
     """``SOSParams.state_grid`` as a tuple of ``(name, bins, low or None, high or None)``."""
     bad = (f"SOSParams state_grid: expected a non-empty sequence of (stimulus name, bins) or "
-           f"(stimulus name, bins, low, high), but got {value!r}")
+           f"(stimulus name, bins, low, high) (low, high may both be None), but got {value!r}")
     if isinstance(value, (str, bytes)):
         raise TypeError(bad)
     try:
@@ -200,9 +200,10 @@ class SOSParams:
         None (the paper's reading, falcon.md 15): the state is the winner SRU.  Otherwise
         the state is the cell of a uniform grid (falcon.md 15's alternative, the paper's
         Fig. 9): per entry, the stimulus named, cut into ``bins`` equal parts of
-        ``[low, high]`` (default: the stimulus's range; values outside go to the end
-        cells).  Then no skill owns a state: ``s`` is in ``I(m)`` when ``m``'s strongest
-        SRU fires at least ``applicable_firing`` (None: every skill is applicable).
+        ``[low, high]`` (default, or ``None, None``, the form the parameters keep: the
+        stimulus's range; values outside go to the end cells).  Then no skill owns a
+        state: ``s`` is in ``I(m)`` when ``m``'s strongest SRU fires at least
+        ``applicable_firing`` (None: every skill is applicable).
     punish_timeout : bool
         A timeout is rewarded and counted like a failure.  True.
     create_srus : bool

@@ -191,8 +191,8 @@ class Exp1Config:
         default_factory=lambda: {"follow_through": False, "graded": True, "near": 0.9,
                                  "close": 0.45, "front": 1.3})
     #: The hallway: :data:`HALLWAY_WORLD` with these overrides (``{"turn_length": 4.0,
-    #: "turn_back_deg": None}``: the hallway with the right turn at the end, as experiment 3
-    #: uses).
+    #: "turn_back_deg": None}``: the hallway with the right turn at the end; experiment 3's
+    #: hallway skill adds ``"width": 3.0``).
     world: dict[str, Any] = field(default_factory=dict)
     #: T2's distance of the resolution tree normalised over ``"data"``, the range of the
     #: demonstrations (the paper's Table I is "normalized by real data"), or ``"variables"``,

@@ -18,73 +18,78 @@ The pipeline of the paper's section 5.3:
 
 Readings of the paper taken here (beyond :mod:`planner.sos`'s):
 
-- *The hallway's width.*  The paper does not give the proportions of its obstacle hallway.
-  In our 2 m hallway the gaps beside the 0.45 m obstacle are 0.55 m for the 0.455 x 0.381 m
-  robot: measured (seed 0), no switch from the learned hallway skill to the orbit
-  demonstrator itself (:class:`robot.demonstrators.OrbitFollower`, about 300 settings of
-  distance, gains, speed, turn limit and switch point) got past it, the robot always
-  touching the far wall while it swings onto the orbit; in a 3 m hallway (1.05 m gaps) the
-  demonstrator passes from switch points 7.5 to 8.5 m, and the learned skills, switched by
-  hand (circle from x = 6 or 7 m, back to the hallway skill at 10 m), pass.  So the
-  obstacle task is ``HallwayObstacleEnv(width=3.0)`` (``Exp3Config.obstacle_env``).
-- *The hallway-passing skill.*  The paper's comes from experiment 1; ours is learned from
-  experiment 1's demonstrator (the rule graded as a person steers) in the obstacle task's
-  hallway without the obstacle (3 m wide, with the right turn at its end;
-  ``Exp3Config.hallway_world``), so that it knows the hallway it has to pass.  Until
-  2026-12-15 it was learned from the rule as worded (bang-bang, turning away within 0.55 m)
-  in a 2 m hallway: that skill, started past the obstacle (x = 11 or 12 m, five lateral
-  positions) in the 3 m hallway, passed only when heading along the hallway (7 of 50 poses
-  with headings -60 to 60 degrees), so whenever the circle skill left the robot at an angle
-  the sequence failed; the full config passed 5, 2 and 11 of 20 tests (seeds 0, 1, 2).  The
-  bang-bang rule itself collides in the 3 m hallway (its demonstration episodes fail), and
-  experiment 1's straight hallway 3 m wide (no turn learned, the paper's story of new SRUs
-  at the end) gave singular states in all 20 tests, no new SRU and no pass (seed 0).
+- *The hallway's width.*  The paper does not give the proportions of its obstacle hallway. In
+  our 2 m hallway the gaps beside the 0.45 m obstacle are 0.55 m for the 0.455 x 0.381 m
+  robot: measured (seed 0, with the earlier hallway skill below), no switch from the learned
+  hallway skill to the orbit demonstrator itself (:class:`robot.demonstrators.OrbitFollower`,
+  about 300 settings of distance, gains, speed, turn limit and switch point) got past it, the
+  robot always touching the far wall while it swings onto the orbit; in a 3 m hallway (1.05 m
+  gaps) the demonstrator passes from switch points 7.5 to 8.5 m, and the learned skills,
+  switched by hand (circle from x = 6 or 7 m, back to the hallway skill at 10 m), pass.  So
+  the obstacle task is ``HallwayObstacleEnv(width=3.0)`` (``Exp3Config.obstacle_env``).
+- *The hallway-passing skill.*  The paper's comes from experiment 1.  Ours is learned from
+  experiment 1's demonstrator (the rule graded as a person steers) in the hallway where it
+  is used: the obstacle task's without the obstacle (3 m wide, with the right turn at its
+  end; ``Exp3Config.hallway_world``).  Until 2026-12-15 it was learned from the rule as
+  worded (bang-bang, turning away within 0.55 m) in a 2 m hallway, and the full config passed
+  5, 2 and 11 of 20 tests (seeds 0, 1, 2); now 18, 1 and 17 (below).  Why is not settled.
+  Started past the obstacle (x = 11 or 12 m, five lateral positions, headings -60 to 60
+  degrees) in the 3 m hallway, the earlier skill passed from 7 of 50 poses, all heading along
+  the hallway, the present ones from 11, 23 and 22 (seeds 0, 1, 2), which does not follow
+  their SOS rates.  Alone from the start, the present skills go past the obstacle to the
+  hallway's end and back (seed 0, a collision at x = 0.3 m), hit the left wall at 7.6 m
+  (seed 1), or stop at the obstacle (seed 2, the time limit).  Tried and not kept: the
+  bang-bang rule in the 3 m hallway (some of its demonstration episodes collide; 0 of 20
+  tests pass) and experiment 1's straight hallway 3 m wide (no turn learned, the paper's
+  story of new SRUs at the end: singular states in all 20 tests, no new SRU, no pass; seed
+  0).  The graded rule also collides in a demonstration episode now and then
+  (:func:`robot.demonstrators.record_demonstrations` drops it; one at seed 1).
 - *The circle-traveling skill.*  The paper's circle skill comes from experiment 2.  Ours is
   learned around a circle of the obstacle's radius (0.45 m), the demonstrator keeping
   0.3 m from its edge; the episodes start 1 m from the edge at 0, -30, -60, -90 and 30
   degrees (-90: heading straight at the circle, as the robot meets the obstacle in the
   hallway; without it the learned skill does not turn away and hits the obstacle from
   every switch point), and the learner's overlap is 1.
-- *States and applicability.*  With the winner SRU as the state (falcon.md 15) one hallway
-  SRU wins over the first 6 m of the approach, where the switch to the circle skill must
-  happen, and on the centre line the circle skill's strongest SRU fires below 0.06 all the
-  way to the obstacle (measured, seed 0), so ``applicable_firing`` at 0.2 makes it
-  applicable only where it owns the winner SRU, about 1.7 m before the obstacle's edge:
-  too late to get round it.  Experiment 3 therefore takes falcon.md 15's alternative, a
-  uniform grid (:data:`STATE_GRID`: the distance to the obstacle's edge in 0.5 m cells up
-  to 4 m, the heading relative to its edge in 45-degree cells, each wall within 0.3 m,
-  0.6 m or farther: 576 cells) in which every skill is applicable
-  (``applicable_firing=None``).
-- *Exploration and S11.*  ``epsilon=0.01`` (the paper gives none; 0.1 switches skills so
-  often on the way that few trials get past the obstacle), and ``give_up=False``: a
-  singular state where no candidate got away (the cells just before a collision) is
-  abandoned rather than ending the test.
+- *States and applicability* (measured with the earlier hallway skill).  With the winner SRU
+  as the state (falcon.md 15) one hallway SRU wins over the first 6 m of the approach, where
+  the switch to the circle skill must happen, and on the centre line the circle skill's
+  strongest SRU fires below 0.06 all the way to the obstacle (measured, seed 0), so
+  ``applicable_firing`` at 0.2 makes it applicable only where it owns the winner SRU, about
+  1.7 m before the obstacle's edge: too late to get round it.  Experiment 3 therefore takes
+  falcon.md 15's alternative, a uniform grid (:data:`STATE_GRID`: the distance to the
+  obstacle's edge in 0.5 m cells up to 4 m, the heading relative to its edge in 45-degree
+  cells, each wall within 0.3 m, 0.6 m or farther: 576 cells) in which every skill is
+  applicable (``applicable_firing=None``).
+- *Exploration and S11.*  ``epsilon=0.01`` (the paper gives none; with the earlier hallway
+  skill 0.1 switched skills so often on the way that few trials got past the obstacle), and
+  ``give_up=False``: a singular state where no candidate got away (the cells just before a
+  collision) is abandoned rather than ending the test.
 - *What was measured* (with the earlier hallway skill, see above; seed 0's skills, 3 or 5
-  tests of 100 trials each, one core; rate = tests that passed): the paper's readings in the
-  2 m hallway 0.00 (every test ends at S11); 3 m hallway, circle demos with -90 degrees,
-  winner-SRU states: applicable_firing 0.2 -> 0.00 (3 tests; singular states and 3-4 new SRUs
-  per test, none passes), 0.0 -> 0.00 (3), 0.0 with ``min_segment_steps`` 10 or 20 -> 0.00 (3
-  each), 0.2 with 10 -> 0.00 (3); the grid, every skill applicable: epsilon 0.1 -> 0.00 (3),
-  epsilon 0.02 -> 0.20 (5; the passing test at trial 91; 0.15 over the 20 tests of the full
-  config), epsilon 0.01 -> 0.40 (5), 0.25 (20), epsilon 0 -> 0.00 (5); epsilon 0.02 with
-  ``direct_fail`` -> the same 0.20, with ``charge_steps=15`` (and ``direct_fail``) -> 0.00
-  (3), with ``min_segment_steps=5`` -> 0.00 (3), without new SRUs (``create_srus=False``,
-  epsilon 0.02) -> 0.20 (5); coarser grids (distance and edge heading only, or with the
-  hallway heading in 4 or 5 cells) -> 0.00 (3 each); ``q_init`` 0 instead of 0.01 -> 0.25
-  (20).  Over the first 10 tests of the full config the trials ended before 6 m in 13 %, at
-  the obstacle (9-9.5 m) in 37 %, and past it (from 10.5 m) in 35 %: the hallway skill, handed
-  the robot at an angle, hit a wall.
+  tests of 100 trials each unless a count is given, one core; rate = tests that passed): the
+  paper's readings in the 2 m hallway 0.00 (every test ends at S11); 3 m hallway, circle demos
+  with -90 degrees, winner-SRU states: applicable_firing 0.2 -> 0.00 (3 tests; singular states
+  and 3-4 new SRUs per test, none passes), 0.0 -> 0.00 (3), 0.0 with ``min_segment_steps`` 10
+  or 20 -> 0.00 (3 each), 0.2 with 10 -> 0.00 (3); the grid, every skill applicable: epsilon
+  0.1 -> 0.00 (3), epsilon 0.02 -> 0.20 (5; the passing test at trial 91; 0.15 over the 20
+  tests of the full config), epsilon 0.01 -> 0.40 (5), 0.25 (20), epsilon 0 -> 0.00 (5);
+  epsilon 0.02 with ``direct_fail`` -> the same 0.20, with ``charge_steps=15`` (and
+  ``direct_fail``) -> 0.00 (3), with ``min_segment_steps=5`` -> 0.00 (3), without new SRUs
+  (``create_srus=False``, epsilon 0.02) -> 0.20 (5); coarser grids (distance and edge heading
+  only, or with the hallway heading in 4 or 5 cells) -> 0.00 (3 each); ``q_init`` 0 instead of
+  0.01 -> 0.25 (20).  Over the first 10 tests of the full config the trials ended before 6 m
+  in 14 %, at the obstacle (9-9.5 m) in 37 %, and past it (from 10.5 m) in 35 %, nearly all of
+  them collisions.
 - *Measured with the present hallway skill* (the full config, 20 tests of up to 100 trials):
   seeds 0, 1, 2 pass 18, 1 and 17 of 20 tests (49.4, 80 and 31.1 trials on average).
   Singular states appear in 19, 20 and 3 tests; at seed 1 eight tests recorded a new SRU
   (trials 38-62), at seeds 0 and 2 none (with the earlier skill the outer loop had learned
   to keep out of the singular states before they got their 20 inner trials; not measured
   again).  The greedy replay of the reported test
-  (epsilon 0, from the learned Q) did not pass at seed 0 (timeout) nor at seed 2
-  (collision): the trial that passed had exploration on.
+  (epsilon 0, from the learned Q) did not pass at seed 0 (the time limit, 1,500 steps) nor
+  at seed 2 (a collision after 152 steps).
 - *The start.*  Every trial starts at the hallway's default pose (x = 1 m, on the centre line,
-  heading along it, ``start_angle_deg=0``): the plain hallway skill then drives into the
-  obstacle, as in the paper's first trials.
+  heading along it, ``start_angle_deg=0``): the earlier hallway skill then drove into the
+  obstacle, as in the paper's first trials (the present ones: above).
 - *A test* is one call of :func:`planner.sos.synthesize` from the learned skills with the seed
   ``planner.test_seeds(seed_tests, n_tests)[i]``; it builds its own environment, so results do
   not depend on the executor or the number of workers.  "Trials until sequencing succeeds"
@@ -157,10 +162,10 @@ class Exp3Config:
     hallway_learner: dict[str, Any] = field(default_factory=dict)
     #: Parameters of :class:`robot.demonstrators.HallwayDemonstrator`: experiment 1's
     #: (:attr:`robot.experiment1.Exp1Config.demonstrator`, the rule graded as a person steers).
-    hallway_demonstrator: dict[str, Any] = field(default_factory=lambda: _exp1_demonstrator())
+    hallway_demonstrator: dict[str, Any] = field(default_factory=_exp1_demonstrator)
     #: The hallway of the hallway skill's demonstrations (:class:`robot.envs.HallwayPassEnv`
     #: arguments): the obstacle task's, 3 m wide with the right turn at its end, without the
-    #: obstacle.
+    #: obstacle (change it with :attr:`obstacle_env`: they are not tied).
     hallway_world: dict[str, Any] = field(
         default_factory=lambda: {"width": 3.0, "turn_length": 4.0, "turn_back_deg": None})
     #: Seconds of circle demonstrations.

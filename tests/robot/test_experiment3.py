@@ -11,6 +11,7 @@ import pytest
 
 from planner import InlineExecutor
 from planner.sos import SOSParams
+from robot.experiment1 import Exp1Config
 from robot.experiment3 import (
     STATE_GRID,
     Exp3Config,
@@ -129,15 +130,37 @@ def test_bad_config_and_arguments(tmp_path):
         run_experiment3(TINY, tmp_path, skills=("a", "b"))
 
 
+def test_the_hallway_skill_is_demonstrated_in_the_obstacle_tasks_hallway(monkeypatch):
+    import robot.experiment1 as exp1
+
+    used = []
+    real = exp1.demonstrate
+
+    def spy(config, seed):
+        used.append(config)
+        return real(config, seed)
+
+    monkeypatch.setattr(exp1, "demonstrate", spy)
+    c = replace(TINY, circle_demo_seconds=20.0)
+    learn_skills(c, stage_seeds(0)[0])
+    (c1,) = used
+    assert c1.demonstrator == c.hallway_demonstrator
+    assert c1.hallway == {**exp1.HALLWAY_WORLD, **c.hallway_world}
+    demo_env, task_env = exp1.hallway_env(**c1.world), obstacle_env(**c.obstacle_env)
+    try:  # the same corridor (width, length, the turn at the end), without the obstacle
+        assert demo_env.unwrapped.world.hallway == task_env.unwrapped.world.hallway
+        assert demo_env.unwrapped.world.hallway.width == 3.0
+        assert not demo_env.unwrapped.world.hallway.straight
+    finally:
+        demo_env.close()
+        task_env.close()
+
+
 def test_default_readings_fit_the_obstacle_task():
     c = Exp3Config()
     assert c.obstacle_env == {"width": 3.0} and -90.0 in c.circle_angles
-    # the hallway skill: experiment 1's demonstrator, in the obstacle task's hallway
-    from robot.experiment1 import Exp1Config
-
     assert c.hallway_demonstrator == Exp1Config().demonstrator
-    assert c.hallway_world["width"] == c.obstacle_env["width"]
-    assert c.hallway_world["turn_length"] > 0  # with the turn at its end, as the task has
+    assert Exp3Config.quick().hallway_learner == {}  # quick learns the hallway skill in full
     p = c.sos_params
     assert p.state_grid == tuple((e[0], e[1], *(e[2:] or (None, None))) for e in STATE_GRID)
     assert p.applicable_firing is None and p.epsilon == 0.01 and not p.give_up
