@@ -48,27 +48,32 @@ def build_levels(config: object, seed: int = 0) -> dict[int, object]:
     return levels
 
 
-def first_trials(config: object, levels: dict[int, object], angles: list[float],
-                 seed: int) -> None:
-    """Print every level's first trial from each angle (experiment 1's stage 4)."""
-    from robot.experiment1 import stage_seeds, turn_profile
+def first_trials(config: object, levels: dict[int, object], seed: int) -> None:
+    """Print the demonstrator's and every level's first trial from each of the config's
+    angles (experiment 1's stage 4, :func:`robot.experiment1.first_trials`)."""
+    from robot.experiment1 import first_trials, stage_seeds
     from robot.simulate import run_episode
 
-    s_demo, _, _, s_eval, _ = stage_seeds(seed)
-    controllers = {"demo": (config.make_demonstrator(s_demo),
-                            config.make_demonstrator(s_demo, noise=0.0))}
-    controllers.update({str(n): (levels[n], levels[n]) for n in sorted(levels, reverse=True)})
     env = config.env_factory()()
     try:
-        for name, (controller, profiled) in controllers.items():
-            away = turn_profile(profiled, seed=s_eval, world=config.world)["turn_away"]
-            for angle in angles:
-                r = run_episode(controller, env, seed=s_eval, options={"start_angle_deg": angle})
-                print(f"{name:>5} {angle:5.1f} deg: {'pass' if r.success else 'fail'}  zig-zag "
-                      f"{r.zigzag:.2f}  sweep {r.sweep:.2f}  command variation "
-                      f"{r.command_variation:.2f}  turn away {away:.2f}", flush=True)
+        profiles, rows, _ = first_trials(config, levels, env, seed=seed)
+        s_demo, _, _, s_eval, _ = stage_seeds(seed)
+        demo = []
+        for angle in config.angles:
+            r = run_episode(config.make_demonstrator(s_demo), env, seed=s_eval,
+                            options={"start_angle_deg": angle})
+            demo.append({"srus": "demo", "start_angle_deg": angle,
+                         "first_trial_success": r.success, "zigzag": r.zigzag,
+                         "sweep_m": r.sweep, "command_variation": r.command_variation,
+                         "turn_away_rad_s": profiles["demonstrator"]["turn_away"]})
     finally:
         env.close()
+    for row in demo + rows:
+        print(f"{row['srus']:>5} {row['start_angle_deg']:5.1f} deg: "
+              f"{'pass' if row['first_trial_success'] else 'fail'}  zig-zag "
+              f"{row['zigzag']:.2f}  sweep {row['sweep_m']:.2f}  command variation "
+              f"{row['command_variation']:.2f}  turn away {row['turn_away_rad_s']:.2f}",
+              flush=True)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -111,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
     else:
         levels = build_levels(config, args.pipeline_seed)
     if args.first_trials:
-        first_trials(config, levels, args.angles, args.pipeline_seed)
+        first_trials(replace(config, angles=tuple(args.angles)), levels, args.pipeline_seed)
     max_steps = config.max_steps if args.max_steps is None else args.max_steps
     print(f"params {params}; {args.tests} tests x {args.trials} "
           f"trials, max_steps {max_steps}, seed {args.seed}")

@@ -139,6 +139,7 @@ __all__ = [
     "HALLWAY_WORLD",
     "Exp1Config",
     "activation_profile",
+    "first_trials",
     "hallway_env",
     "run_experiment1",
     "turn_profile",
@@ -403,6 +404,71 @@ def turn_profile(
             "turn_away": float(np.mean(away)) if away else 0.0}
 
 
+def first_trials(
+    config: Exp1Config,
+    levels: dict[int, Any],
+    env: Any,
+    *,
+    seed: int = 0,
+    progress: Callable[[], Any] | None = None,
+) -> tuple[dict[str, Any], list[dict[str, Any]], dict[tuple[int, float], Any]]:
+    """Stage 4: every level once from each of ``config.angles``, greedily, and the turn each
+    level (and the demonstrator, without its noise) commands across the hallway.
+
+    Parameters
+    ----------
+    config : Exp1Config
+    levels : dict of int to Skill
+        The resolution tree's levels by number of SRUs.
+    env : gymnasium.Env
+        Experiment 1's hallway.
+    seed : int
+        The experiment's seed (the stages' seeds derive from it, as in
+        :func:`run_experiment1`).
+    progress : callable, optional
+        Called after each level.
+
+    Returns
+    -------
+    profiles : dict
+        :func:`turn_profile` of ``"demonstrator"`` and of every level (keys ``str(n)``).
+    rows : list of dict
+        Per level and angle: ``srus``, ``real_srus``, ``start_angle_deg``,
+        ``first_trial_success``, ``zigzag``, ``sweep_m``, ``command_variation``,
+        ``turn_away_rad_s``, ``reason``, ``progress_m``.
+    runs : dict
+        The :class:`robot.simulate.EpisodeResult` of each ``(n, angle)``.
+    """
+    from .simulate import run_episode
+
+    s_demo, _, _, s_eval, _ = stage_seeds(seed)
+    profiles = {"demonstrator": turn_profile(config.make_demonstrator(s_demo, noise=0.0),
+                                             seed=s_eval, world=config.world)}
+    profiles.update({str(n): turn_profile(levels[n], seed=s_eval, world=config.world)
+                     for n in sorted(levels, reverse=True)})
+    rows = []
+    runs: dict[tuple[int, float], Any] = {}
+    for n in sorted(levels, reverse=True):
+        for angle in config.angles:
+            r = run_episode(levels[n], env, seed=s_eval, options={"start_angle_deg": angle})
+            runs[(n, angle)] = r
+            rows.append({
+                "srus": n,
+                "real_srus": levels[n].n_srus,
+                "start_angle_deg": angle,
+                "first_trial_success": bool(r.success),
+                "zigzag": float(r.zigzag),
+                "sweep_m": float(r.sweep),
+                "command_variation": float(r.command_variation),
+                "turn_away_rad_s": profiles[str(n)]["turn_away"],
+                "reason": r.reason,
+                "progress_m": float(r.progress),
+            })
+        if progress is not None:
+            progress()
+    return profiles, rows, runs
+
+
 def _figures_of(stats: Any) -> dict[str, Any]:
     f = stats.figures()
     return {
@@ -518,35 +584,10 @@ def run_experiment1(
     tick("resolution", 1)
 
     # 4. every level once from each angle ------------------------------------------------
-    # the turn each level (and the demonstrator, without its noise) commands across the
-    # hallway at heading 0: how hard it turns away from the walls sets its zig-zag
-    profiles = {"demonstrator": turn_profile(config.make_demonstrator(s_demo, noise=0.0),
-                                             seed=s_eval, world=config.world)}
-    profiles.update({str(n): turn_profile(levels[n], seed=s_eval, world=config.world)
-                     for n in sorted(levels, reverse=True)})
+    profiles, level_rows, level_runs = first_trials(
+        config, levels, env, seed=seed, progress=lambda: tick("levels", 1))
     result["turn_profiles"] = profiles
     result["demonstrations"]["turn_away_rad_s"] = profiles["demonstrator"]["turn_away"]
-    level_rows = []
-    level_runs: dict[tuple[int, float], Any] = {}
-    for n in sorted(levels, reverse=True):
-        for angle in config.angles:
-            r = run_episode(levels[n], env, seed=s_eval, options={"start_angle_deg": angle})
-            level_runs[(n, angle)] = r
-            level_rows.append(
-                {
-                    "srus": n,
-                    "real_srus": levels[n].n_srus,
-                    "start_angle_deg": angle,
-                    "first_trial_success": bool(r.success),
-                    "zigzag": float(r.zigzag),
-                    "sweep_m": float(r.sweep),
-                    "command_variation": float(r.command_variation),
-                    "turn_away_rad_s": profiles[str(n)]["turn_away"],
-                    "reason": r.reason,
-                    "progress_m": float(r.progress),
-                }
-            )
-        tick("levels", 1)
     result["levels"] = level_rows
 
     # 5. AHC refinement of the small levels ------------------------------------------------
