@@ -5,12 +5,12 @@ import pickle
 import numpy as np
 import pytest
 
-from robot.experiment1 import HALLWAY_WORLD, Exp1Config, hallway_env, tree
+from robot.experiments.experiment1 import HALLWAY_WORLD, Exp1Config, hallway_env, tree
 
 
 def test_experiment1_runs_in_a_straight_hallway_that_experiment3_overrides():
     config = Exp1Config()
-    assert config.hallway == HALLWAY_WORLD == {"turn_length": 0.0, "turn_back_deg": 90.0}
+    assert config.hallway == dict(HALLWAY_WORLD) == {"turn_length": 0.0, "turn_back_deg": 90.0}
     env = pickle.loads(pickle.dumps(config.env_factory()))()  # picklable, for process pools
     assert env.unwrapped.world.hallway.straight
     turn = Exp1Config(world={"turn_length": 4.0})
@@ -41,27 +41,27 @@ def test_tree_normalises_over_the_data_or_the_variables():
 
 def test_turn_profile_reads_the_turn_away_from_the_nearer_wall():
     from robot.demonstrators import make_demonstrator
-    from robot.experiment1 import turn_profile
+    from robot.experiments.experiment1 import turn_profile
 
     config = Exp1Config()
     quiet = make_demonstrator("hallway", seed=0, **{**config.demonstrator, "noise": 0.0})
     prof = turn_profile(quiet, n_positions=7)
-    assert prof["position"][0] == -0.75 and prof["position"][-1] == 0.75
+    assert prof.position[0] == -0.75 and prof.position[-1] == 0.75
     # the graded rule: a full turn (1 rad/s) left near the right wall, right near the left one
-    assert prof["turn_rate"][0] == pytest.approx(1.0)
-    assert prof["turn_rate"][-1] == pytest.approx(-1.0)
-    assert prof["turn_rate"][3] == pytest.approx(0.0, abs=1e-9)  # the middle: straight on
-    assert 0.5 < prof["turn_away"] < 1.0
+    assert prof.turn_rate[0] == pytest.approx(1.0)
+    assert prof.turn_rate[-1] == pytest.approx(-1.0)
+    assert prof.turn_rate[3] == pytest.approx(0.0, abs=1e-9)  # the middle: straight on
+    assert 0.5 < prof.turn_away < 1.0
 
     def toward(obs):  # turns toward the nearer wall at 0.2 rad/s
         return np.array([0.2 * np.sign(obs[0] - obs[1]), 0.5])
 
-    assert turn_profile(toward, n_positions=7)["turn_away"] == pytest.approx(-0.2)
+    assert turn_profile(toward, n_positions=7).turn_away == pytest.approx(-0.2)
     still = turn_profile(lambda obs: np.array([0.0, 0.5]), n_positions=5)
-    assert still["turn_away"] == 0.0 and still["turn_rate"] == [0.0] * 5
+    assert still.turn_away == 0.0 and still.turn_rate == (0.0,) * 5
     # heading toward the left wall: the graded rule still turns away from the nearer wall
     toward_left = turn_profile(quiet, n_positions=7, heading_deg=20.0)
-    assert toward_left["turn_rate"][-1] < 0.0 < toward_left["turn_rate"][0]
+    assert toward_left.turn_rate[-1] < 0.0 < toward_left.turn_rate[0]
     for bad in (1, 0, 2.5, True):
         with pytest.raises(ValueError, match="n_positions: expected an integer >= 2"):
             turn_profile(quiet, n_positions=bad)

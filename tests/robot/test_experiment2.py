@@ -11,11 +11,22 @@ import pytest
 
 from planner import InlineExecutor
 from planner.verify import candidate_table
-from robot.experiment2 import PAPER_THRESHOLDS, TASKS, Exp2Config, run_experiment2, stage_seeds
+from robot.experiments import experiment2
+from robot.experiments.experiment2 import TASKS, Exp2Config, stage_seeds
+from robot.experiments.paper import PAPER
 from rulebase import SkillGraph, load_skill
 
 TINY = Exp2Config(demo_seconds=40.0, n_tests=1, max_trials=2, learner={"epochs": 5},
                   verify_thresholds=(0.3, 0.2))
+
+
+PAPER_THRESHOLDS = PAPER.experiment2.thresholds
+
+
+def run_experiment2(config, out, **kwargs):
+    result = experiment2.run(config, **kwargs)
+    experiment2.write(result, out)
+    return result
 
 
 @pytest.fixture(scope="module")
@@ -25,12 +36,12 @@ def tiny(tmp_path_factory):
 
 
 def _json_part(result):
-    return {k: v for k, v in result.items() if not k.startswith("_")}
+    return result.summary()
 
 
 def test_result_is_json_ready_with_the_documented_parts(tiny):
-    _, r = tiny
-    part = _json_part(r)
+    _, result = tiny
+    r = part = _json_part(result)
     assert json.loads(json.dumps(part)) == part
     assert part["budget"] == {"demo_seconds": 40.0, "n_tests": 1, "max_trials": 2,
                               "required_rate": 1.0, "level_rate": 1.0, "rematch": False,
@@ -49,7 +60,7 @@ def test_result_is_json_ready_with_the_documented_parts(tiny):
 
 
 def test_every_controller_runs_a_lap_on_both_obstacles(tiny):
-    _, r = tiny
+    r = tiny[1].summary()
     for task in TASKS:
         laps = r["laps"][task]
         assert set(laps) == {f"{who}_{where}" for who in ("demonstrator", "refined", "shared")
@@ -61,7 +72,7 @@ def test_every_controller_runs_a_lap_on_both_obstacles(tiny):
 
 
 def test_the_level_rule_is_followed(tiny):
-    _, r = tiny
+    r = tiny[1].summary()
     for task in TASKS:
         ref = r["refinement"][task]
         tried = ref["tried"]
@@ -78,9 +89,9 @@ def test_the_level_rule_is_followed(tiny):
 
 
 def test_similarity_table_and_common_srus_agree(tiny):
-    _, r = tiny
-    skills = r["_skills"]
-    a, b = skills["refined"]["ellipse"], skills["refined"]["circle"]
+    _, result = tiny
+    r = result.summary()
+    a, b = result.tasks["ellipse"].refined, result.tasks["circle"].refined
     sim = r["similarity"]
     table = [(row["threshold"], row["candidates"]) for row in sim["table"]]
     assert table == candidate_table(a, b)
@@ -105,30 +116,30 @@ def test_similarity_table_and_common_srus_agree(tiny):
         assert v["rate_a"] < 1.0 or v["rate_b"] < 1.0
     if c["accepted"]:
         assert after["achievement_rate"] == {"ellipse": 1.0, "circle": 1.0}
-    shared = skills["shared"]
+    shared = result.shared
     assert (shared["ellipse"].n_srus, shared["circle"].n_srus) == (a.n_srus, b.n_srus)
-    graph = skills["graph"]
+    graph = result.graph
     assert len(graph.shared_srus("ellipse", "circle")) == len(c["accepted"])
     assert graph.pool_size() == after["pool_after"]
 
 
 def test_the_files_are_written_and_read_back(tiny):
-    out, r = tiny
+    out, result = tiny
+    r = result.summary()
     names = {p.name for p in out.iterdir()}
     for task in TASKS:
         n = r["refinement"][task]["used_srus"]
         assert {f"{task}_demos.csv", f"{task}_initial.rules", f"{task}_{n:03d}.rules",
                 f"{task}_{n:03d}_refined.rules", f"{task}_shared.rules"} <= names
-        assert load_skill(out / f"{task}_shared.rules") == r["_skills"]["shared"][task]
-        assert load_skill(out / f"{task}_{n:03d}_refined.rules") == \
-            r["_skills"]["refined"][task]
+        assert load_skill(out / f"{task}_shared.rules") == result.shared[task]
+        assert load_skill(out / f"{task}_{n:03d}_refined.rules") == result.tasks[task].refined
     assert {"skill_graph.graphml", "skill_graph.json", "figures", "logs"} <= names
     figures = {p.name for p in (out / "figures").iterdir()}
     assert {"common_srus_vs_threshold.png", "fig16_17_ellipse_task.png",
             "fig16_17_circle_smaller.png"} <= figures
     assert {p.name for p in (out / "logs").iterdir()} == {"ellipse_shared.mcap",
                                                            "circle_shared.mcap"}
-    assert SkillGraph.read_graphml(out / "skill_graph.graphml") == r["_skills"]["graph"]
+    assert SkillGraph.read_graphml(out / "skill_graph.graphml") == result.graph
 
 
 def test_same_seed_same_figures(tiny, tmp_path):
@@ -180,7 +191,7 @@ def test_bad_arguments_are_clear_errors(tmp_path):
 
 @pytest.mark.slow
 def test_quick_config_runs_and_shares_srus(tmp_path):
-    r = run_experiment2(Exp2Config.quick(), tmp_path, seed=0)
+    r = run_experiment2(Exp2Config.quick(), tmp_path, seed=0).summary()
     after = r["after_sharing"]
     assert r["refinement"]["ellipse"]["wanted_srus"] == 16
     assert r["refinement"]["circle"]["wanted_srus"] == 8

@@ -11,15 +11,17 @@ import pytest
 
 from planner import InlineExecutor
 from planner.sos import SOSParams
-from robot.experiment1 import Exp1Config
-from robot.experiment3 import (
+from robot.experiments import experiment3
+from robot.experiments.experiment1 import Exp1Config
+from robot.experiments.experiment3 import (
     STATE_GRID,
     Exp3Config,
     learn_skills,
     obstacle_env,
-    run_experiment3,
     stage_seeds,
 )
+from robot.experiments.paper import PAPER
+from robot.experiments.stages import HALLWAY_WORLD, hallway_env
 from rulebase import SRU, Gaussian, Skill, SkillGraph, load_skill
 from rulebase.sets import Variable
 
@@ -34,6 +36,12 @@ TINY = Exp3Config(
 )
 
 
+def run_experiment3(config, out, **kwargs):
+    result = experiment3.run(config, **kwargs)
+    experiment3.write(result, out)
+    return result
+
+
 @pytest.fixture(scope="module")
 def tiny(tmp_path_factory):
     out = tmp_path_factory.mktemp("exp3")
@@ -43,7 +51,7 @@ def tiny(tmp_path_factory):
 
 
 def _public(result):
-    return {k: v for k, v in result.items() if not k.startswith("_")}
+    return result.summary()
 
 
 def test_result_is_json_ready_with_the_papers_figures(tiny):
@@ -71,20 +79,20 @@ def test_result_is_json_ready_with_the_papers_figures(tiny):
         assert len(row["singular_trials"]) == len(row["singular_states"])
         assert len(row["new_sru_trials"]) == row["new_srus"]
         assert set(row["trials_using"]) == {"hallway", "circle", "new"}
-    assert d["paper"]["robot_trials_mean"] == 35.0
+    assert d["paper"]["robot_trials_mean"] == PAPER.experiment3.robot_trials_mean == 35.0
     assert ticks.count("tests") == 2 and ticks[0] == "skills"
 
 
 def test_files_read_back(tiny):
     result, out, _ = tiny
-    rep = result["_result"]
-    assert load_skill(out / "hallway.rules") == result["_skills"]["hallway"]
-    assert load_skill(out / "circle.rules") == result["_skills"]["circle"]
+    rep = result.reported_result
+    assert load_skill(out / "hallway.rules") == result.hallway
+    assert load_skill(out / "circle.rules") == result.circle
     g = SkillGraph.read_graphml(out / "skill_graph.graphml")
     assert g == rep.graph and g.skills()[:2] == ("hallway", "circle")
     assert SkillGraph.from_node_link(out / "skill_graph.json") == g
     assert any(u.startswith(("hallway/", "circle/")) for u, _, _ in g.transitions())
-    d = result["reported_test"]
+    d = result.summary()["reported_test"]
     if rep.new_skill is not None:
         assert d["files"]["new_srus"] == "new_srus.rules"
         new = load_skill(out / "new_srus.rules")
@@ -98,12 +106,12 @@ def test_files_read_back(tiny):
 
 def test_results_do_not_depend_on_the_executor_and_given_skills(tiny, tmp_path):
     result, _, _ = tiny
-    sk = result["_skills"]
     again = run_experiment3(replace(TINY, n_tests=1), tmp_path, seed=3,
-                            executor=InlineExecutor(), skills=(sk["hallway"], sk["circle"]))
-    assert again["skills_source"] == "given"
-    assert again["tests"][0] == result["tests"][0]  # test 0 depends on (seed, 0) only
-    pickle.loads(pickle.dumps(result["_result"]))  # a test's result crosses process pools
+                            executor=InlineExecutor(), skills=(result.hallway, result.circle))
+    assert again.skills_source == "given"
+    # test 0 depends on (seed, 0) only
+    assert again.summary()["tests"][0] == result.summary()["tests"][0]
+    pickle.loads(pickle.dumps(result.reported_result))  # a test's result crosses process pools
 
 
 def test_learned_skills_are_seeded():
@@ -131,22 +139,21 @@ def test_bad_config_and_arguments(tmp_path):
 
 
 def test_the_hallway_skill_is_demonstrated_in_the_obstacle_tasks_hallway(monkeypatch):
-    import robot.experiment1 as exp1
-
     used = []
-    real = exp1.demonstrate
+    real = experiment3.demonstrate
 
-    def spy(config, seed):
-        used.append(config)
-        return real(config, seed)
+    def spy(task, **kwargs):
+        used.append((task, kwargs))
+        return real(task, **kwargs)
 
-    monkeypatch.setattr(exp1, "demonstrate", spy)
+    monkeypatch.setattr(experiment3, "demonstrate", spy)
     c = replace(TINY, circle_demo_seconds=20.0)
     learn_skills(c, stage_seeds(0)[0])
-    (c1,) = used
-    assert c1.demonstrator == c.hallway_demonstrator
-    assert c1.hallway == {**exp1.HALLWAY_WORLD, **c.hallway_world}
-    demo_env, task_env = exp1.hallway_env(**c1.world), obstacle_env(**c.obstacle_env)
+    (hall, kw), (circle, _) = used
+    assert (hall, circle) == ("hallway", "circle")
+    assert kw["demonstrator"] == c.hallway_demonstrator
+    assert kw["env_kwargs"] == {**HALLWAY_WORLD, **c.hallway_world}
+    demo_env, task_env = hallway_env(**c.hallway_world), obstacle_env(**c.obstacle_env)
     try:  # the same corridor (width, length, the turn at the end), without the obstacle
         assert demo_env.unwrapped.world.hallway == task_env.unwrapped.world.hallway
         assert demo_env.unwrapped.world.hallway.width == 3.0
@@ -178,5 +185,5 @@ def test_default_readings_fit_the_obstacle_task():
 @pytest.mark.slow
 def test_quick_config_runs(tmp_path):
     result = run_experiment3(Exp3Config.quick(), tmp_path, seed=0)
-    assert result["summary"]["tests"] == 3
+    assert result.summary()["summary"]["tests"] == 3
     json.dumps(_public(result))

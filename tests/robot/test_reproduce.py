@@ -9,7 +9,8 @@ import pytest
 from test_experiment2 import TINY as TINY2
 from test_experiment3 import TINY as TINY3
 
-from robot.experiment1 import Exp1Config
+from robot.experiments.experiment1 import Exp1Config
+from robot.experiments.paper import PAPER
 from robot.report import EXPERIMENTS, reproduce
 
 TINY1 = Exp1Config(demo_seconds=40.0, n_tests=2, max_trials=2, other_tests=1,
@@ -38,7 +39,7 @@ def test_summary_has_the_documented_shape(tmp_path):
     assert {r["start_angle_deg"] for r in e["levels"]} == {30.0, 60.0}
     assert e["learning"]["initial_srus"] > 8
     report = (tmp_path / "report.md").read_text()
-    assert "| initial SRUs | 124 |" in report
+    assert f"| initial SRUs | {PAPER.experiment1.initial_srus} |" in report
     files = {p.name for p in (tmp_path / "experiment1").rglob("*")}
     assert {"initial.rules", "level_008.rules", "skill_graph.graphml", "demos.csv",
             "fig15_activation.png", "demonstrator_30deg.mcap"} <= files
@@ -73,9 +74,9 @@ def test_same_figures_serial_two_workers_and_dask(tmp_path):
 
 
 def test_final_skill_passes_from_the_most_angles_then_sweeps_least(monkeypatch):
-    import robot.simulate
+    import robot.experiments.experiment1 as exp1
     from planner import RefineResult
-    from robot.experiment1 import _final_skill
+    from robot.experiments.experiment1 import final_skill as _final_skill
 
     # the tuned skills: the angles each passes greedily from, and its sweep there
     passes = {"a": {30.0, 60.0}, "b": {30.0, 60.0, -30.0, -60.0}, "c": {30.0, 60.0, -30.0},
@@ -90,7 +91,7 @@ def test_final_skill_passes_from_the_most_angles_then_sweeps_least(monkeypatch):
         return type("E", (), {"success": ok, "sweep": sweep[skill] if ok else 0.0,
                               "zigzag": 2 * sweep[skill] if ok else 0.0})
 
-    monkeypatch.setattr(robot.simulate, "run_episode", run_episode)
+    monkeypatch.setattr(exp1, "run_episode", run_episode)
 
     def stats(*names, fail=()):
         return type("S", (), {"results": tuple(
@@ -102,11 +103,11 @@ def test_final_skill_passes_from_the_most_angles_then_sweeps_least(monkeypatch):
     choice = _final_skill({30.0: stats("a", "b", "x", fail="x"), 60.0: stats("c", "d")},
                           None, config, seed=0)
     # b and d pass from all four angles; d sweeps less
-    assert choice["skill"] == "d" and choice["start_angle_deg"] == 60.0 and choice["test"] == 1
-    assert choice["greedy_pass"] and choice["greedy_sweep_m"] == pytest.approx(0.3)
-    assert choice["greedy_zigzag"] == pytest.approx(0.6)
-    assert choice["tests_checked"] == 4 and choice["trials_used"] == 2
-    assert choice["greedy_outcomes"] == {"30": "success", "60": "success", "-30": "success",
+    assert choice.skill == "d" and choice.start_angle_deg == 60.0 and choice.test == 1
+    assert choice.greedy_pass and choice.greedy_sweep_m == pytest.approx(0.3)
+    assert choice.greedy_zigzag == pytest.approx(0.6)
+    assert choice.tests_checked == 4 and choice.trials_used == 2
+    assert choice.greedy_outcomes == {"30": "success", "60": "success", "-30": "success",
                                          "-60": "success"}
     assert {(s, a) for s, a, _ in seen} == {(n, a) for n in "abcd" for a in (30, 60, -30, -60)}
     assert {m for *_, m in seen} == {77}
@@ -114,33 +115,35 @@ def test_final_skill_passes_from_the_most_angles_then_sweeps_least(monkeypatch):
     passes["b"] = passes["d"] = {30.0, 60.0, -30.0}
     sweep["d"] = 0.1
     choice = _final_skill({30.0: stats("a", "b"), 60.0: stats("c", "d")}, None, config, seed=0)
-    assert choice["skill"] == "c" and not choice["greedy_pass"]
-    assert choice["greedy_outcomes"]["-60"] == "failure"
+    assert choice.skill == "c" and not choice.greedy_pass
+    assert choice.greedy_outcomes["-60"] == "failure"
     assert _final_skill({30.0: stats("x", fail="x")}, None, config, seed=0) is None
 
 
 def test_the_report_reads_the_zigzag_claim_off_the_levels():
-    from robot.report import _zigzag_difference
+    from robot.experiments.experiment1 import LevelTrial
+    from robot.experiments.report import _zigzag_difference
+    from robot.experiments.stages import EpisodeFigures
 
     def row(n, ok, zz, sweep, away):
-        return {"srus": n, "start_angle_deg": 30.0, "first_trial_success": ok, "zigzag": zz,
-                "sweep_m": sweep, "command_variation": 0.1, "turn_away_rad_s": away}
+        return LevelTrial(n, n, 30.0, EpisodeFigures(ok, zz, sweep, 0.1), away, "", 0.0)
 
     wider = {"levels": [row(64, True, 0.34, 0.14, 0.3), row(8, True, 0.17, 0.38, 0.08),
                         row(4, False, 0.0, 0.23, 0.04)]}
-    (text,) = _zigzag_difference(wider)
+    (text,) = _zigzag_difference(wider["levels"])
     assert text.startswith("- Fewer SRUs do not pass straighter here")
     assert "64 SRUs turn away at 0.30 rad/s" in text and "passes, 8 SRUs" in text
     straighter = {"levels": [row(64, True, 0.34, 0.14, 0.3), row(8, True, 0.17, 0.08, 0.08)]}
-    assert _zigzag_difference(straighter)[0].startswith("- Fewer SRUs pass straighter here")
+    (text2,) = _zigzag_difference(straighter["levels"])
+    assert text2.startswith("- Fewer SRUs pass straighter here")
     assert "8 SRUs turn away from the walls more weakly than 64" in text
     # less sweep but more reversals is not straighter; a stronger turn is said as it is
     wobble = {"levels": [row(64, True, 0.34, 0.14, 0.1), row(8, True, 0.51, 0.08, 0.2)]}
-    (text,) = _zigzag_difference(wobble)
+    (text,) = _zigzag_difference(wobble["levels"])
     assert text.startswith("- Fewer SRUs do not pass straighter here")
     assert "8 SRUs do not turn away more weakly than 64" in text
     # nothing to compare when the bottom level or every smaller one fails
     bottom_fails = [row(64, False, 0, 0.2, 0.3), row(8, True, 0, 0.1, 0)]
-    assert _zigzag_difference({"levels": bottom_fails}) == []
+    assert _zigzag_difference(bottom_fails) == []
     smaller_fail = [row(64, True, 0.3, 0.1, 0.3), row(8, False, 0, 0.2, 0)]
-    assert _zigzag_difference({"levels": smaller_fail}) == []
+    assert _zigzag_difference(smaller_fail) == []
