@@ -37,21 +37,22 @@ from pathlib import Path
 
 def build_levels(config: object, seed: int = 0) -> dict[int, object]:
     """The resolution levels of experiment 1 under ``config`` (its stages and seeds)."""
-    from robot.experiment1 import demonstrate, learn, stage_seeds, tree
+    from robot.experiments.experiment1 import demonstrate, learn, stage_seeds, tree
     from rulebase.resolution import tree_levels
 
     s_demo, s_learn, s_tree, _, _ = stage_seeds(seed)
-    X, Y, _ = demonstrate(config, s_demo)
-    skill = learn(config, X, Y, s_learn).skill_
-    levels = tree_levels(tree(config, skill, X, s_tree))
+    demos = demonstrate(config, s_demo)
+    skill = learn(config, demos, s_learn).skill_
+    levels = tree_levels(tree(config, skill, demos.X, s_tree))
     print(f"{skill.n_srus} initial SRUs, levels {sorted(levels, reverse=True)}")
     return levels
 
 
 def first_trials(config: object, levels: dict[int, object], seed: int) -> None:
     """Print the demonstrator's and every level's first trial from each of the config's
-    angles (experiment 1's stage 4, :func:`robot.experiment1.first_trials`)."""
-    from robot.experiment1 import first_trials, stage_seeds
+    angles (experiment 1's stage 4, :func:`robot.experiments.experiment1.first_trials`)."""
+    from robot.experiments.experiment1 import first_trials, stage_seeds
+    from robot.experiments.stages import EpisodeFigures
     from robot.simulate import run_episode
 
     env = config.env_factory()()
@@ -62,17 +63,15 @@ def first_trials(config: object, levels: dict[int, object], seed: int) -> None:
         for angle in config.angles:
             r = run_episode(config.make_demonstrator(s_demo), env, seed=s_eval,
                             options={"start_angle_deg": angle})
-            demo.append({"srus": "demo", "start_angle_deg": angle,
-                         "first_trial_success": r.success, "zigzag": r.zigzag,
-                         "sweep_m": r.sweep, "command_variation": r.command_variation,
-                         "turn_away_rad_s": profiles["demonstrator"]["turn_away"]})
+            demo.append(("demo", angle, EpisodeFigures.of(r), profiles["demonstrator"].turn_away))
     finally:
         env.close()
-    for row in demo + rows:
-        print(f"{row['srus']:>5} {row['start_angle_deg']:5.1f} deg: "
-              f"{'pass' if row['first_trial_success'] else 'fail'}  zig-zag "
-              f"{row['zigzag']:.2f}  sweep {row['sweep_m']:.2f}  command variation "
-              f"{row['command_variation']:.2f}  turn away {row['turn_away_rad_s']:.2f}",
+    table = demo + [(str(r.srus), r.start_angle_deg, r.episode, r.turn_away_rad_s) for r in rows]
+    for srus, angle, ep, away in table:
+        print(f"{srus:>5} {angle:5.1f} deg: "
+              f"{'pass' if ep.first_trial_success else 'fail'}  zig-zag "
+              f"{ep.zigzag:.2f}  sweep {ep.sweep_m:.2f}  command variation "
+              f"{ep.command_variation:.2f}  turn away {away:.2f}",
               flush=True)
 
 
@@ -80,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
     from dataclasses import replace
 
     from planner import RefineParams, run_tests
-    from robot.experiment1 import Exp1Config
+    from robot.experiments.experiment1 import Exp1Config
     from rulebase import load_skill
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])

@@ -49,7 +49,8 @@ import matplotlib.pyplot as plt
 
 import planner
 import robot  # noqa: F401  (registers the Gymnasium environments)
-from robot.experiment1 import Exp1Config, demonstrate, hallway_env, learn, tree, turn_profile
+from robot.experiments.experiment1 import (Exp1Config, demonstrate, hallway_env, learn, tree,
+                                          turn_profile)
 from robot.plotting import plot_trajectories
 from robot.simulate import run_episode
 from rulebase import SkillGraph
@@ -63,8 +64,9 @@ env = hallway_env()""",
     ("md", "## 1. Demonstrations at 10 Hz"),
     (
         "code",
-        """X, Y, names = demonstrate(config, SEED)
-print(X.shape, Y.shape, names)
+        """demos = demonstrate(config, SEED)
+X, Y = demos.X, demos.Y
+print(X.shape, Y.shape, demos.names)
 demo = run_episode(config.make_demonstrator(SEED), env, seed=SEED,
                    options={"start_angle_deg": 30})
 print("demonstrator:", demo.reason, f"zig-zag {demo.zigzag:.2f}")
@@ -73,7 +75,7 @@ plot_trajectories(env.world, demo.trajectory, title="the demonstrator (Fig. 11a)
     ("md", "## 2. FALCON: initial SRUs"),
     (
         "code",
-        """learner = learn(config, X, Y, SEED)
+        """learner = learn(config, demos, SEED)
 initial = learner.skill_
 print(initial.n_srus, "initial SRUs")
 print("\\n".join(str(initial).splitlines()[:14]))""",
@@ -123,7 +125,7 @@ larger sweep), and weaker still, the robot meets the wall.""",
         """quiet = config.make_demonstrator(SEED, noise=0.0)  # the rule without its turn noise
 for name, c in [("demonstrator", quiet)] + [(f"{n} SRUs", levels[n]) for n in runs]:
     prof = turn_profile(c)
-    plt.plot(prof["position"], prof["turn_rate"], label=f"{name} ({prof['turn_away']:.2f})")
+    plt.plot(prof.position, prof.turn_rate, label=f"{name} ({prof.turn_away:.2f})")
 plt.xlabel("lateral position (-1 right wall, +1 left wall)")
 plt.ylabel("turn rate (rad/s)")
 plt.legend(fontsize=7);""",
@@ -169,9 +171,10 @@ budgets.""",
 import matplotlib.pyplot as plt
 
 import planner
-from robot import experiment2, experiment3  # importing robot registers the environments
+from robot.experiments import experiment2, experiment3  # registers the environments
 from robot.demonstrators import make_demonstrator, record_demonstrations
 from robot.envs import make_env
+from robot.experiments.stages import task_env
 from robot.plotting import plot_trajectories
 from robot.simulate import run_episode
 from rulebase import SkillLearner, reduce
@@ -213,7 +216,7 @@ print(planner.candidate_table(skills["ellipse"], skills["circle"], [0.41, 0.38, 
     (
         "code",
         """common = planner.find_common_srus(
-    skills["ellipse"], experiment2.ellipse_env, skills["circle"], experiment2.circle_env,
+    skills["ellipse"], task_env("ellipse"), skills["circle"], task_env("circle"),
     thresholds=(0.3, 0.2) if SMALL else None, n_tests=2 if SMALL else 100,
     max_trials=5 if SMALL else 100, params=config.refine_params, seed=SEED, workers=0)
 for v in common.accepted + common.rejected:
@@ -248,7 +251,7 @@ if result.new_skill is not None:
     ),
 ]
 
-import robot.experiment1  # noqa: E402,F401  (checked importable when building)
+import robot.experiments.experiment1  # noqa: E402,F401  (checked importable when building)
 
 if __name__ == "__main__":
     for name, cells in (("01_skill_decomposition", DECOMPOSITION),
