@@ -15,11 +15,26 @@ topic          schema                     content
 /events        foxglove.Log               episode starts and ends
 =============  =========================  =============================================
 
-Chunks are small (64 KiB) and the file is flushed after every step, so a run killed with
-SIGKILL keeps all but its last chunk (>= 99 % of messages in the tests);
-:func:`recover` rewrites such a file into a valid one.  :func:`summarise` counts topics
-and messages of a complete or broken file.  Times: successive episodes are laid end to
-end on one clock (1 s apart), so log times increase through the file.
+Writing: :class:`McapLogger` writes to ``<path>.part`` and renames it to ``<path>`` when
+closed, so an existing log is only ever replaced by a complete one (the rule for a run
+that raises or is interrupted is in the class's docstring).
+
+What a kill keeps: the mcap writer holds the current chunk in memory and writes it whole;
+the logger passes every write straight to the operating system and closes the chunk when
+its records exceed ``chunk_size`` bytes (default 64 KiB = 65,536 bytes, uncompressed),
+after every ``flush_steps`` control steps of an episode (default 10 = 1 s of simulated
+time) and at every episode's end.  A run killed with SIGKILL therefore loses at most one
+chunk: the messages logged since the last closed chunk, which are never more than
+``chunk_size`` bytes of records plus one record, and never more than ``flush_steps``
+steps together with the episode's start before them.  At the defaults that is at most
+66 messages: 10 steps of 6 (``/tf``, ``/pose``, ``/scan``, ``/stimuli``, ``/responses``,
+``/sru_firing``) and an episode's start (``/world``, ``/events`` and the first state's
+4).  Everything in closed chunks survives the kill, in order, so the recovered file's
+messages are a prefix of the run's.
+:func:`recover` rewrites such a file
+into a valid one.  :func:`summarise` counts topics and messages of a complete or broken
+file.  Times: successive episodes are laid end to end on one clock (1 s apart), so log
+times increase through the file.
 """
 
 from __future__ import annotations
@@ -30,7 +45,7 @@ import math
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 
@@ -90,15 +105,66 @@ def _finite(v: float, limit: float = 1e300) -> float:
     return min(max(v, -limit), limit)
 
 
+class _FlushingFile:
+    """A binary file whose every write goes straight to the operating system.
+
+    The mcap writer writes a chunk and its message indexes with a few ``write`` calls; a
+    buffered file would keep them in the process, where a SIGKILL loses them.
+    """
+
+    def __init__(self, f: IO[bytes]) -> None:
+        self._f = f
+
+    def write(self, data: bytes) -> int:
+        n = self._f.write(data)
+        self._f.flush()
+        return n
+
+    def tell(self) -> int:
+        return self._f.tell()
+
+    def flush(self) -> None:
+        self._f.flush()
+
+
 class McapLogger:
-    """A thin context manager writing a run to an MCAP file.
+    """A context manager writing a run to an MCAP file.
+
+    The log is written to ``<path>.part`` (beside ``path``, where a killed run's partial
+    log can be found and given to ``fuzzy-skills mcap-recover``) and renamed to ``path``
+    when the log is closed normally (:meth:`close`, or the end of a ``with`` block), so an
+    existing file at ``path`` is replaced by a complete log or not at all.  If the ``with``
+    block raises (an error, or ``KeyboardInterrupt`` from Ctrl-C), the log is still
+    finished as a valid MCAP file (summary, statistics and indexes), but it is kept as
+    ``<path>.part`` and ``path`` is left untouched: the run did not end, and its log must
+    not pass for a finished one.  A ``.part`` log that holds no message is removed.
+    A ``<path>.part`` left by an earlier run is never overwritten (a FileExistsError says
+    to recover or remove it).
+
+    What a kill loses: a chunk is closed (written and passed to the operating system)
+    when its records exceed ``chunk_size`` bytes, after every ``flush_steps`` control steps
+    and at the end of every episode, so a SIGKILL loses at most the one chunk in memory:
+    the messages since the last closed chunk.
 
     Parameters
     ----------
     path : str or Path
+        The finished log's name.
     chunk_size : int
-        Bytes of (uncompressed) messages per chunk.
+        Bytes of (uncompressed) records after which a chunk is closed.
     compression : {"zstd", "lz4", "none"}
+    flush_steps : int or None
+        Close the chunk after this many control steps (:meth:`log_step` calls) as well;
+        None: on size and episode ends only.
+
+    Attributes
+    ----------
+    path : Path
+        The finished log's name.
+    part_path : Path
+        The name written while the log is open (``<path>.part``).
+    message_count : int
+        Messages written so far.
 
     Examples
     --------
@@ -112,12 +178,20 @@ class McapLogger:
     ...                     options={"start_angle_deg": 30}, logger=log, max_steps=20)
     >>> summarise(path).channel_counts["/scan"]   # the start and 20 steps
     21
+    >>> os.path.exists(path + ".part")
+    False
     """
 
     def __init__(
-        self, path: str | Path, chunk_size: int = 64 * 1024, compression: str = "zstd"
+        self,
+        path: str | Path,
+        chunk_size: int = 64 * 1024,
+        compression: str = "zstd",
+        flush_steps: int | None = 10,
     ) -> None:
         from mcap.writer import CompressionType, Writer
+
+        from rulebase.files import check_output
 
         comp = {
             "zstd": CompressionType.ZSTD,
@@ -128,10 +202,35 @@ class McapLogger:
             raise ValueError(
                 f"compression: expected one of {sorted(comp)}, but got {compression!r}"
             )
-        self.path = Path(path)
-        self._file = open(self.path, "wb")
-        self._writer = Writer(self._file, chunk_size=int(chunk_size), compression=comp[compression])
-        self._writer.start(profile="", library="fuzzy-skills")
+        if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
+            raise ValueError(f"chunk_size: expected bytes >= 1, but got {chunk_size!r}")
+        if flush_steps is not None and (
+            isinstance(flush_steps, bool) or not isinstance(flush_steps, int) or flush_steps < 1
+        ):
+            raise ValueError(f"flush_steps: expected steps >= 1 or None, but got {flush_steps!r}")
+        self.path = check_output(path, what="mcap log")
+        self.part_path = self.path.with_name(self.path.name + ".part")
+        check_output(self.part_path, what="mcap log")
+        try:
+            raw = open(self.part_path, "xb")  # closed in _finish
+        except FileExistsError:
+            raise FileExistsError(
+                f"mcap log: expected no unfinished log at {str(self.part_path)!r} (an "
+                "earlier run's; recover it with `fuzzy-skills mcap-recover "
+                f"{self.part_path} OUT.mcap` or remove it), but it exists"
+            ) from None
+        self._raw = raw
+        try:
+            self._writer = Writer(
+                _FlushingFile(raw), chunk_size=chunk_size, compression=comp[compression]
+            )
+            self._writer.start(profile="", library="fuzzy-skills")
+        except BaseException:
+            raw.close()
+            self.part_path.unlink()
+            raise
+        self._flush_steps = flush_steps
+        self._steps = 0
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}
         self._offset = 0.0
@@ -144,15 +243,31 @@ class McapLogger:
     def __enter__(self) -> McapLogger:
         return self
 
-    def __exit__(self, *exc: Any) -> None:
-        self.close()
+    def __exit__(self, exc_type: Any, exc: Any, tb: Any) -> None:
+        self._finish(complete=exc_type is None)
 
     def close(self) -> None:
-        """Write the summary and close the file (idempotent)."""
-        if not self._closed:
-            self._closed = True
+        """Finish the log and rename it to :attr:`path` (idempotent)."""
+        self._finish(complete=True)
+
+    def _finish(self, complete: bool) -> None:
+        """Write the summary and close the file; rename it into place if ``complete``."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
             self._writer.finish()
-            self._file.close()
+        except BaseException:
+            self._raw.close()
+            raise
+        self._raw.close()
+        if complete:
+            self.part_path.replace(self.path)
+        elif self.message_count == 0:
+            self.part_path.unlink()
+        else:
+            _log.warning("%s: the run did not end; its log is kept as %s",
+                         self.path, self.part_path)
 
     def _channel(self, topic: str) -> int:
         cid = self._channels.get(topic)
@@ -234,6 +349,7 @@ class McapLogger:
     def start_episode(self, env: Any, options: dict[str, Any]) -> None:
         """Mark an episode's start (and log its world the first time) at the current pose."""
         self._offset = self._last + (1.0 if self.message_count else 0.0)
+        self._steps = 0
         if self._world_id != id(env.world):
             self.log_world(env.world, self._offset)
             self._world_id = id(env.world)
@@ -244,7 +360,9 @@ class McapLogger:
     def log_step(self, env: Any, action: Any, firing: Any = None, skill: Any = None) -> None:
         """Log the state after a step: tf, pose, scan, stimuli, the command and SRU firing."""
         self._log_state(env, action, firing, skill)
-        self._file.flush()
+        self._steps += 1
+        if self._flush_steps is not None and self._steps % self._flush_steps == 0:
+            self._writer.flush()
 
     def end_episode(self, env: Any, success: bool, failure: bool, reason: str) -> None:
         outcome = "success" if success else ("failure" if failure else "truncated")
@@ -253,7 +371,7 @@ class McapLogger:
             level="info" if success else "warning",
             t=self._offset + env.sim.time,
         )
-        self._file.flush()
+        self._writer.flush()
 
     def _log_state(self, env: Any, action: Any, firing: Any, skill: Any) -> None:
         t = self._offset + env.sim.time
@@ -412,19 +530,23 @@ def recover(broken: str | Path, out: str | Path, chunk_size: int = 64 * 1024) ->
     """Rewrite the readable part of a (killed) MCAP file into a valid file.
 
     Schemas, channels and every message readable from the start are copied (a truncated
-    last chunk is lost); returns the number of messages written.
+    last chunk is lost); ``out`` is written whole or not at all (a temporary name beside
+    it, renamed into place when complete).  Returns the number of messages written.
     """
     from mcap.records import Channel, Message, Schema
     from mcap.writer import Writer
+
+    from rulebase.files import atomic_path, check_output
 
     if Path(broken).resolve() == Path(out).resolve():
         raise ValueError(
             f"mcap-recover: expected an output other than the input, but got {str(out)!r}"
         )
     summarise(broken)  # checks existence and magic
+    check_output(out, what="mcap-recover output")
     records, _ = _stream(broken, validate_crcs=True)
     n = 0
-    with open(out, "wb") as f:
+    with atomic_path(out) as tmp, open(tmp, "wb") as f:
         w = Writer(f, chunk_size=chunk_size)
         w.start(profile="", library="fuzzy-skills recover")
         sid: dict[int, int] = {}
