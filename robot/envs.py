@@ -185,6 +185,11 @@ class RobotEnv(gymnasium.Env):
     def dt(self) -> float:
         return self.sim.dt
 
+    @property
+    def max_episode_steps(self) -> int:
+        """Control steps of the time limit: the first step at which ``time_limit`` is reached."""
+        return max(1, math.ceil(self.time_limit / self.sim.dt - 1e-6))
+
     # ----------------------------------------------------------- gym API
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None

@@ -133,39 +133,38 @@ def run_episode(
     max_steps : int, optional
         Stop earlier than the environment's time limit.
 
+    Notes
+    -----
+    The episode's behaviours are wrappers over ``env`` (:mod:`robot.wrappers`): the time
+    limit (Gymnasium's ``TimeLimit`` of ``max_episode_steps``, unless ``env`` has one), the
+    trajectory record and, with ``logger``, the MCAP recorder.
+
     Returns
     -------
     EpisodeResult
     """
+    from .wrappers import McapRecorder, RecordTrajectory, time_limited
+
     policy, skill, cols = as_policy(controller, env)
     if hasattr(controller, "reset") and callable(controller.reset) and skill is None:
         controller.reset(seed)
-    base = env.unwrapped
-    obs, info = env.reset(seed=seed, options=options)
-    if logger is not None:
-        logger.start_episode(base, options or {})
+    record = RecordTrajectory(time_limited(env))
+    recorder = None if logger is None else McapRecorder(record, logger, skill, cols)
+    episode: Any = record if recorder is None else recorder
+    obs, info = episode.reset(seed=seed, options=options)
     total = 0.0
     steps = 0
-    success = failure = False
-    reason = ""
     while True:
         action = np.asarray(policy(obs), dtype=np.float64)
-        firing = (
-            skill.firing(np.asarray(obs, dtype=np.float64)[cols])
-            if (logger is not None and skill is not None)
-            else None
-        )
-        obs, reward, term, trunc, info = env.step(action)
+        obs, reward, term, trunc, info = episode.step(action)
         steps += 1
         total += float(reward)
-        if logger is not None:
-            logger.log_step(base, action, firing=firing, skill=skill)
         if term or trunc or (max_steps is not None and steps >= max_steps):
             success, failure = bool(info["success"]), bool(info["failure"])
             reason = info["reason"] or ("step limit" if not (term or trunc) else "")
             break
-    if logger is not None:
-        logger.end_episode(base, success, failure, reason)
+    if recorder is not None:
+        recorder.end_episode(info, reason)
     return EpisodeResult(
         success,
         failure,
@@ -174,7 +173,7 @@ def run_episode(
         float(info["time"]),
         total,
         float(info["progress"]),
-        base.trajectory,
+        record.trajectory,
     )
 
 

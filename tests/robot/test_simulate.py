@@ -134,3 +134,74 @@ def test_a_skill_runs_as_a_controller_with_columns_by_name():
 def test_a_skill_without_the_stimuli_is_refused():
     with pytest.raises(ValueError, match="not observed"):
         run_episode(_hallway_skill(), make_env("circle"), seed=0)
+
+
+# ---------------------------------------------------------------- the episode's wrappers
+def test_registrations_carry_the_steps_of_the_default_time_limits():
+    import gymnasium
+    from gymnasium.wrappers import TimeLimit
+
+    from robot._registry import ENV_IDS, MAX_EPISODE_STEPS
+    from robot.wrappers import time_limited
+
+    for env_id in ENV_IDS:
+        env = gymnasium.make(env_id)
+        assert env.spec.max_episode_steps == MAX_EPISODE_STEPS[env_id]
+        assert env.unwrapped.max_episode_steps == MAX_EPISODE_STEPS[env_id]
+        assert time_limited(env) is env  # already time-limited by gymnasium.make
+    raw = make_env("circle", laps=2)
+    limited = time_limited(raw)
+    assert isinstance(limited, TimeLimit) and limited._max_episode_steps == 1800
+
+
+@pytest.mark.parametrize("seconds, steps", [(0.5, 5), (1.25, 13), (3.0, 30)])
+def test_the_time_limit_wrapper_ends_where_the_environment_does(seconds, steps):
+    from robot.wrappers import time_limited
+
+    raw = make_env("hallway", time_limit=seconds)
+    assert raw.max_episode_steps == steps
+    env = time_limited(make_env("hallway", time_limit=seconds))
+    for e in (raw, env):
+        e.reset(seed=0, options={"start_angle_deg": 0})
+        n, done = 0, False
+        while not done:
+            _, _, term, trunc, info = e.step([0.0, 0.2])
+            n, done = n + 1, term or trunc
+        assert (n, term, trunc, info["reason"]) == (steps, False, True, "time limit")
+    r = run_episode(lambda obs: np.array([0.0, 0.2]), make_env("hallway", time_limit=seconds))
+    assert (r.steps, r.reason) == (steps, "time limit")
+
+
+def test_record_trajectory_records_the_clipped_commands():
+    from robot.wrappers import RecordTrajectory
+
+    env = RecordTrajectory(make_env("hallway"))
+    env.reset(seed=1, options={"start_angle_deg": 10})
+    for a in ([5.0, 3.0], [-0.2, 0.1], [-9.0, -1.0]):
+        env.step(a)
+    tr, own = env.trajectory, env.unwrapped.trajectory
+    lo, hi = env.action_space.low, env.action_space.high
+    assert tr.n_steps == 3 and tr.actions[0].tolist() == [float(hi[0]), float(hi[1])]
+    assert tr.actions[2].tolist() == [float(lo[0]), float(lo[1])]
+    for name in ("t", "pose", "stimuli", "actions"):
+        assert np.array_equal(getattr(tr, name), getattr(own, name))
+    env.reset(seed=1)
+    assert env.trajectory.n_steps == 0
+
+
+def test_mcap_recorder_logs_the_episode_and_its_end_once(tmp_path):
+    from robot.mcap_log import McapLogger, summarise
+    from robot.wrappers import McapRecorder
+
+    with McapLogger(tmp_path / "r.mcap") as log:
+        env = McapRecorder(make_env("hallway", time_limit=0.3), log)
+        env.reset(seed=0, options={"start_angle_deg": 0})
+        done = False
+        while not done:
+            _, _, term, trunc, info = env.step([0.0, 0.2])
+            done = term or trunc
+        env.end_episode(info, "again")  # already ended by the truncating step
+    counts = summarise(tmp_path / "r.mcap").channel_counts
+    assert counts["/events"] == 2 and counts["/responses"] == 3 and "/sru_firing" not in counts
+    with pytest.raises(ValueError, match="columns"):
+        McapRecorder(make_env("hallway"), None, skill=object())
