@@ -71,7 +71,7 @@ def test_fll_text_has_the_takagi_sugeno_shape(hallway):
     assert "aggregation: none" in text
     # sd = sigma / sqrt 2 ; weights w = s / max s
     assert f"Gaussian 0.45 {0.25 / 2**0.5!r}" in text
-    assert f"with {0.1 / 0.12!r}" in text
+    assert f"with {0.08 / 0.1!r}" in text
     text = to_fll(replace(hallway, and_op="product", or_op="max"))
     assert "conjunction: AlgebraicProduct" in text and "aggregation: Maximum" in text
 

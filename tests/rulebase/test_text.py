@@ -27,10 +27,10 @@ def test_str_is_format_skill_and_example_round_trips():
     skill = parse_skill(example_path("hallway").read_text())
     assert str(skill) == format_skill(skill)
     assert parse_skill(str(skill)) == skill
-    assert skill.n_srus == 8 and skill.stimulus_names == (
+    assert skill.n_srus == 8 and skill.stimulus_names == (  # the hallway task's stimuli
         "right_wall",
         "left_wall",
-        "centre_range",
+        "centre",
         "heading",
     )
 
@@ -81,7 +81,7 @@ def test_readings_use_labels_and_hedges():
         "IF the right wall is medium AND the left wall is medium AND the way "
         "ahead is open AND the heading is ahead THEN turn straight at fast speed"
     )
-    assert "the heading is around -20 deg" in by_name["escape_right_wall"]
+    assert "the heading is around -0.35 rad" in by_name["escape_right_wall"]
     assert "very near" in by_name["escape_right_wall"]
     # the readings are comments beside the rules
     text = str(skill)
