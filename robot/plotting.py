@@ -23,7 +23,7 @@ from .pioneer import PioneerSpec
 from .trajectory import Trajectory
 from .world import World
 
-__all__ = ["plot_trajectories", "render_frame", "robot_outline"]
+__all__ = ["plot_trajectories", "render_frame", "robot_outline", "world_polylines"]
 
 
 def robot_outline(x: float, y: float, theta: float, spec: PioneerSpec | None = None) -> FloatArray:
@@ -35,7 +35,9 @@ def robot_outline(x: float, y: float, theta: float, spec: PioneerSpec | None = N
     return np.column_stack([x + c[:, 0] * ct - c[:, 1] * st, y + c[:, 0] * st + c[:, 1] * ct])
 
 
-def _world_polylines(world: World) -> list[FloatArray]:
+def world_polylines(world: World) -> list[FloatArray]:
+    """The map as polylines: each wall segment, each circle (73 points, closed) and each
+    polygon (closed), each an array of shape (n, 2)."""
     lines = [np.array([[a, b], [c, d]]) for a, b, c, d in world.segments]
     for cx, cy, r in world.circles:
         t = np.linspace(0.0, 2.0 * math.pi, 73)
@@ -44,6 +46,10 @@ def _world_polylines(world: World) -> list[FloatArray]:
         v = np.array(verts)
         lines.append(np.vstack([v, v[:1]]))
     return lines
+
+
+#: The former private name of :func:`world_polylines`, kept while ``robot.mcap_log`` imports it.
+_world_polylines = world_polylines
 
 
 def plot_trajectories(
@@ -87,7 +93,7 @@ def plot_trajectories(
     fig = Figure(figsize=(width, max(2.5, min(8.0, width * h / w + 0.8))), dpi=dpi)
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(1, 1, 1)
-    for line in _world_polylines(world):
+    for line in world_polylines(world):
         ax.plot(line[:, 0], line[:, 1], color="black", lw=1.5)
     if world.hallway is not None:
         hw = world.hallway
@@ -178,7 +184,7 @@ def render_frame(
         return c, r
 
     step = 0.5 / scale
-    for line in _world_polylines(world):
+    for line in world_polylines(world):
         _draw_polyline(img, line, (0, 0, 0), to_px, step)
     if path is not None and len(path) > 1:
         _draw_polyline(img, np.asarray(path, dtype=np.float64), (31, 119, 180), to_px, step)
