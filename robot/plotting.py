@@ -17,13 +17,14 @@ from typing import Any
 
 import numpy as np
 
+from rulebase.files import atomic_path
 from rulebase.types import FloatArray
 
 from .pioneer import PioneerSpec
 from .trajectory import Trajectory
 from .world import World
 
-__all__ = ["plot_trajectories", "render_frame", "robot_outline", "world_polylines"]
+__all__ = ["plot_trajectories", "render_frame", "robot_outline", "save_figure", "world_polylines"]
 
 
 def robot_outline(x: float, y: float, theta: float, spec: PioneerSpec | None = None) -> FloatArray:
@@ -48,6 +49,33 @@ def world_polylines(world: World) -> list[FloatArray]:
     return lines
 
 
+def save_figure(fig: Any, path: str | Path, **savefig_kw: Any) -> Path:
+    """Write ``fig`` to ``path`` whole or not at all.
+
+    The figure is written to a temporary name in ``path``'s folder (with the same suffix, so
+    the format chosen by suffix is the same) and renamed to ``path`` when complete; if
+    writing fails, ``path`` is untouched and the temporary file removed.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    path : str or Path
+        Where to write it; the suffix chooses the format (``.png``, ``.pdf``, ``.svg``, ...).
+    **savefig_kw
+        Passed to ``fig.savefig`` (``dpi``, ``bbox_inches``, ...).
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
+    target = Path(path)
+    fmt = savefig_kw.pop("format", None) or target.suffix.lstrip(".").lower() or None
+    with atomic_path(target) as tmp:
+        fig.savefig(tmp, format=fmt, **savefig_kw)
+    return target
+
+
 #: The former private name of :func:`world_polylines`, kept while ``robot.mcap_log`` imports it.
 _world_polylines = world_polylines
 
@@ -69,7 +97,8 @@ def plot_trajectories(
     world : World
     trajectories : Trajectory or sequence of Trajectory
     path : str or Path, optional
-        Write the figure there (format by suffix, e.g. ``.png``).
+        Write the figure there, whole or not at all (:func:`save_figure`; format by suffix,
+        e.g. ``.png``).
     labels : sequence of str, optional
         Legend entries, one per trajectory.
     title : str, optional
@@ -124,7 +153,7 @@ def plot_trajectories(
         ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
     if path is not None:
-        fig.savefig(path)
+        save_figure(fig, path)
     return fig
 
 
