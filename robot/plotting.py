@@ -24,7 +24,8 @@ from .pioneer import PioneerSpec
 from .trajectory import Trajectory
 from .world import World
 
-__all__ = ["plot_trajectories", "render_frame", "robot_outline", "save_figure", "world_polylines"]
+__all__ = ["plot_refinement_trials", "plot_trajectories", "render_frame", "robot_outline",
+           "save_figure", "world_polylines"]
 
 
 def robot_outline(x: float, y: float, theta: float, spec: PioneerSpec | None = None) -> FloatArray:
@@ -100,7 +101,8 @@ def plot_trajectories(
         Write the figure there, whole or not at all (:func:`save_figure`; format by suffix,
         e.g. ``.png``).
     labels : sequence of str, optional
-        Legend entries, one per trajectory.
+        Legend entries, one per trajectory, drawn below the map (outside the axes, so the
+        legend covers no path).
     title : str, optional
     robot_every : float
         Seconds between drawn footprints (0: none).
@@ -111,6 +113,7 @@ def plot_trajectories(
     Returns
     -------
     matplotlib.figure.Figure
+        The map is ``fig.axes[0]``; with labels, the legend is in ``fig.axes[1]``.
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -119,9 +122,16 @@ def plot_trajectories(
     xmin, ymin, xmax, ymax = world.bounds
     w, h = xmax - xmin, ymax - ymin
     width = 10.0 if w >= h else 6.0
-    fig = Figure(figsize=(width, max(2.5, min(8.0, width * h / w + 0.8))), dpi=dpi)
+    height = max(2.5, min(8.0, width * h / w + 0.8))
+    ncol = 3 if width >= 10.0 else 2
+    legend_h = 0.25 * math.ceil(len(labels) / ncol) + 0.15 if labels else 0.0
+    fig = Figure(figsize=(width, height + legend_h), dpi=dpi)
     FigureCanvasAgg(fig)
-    ax = fig.add_subplot(1, 1, 1)
+    if labels:  # the legend in an axes of its own below the map, so it covers no path
+        ax, legend_ax = fig.subplots(2, 1, height_ratios=[height, legend_h])
+        legend_ax.set_axis_off()
+    else:
+        ax, legend_ax = fig.add_subplot(1, 1, 1), None
     for line in world_polylines(world):
         ax.plot(line[:, 0], line[:, 1], color="black", lw=1.5)
     if world.hallway is not None:
@@ -149,8 +159,100 @@ def plot_trajectories(
     ax.set_ylabel("y (m)")
     if title:
         ax.set_title(title)
-    if labels:
-        ax.legend(loc="best", fontsize=8)
+    if legend_ax is not None:
+        handles, texts = ax.get_legend_handles_labels()
+        legend_ax.legend(handles, texts, loc="center", ncol=ncol, fontsize=8, frameon=False)
+    fig.tight_layout()
+    if path is not None:
+        save_figure(fig, path)
+    return fig
+
+
+_LEVEL_MARKERS = ("o", "s", "^", "D", "v", "P", "<", ">", "h", "*")
+_FAILED_MARKER = "x"
+
+
+def plot_refinement_trials(
+    rows: Sequence[dict[str, Any]],
+    path: str | Path | None = None,
+    title: str = "AHC refinement: trials per test",
+    dpi: int = 110,
+) -> Any:
+    """Trials to pass of each refinement test, one line per level, failed tests apart.
+
+    Each row's passed tests are sorted by the trials they took and drawn as a line with the
+    level's own marker; its failed tests (no success within the trial cap) follow them,
+    drawn at the cap with an ``x`` and no line, so a failure never reads as a pass at the cap.
+    The levels are offset a little along the test axis, with markers of decreasing size
+    (the smallest on top), so that levels with equal trials all show.  The legend is
+    outside the axes, on the right.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        One per level and start angle, with ``srus`` (int), ``start_angle_deg`` (float),
+        ``trials_used`` (one int per test: the trial of the first success, or the cap),
+        ``success`` (one bool per test) and ``max_trials`` (the cap).
+    path : str or Path, optional
+        Write the figure there, whole or not at all (:func:`save_figure`).
+    title : str
+    dpi : int
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+
+    needed = ("srus", "start_angle_deg", "trials_used", "success", "max_trials")
+    for i, row in enumerate(rows):
+        missing = [k for k in needed if k not in row]
+        if missing:
+            raise ValueError(f"plot_refinement_trials: expected rows with {list(needed)}, but "
+                             f"row {i} has no {missing}")
+        if len(row["trials_used"]) != len(row["success"]):
+            raise ValueError(f"plot_refinement_trials: expected one success flag per test, but "
+                             f"row {i} has {len(row['trials_used'])} tests and "
+                             f"{len(row['success'])} flags")
+    fig = Figure(figsize=(8.0, 3.8), dpi=dpi)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 1, 1)
+    colors = ["tab:blue", "tab:red", "tab:green", "tab:orange", "tab:purple", "tab:brown",
+              "tab:pink", "tab:gray", "tab:olive", "tab:cyan"]
+    n = len(rows)
+    handles = []
+    for k, row in enumerate(rows):
+        col, marker = colors[k % len(colors)], _LEVEL_MARKERS[k % len(_LEVEL_MARKERS)]
+        dx = 0.1 * (k - 0.5 * (n - 1))
+        ms = 4.0 + 1.5 * (n - 1 - k)
+        passed = sorted(int(t) for t, ok in zip(row["trials_used"], row["success"], strict=True)
+                        if ok)
+        failed = len(row["success"]) - len(passed)
+        label = (f"{row['srus']} SRUs, {row['start_angle_deg']:g} deg: "
+                 f"{len(passed)}/{len(row['success'])} pass")
+        xs = np.arange(1, len(passed) + 1) + dx
+        (line,) = ax.plot(xs, passed, color=col, marker=marker, ms=ms, mfc="none", lw=1.0,
+                          zorder=2 + k, label=label)
+        handles.append(line)
+        if failed:
+            xf = np.arange(len(passed) + 1, len(passed) + failed + 1) + dx
+            ax.plot(xf, [row["max_trials"]] * failed, color=col, marker=_FAILED_MARKER,
+                    ls="none", ms=7, mew=1.5, zorder=2 + n + k)
+    caps = sorted({int(row["max_trials"]) for row in rows})
+    for cap in caps:
+        ax.axhline(cap, color="0.5", ls=":", lw=1.0, zorder=1)
+    if any(not all(row["success"]) for row in rows):
+        handles.append(Line2D([], [], color="0.3", marker=_FAILED_MARKER, ls="none", ms=7,
+                              mew=1.5, label=f"failed (no success in {'/'.join(map(str, caps))} "
+                              "trials), drawn at the cap"))
+    ax.set_xlabel("test (passes sorted by trials, then failures)")
+    ax.set_ylabel("trials to pass")
+    ax.set_title(title)
+    if handles:
+        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0),
+                  borderaxespad=0.0, fontsize=7)
     fig.tight_layout()
     if path is not None:
         save_figure(fig, path)
