@@ -17,13 +17,15 @@ from typing import Any
 
 import numpy as np
 
+from rulebase.files import atomic_path
 from rulebase.types import FloatArray
 
 from .pioneer import PioneerSpec
 from .trajectory import Trajectory
 from .world import World
 
-__all__ = ["plot_trajectories", "render_frame", "robot_outline"]
+__all__ = ["plot_refinement_trials", "plot_trajectories", "render_frame", "robot_outline",
+           "save_figure", "world_polylines"]
 
 
 def robot_outline(x: float, y: float, theta: float, spec: PioneerSpec | None = None) -> FloatArray:
@@ -35,7 +37,9 @@ def robot_outline(x: float, y: float, theta: float, spec: PioneerSpec | None = N
     return np.column_stack([x + c[:, 0] * ct - c[:, 1] * st, y + c[:, 0] * st + c[:, 1] * ct])
 
 
-def _world_polylines(world: World) -> list[FloatArray]:
+def world_polylines(world: World) -> list[FloatArray]:
+    """The map as polylines: each wall segment, each circle (73 points, closed) and each
+    polygon (closed), each an array of shape (n, 2)."""
     lines = [np.array([[a, b], [c, d]]) for a, b, c, d in world.segments]
     for cx, cy, r in world.circles:
         t = np.linspace(0.0, 2.0 * math.pi, 73)
@@ -44,6 +48,37 @@ def _world_polylines(world: World) -> list[FloatArray]:
         v = np.array(verts)
         lines.append(np.vstack([v, v[:1]]))
     return lines
+
+
+def save_figure(fig: Any, path: str | Path, **savefig_kw: Any) -> Path:
+    """Write ``fig`` to ``path`` whole or not at all.
+
+    The figure is written to a temporary name in ``path``'s folder (with the same suffix, so
+    the format chosen by suffix is the same) and renamed to ``path`` when complete; if
+    writing fails, ``path`` is untouched and the temporary file removed.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    path : str or Path
+        Where to write it; the suffix chooses the format (``.png``, ``.pdf``, ``.svg``, ...).
+    **savefig_kw
+        Passed to ``fig.savefig`` (``dpi``, ``bbox_inches``, ...).
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
+    target = Path(path)
+    fmt = savefig_kw.pop("format", None) or target.suffix.lstrip(".").lower() or None
+    with atomic_path(target) as tmp:
+        fig.savefig(tmp, format=fmt, **savefig_kw)
+    return target
+
+
+#: The former private name of :func:`world_polylines`, kept while ``robot.mcap_log`` imports it.
+_world_polylines = world_polylines
 
 
 def plot_trajectories(
@@ -63,9 +98,11 @@ def plot_trajectories(
     world : World
     trajectories : Trajectory or sequence of Trajectory
     path : str or Path, optional
-        Write the figure there (format by suffix, e.g. ``.png``).
+        Write the figure there, whole or not at all (:func:`save_figure`; format by suffix,
+        e.g. ``.png``).
     labels : sequence of str, optional
-        Legend entries, one per trajectory.
+        Legend entries, one per trajectory, drawn below the map (outside the axes, so the
+        legend covers no path).
     title : str, optional
     robot_every : float
         Seconds between drawn footprints (0: none).
@@ -76,6 +113,7 @@ def plot_trajectories(
     Returns
     -------
     matplotlib.figure.Figure
+        The map is ``fig.axes[0]``; with labels, the legend is in ``fig.axes[1]``.
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -84,10 +122,17 @@ def plot_trajectories(
     xmin, ymin, xmax, ymax = world.bounds
     w, h = xmax - xmin, ymax - ymin
     width = 10.0 if w >= h else 6.0
-    fig = Figure(figsize=(width, max(2.5, min(8.0, width * h / w + 0.8))), dpi=dpi)
+    height = max(2.5, min(8.0, width * h / w + 0.8))
+    ncol = 3 if width >= 10.0 else 2
+    legend_h = 0.25 * math.ceil(len(labels) / ncol) + 0.15 if labels else 0.0
+    fig = Figure(figsize=(width, height + legend_h), dpi=dpi)
     FigureCanvasAgg(fig)
-    ax = fig.add_subplot(1, 1, 1)
-    for line in _world_polylines(world):
+    if labels:  # the legend in an axes of its own below the map, so it covers no path
+        ax, legend_ax = fig.subplots(2, 1, height_ratios=[height, legend_h])
+        legend_ax.set_axis_off()
+    else:
+        ax, legend_ax = fig.add_subplot(1, 1, 1), None
+    for line in world_polylines(world):
         ax.plot(line[:, 0], line[:, 1], color="black", lw=1.5)
     if world.hallway is not None:
         hw = world.hallway
@@ -114,11 +159,103 @@ def plot_trajectories(
     ax.set_ylabel("y (m)")
     if title:
         ax.set_title(title)
-    if labels:
-        ax.legend(loc="best", fontsize=8)
+    if legend_ax is not None:
+        handles, texts = ax.get_legend_handles_labels()
+        legend_ax.legend(handles, texts, loc="center", ncol=ncol, fontsize=8, frameon=False)
     fig.tight_layout()
     if path is not None:
-        fig.savefig(path)
+        save_figure(fig, path)
+    return fig
+
+
+_LEVEL_MARKERS = ("o", "s", "^", "D", "v", "P", "<", ">", "h", "*")
+_FAILED_MARKER = "x"
+
+
+def plot_refinement_trials(
+    rows: Sequence[dict[str, Any]],
+    path: str | Path | None = None,
+    title: str = "AHC refinement: trials per test",
+    dpi: int = 110,
+) -> Any:
+    """Trials to pass of each refinement test, one line per level, failed tests apart.
+
+    Each row's passed tests are sorted by the trials they took and drawn as a line with the
+    level's own marker; its failed tests (no success within the trial cap) follow them,
+    drawn at the cap with an ``x`` and no line, so a failure never reads as a pass at the cap.
+    The levels are offset a little along the test axis, with markers of decreasing size
+    (the smallest on top), so that levels with equal trials all show.  The legend is
+    outside the axes, on the right.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        One per level and start angle, with ``srus`` (int), ``start_angle_deg`` (float),
+        ``trials_used`` (one int per test: the trial of the first success, or the cap),
+        ``success`` (one bool per test) and ``max_trials`` (the cap).
+    path : str or Path, optional
+        Write the figure there, whole or not at all (:func:`save_figure`).
+    title : str
+    dpi : int
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+
+    needed = ("srus", "start_angle_deg", "trials_used", "success", "max_trials")
+    for i, row in enumerate(rows):
+        missing = [k for k in needed if k not in row]
+        if missing:
+            raise ValueError(f"plot_refinement_trials: expected rows with {list(needed)}, but "
+                             f"row {i} has no {missing}")
+        if len(row["trials_used"]) != len(row["success"]):
+            raise ValueError(f"plot_refinement_trials: expected one success flag per test, but "
+                             f"row {i} has {len(row['trials_used'])} tests and "
+                             f"{len(row['success'])} flags")
+    fig = Figure(figsize=(8.0, 3.8), dpi=dpi)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 1, 1)
+    colors = ["tab:blue", "tab:red", "tab:green", "tab:orange", "tab:purple", "tab:brown",
+              "tab:pink", "tab:gray", "tab:olive", "tab:cyan"]
+    n = len(rows)
+    handles = []
+    for k, row in enumerate(rows):
+        col, marker = colors[k % len(colors)], _LEVEL_MARKERS[k % len(_LEVEL_MARKERS)]
+        dx = 0.1 * (k - 0.5 * (n - 1))
+        ms = 4.0 + 1.5 * (n - 1 - k)
+        passed = sorted(int(t) for t, ok in zip(row["trials_used"], row["success"], strict=True)
+                        if ok)
+        failed = len(row["success"]) - len(passed)
+        label = (f"{row['srus']} SRUs, {row['start_angle_deg']:g} deg: "
+                 f"{len(passed)}/{len(row['success'])} pass")
+        xs = np.arange(1, len(passed) + 1) + dx
+        (line,) = ax.plot(xs, passed, color=col, marker=marker, ms=ms, mfc="none", lw=1.0,
+                          zorder=2 + k, label=label)
+        handles.append(line)
+        if failed:
+            xf = np.arange(len(passed) + 1, len(passed) + failed + 1) + dx
+            ax.plot(xf, [row["max_trials"]] * failed, color=col, marker=_FAILED_MARKER,
+                    ls="none", ms=7, mew=1.5, zorder=2 + n + k)
+    caps = sorted({int(row["max_trials"]) for row in rows})
+    for cap in caps:
+        ax.axhline(cap, color="0.5", ls=":", lw=1.0, zorder=1)
+    if any(not all(row["success"]) for row in rows):
+        handles.append(Line2D([], [], color="0.3", marker=_FAILED_MARKER, ls="none", ms=7,
+                              mew=1.5, label=f"failed (no success in {'/'.join(map(str, caps))} "
+                              "trials), drawn at the cap"))
+    ax.set_xlabel("test (passes sorted by trials, then failures)")
+    ax.set_ylabel("trials to pass")
+    ax.set_title(title)
+    if handles:
+        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0),
+                  borderaxespad=0.0, fontsize=7)
+    fig.tight_layout()
+    if path is not None:
+        save_figure(fig, path)
     return fig
 
 
@@ -178,7 +315,7 @@ def render_frame(
         return c, r
 
     step = 0.5 / scale
-    for line in _world_polylines(world):
+    for line in world_polylines(world):
         _draw_polyline(img, line, (0, 0, 0), to_px, step)
     if path is not None and len(path) > 1:
         _draw_polyline(img, np.asarray(path, dtype=np.float64), (31, 119, 180), to_px, step)
