@@ -14,6 +14,8 @@ import argparse
 import sys
 from typing import Any
 
+from ._args import check_outputs, save_checked
+
 __all__ = ["register"]
 
 
@@ -25,10 +27,11 @@ def _show(args: argparse.Namespace) -> int:
 
 
 def _convert(args: argparse.Namespace) -> int:
-    from rulebase.io import load_skill, save_skill
+    from rulebase.io import SUFFIXES, load_skill
 
+    (out,) = check_outputs((args.output, SUFFIXES, "OUT"))
     skill = load_skill(args.input)
-    path = save_skill(skill, args.output)
+    path = save_checked(skill, out)
     print(
         f"wrote {path} ({skill.n_srus} SRUs, {len(skill.stimuli)} stimuli, "
         f"{len(skill.responses)} responses)"
@@ -37,13 +40,14 @@ def _convert(args: argparse.Namespace) -> int:
 
 
 def _example(args: argparse.Namespace) -> int:
-    from rulebase.io import example_path, load_skill, save_skill
+    from rulebase.io import SUFFIXES, example_path, load_skill
 
+    (checked,) = check_outputs((args.output, SUFFIXES, "-o"))
     path = example_path(args.name)
-    if args.output is None:
+    if checked is None:
         sys.stdout.write(path.read_text(encoding="utf-8"))
         return 0
-    out = save_skill(load_skill(path), args.output)
+    out = save_checked(load_skill(path), checked)
     print(f"wrote {out}")
     return 0
 

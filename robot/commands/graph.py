@@ -14,23 +14,27 @@ Trees are built with ``--seed`` (default 0), so the same command gives the same 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import itertools
 import sys
 from typing import Any
+
+from ._args import check_outputs, positive_int, save_checked, seed
 
 __all__ = ["register"]
 
 
 def _reduce(args: argparse.Namespace) -> int:
-    from rulebase.io import load_skill, save_skill
+    from rulebase.io import SUFFIXES, load_skill
     from rulebase.resolution import reduce
 
+    (out,) = check_outputs((args.output, SUFFIXES, "-o"))
     skill = load_skill(args.file)
     small = reduce(skill, args.to, seed=args.seed)
-    if args.output is None:
+    if out is None:
         sys.stdout.write(str(small))
         return 0
-    path = save_skill(small, args.output)
+    path = save_checked(small, out)
     print(f"wrote {path} ({small.n_srus} SRUs at level {args.to}, from {skill.n_srus}; "
           f"seed {args.seed})")
     return 0
@@ -79,9 +83,15 @@ def _similar(args: argparse.Namespace) -> int:
 
 def _graph(args: argparse.Namespace) -> int:
     from rulebase.common import common_sru_candidates, merge_common
+    from rulebase.files import atomic_path
     from rulebase.graph import SkillGraph
     from rulebase.io import load_skill
 
+    graphml, json_out, png = check_outputs(
+        (args.graphml, (".graphml",), "--graphml"),
+        (args.json, (".json",), "--json"),
+        (args.png, (".png",), "--png"),
+    )
     skills = [load_skill(f) for f in args.files]
     graph = SkillGraph.from_skills(*skills)
     if args.merge_threshold is not None:
@@ -94,21 +104,26 @@ def _graph(args: argparse.Namespace) -> int:
     print(f"{len(graph.skills())} skills, {graph.pool_size()} SRUs in the pool "
           f"({sum(s.n_srus for s in skills)} before sharing), "
           f"{graph.graph.number_of_nodes()} nodes, {graph.graph.number_of_edges()} edges")
-    if args.graphml:
-        graph.to_graphml(args.graphml)
-        print(f"wrote {args.graphml}")
-    if args.json:
-        graph.to_node_link(args.json)
-        print(f"wrote {args.json}")
-    if args.png:
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
+    written = []
+    # every output goes to a temporary file; all are renamed into place when all are written
+    with contextlib.ExitStack() as stack:
+        if graphml is not None:
+            graph.to_graphml(stack.enter_context(atomic_path(graphml)))
+            written.append(graphml)
+        if json_out is not None:
+            graph.to_node_link(stack.enter_context(atomic_path(json_out)))
+            written.append(json_out)
+        if png is not None:
+            from matplotlib.backends.backend_agg import FigureCanvasAgg
+            from matplotlib.figure import Figure
 
-        fig = Figure(figsize=(10, 5))
-        FigureCanvasAgg(fig)
-        graph.draw(ax=fig.add_subplot())
-        fig.savefig(args.png, dpi=120, bbox_inches="tight")
-        print(f"wrote {args.png}")
+            fig = Figure(figsize=(10, 5))
+            FigureCanvasAgg(fig)
+            graph.draw(ax=fig.add_subplot())
+            fig.savefig(stack.enter_context(atomic_path(png)), dpi=120, bbox_inches="tight")
+            written.append(png)
+    for path in written:
+        print(f"wrote {path}")
     return 0
 
 
@@ -129,10 +144,10 @@ def register(subparsers: Any) -> None:
         description="Build the resolution binary tree of FILE's SRUs (Lin & Lee's RBT) and "
                     "write the skill at level N (see `fuzzy-skills levels FILE`).")
     p.add_argument("file", metavar="FILE", help="a .rules, .json or .fll file")
-    p.add_argument("--to", type=int, required=True, metavar="N", help="the level, e.g. 8")
+    p.add_argument("--to", type=positive_int, required=True, metavar="N", help="the level, e.g. 8")
     p.add_argument("-o", "--output", metavar="OUT", default=None,
                    help="write to OUT (format by suffix) instead of printing")
-    p.add_argument("--seed", type=int, default=0, help="seed of the tree's 2-means (default 0)")
+    p.add_argument("--seed", type=seed, default=0, help="seed of the tree's 2-means (default 0)")
     p.set_defaults(func=_reduce)
 
     p = subparsers.add_parser(
@@ -140,7 +155,7 @@ def register(subparsers: Any) -> None:
         description="Print the levels of FILE's resolution tree: nodes per level, real SRUs, "
                     "dummy nodes, and SRUs copied from a single child.")
     p.add_argument("file", metavar="FILE", help="a .rules, .json or .fll file")
-    p.add_argument("--seed", type=int, default=0, help="seed of the tree's 2-means (default 0)")
+    p.add_argument("--seed", type=seed, default=0, help="seed of the tree's 2-means (default 0)")
     p.set_defaults(func=_levels)
 
     p = subparsers.add_parser(

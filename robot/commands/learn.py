@@ -15,6 +15,8 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from ._args import check_outputs, count, positive_int, save_checked, seed
+
 __all__ = ["TASKS", "register", "task_variables"]
 
 TASKS = {
@@ -57,9 +59,10 @@ def _split(text: str | None) -> list[str] | None:
 
 def _learn(args: argparse.Namespace) -> int:
     from rulebase.demos import load_demonstrations
-    from rulebase.io import save_skill
+    from rulebase.io import SUFFIXES
     from rulebase.learning import SkillLearner
 
+    (out,) = check_outputs((args.output, SUFFIXES, "-o"))
     stim_vars: Any = None
     resp_vars: Any = None
     snames, rnames = _split(args.stimuli), _split(args.responses)
@@ -80,7 +83,7 @@ def _learn(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
     )
     learner.fit(X, Y, stimuli=stim_vars or list(snames_t), responses=resp_vars or list(rnames_t))
-    path = save_skill(learner.skill_, args.output)
+    path = save_checked(learner.skill_, out)
     errs = ", ".join(
         f"{v.name} {r:.4g}{(' ' + v.unit) if v.unit else ''} ({100 * r / v.span:.2f}% of range)"
         for v, r in zip(learner.skill_.responses, learner.rmse_, strict=True)
@@ -106,16 +109,17 @@ def register(subparsers: Any) -> None:
                    help="take the variables (ranges, units, labels) from this task's environment")
     p.add_argument("-o", "--output", metavar="FILE", required=True,
                    help="where to write the skill (format by suffix)")
-    p.add_argument("--terms", type=int, default=5, help="fuzzy terms per stimulus (default 5)")
-    p.add_argument("--response-terms", type=int, default=10,
+    p.add_argument("--terms", type=positive_int, default=5,
+                   help="fuzzy terms per stimulus (default 5)")
+    p.add_argument("--response-terms", type=positive_int, default=10,
                    help="fuzzy terms per response (default 10)")
     p.add_argument("--and", dest="and_op", choices=("min", "product"), default="min",
                    help="layer-3 AND (default min)")
     p.add_argument("--method", choices=("backprop", "lbfgs"), default="backprop",
                    help="phase-2 optimiser (default backprop)")
-    p.add_argument("--epochs", type=int, default=100,
+    p.add_argument("--epochs", type=count, default=100,
                    help="maximum epochs of phase 2 (default 100)")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--seed", type=seed, default=0, help="random seed (default 0)")
     p.add_argument("--name", default="learned", help="name of the learned skill")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_learn)

@@ -11,24 +11,32 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 from pathlib import Path
 from typing import Any
 
-__all__ = ["TASK_CHOICES", "register"]
+from ._args import angle_list, check_outputs, degrees, positive_float, seed
+
+__all__ = ["DEMO_SUFFIXES", "TASK_CHOICES", "register"]
 
 TASK_CHOICES = ("hallway", "circle", "ellipse", "hallway-obstacle", "obstacle")
+DEMO_SUFFIXES = (".csv", ".npz")
 
 
 def _write_columns(path: Path, X: Any, Y: Any, names: tuple[str, ...]) -> None:
+    """Write the columns to ``path`` (.csv with a header, or .npz) whole or not at all."""
     import numpy as np
+
+    from rulebase.files import atomic_path, atomic_write
 
     data = np.hstack([X, Y])
     suffix = path.suffix.lower()
     if suffix == ".npz":
-        np.savez(path, **{n: data[:, i] for i, n in enumerate(names)})
+        with atomic_path(path) as tmp:
+            np.savez(tmp, **{n: data[:, i] for i, n in enumerate(names)})
     elif suffix == ".csv":
-        with open(path, "w", encoding="utf-8", newline="") as f:
+        with atomic_write(path, "w", newline="") as f:
             f.write(",".join(names) + "\n")
             for row in data:
                 f.write(",".join(repr(float(v)) for v in row) + "\n")
@@ -39,23 +47,29 @@ def _write_columns(path: Path, X: Any, Y: Any, names: tuple[str, ...]) -> None:
 def _demo(args: argparse.Namespace) -> int:
     from ..demonstrators import record_demonstrations
 
-    angles = (
-        None
-        if args.start_angles is None
-        else tuple(float(a) for a in args.start_angles.split(",") if a.strip())
-    )
-    env_kwargs = {"scale": args.scale} if args.scale is not None else {}
+    (out,) = check_outputs((args.output, DEMO_SUFFIXES, "-o"))
+    env_kwargs = {"scale": _scale(args)} if args.scale is not None else {}
     env_kwargs.update(_straight(args))
-    X, Y, names = record_demonstrations(
-        args.task, seconds=args.seconds, seed=args.seed, start_angles=angles, env_kwargs=env_kwargs
-    )
-    out = Path(args.output)
+    try:
+        X, Y, names = record_demonstrations(
+            args.task, seconds=args.seconds, seed=args.seed, start_angles=args.start_angles,
+            env_kwargs=env_kwargs,
+        )
+    except RuntimeError as exc:  # the demonstrator failed every episode
+        raise ValueError(f"{exc}; expected --start-angles (and --scale) the demonstrator "
+                         "can drive from") from None
     _write_columns(out, X, Y, names)
     print(
         f"wrote {X.shape[0]} samples ({X.shape[0] / 10:.1f} s at 10 Hz) of "
         f"{', '.join(names)} to {out}"
     )
     return 0
+
+
+def _scale(args: argparse.Namespace) -> float:
+    if args.task not in ("circle", "ellipse"):
+        raise ValueError(f"--scale: expected --task circle or ellipse, but got {args.task!r}")
+    return float(args.scale)
 
 
 def _straight(args: argparse.Namespace) -> dict[str, Any]:
@@ -75,35 +89,51 @@ def _simulate(args: argparse.Namespace) -> int:
 
     from ..envs import make_env
     from ..mcap_log import McapLogger
-    from ..simulate import run_episode
+    from ..simulate import as_policy, run_episode
 
+    mcap, png = check_outputs(
+        (args.mcap, (".mcap",), "--mcap"), (args.png, (".png",), "--png")
+    )
     skill = load_skill(args.skill)
     kwargs: dict[str, Any] = {}
     if args.scale is not None:
-        if args.task not in ("circle", "ellipse"):
-            raise ValueError(f"--scale: expected --task circle or ellipse, but got {args.task!r}")
-        kwargs["scale"] = args.scale
+        kwargs["scale"] = _scale(args)
     if args.seconds is not None:
         kwargs["time_limit"] = args.seconds
     kwargs.update(_straight(args))
     env = make_env(args.task, **kwargs)
+    as_policy(skill, env)  # the task observes the skill's stimuli and takes its responses
     options = {"start_angle_deg": args.start_angle}
-    if args.mcap:
-        with McapLogger(args.mcap) as log:
-            result = run_episode(skill, env, seed=args.seed, options=options, logger=log)
-    else:
-        result = run_episode(skill, env, seed=args.seed, options=options)
-    if args.png:
-        from ..plotting import plot_trajectories
+    created = mcap is not None and not mcap.exists()
+    try:
+        if mcap is not None:
+            with McapLogger(mcap) as log:
+                result = run_episode(skill, env, seed=args.seed, options=options, logger=log)
+        else:
+            result = run_episode(skill, env, seed=args.seed, options=options)
+        if png is not None:
+            from rulebase.files import atomic_path
 
-        outcome = "success" if result.success else ("failure" if result.failure else "truncated")
-        plot_trajectories(
-            env.world,
-            result.trajectory,
-            args.png,
-            title=f"{skill.name} on {args.task}, start {args.start_angle:g} deg: "
-            f"{outcome} ({result.reason})",
-        )
+            from ..plotting import plot_trajectories
+
+            outcome = (
+                "success" if result.success else ("failure" if result.failure else "truncated")
+            )
+            with atomic_path(png) as tmp:
+                plot_trajectories(
+                    env.world,
+                    result.trajectory,
+                    tmp,
+                    title=f"{skill.name} on {args.task}, start {args.start_angle:g} deg: "
+                    f"{outcome} ({result.reason})",
+                )
+    except Exception:
+        # a failure after the run (the figure) leaves none of the command's new files; a
+        # log interrupted by Ctrl-C is closed by McapLogger and kept
+        if created and mcap is not None:
+            with contextlib.suppress(OSError):
+                mcap.unlink()
+        raise
     summary = {
         "skill": skill.name,
         "task": args.task,
@@ -127,13 +157,21 @@ def _simulate(args: argparse.Namespace) -> int:
 
 
 def _recover(args: argparse.Namespace) -> int:
+    from rulebase.files import atomic_path
+
     from ..mcap_log import recover, summarise
 
-    n = recover(args.broken, args.out)
+    (out,) = check_outputs((args.out, (".mcap",), "OUT"))
+    if Path(args.broken).resolve() == out.resolve():
+        raise ValueError(
+            f"OUT: expected a file other than BROKEN, but got {args.out!r} for both"
+        )
     before = summarise(args.broken)
+    with atomic_path(out) as tmp:
+        n = recover(args.broken, tmp)
     print(
         f"recovered {n} messages from {args.broken} "
-        f"({'complete' if before.complete else 'incomplete'}) into {args.out}"
+        f"({'complete' if before.complete else 'incomplete'}) into {out}"
     )
     return 0
 
@@ -165,14 +203,17 @@ def register(subparsers: Any) -> None:
     """Add ``demo``, ``simulate``, ``mcap-recover`` and ``mcap-info``."""
     p = subparsers.add_parser("demo", help="record a demonstrator's stimuli and responses (10 Hz)")
     p.add_argument("--task", choices=("hallway", "circle", "ellipse"), default="hallway")
-    p.add_argument("--seconds", type=float, default=120.0, help="demonstration time (s)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seconds", type=positive_float, default=120.0,
+                   help="demonstration time (s)")
+    p.add_argument("--seed", type=seed, default=0)
     p.add_argument(
         "--start-angles",
+        type=angle_list,
         default=None,
         help="comma-separated start angles in degrees (default: the task's set)",
     )
-    p.add_argument("--scale", type=float, default=None, help="obstacle scale (circle, ellipse)")
+    p.add_argument("--scale", type=positive_float, default=None,
+                   help="obstacle scale (circle, ellipse)")
     p.add_argument("--straight", action="store_true",
                    help="experiment 1's hallway: no right turn at the end, turning back fails")
     p.add_argument("-o", "--output", required=True, help="output .csv or .npz")
@@ -183,13 +224,14 @@ def register(subparsers: Any) -> None:
     p.add_argument("--task", choices=TASK_CHOICES, default="hallway")
     p.add_argument(
         "--start-angle",
-        type=float,
+        type=degrees,
         default=0.0,
         help="initial orientation in degrees (relative to the hallway or the edge)",
     )
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--scale", type=float, default=None, help="obstacle scale (circle, ellipse)")
-    p.add_argument("--seconds", type=float, default=None, help="time limit (s)")
+    p.add_argument("--seed", type=seed, default=0)
+    p.add_argument("--scale", type=positive_float, default=None,
+                   help="obstacle scale (circle, ellipse)")
+    p.add_argument("--seconds", type=positive_float, default=None, help="time limit (s)")
     p.add_argument("--straight", action="store_true",
                    help="experiment 1's hallway: no right turn at the end, turning back fails")
     p.add_argument("--mcap", default=None, help="write the run to this MCAP file")

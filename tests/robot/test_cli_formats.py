@@ -43,7 +43,7 @@ def test_convert_by_suffix(tmp_path, capsys, suffix):
         (["show", "missing.rules"], "fuzzy-skills show: error: .*No such file"),
         (
             ["convert", "{ex}", "out.docx"],
-            "fuzzy-skills convert: error: save_skill: expected a file name ending in",
+            "fuzzy-skills convert: error: OUT: expected a file name ending in .rules",
         ),
         (["show", "{bad}"], "fuzzy-skills show: error: .*line 2, column 1"),
         (
