@@ -1,27 +1,108 @@
-"""``fuzzy-skills reproduce``: the paper's experiments end to end."""
+"""``fuzzy-skills reproduce``: the paper's experiments end to end.
+
+A run gets a folder of its own: ``--out`` must be new or empty, or, with ``--overwrite``,
+hold an earlier run (``summary.json``).  The run is written into a hidden folder beside
+``--out`` and renamed to ``--out`` when it is complete; a failed or interrupted run removes
+that folder and leaves ``--out`` as it was.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import shutil
+import tempfile
 from pathlib import Path
 from typing import Any
+
+from ._args import seed, workers
 
 __all__ = ["register"]
 
 
-def _run(args: argparse.Namespace) -> int:
-    from ..report import reproduce
+def _check_out(out: Path, overwrite: bool) -> None:
+    """Refuse an ``--out`` that holds something other than an earlier run, before any work."""
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out: expected a folder, but {str(out)!r} is a file")
+    if out.is_dir() and any(out.iterdir()):
+        if not overwrite:
+            raise ValueError(
+                f"--out: expected a new or empty folder, but {str(out)!r} holds files; "
+                "choose another --out, or add --overwrite to replace an earlier run there"
+            )
+        if not (out / "summary.json").is_file():
+            raise ValueError(
+                f"--overwrite: expected {str(out)!r} to hold an earlier run (summary.json), but "
+                "it does not; it is left as it is"
+            )
+    parent = out.parent if str(out.parent) else Path(".")
+    if not parent.is_dir():
+        raise FileNotFoundError(
+            f"--out: expected an existing folder for {str(out)!r}, but {str(parent)!r} "
+            "does not exist"
+        )
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise PermissionError(f"--out: expected a writable folder, but {str(parent)!r} is not")
 
-    summary = reproduce(
-        Path(args.out),
-        quick=args.quick,
-        seed=args.seed,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        progress=not args.no_progress,
-        experiments=args.experiments,
-    )
+
+def _check_args(args: argparse.Namespace) -> None:
+    from ..report import EXPERIMENTS
+
+    for name in args.experiments or ():
+        if name not in EXPERIMENTS:
+            raise ValueError(
+                f"--experiments: expected names among {list(EXPERIMENTS)}, but got {name!r}"
+            )
+    if args.scheduler is not None:
+        try:
+            import distributed  # noqa: F401
+        except ImportError:
+            raise ImportError(
+                f"--scheduler {args.scheduler}: expected the dask extra (dask.distributed), "
+                'but it is not installed: pip install -e ".[dask]"'
+            ) from None
+
+
+def _into_place(tmp: Path, out: Path) -> None:
+    """Rename the complete run ``tmp`` to ``out``; an earlier run there is removed after."""
+    if out.exists():
+        old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=out.parent))
+        os.replace(out, old / out.name)
+        try:
+            os.replace(tmp, out)
+        except BaseException:
+            os.replace(old / out.name, out)  # put the earlier run back
+            raise
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        os.replace(tmp, out)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from .. import report
+
+    out = Path(os.path.abspath(args.out))
+    _check_out(out, args.overwrite)
+    _check_args(args)
+    # the run goes to a hidden folder beside --out, renamed to --out when complete
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".part", dir=out.parent))
+    mask = os.umask(0)
+    os.umask(mask)
+    os.chmod(tmp, 0o777 & ~mask)  # mkdtemp's folder is private; the run's is not
+    try:
+        summary = report.reproduce(
+            tmp,
+            quick=args.quick,
+            seed=args.seed,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            progress=not args.no_progress,
+            experiments=args.experiments,
+        )
+        _into_place(tmp, out)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
     e = summary.get("experiment1")
     if e is not None:
         rows = [
@@ -58,10 +139,10 @@ def register(sub: Any) -> None:
     p.add_argument("--quick", action="store_true",
                    help="fewer tests (under 3 minutes on 2 cores)")
     p.add_argument("--out", default="reproduce-out", help="output folder (default reproduce-out)")
-    p.add_argument("--seed", type=int, default=0, help="seed of everything random (default 0)")
+    p.add_argument("--seed", type=seed, default=0, help="seed of everything random (default 0)")
     p.add_argument(
         "--workers",
-        type=int,
+        type=workers,
         default=None,
         help="worker processes for the tests (default: all cores; 0: in-process)",
     )
@@ -77,6 +158,8 @@ def register(sub: Any) -> None:
         metavar="NAME",
         help="run only these (experiment1 experiment2 experiment3; default all)",
     )
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace the earlier run in --out (a folder with summary.json)")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     p.add_argument("--json", action="store_true", help="also print summary.json")
     p.set_defaults(func=_run)
