@@ -9,10 +9,12 @@ command before any work is done.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
 import re
-from collections.abc import Iterable
+import zipfile
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -21,8 +23,10 @@ __all__ = [
     "check_outputs",
     "count",
     "degrees",
+    "load_skill",
     "positive_float",
     "positive_int",
+    "reading",
     "save_checked",
     "seed",
     "workers",
@@ -156,3 +160,36 @@ def save_checked(skill: Any, path: Path) -> Path:
     with atomic_path(path) as tmp:
         save_skill(skill, tmp)
     return path
+
+
+@contextlib.contextmanager
+def reading(path: str | os.PathLike[str]) -> Iterator[None]:
+    """Errors of a reader that do not say which file failed become a FormatError that does.
+
+    A number too large for a float, input nested too deeply, a truncated or foreign archive
+    (``OverflowError``, ``RecursionError``, ``EOFError``, ``zipfile.BadZipFile``).
+    """
+    from rulebase.errors import FormatError
+
+    try:
+        yield
+    except (OverflowError, RecursionError, EOFError, zipfile.BadZipFile) as exc:
+        why = {
+            OverflowError: "a number too large",
+            RecursionError: "data nested too deeply",
+            EOFError: "a truncated or empty file",
+            zipfile.BadZipFile: "a truncated or foreign archive",
+        }
+        kind = next(v for k, v in why.items() if isinstance(exc, k))
+        raise FormatError(
+            f"{os.fspath(path)}: expected a readable file, but got {kind} "
+            f"({type(exc).__name__}: {exc})"
+        ) from None
+
+
+def load_skill(path: str | os.PathLike[str]) -> Any:
+    """:func:`rulebase.io.load_skill`, with every failure naming the file."""
+    from rulebase.io import load_skill as load
+
+    with reading(path):
+        return load(path)

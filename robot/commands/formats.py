@@ -14,20 +14,19 @@ import argparse
 import sys
 from typing import Any
 
-from ._args import check_outputs, save_checked
+from ._args import check_outputs, load_skill, save_checked
 
 __all__ = ["register"]
 
 
 def _show(args: argparse.Namespace) -> int:
-    from rulebase.io import load_skill
 
     sys.stdout.write(str(load_skill(args.file)))
     return 0
 
 
 def _convert(args: argparse.Namespace) -> int:
-    from rulebase.io import SUFFIXES, load_skill
+    from rulebase.io import SUFFIXES
 
     (out,) = check_outputs((args.output, SUFFIXES, "OUT"))
     skill = load_skill(args.input)
@@ -40,7 +39,7 @@ def _convert(args: argparse.Namespace) -> int:
 
 
 def _example(args: argparse.Namespace) -> int:
-    from rulebase.io import SUFFIXES, example_path, load_skill
+    from rulebase.io import SUFFIXES, example_path
 
     (checked,) = check_outputs((args.output, SUFFIXES, "-o"))
     path = example_path(args.name)

@@ -19,13 +19,13 @@ import itertools
 import sys
 from typing import Any
 
-from ._args import check_outputs, positive_int, save_checked, seed
+from ._args import check_outputs, load_skill, positive_int, save_checked, seed
 
 __all__ = ["register"]
 
 
 def _reduce(args: argparse.Namespace) -> int:
-    from rulebase.io import SUFFIXES, load_skill
+    from rulebase.io import SUFFIXES
     from rulebase.resolution import reduce
 
     (out,) = check_outputs((args.output, SUFFIXES, "-o"))
@@ -41,7 +41,6 @@ def _reduce(args: argparse.Namespace) -> int:
 
 
 def _levels(args: argparse.Namespace) -> int:
-    from rulebase.io import load_skill
     from rulebase.resolution import resolution_tree, tree_levels
 
     skill = load_skill(args.file)
@@ -65,7 +64,6 @@ def _levels(args: argparse.Namespace) -> int:
 
 def _similar(args: argparse.Namespace) -> int:
     from rulebase.common import common_sru_candidates
-    from rulebase.io import load_skill
 
     a, b = load_skill(args.a), load_skill(args.b)
     pairs = common_sru_candidates(a, b, args.threshold, method=args.method)
@@ -85,7 +83,6 @@ def _graph(args: argparse.Namespace) -> int:
     from rulebase.common import common_sru_candidates, merge_common
     from rulebase.files import atomic_path
     from rulebase.graph import SkillGraph
-    from rulebase.io import load_skill
 
     graphml, json_out, png = check_outputs(
         (args.graphml, (".graphml",), "--graphml"),

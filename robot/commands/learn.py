@@ -15,7 +15,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from ._args import check_outputs, count, positive_int, save_checked, seed
+from ._args import check_outputs, count, positive_int, reading, save_checked, seed
 
 __all__ = ["TASKS", "register", "task_variables"]
 
@@ -76,7 +76,8 @@ def _learn(args: argparse.Namespace) -> int:
     if not snames or not rnames:
         raise ValueError("learn: expected --stimuli and --responses (comma-separated column "
                          "names) or --task, but got neither")
-    X, Y, snames_t, rnames_t = load_demonstrations(args.demos, snames, rnames)
+    with reading(args.demos):
+        X, Y, snames_t, rnames_t = load_demonstrations(args.demos, snames, rnames)
     learner = SkillLearner(
         n_stimulus_terms=args.terms, n_response_terms=args.response_terms, and_op=args.and_op,
         method=args.method, epochs=args.epochs, random_state=args.seed, name=args.name,

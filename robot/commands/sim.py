@@ -16,7 +16,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from ._args import angle_list, check_outputs, degrees, positive_float, seed
+from ._args import angle_list, check_outputs, degrees, load_skill, positive_float, seed
 
 __all__ = ["DEMO_SUFFIXES", "TASK_CHOICES", "register"]
 
@@ -85,7 +85,6 @@ def _straight(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def _simulate(args: argparse.Namespace) -> int:
-    from rulebase.io import load_skill
 
     from ..envs import make_env
     from ..mcap_log import McapLogger

@@ -73,8 +73,8 @@ def test_similar_lists_the_candidate_pairs(files, capsys):
 
 
 def test_similar_refuses_bad_thresholds_and_other_variables(files, tmp_path, capsys):
-    with pytest.raises(SystemExit):
-        main(["similar", str(files["circle"]), str(files["ellipse"]), "--threshold", "1.5"])
+    assert main(["similar", str(files["circle"]), str(files["ellipse"]), "--threshold",
+                 "1.5"]) == 2
     assert "expected a number in [0, 1]" in capsys.readouterr().err
     other = skill(5, 3, "other")
     other = replace(other, stimuli=(Variable("range", 0.0, 4.0), other.stimuli[1]))
