@@ -24,6 +24,7 @@ the worker import ``robot``, which registers the ids).
 from __future__ import annotations
 
 import concurrent.futures as cf
+import logging
 import math
 import os
 from collections.abc import Callable, Iterable, Sequence
@@ -150,6 +151,8 @@ def make_executor(workers: int | None = None, scheduler: str | None = None) -> c
         ``LocalCluster(n_workers=workers, threads_per_worker=1, dashboard_address=":0")``
         (its HTTP server on a free port).
         Anything else: the address of a running Dask scheduler (``"tcp://host:8786"``).
+        Dask's ``distributed`` loggers are set to the root logger's level (WARNING unless
+        the application configured more), so a cluster starts without its INFO lines.
 
     Returns
     -------
@@ -174,9 +177,16 @@ def make_executor(workers: int | None = None, scheduler: str | None = None) -> c
         from distributed import Client, LocalCluster
     except ImportError as exc:
         raise ImportError(
-            "a Dask scheduler was named, but dask.distributed is not installed: "
-            "pip install 'fuzzy-skills[dask]' (or 'dask[distributed]')"
+            f"scheduler {scheduler!r}: expected dask.distributed (the dask extra), but it is "
+            "not installed: pip install -e \".[dask]\" (or pip install 'dask[distributed]')",
+            name=exc.name,
         ) from exc
+    # distributed sets its loggers to INFO when imported (a cluster's start is some 30 INFO
+    # lines per worker); they follow the application's root level instead, WARNING unless
+    # it asked for more
+    logging.getLogger("distributed").setLevel(
+        max(logging.getLogger().getEffectiveLevel(), logging.DEBUG)
+    )
     if scheduler == "local":
         n = workers or os.cpu_count() or 1
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, dashboard_address=":0",
