@@ -3,7 +3,10 @@
 A :class:`SkillGraph` is a small immutable value around a frozen networkx ``DiGraph``.
 Transforms (:meth:`SkillGraph.add_skill`, :meth:`SkillGraph.with_transitions`,
 :func:`rulebase.resolution.resolution_provenance`, :func:`rulebase.common.merge_common`)
-are graph-first functions that return a new graph and never touch their input.
+are graph-first functions that return a new graph and never touch their input.  The file
+formats are in :mod:`rulebase.graph_readwrite`, the drawing in :mod:`rulebase.graph_drawing`;
+the methods ``to_graphml``, ``read_graphml``, ``to_node_link``, ``from_node_link`` and
+``draw`` call them.
 
 Node and edge attributes
 ------------------------
@@ -51,7 +54,6 @@ True
 
 from __future__ import annotations
 
-import io
 import json
 import math
 from collections.abc import Iterable, Mapping
@@ -62,6 +64,7 @@ from typing import Any
 import networkx as nx
 import numpy as np
 
+from . import graph_drawing, graph_readwrite
 from .errors import FormatError
 from .io import variable_from_json, variable_to_json
 from .sets import Gaussian, Variable
@@ -71,8 +74,6 @@ __all__ = ["EDGE_KINDS", "NODE_KINDS", "SkillGraph", "sru_node_id"]
 
 NODE_KINDS = ("skill", "sru")
 EDGE_KINDS = ("has", "merged_from", "transition")
-FORMAT = "fuzzy-skills-graph"
-VERSION = 1
 
 
 def sru_node_id(owner: str, sru_name: str) -> str:
@@ -253,7 +254,7 @@ class SkillGraph:
         if not isinstance(G, nx.DiGraph) or G.is_multigraph():
             raise TypeError(f"SkillGraph: expected a networkx DiGraph, but got {type(G).__name__}")
         H = nx.DiGraph()
-        H.graph.update({"format": FORMAT, "version": VERSION})
+        H.graph.update({"format": graph_readwrite.FORMAT, "version": graph_readwrite.VERSION})
         H.add_nodes_from((n, dict(d)) for n, d in G.nodes(data=True))
         H.add_edges_from((u, v, dict(d)) for u, v, d in G.edges(data=True))
         _validate(H)
@@ -441,186 +442,32 @@ class SkillGraph:
             f"{self.graph.number_of_nodes()} nodes, {self.graph.number_of_edges()} edges>"
         )
 
-    # ----------------------------------------------------------------- export
+    # ------------------------------------------------- files (graph_readwrite)
     def to_graphml(self, path: str | Path) -> None:
         """Write GraphML (every attribute is a scalar; read back with :meth:`read_graphml`)."""
-        nx.write_graphml(self.to_networkx(), str(path))
+        graph_readwrite.write_graphml(self.to_networkx(), path)
 
     @classmethod
     def read_graphml(cls, path: str | Path) -> SkillGraph:
         """Read a graph written by :meth:`to_graphml`; ``FormatError`` if it is not one."""
-        try:
-            G = nx.read_graphml(str(path))
-        except (nx.NetworkXError, ValueError, KeyError) as exc:
-            raise FormatError(
-                f"{path}: expected a GraphML skill graph, but reading failed: {exc}"
-            ) from None
-        if G.graph.get("format") != FORMAT:
-            raise FormatError(
-                f"{path}: expected a {FORMAT!r} GraphML file, "
-                f"but got format {G.graph.get('format')!r}"
-            )
-        if not isinstance(G, nx.DiGraph) or G.is_multigraph():
-            raise FormatError(f"{path}: expected a directed simple graph")
-        return cls(G)
+        return cls(graph_readwrite.read_graphml(path))
 
     def to_node_link(self, path: str | Path | None = None) -> dict[str, Any]:
         """networkx node-link data (``edges="edges"``), also written as JSON to ``path``."""
-        data = nx.node_link_data(self.to_networkx(), edges="edges")
-        if path is not None:
-            Path(path).write_text(json.dumps(data, indent=1) + "\n", encoding="utf-8")
-        return data
+        return graph_readwrite.node_link_data(self.to_networkx(), path)
 
     @classmethod
     def from_node_link(cls, data: Mapping[str, Any] | str | Path) -> SkillGraph:
         """Read node-link data: a mapping, or the path of a JSON file from :meth:`to_node_link`."""
-        if not isinstance(data, Mapping):
-            try:
-                data = json.loads(Path(data).read_text(encoding="utf-8"))
-            except json.JSONDecodeError as exc:
-                raise FormatError(f"{data}: expected node-link JSON, but got: {exc}") from None
-        if not isinstance(data, Mapping) or data.get("graph", {}).get("format") != FORMAT:
-            raise FormatError(
-                f"node-link data: expected a {FORMAT!r} graph, but got {str(data)[:80]!r}"
-            )
-        try:
-            G = nx.node_link_graph(dict(data), directed=True, multigraph=False, edges="edges")
-        except (nx.NetworkXError, KeyError, TypeError) as exc:
-            raise FormatError(
-                f"node-link data: expected networkx node-link data, but got: {exc}"
-            ) from None
-        return cls(G)
+        return cls(graph_readwrite.node_link_graph(data))
 
-    # ---------------------------------------------------------------- drawing
-    def _layout(self) -> dict[str, tuple[float, float]]:
-        """Skills on top, the pool in the middle (grouped by owners), provenance below."""
-        G = self.graph
-        skills = self.skills()
-        rank = {s: i for i, s in enumerate(skills)}
-        pool = set(self.pool())
-        pooled = sorted(
-            pool,
-            key=lambda n: (
-                sorted(rank[s] for s in self.owners(n)),
-                len(self.owners(n)),
-                min(G.edges[s, n]["order"] for s in self.owners(n)),
-                n,
-            ),
-        )
-        pos: dict[str, tuple[float, float]] = {}
-        width = max(len(pooled) - 1, 1)
-        for i, n in enumerate(pooled):
-            pos[n] = (i / width, 0.0)
-        for i, s in enumerate(skills):  # evenly spaced, in the order they were added
-            pos[s] = ((i + 0.5) / len(skills), 1.0)
-        rest = [n for n, d in G.nodes(data=True) if d["kind"] == "sru" and n not in pool]
-        by_level: dict[int, list[str]] = {}
-        for n in rest:
-            by_level.setdefault(int(G.nodes[n].get("rbt_level", 0)), []).append(n)
-        U = G.to_undirected(as_view=True)
-
-        def placed(ns: list[str]) -> int:
-            return sum(1 for n in ns for m in U[n] if m in pos)
-
-        todo = dict(by_level)
-        row = 0
-        while todo:  # the row most tied to what is placed goes next, each ordered by barycentre
-            level = max(sorted(todo, reverse=True), key=lambda lv: placed(todo[lv]))
-            ns = todo.pop(level)
-
-            def bary(n: str) -> tuple[float, str]:
-                xs = [pos[m][0] for m in U[n] if m in pos]
-                return (float(np.mean(xs)) if xs else 0.5, n)
-
-            keyed = sorted((bary(n), n) for n in ns)
-            lo, hi = keyed[0][0][0], keyed[-1][0][0]
-            for x, (_, n) in zip(np.linspace(lo, hi, len(keyed)), keyed, strict=True):
-                pos[n] = (float(x), -0.8 - 0.4 * row)
-            row += 1
-        return pos
-
+    # ------------------------------------------------------ drawing (graph_drawing)
     def draw(self, ax: Any = None, labels: bool | None = None) -> Any:
-        """Draw the graph with matplotlib and return the axes.
-
-        Skills are squares on top; the pool of SRUs is the middle row (common SRUs in
-        orange, between their skills); SRUs that only provenance reaches (merged-away
-        pairs, resolution-tree nodes) are small grey dots below.  ``has`` edges are solid,
-        ``merged_from`` dashed grey, ``transition`` edges red arrows.  ``labels``: show SRU
-        names (default: when the pool has at most 40 SRUs).
-        """
-        import matplotlib.pyplot as plt
-
-        if ax is None:
-            _, ax = plt.subplots(figsize=(9, 4.5))
-        G = self.graph
-        pos = self._layout()
-        pool = set(self.pool())
-        skills = list(self.skills())
-        shared = [n for n in pool if len(self.owners(n)) > 1]
-        own = [n for n in pool if len(self.owners(n)) == 1]
-        rest = [n for n in G if n not in pool and n not in skills]
-        by_kind: dict[str, list[tuple[str, str]]] = {k: [] for k in EDGE_KINDS}
-        for u, v, d in G.edges(data=True):
-            by_kind[d["kind"]].append((u, v))
-        nx.draw_networkx_edges(
-            G,
-            pos,
-            edgelist=by_kind["merged_from"],
-            ax=ax,
-            edge_color="0.7",
-            style="dashed",
-            arrows=False,
-            width=0.6,
-        )
-        nx.draw_networkx_edges(
-            G, pos, edgelist=by_kind["has"], ax=ax, edge_color="0.35", arrows=False, width=0.8
-        )
-        nx.draw_networkx_edges(
-            G,
-            pos,
-            edgelist=by_kind["transition"],
-            ax=ax,
-            edge_color="tab:red",
-            arrows=True,
-            connectionstyle="arc3,rad=0.2",
-            width=1.0,
-        )
-        nx.draw_networkx_nodes(G, pos, nodelist=rest, ax=ax, node_size=12, node_color="0.75")
-        nx.draw_networkx_nodes(G, pos, nodelist=own, ax=ax, node_size=60, node_color="tab:blue")
-        nx.draw_networkx_nodes(
-            G, pos, nodelist=shared, ax=ax, node_size=90, node_color="tab:orange"
-        )
-        nx.draw_networkx_nodes(
-            G, pos, nodelist=skills, ax=ax, node_size=500, node_shape="s", node_color="tab:green"
-        )
-        nx.draw_networkx_labels(
-            G, pos, labels={s: s for s in skills}, ax=ax, font_size=9, verticalalignment="bottom"
-        )
-        if labels if labels is not None else len(pool) <= 40:
-            texts = nx.draw_networkx_labels(
-                G,
-                {n: (x, y - 0.06) for n, (x, y) in pos.items()},
-                labels={n: G.nodes[n]["name"] for n in pool},
-                ax=ax,
-                font_size=6,
-                verticalalignment="top",
-            )
-            for t in texts.values():
-                t.set_rotation(90)
-        ax.set_title(f"{len(skills)} skills, {len(pool)} SRUs in the pool, {len(shared)} shared")
-        ax.set_axis_off()
-        return ax
+        """Draw with matplotlib, return the axes (:func:`rulebase.graph_drawing.draw`)."""
+        return graph_drawing.draw(self, ax=ax, labels=labels)
 
     def _repr_png_(self) -> bytes:
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
-
-        fig = Figure(figsize=(9, 4.5))
-        FigureCanvasAgg(fig)
-        self.draw(ax=fig.add_subplot())
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=80, bbox_inches="tight")
-        return buf.getvalue()
+        return graph_drawing.to_png(self)
 
     def _repr_html_(self) -> str:
         from html import escape
