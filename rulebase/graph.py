@@ -10,23 +10,27 @@ the methods ``to_graphml``, ``read_graphml``, ``to_node_link``, ``from_node_link
 
 Node and edge attributes
 ------------------------
-Every attribute is a ``str``, ``int``, ``float`` or ``bool`` (containers are JSON strings),
-so GraphML and node-link JSON store the graph as it is and read it back equal.
+Nodes hold the values themselves (a :class:`Skill`'s variables, an :class:`SRU`); the
+writers of :mod:`rulebase.graph_readwrite` turn them into JSON strings, so that GraphML and
+node-link JSON store every attribute as a ``str``, ``int``, ``float`` or ``bool``, and the
+readers rebuild them exactly.  Further attributes are scalars.
 
 Skill nodes, id = the skill's name:
 
-``kind="skill"``, ``name`` (str), ``stimuli`` and ``responses`` (JSON lists of
-``{"name", "low", "high", "unit", "labels": [[word, value], ...], "description"}``),
-``and_op`` and ``or_op`` (str).
+``kind="skill"``, ``name`` (str), ``stimuli`` and ``responses`` (tuples of
+:class:`Variable`), ``and_op`` and ``or_op`` (str).  In the files: ``stimuli`` and
+``responses`` are JSON lists of ``{"name", "low", "high", "unit", "labels": [[word,
+value], ...], "description"}``.
 
 SRU nodes, id = ``"<skill>/<sru name>"`` (a common SRU of skills ``a`` and ``b``:
 ``"a+b/<name>"``; ``/`` and ``+`` cannot occur in names, so ids never clash):
 
 ``kind="sru"``, ``name`` (the SRU's name inside its skills), ``origin`` (the skill, or
-``"a+b"``, it was made for), ``premise`` and ``consequent`` (JSON ``[[mean, sigma], ...]``
-in the variables' physical units, one pair per stimulus/response; floats are written with
-``repr``, so the SRU is rebuilt exactly); resolution-tree nodes also carry ``rbt_level``
-(int, the number of nodes at their depth of the tree).
+``"a+b"``, it was made for), ``sru`` (the :class:`SRU`, in the variables' physical
+units); resolution-tree nodes also carry ``rbt_level`` (int, the number of nodes at their
+depth of the tree).  In the files ``sru`` is written in its place as ``premise`` and
+``consequent``, JSON ``[[mean, sigma], ...]`` with one pair per stimulus/response and the
+floats written with ``repr``, so the SRU is rebuilt exactly.
 
 Edges:
 
@@ -54,7 +58,6 @@ True
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
@@ -66,8 +69,7 @@ import numpy as np
 
 from . import graph_drawing, graph_readwrite
 from .errors import FormatError
-from .io import variable_from_json, variable_to_json
-from .sets import Gaussian, Variable
+from .sets import Variable
 from .skill import SRU, Skill
 
 __all__ = ["EDGE_KINDS", "NODE_KINDS", "SkillGraph", "sru_node_id"]
@@ -95,93 +97,80 @@ def _scalar(value: Any, what: str) -> str | int | float | bool:
     raise TypeError(f"{what}: expected a str, int, float or bool, but got {value!r}")
 
 
-def _variable_json(vs: tuple[Variable, ...]) -> str:
-    return json.dumps([variable_to_json(v) for v in vs])
-
-
-def _variables(text: str, what: str) -> tuple[Variable, ...]:
-    try:
-        items = json.loads(text)
-        if not isinstance(items, list):
-            raise FormatError(f"expected a list, but got {type(items).__name__}")
-        return tuple(variable_from_json(d, f"{what}[{i}]") for i, d in enumerate(items))
-    except (TypeError, ValueError) as exc:
-        raise FormatError(
-            f"{what}: expected a JSON list of variables, but got {text!r}: {exc}"
-        ) from None
-
-
-def _sets_json(sets: tuple[Gaussian, ...]) -> str:
-    return json.dumps([[g.mean, g.sigma] for g in sets])
-
-
-def _sets(text: str, what: str) -> tuple[Gaussian, ...]:
-    try:
-        return tuple(Gaussian(float(m), float(s)) for m, s in json.loads(text))
-    except (TypeError, ValueError) as exc:
-        raise FormatError(
-            f"{what}: expected a JSON list of [mean, sigma] pairs, but got {text!r}: {exc}"
-        ) from None
+# attribute names an SRU node keeps for its SRU (in memory and in the files)
+_SRU_KEYS = frozenset({"kind", "name", "origin", "sru", "premise", "consequent"})
 
 
 def sru_attributes(sru: SRU, origin: str, **extra: Any) -> dict[str, Any]:
     """The node attributes of an SRU node (see the module docstring)."""
-    attrs = {
-        "kind": "sru",
-        "name": sru.name,
-        "origin": origin,
-        "premise": _sets_json(sru.premise),
-        "consequent": _sets_json(sru.consequent),
-    }
+    if not isinstance(sru, SRU):
+        raise TypeError(f"sru_attributes: expected an SRU, but got {type(sru).__name__}")
+    attrs: dict[str, Any] = {"kind": "sru", "name": sru.name, "origin": origin, "sru": sru}
     for k, v in extra.items():
+        if k in _SRU_KEYS:
+            raise ValueError(
+                f"SRU node attribute {k!r}: expected a name other than {sorted(_SRU_KEYS)}"
+            )
         attrs[k] = _scalar(v, f"SRU node attribute {k!r}")
     return attrs
-
-
-def sru_from_attributes(attrs: Mapping[str, Any], node: str = "?") -> SRU:
-    """Rebuild the :class:`SRU` stored in an SRU node's attributes."""
-    return SRU(
-        _sets(attrs["premise"], f"SRU node {node!r} premise"),
-        _sets(attrs["consequent"], f"SRU node {node!r} consequent"),
-        attrs["name"],
-    )
 
 
 def _skill_attributes(skill: Skill) -> dict[str, Any]:
     return {
         "kind": "skill",
         "name": skill.name,
-        "stimuli": _variable_json(skill.stimuli),
-        "responses": _variable_json(skill.responses),
+        "stimuli": skill.stimuli,
+        "responses": skill.responses,
         "and_op": skill.and_op,
         "or_op": skill.or_op,
     }
 
 
+def _check_node(n: Any, d: Mapping[str, Any]) -> None:
+    """Raise :class:`FormatError` unless node ``n``'s attributes hold the values they should."""
+    kind = d.get("kind")
+    if kind not in NODE_KINDS:
+        raise FormatError(
+            f"skill graph node {n!r}: expected kind in {NODE_KINDS}, but got {kind!r}"
+        )
+    if kind == "skill":
+        need = {"name": str, "stimuli": tuple, "responses": tuple, "and_op": str, "or_op": str}
+    else:
+        need = {"name": str, "origin": str, "sru": SRU}
+    wrong = [k for k, t in need.items() if not isinstance(d.get(k), t)]
+    if kind == "skill":
+        wrong += [k for k in ("stimuli", "responses") if k not in wrong
+                  and not all(isinstance(v, Variable) for v in d[k])]
+    if wrong:
+        what = ", ".join(f"{k} ({'tuple of Variable' if need[k] is tuple else need[k].__name__})"
+                         for k in wrong)
+        raise FormatError(
+            f"skill graph {kind} node {n!r}: expected the attributes {what}, "
+            f"but got {', '.join(repr(d.get(k))[:60] for k in wrong)}"
+        )
+    if kind == "skill" and d["name"] != n:
+        raise FormatError(
+            f"skill graph skill node {n!r}: expected its id to be its name, "
+            f"but got name {d['name']!r}"
+        )
+    if kind == "sru":
+        if d["name"] != d["sru"].name:
+            raise FormatError(
+                f"skill graph SRU node {n!r}: expected name {d['sru'].name!r} (its SRU's), "
+                f"but got {d['name']!r}"
+            )
+        clash = sorted({"premise", "consequent"} & set(d))
+        if clash:
+            raise FormatError(
+                f"skill graph SRU node {n!r}: expected its sets in 'sru' alone, but it also "
+                f"has {clash}"
+            )
+
+
 def _validate(G: nx.DiGraph) -> None:
     """Raise :class:`FormatError` unless ``G`` follows the documented schema."""
     for n, d in G.nodes(data=True):
-        kind = d.get("kind")
-        if kind not in NODE_KINDS:
-            raise FormatError(
-                f"skill graph node {n!r}: expected kind in {NODE_KINDS}, but got {kind!r}"
-            )
-        need = (
-            ("name", "stimuli", "responses", "and_op", "or_op")
-            if kind == "skill"
-            else ("name", "origin", "premise", "consequent")
-        )
-        missing = [k for k in need if not isinstance(d.get(k), str)]
-        if missing:
-            raise FormatError(
-                f"skill graph {kind} node {n!r}: expected string attributes {missing}, "
-                "but they are missing"
-            )
-        if kind == "skill" and d["name"] != n:
-            raise FormatError(
-                f"skill graph skill node {n!r}: expected its id to be its name, "
-                f"but got name {d['name']!r}"
-            )
+        _check_node(n, d)
     for u, v, d in G.edges(data=True):
         kind = d.get("kind")
         if kind not in EDGE_KINDS:
@@ -391,16 +380,16 @@ class SkillGraph:
         """The :class:`SRU` stored at SRU node ``node``."""
         if node not in self.graph or self.graph.nodes[node]["kind"] != "sru":
             raise KeyError(f"skill graph: expected an SRU node id, but got {node!r}")
-        return sru_from_attributes(self.graph.nodes[node], node)
+        return self.graph.nodes[node]["sru"]
 
     def skill(self, name: str) -> Skill:
-        """Rebuild the :class:`Skill` called ``name`` from its node and its SRUs."""
+        """The :class:`Skill` called ``name``, made of its node's variables and its SRUs."""
         self._check_skill(name)
         d = self.graph.nodes[name]
         return Skill(
             name,
-            _variables(d["stimuli"], f"skill {name!r} stimuli"),
-            _variables(d["responses"], f"skill {name!r} responses"),
+            d["stimuli"],
+            d["responses"],
             tuple(self.sru(n) for n in self.srus(name)),
             d["and_op"],
             d["or_op"],
@@ -444,8 +433,8 @@ class SkillGraph:
 
     # ------------------------------------------------- files (graph_readwrite)
     def to_graphml(self, path: str | Path) -> None:
-        """Write GraphML (every attribute is a scalar; read back with :meth:`read_graphml`)."""
-        graph_readwrite.write_graphml(self.to_networkx(), path)
+        """Write GraphML (:func:`rulebase.graph_readwrite.write_graphml`)."""
+        graph_readwrite.write_graphml(self.graph, path)
 
     @classmethod
     def read_graphml(cls, path: str | Path) -> SkillGraph:
@@ -454,7 +443,7 @@ class SkillGraph:
 
     def to_node_link(self, path: str | Path | None = None) -> dict[str, Any]:
         """networkx node-link data (``edges="edges"``), also written as JSON to ``path``."""
-        return graph_readwrite.node_link_data(self.to_networkx(), path)
+        return graph_readwrite.node_link_data(self.graph, path)
 
     @classmethod
     def from_node_link(cls, data: Mapping[str, Any] | str | Path) -> SkillGraph:

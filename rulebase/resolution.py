@@ -61,7 +61,7 @@ from typing import Any
 import networkx as nx
 import numpy as np
 
-from .graph import SkillGraph, sru_attributes, sru_from_attributes, sru_node_id
+from .graph import SkillGraph, sru_attributes, sru_node_id
 from .similarity import merge_srus
 from .skill import SRU, Skill
 from .types import FloatArray, IntArray
@@ -425,10 +425,7 @@ def resolution_provenance(graph: SkillGraph, tree: nx.DiGraph) -> SkillGraph:
         node = sru_node_id(name, d["name"])
         ids[n] = node
         if node in H:
-            if (
-                H.nodes[node]["kind"] != "sru"
-                or sru_from_attributes(H.nodes[node], node) != d["sru"]
-            ):
+            if H.nodes[node]["kind"] != "sru" or H.nodes[node]["sru"] != d["sru"]:
                 raise ValueError(
                     f"resolution_provenance: expected node {node!r} to be free or to hold "
                     f"the tree's "

@@ -14,6 +14,8 @@ from skill_strategies import random_skill, skills
 
 from rulebase import SRU, FormatError, Gaussian, Skill, SkillGraph, Variable
 from rulebase.common import common_sru_candidates, merge_common
+from rulebase.graph import sru_attributes
+from rulebase.graph_readwrite import from_scalars, to_scalars
 from rulebase.resolution import reduce, resolution_tree
 
 matplotlib.use("Agg")
@@ -56,8 +58,10 @@ def test_queries_and_exact_rebuild():
     assert g.sru("wall_follow/a.1") == sk.srus[0]
     assert g.owners("other/r1") == ("other",)
     n = g.graph.nodes["wall_follow/a.1"]
-    assert (n["kind"], n["name"], n["origin"]) == ("sru", "a.1", "wall_follow")
-    assert json.loads(n["premise"]) == [[0.1 + 0.2, 1e-9], [-0.0, 1.0 / 3.0]]
+    assert n == {"kind": "sru", "name": "a.1", "origin": "wall_follow", "sru": sk.srus[0]}
+    assert n["sru"] is sk.srus[0]  # the node holds the value, not a copy or text
+    s = g.graph.nodes["wall_follow"]
+    assert s["stimuli"] is sk.stimuli and s["responses"] is sk.responses
     assert g.graph.edges["wall_follow", "wall_follow/b-2"] == {"kind": "has", "order": 1}
     with pytest.raises(KeyError, match="expected one of the skills"):
         g.skill("nope")
@@ -99,7 +103,7 @@ def test_graphml_reads_back_with_networkx_and_as_a_skill_graph(tmp_path):
     path = tmp_path / "g.graphml"
     g.to_graphml(path)
     G = nx.read_graphml(path)
-    assert graph_data(G) == graph_data(g.graph)
+    assert graph_data(G) == graph_data(to_scalars(g.graph))
     back = SkillGraph.read_graphml(path)
     assert back == g
     for name in g.skills():
@@ -112,9 +116,60 @@ def test_node_link_reads_back_with_networkx_and_as_a_skill_graph(tmp_path):
     path = tmp_path / "g.json"
     data = g.to_node_link(path)
     G = nx.node_link_graph(json.loads(path.read_text()), edges="edges")
-    assert graph_data(G) == graph_data(g.graph)
+    assert graph_data(G) == graph_data(to_scalars(g.graph))
     assert SkillGraph.from_node_link(path) == g == SkillGraph.from_node_link(data)
     assert SkillGraph.from_node_link(path).skill("wall_follow") == labelled_skill()
+
+
+def test_files_hold_text_and_reading_rebuilds_the_values_exactly(tmp_path):
+    sk = labelled_skill()
+    g = two_skill_graph().add_skill(sk)
+    G = to_scalars(g.graph)
+    n = G.nodes["wall_follow/a.1"]
+    assert list(n) == ["kind", "name", "origin", "premise", "consequent"]
+    assert json.loads(n["premise"]) == [[0.1 + 0.2, 1e-9], [-0.0, 1.0 / 3.0]]
+    assert json.loads(G.nodes["wall_follow"]["stimuli"])[0]["labels"] == [["near", 0.3],
+                                                                          ["far", 2.0]]
+    for n, d in G.nodes(data=True):
+        assert all(isinstance(v, (str, int, float, bool)) for v in d.values()), n
+    back = from_scalars(G)
+    assert graph_data(back) == graph_data(g.graph)
+    for n in g.graph:  # attribute order survives both ways
+        assert list(back.nodes[n]) == list(g.graph.nodes[n])
+    g.to_graphml(tmp_path / "g.graphml")
+    g.to_node_link(tmp_path / "g.json")
+    for h in (SkillGraph.read_graphml(tmp_path / "g.graphml"),
+              SkillGraph.from_node_link(tmp_path / "g.json")):
+        assert graph_data(h.graph) == graph_data(g.graph)
+        assert all(list(h.graph.nodes[n]) == list(g.graph.nodes[n]) for n in g.graph)
+        m = h.graph.nodes["wall_follow/a.1"]["sru"]
+        assert m == sk.srus[0] and m.premise[1].mean == -0.0
+        assert str(m.premise[1].mean) == "-0.0" and m.consequent[0].mean == 5e-324
+        h.to_graphml(tmp_path / "again.graphml")
+        assert (tmp_path / "again.graphml").read_bytes() == (tmp_path / "g.graphml").read_bytes()
+
+
+def test_values_are_checked_on_the_nodes_and_in_the_files(tmp_path):
+    sk = labelled_skill()
+    G = SkillGraph.from_skills(sk).to_networkx()
+    G.nodes["wall_follow/a.1"]["sru"] = "[[0.3, 1e-9]]"  # text where the SRU belongs
+    with pytest.raises(FormatError, match="sru"):
+        SkillGraph(G)
+    G = SkillGraph.from_skills(sk).to_networkx()
+    G.nodes["wall_follow/a.1"]["name"] = "other"
+    with pytest.raises(FormatError, match="its SRU's"):
+        SkillGraph(G)
+    G = SkillGraph.from_skills(sk).to_networkx()
+    G.nodes["wall_follow"]["stimuli"] = ("right",)
+    with pytest.raises(FormatError, match="tuple of Variable"):
+        SkillGraph(G)
+    with pytest.raises(ValueError, match="other than"):
+        sru_attributes(sk.srus[0], "wall_follow", premise=1)
+    H = to_scalars(SkillGraph.from_skills(sk).graph)
+    H.nodes["wall_follow/a.1"]["premise"] = "[[0.3]]"
+    nx.write_graphml(H, tmp_path / "bad.graphml")
+    with pytest.raises(FormatError, match="mean, sigma"):
+        SkillGraph.read_graphml(tmp_path / "bad.graphml")
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -126,6 +181,7 @@ def test_any_skill_survives_both_exports(tmp_path_factory, sk):
     g.to_node_link(d / "g.json")
     assert SkillGraph.read_graphml(d / "g.graphml").skill(sk.name) == sk
     assert SkillGraph.from_node_link(d / "g.json").skill(sk.name) == sk
+    assert SkillGraph.read_graphml(d / "g.graphml") == g == SkillGraph.from_node_link(d / "g.json")
 
 
 def test_transitions_are_sanitised_and_checked():
