@@ -317,15 +317,6 @@ class SkillGraph:
             H.add_edge(u, v, **data)
         return SkillGraph(H)
 
-    def with_resolution(self, tree: nx.DiGraph) -> SkillGraph:
-        """Add a resolution tree's merges as provenance.
-
-        See :func:`rulebase.resolution.resolution_provenance`.
-        """
-        from .resolution import resolution_provenance
-
-        return resolution_provenance(self, tree)
-
     def to_networkx(self) -> nx.DiGraph:
         """A mutable copy of the underlying graph."""
         H = nx.DiGraph()

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import ast
 import json
 from dataclasses import replace
+from pathlib import Path
 
 import matplotlib
 import networkx as nx
@@ -16,7 +18,7 @@ from rulebase import SRU, FormatError, Gaussian, Skill, SkillGraph, Variable
 from rulebase.common import common_sru_candidates, merge_common
 from rulebase.graph import sru_attributes
 from rulebase.graph_readwrite import from_scalars, to_scalars
-from rulebase.resolution import reduce, resolution_tree
+from rulebase.resolution import reduce, resolution_provenance, resolution_tree
 
 matplotlib.use("Agg")
 
@@ -243,7 +245,7 @@ def test_foreign_or_broken_graphs_are_refused(tmp_path):
 def test_draw_and_notebook_reprs():
     sk = random_skill(4, p=3, k=20)
     T = resolution_tree(sk, seed=0)
-    g = SkillGraph.from_skills(reduce(sk, 8, seed=0)).with_resolution(T)
+    g = resolution_provenance(SkillGraph.from_skills(reduce(sk, 8, seed=0)), T)
     g = g.add_skill(replace(random_skill(5, p=3, k=5), name="other"))
     from matplotlib.figure import Figure
 
@@ -255,3 +257,13 @@ def test_draw_and_notebook_reprs():
     html = g._repr_html_()
     assert "random" in html and "other" in html
     assert "13 SRUs in the pool" in repr(g)
+
+
+def test_graph_modules_import_no_transform_and_have_no_method_twins():
+    import rulebase
+
+    for mod in ("graph", "graph_readwrite", "graph_drawing"):
+        tree = ast.parse((Path(rulebase.__file__).parent / f"{mod}.py").read_text("utf-8"))
+        imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
+        assert not imported & {"resolution", "common", "rulebase.resolution", "rulebase.common"}
+    assert not hasattr(SkillGraph, "with_resolution")  # resolution_provenance(graph, tree)

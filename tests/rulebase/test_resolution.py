@@ -252,7 +252,7 @@ def test_provenance_edges_in_the_skill_graph():
     for held in (sk, small):
         g = SkillGraph.from_skills(held, one_d([0.1, 0.2], name="other"))
         before = g.to_node_link()
-        h = g.with_resolution(T)
+        h = resolution_provenance(g, T)
         assert g.to_node_link() == before  # input unchanged
         assert h.pool_size() == g.pool_size() and h.skill("hallway") == held
         real = [n for n, d in T.nodes(data=True) if not d["dummy"]]
@@ -265,8 +265,7 @@ def test_provenance_edges_in_the_skill_graph():
             assert list(h.provenance(node)) == want
             for c in want:
                 assert h.graph.edges[node, c]["rbt_level"] == T.nodes[n]["level"]
-        assert resolution_provenance(g, T) == h
     with pytest.raises(ValueError, match="match none"):
-        SkillGraph.from_skills(hallway_like(30, seed=8)).with_resolution(T)
+        resolution_provenance(SkillGraph.from_skills(hallway_like(30, seed=8)), T)
     with pytest.raises(KeyError):
-        SkillGraph.from_skills(one_d([0.1])).with_resolution(T)
+        resolution_provenance(SkillGraph.from_skills(one_d([0.1])), T)
