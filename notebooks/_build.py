@@ -174,7 +174,7 @@ from robot.demonstrators import make_demonstrator, record_demonstrations
 from robot.envs import make_env
 from robot.plotting import plot_trajectories
 from robot.simulate import run_episode
-from rulebase import SkillLearner, reduce
+from rulebase import SkillLearner, reduce_skill
 from rulebase.common import similarity_matrix
 
 SMALL = os.environ.get("FUZZY_SKILLS_SMALL", "1") == "1"
@@ -192,7 +192,7 @@ for task, size in (("ellipse", 16), ("circle", 8)):
     env = make_env(task)
     learner = SkillLearner(random_state=SEED, name=task, **config.learner)
     learner.fit(X, Y, stimuli=env.stimuli, responses=env.responses)
-    skills[task] = reduce(learner.skill_, size, seed=SEED)
+    skills[task] = reduce_skill(learner.skill_, size, seed=SEED)
     r = run_episode(skills[task], env, seed=SEED)
     print(f"{task}: {learner.skill_.n_srus} initial SRUs -> {skills[task].n_srus};",
           "greedy lap:", "pass" if r.success else r.reason)

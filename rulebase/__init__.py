@@ -35,7 +35,7 @@ _LAZY = {
     "SkillGraph": "graph",
     "resolution_tree": "resolution",
     "resolution_levels": "resolution",
-    "reduce": "resolution",
+    "reduce_skill": "resolution",
     "common_sru_candidates": "common",
     "merge_common": "common",
 }

@@ -68,7 +68,7 @@ from .types import FloatArray, IntArray
 
 __all__ = [
     "level_sizes",
-    "reduce",
+    "reduce_skill",
     "resolution_levels",
     "resolution_provenance",
     "resolution_tree",
@@ -353,7 +353,9 @@ def resolution_levels(
     return tree_levels(resolution_tree(skill, seed, ranges=ranges))
 
 
-def reduce(skill: Skill, n_srus: int, seed: int | np.random.Generator | None = None) -> Skill:
+def reduce_skill(
+    skill: Skill, n_srus: int, seed: int | np.random.Generator | None = None
+) -> Skill:
     """The skill at one level of its resolution tree.
 
     Parameters
@@ -391,7 +393,7 @@ def resolution_provenance(graph: SkillGraph, tree: nx.DiGraph) -> SkillGraph:
     """A new skill graph with a resolution tree's merges recorded as provenance.
 
     The graph must hold the tree's skill (by name) at one of the tree's levels, e.g. the
-    skill itself or ``reduce(skill, 8)``.  Every real tree node becomes the SRU node
+    skill itself or ``reduce_skill(skill, 8)``.  Every real tree node becomes the SRU node
     ``"<skill>/<sru name>"`` (nodes already there are kept, and must hold the same SRU); new
     nodes carry ``rbt_level``.  Each merge or copy gets ``merged_from`` edges from the
     parent's SRU to its real children's, with the parent's ``rbt_level``.  The skill's

@@ -23,10 +23,10 @@ __all__ = ["register"]
 
 def _reduce(args: argparse.Namespace) -> int:
     from rulebase.io import load_skill, save_skill
-    from rulebase.resolution import reduce
+    from rulebase.resolution import reduce_skill
 
     skill = load_skill(args.file)
-    small = reduce(skill, args.to, seed=args.seed)
+    small = reduce_skill(skill, args.to, seed=args.seed)
     if args.output is None:
         sys.stdout.write(str(small))
         return 0

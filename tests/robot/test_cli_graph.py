@@ -11,7 +11,7 @@ import pytest
 from robot.cli import main
 from rulebase import SRU, Gaussian, Skill, SkillGraph, Variable, load_skill, save_skill
 from rulebase.common import common_sru_candidates
-from rulebase.resolution import reduce
+from rulebase.resolution import reduce_skill
 
 
 def skill(n: int, seed: int, name: str) -> Skill:
@@ -40,7 +40,7 @@ def test_reduce_writes_the_level(files, tmp_path, capsys):
     assert "wrote" in capsys.readouterr().out
     small = load_skill(out)
     assert small.n_srus == 8
-    assert small == reduce(load_skill(files["hallway"]), 8, seed=0)
+    assert small == reduce_skill(load_skill(files["hallway"]), 8, seed=0)
     assert main(["reduce", str(files["hallway"]), "--to", "4", "--seed", "3"]) == 0
     printed = capsys.readouterr().out
     assert printed.count("rule L4_") == 4

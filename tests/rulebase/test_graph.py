@@ -18,7 +18,7 @@ from rulebase import SRU, FormatError, Gaussian, Skill, SkillGraph, Variable
 from rulebase.common import common_sru_candidates, merge_common
 from rulebase.graph import sru_attributes
 from rulebase.graph_readwrite import from_scalars, to_scalars
-from rulebase.resolution import reduce, resolution_provenance, resolution_tree
+from rulebase.resolution import reduce_skill, resolution_provenance, resolution_tree
 
 matplotlib.use("Agg")
 
@@ -245,7 +245,7 @@ def test_foreign_or_broken_graphs_are_refused(tmp_path):
 def test_draw_and_notebook_reprs():
     sk = random_skill(4, p=3, k=20)
     T = resolution_tree(sk, seed=0)
-    g = resolution_provenance(SkillGraph.from_skills(reduce(sk, 8, seed=0)), T)
+    g = resolution_provenance(SkillGraph.from_skills(reduce_skill(sk, 8, seed=0)), T)
     g = g.add_skill(replace(random_skill(5, p=3, k=5), name="other"))
     from matplotlib.figure import Figure
 

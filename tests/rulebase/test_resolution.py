@@ -12,7 +12,7 @@ from skill_strategies import random_skill
 from rulebase import SRU, Gaussian, Skill, SkillGraph, Variable, merge_srus
 from rulebase.resolution import (
     level_sizes,
-    reduce,
+    reduce_skill,
     resolution_levels,
     resolution_provenance,
     resolution_tree,
@@ -129,8 +129,8 @@ def test_a_level_is_exactly_the_merges_of_the_level_below():
             want = merge_srus(*kids, sru.name) if len(kids) == 2 else kids[0]
             assert (sru.premise, sru.consequent) == (want.premise, want.consequent)
             assert sru.name == f"L{level}_{nodes.index(node)}"
-    assert reduce(sk, 8, seed=4) == levels[8]
-    assert reduce(sk, 128, seed=4) is sk
+    assert reduce_skill(sk, 8, seed=4) == levels[8]
+    assert reduce_skill(sk, 128, seed=4) is sk
 
 
 def test_same_seed_same_tree_and_generator_seeds():
@@ -233,12 +233,12 @@ def test_bad_input_is_refused_clearly():
         Skill("empty", (Variable("x", 0, 1),), (Variable("y", 0, 1),), ())
     sk = hallway_like(124)
     with pytest.raises(ValueError, match=r"levels \[128, 64, 32, 16, 8, 4, 2, 1\].*but got 10"):
-        reduce(sk, 10)
+        reduce_skill(sk, 10)
     with pytest.raises(ValueError, match="but got 124"):
-        reduce(sk, 124)
+        reduce_skill(sk, 124)
     for bad in (8.0, True, "8"):
         with pytest.raises(TypeError, match="expected an int"):
-            reduce(sk, bad)
+            reduce_skill(sk, bad)
     with pytest.raises(ValueError, match="restarts"):
         resolution_tree(sk, restarts=0)
     with pytest.raises(TypeError, match="tree from resolution_tree"):
@@ -248,7 +248,7 @@ def test_bad_input_is_refused_clearly():
 def test_provenance_edges_in_the_skill_graph():
     sk = hallway_like(30)
     T = resolution_tree(sk, seed=0)
-    small = reduce(sk, 8, seed=0)
+    small = reduce_skill(sk, 8, seed=0)
     for held in (sk, small):
         g = SkillGraph.from_skills(held, one_d([0.1, 0.2], name="other"))
         before = g.to_node_link()
