@@ -30,7 +30,7 @@ import numpy as np
 from ._validation import as_finite_float
 from .graph import SkillGraph, sru_attributes, sru_node_id
 from .similarity import METHODS, merge_srus, set_similarity_arrays
-from .skill import _NAME, Skill
+from .skill import Skill
 from .types import FloatArray
 
 __all__ = ["CommonPair", "common_sru_candidates", "merge_common", "similarity_matrix"]
@@ -233,9 +233,9 @@ def merge_common(graph: SkillGraph, a: str | Skill, b: str | Skill, pairs: Any) 
     owner = f"{na}+{nb}"
     for p in pairs:
         u, v = ids_a[p.name_a], ids_b[p.name_b]
+        # two SRU names joined by "-" are an SRU name: a letter or "_" first, then letters,
+        # digits, "_", "-" or "."
         base = f"{p.name_a}-{p.name_b}" if p.name_a != p.name_b else p.name_a
-        if not _NAME.match(base):  # pragma: no cover - names of SRUs always match
-            base = "common"
         name = _free_name(
             base, taken | {H.nodes[n]["name"] for n in H if n.startswith(owner + "/")}
         )
