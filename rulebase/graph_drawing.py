@@ -115,6 +115,8 @@ def draw(graph: SkillGraph, ax: Any = None, labels: bool | None = None) -> Any:
         connectionstyle="arc3,rad=0.2",
         width=1.0,
     )
+    sizes = {n: 12 for n in rest} | {n: 60 for n in own} | {n: 90 for n in shared}
+    sizes |= {s: 500 for s in skills}
     nx.draw_networkx_nodes(G, pos, nodelist=rest, ax=ax, node_size=12, node_color="0.75")
     nx.draw_networkx_nodes(G, pos, nodelist=own, ax=ax, node_size=60, node_color="tab:blue")
     nx.draw_networkx_nodes(
@@ -123,9 +125,9 @@ def draw(graph: SkillGraph, ax: Any = None, labels: bool | None = None) -> Any:
     nx.draw_networkx_nodes(
         G, pos, nodelist=skills, ax=ax, node_size=500, node_shape="s", node_color="tab:green"
     )
-    nx.draw_networkx_labels(
+    all_texts = list(nx.draw_networkx_labels(
         G, pos, labels={s: s for s in skills}, ax=ax, font_size=9, verticalalignment="bottom"
-    )
+    ).values())
     if labels if labels is not None else len(pool) <= 40:
         texts = nx.draw_networkx_labels(
             G,
@@ -137,10 +139,61 @@ def draw(graph: SkillGraph, ax: Any = None, labels: bool | None = None) -> Any:
         )
         for t in texts.values():
             t.set_rotation(90)
+        all_texts += texts.values()
+    if pos:
+        _fit_limits(ax, pos, sizes, all_texts)
     ax.set_title(f"{len(skills)} skills, {len(pool)} SRUs in the pool, {len(shared)} shared")
     ax.set_axis_off()
     return ax
 
+
+def _span(c: np.ndarray, lo: np.ndarray, hi: np.ndarray, pixels: float) -> tuple[float, float]:
+    """Data limits on one axis that fit every item ``c - lo``..``c + hi`` into ``pixels``.
+
+    ``c`` are the items' data coordinates, ``lo`` and ``hi`` their extents below and
+    above it in pixels (constant: text and markers do not scale with the limits).  The
+    span ``D`` must satisfy ``c_i + hi_i D / W - (c_j - lo_j D / W) <= D`` for every pair,
+    so the least is ``max (c_i - c_j) / (1 - (hi_i + lo_j) / W)``; 2 % of the axes is kept
+    free on each side.  Items wider than the axes cannot fit: their share is capped at
+    95 % and they overflow.
+    """
+    width = pixels * 0.96
+    share = np.minimum((hi[:, None] + lo[None, :]) / width, 0.95)
+    d = float(np.max((c[:, None] - c[None, :]) / (1.0 - share)))
+    if not d > 0.0:  # every item at one coordinate
+        d = 1.0
+    first = float(np.min(c - lo * d / width))
+    last = float(np.max(c + hi * d / width))
+    span = d / 0.96
+    middle = 0.5 * (first + last)
+    return middle - 0.5 * span, middle + 0.5 * span
+
+
+def _fit_limits(ax: Any, pos: dict[str, tuple[float, float]], sizes: dict[str, int],
+                texts: list[Any]) -> None:
+    """Set the axes' limits so that every node marker and every label lies inside the axes.
+
+    Labels are clipped to the axes (networkx draws them with ``clip_on=True``) and sized in
+    points, so the limits autoscaled from the node positions cut the labels at the edges.
+    """
+    box = ax.get_window_extent()
+    if box.width <= 0 or box.height <= 0:
+        return
+    px = ax.figure.dpi / 72.0
+    items = []  # (x, y, left, right, below, above), extents in pixels
+    for n, (x, y) in pos.items():
+        r = 0.5 * float(np.sqrt(sizes.get(n, 0))) * px
+        items.append((x, y, r, r, r, r))
+    ax.set_xlim(0.0, 1.0)  # any finite limits: the extents are measured around the anchor
+    ax.set_ylim(0.0, 1.0)
+    for t in texts:
+        x, y = t.get_position()
+        ex = t.get_window_extent()
+        X, Y = ax.transData.transform((x, y))
+        items.append((x, y, X - ex.x0, ex.x1 - X, Y - ex.y0, ex.y1 - Y))
+    a = np.array(items, dtype=float)
+    ax.set_xlim(*_span(a[:, 0], a[:, 2], a[:, 3], box.width))
+    ax.set_ylim(*_span(a[:, 1], a[:, 4], a[:, 5], box.height))
 
 
 def to_png(graph: SkillGraph) -> bytes:

@@ -267,3 +267,41 @@ def test_graph_modules_import_no_transform_and_have_no_method_twins():
         imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
         assert not imported & {"resolution", "common", "rulebase.resolution", "rulebase.common"}
     assert not hasattr(SkillGraph, "with_resolution")  # resolution_provenance(graph, tree)
+
+
+def renamed(skill: Skill, name: str, prefix: str) -> Skill:
+    srus = tuple(replace(u, name=f"{prefix}{i}") for i, u in enumerate(skill.srus))
+    return replace(skill, name=name, srus=srus)
+
+
+@pytest.mark.parametrize("size", [(10, 5), (9, 4.5), (4, 3)])
+def test_every_label_of_a_drawing_is_inside_the_axes_and_the_figure(size):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.text import Text
+
+    sk = random_skill(4, p=3, k=20)
+    T = resolution_tree(sk, seed=0)
+    g = resolution_provenance(SkillGraph.from_skills(reduce_skill(sk, 8, seed=0)), T)
+    g = g.add_skill(replace(random_skill(5, p=3, k=5), name="a_long_skill_name"))
+    plain = SkillGraph.from_skills(renamed(random_skill(1, p=2, k=8), "circle", "L8_"),
+                                   renamed(random_skill(2, p=2, k=16), "ellipse", "L16_"))
+    for graph in (g, two_skill_graph(), plain):  # plain: the pool is the bottom row
+        fig = Figure(figsize=size)
+        canvas = FigureCanvasAgg(fig)
+        ax = graph.draw(ax=fig.add_subplot())
+        canvas.draw()
+        renderer = canvas.get_renderer()
+        texts = [t for t in fig.findobj(Text) if t.get_visible() and t.get_text()]
+        assert sum(t.get_rotation() == 90 for t in texts) == graph.pool_size()
+        for t in texts:
+            box = t.get_window_extent(renderer)
+            # networkx's labels are clipped to the axes (clip_on with the axes patch)
+            clipped = t.get_clip_on() and (t.get_clip_box() is not None
+                                           or t.get_clip_path() is not None)
+            inside = ax.bbox if clipped else fig.bbox
+            assert (box.x0 >= inside.x0 - 0.5 and box.x1 <= inside.x1 + 0.5
+                    and box.y0 >= inside.y0 - 0.5 and box.y1 <= inside.y1 + 0.5), (
+                t.get_text(), box.bounds, inside.bounds)
+            assert fig.bbox.x0 <= box.x0 and box.x1 <= fig.bbox.x1
+            assert fig.bbox.y0 <= box.y0 and box.y1 <= fig.bbox.y1
