@@ -61,14 +61,14 @@ from typing import Any
 import networkx as nx
 import numpy as np
 
-from .graph import SkillGraph, sru_attributes, sru_from_attributes, sru_node_id
+from .graph import SkillGraph, sru_attributes, sru_node_id
 from .similarity import merge_srus
 from .skill import SRU, Skill
 from .types import FloatArray, IntArray
 
 __all__ = [
     "level_sizes",
-    "reduce",
+    "reduce_skill",
     "resolution_levels",
     "resolution_provenance",
     "resolution_tree",
@@ -353,7 +353,9 @@ def resolution_levels(
     return tree_levels(resolution_tree(skill, seed, ranges=ranges))
 
 
-def reduce(skill: Skill, n_srus: int, seed: int | np.random.Generator | None = None) -> Skill:
+def reduce_skill(
+    skill: Skill, n_srus: int, seed: int | np.random.Generator | None = None
+) -> Skill:
     """The skill at one level of its resolution tree.
 
     Parameters
@@ -391,7 +393,7 @@ def resolution_provenance(graph: SkillGraph, tree: nx.DiGraph) -> SkillGraph:
     """A new skill graph with a resolution tree's merges recorded as provenance.
 
     The graph must hold the tree's skill (by name) at one of the tree's levels, e.g. the
-    skill itself or ``reduce(skill, 8)``.  Every real tree node becomes the SRU node
+    skill itself or ``reduce_skill(skill, 8)``.  Every real tree node becomes the SRU node
     ``"<skill>/<sru name>"`` (nodes already there are kept, and must hold the same SRU); new
     nodes carry ``rbt_level``.  Each merge or copy gets ``merged_from`` edges from the
     parent's SRU to its real children's, with the parent's ``rbt_level``.  The skill's
@@ -425,10 +427,7 @@ def resolution_provenance(graph: SkillGraph, tree: nx.DiGraph) -> SkillGraph:
         node = sru_node_id(name, d["name"])
         ids[n] = node
         if node in H:
-            if (
-                H.nodes[node]["kind"] != "sru"
-                or sru_from_attributes(H.nodes[node], node) != d["sru"]
-            ):
+            if H.nodes[node]["kind"] != "sru" or H.nodes[node]["sru"] != d["sru"]:
                 raise ValueError(
                     f"resolution_provenance: expected node {node!r} to be free or to hold "
                     f"the tree's "

@@ -26,11 +26,11 @@ __all__ = ["register"]
 
 def _reduce(args: argparse.Namespace) -> int:
     from rulebase.io import SUFFIXES
-    from rulebase.resolution import reduce
+    from rulebase.resolution import reduce_skill
 
     (out,) = check_outputs((args.output, SUFFIXES, "-o"))
     skill = load_skill(args.file)
-    small = reduce(skill, args.to, seed=args.seed)
+    small = reduce_skill(skill, args.to, seed=args.seed)
     if out is None:
         sys.stdout.write(str(small))
         return 0

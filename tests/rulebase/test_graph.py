@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import ast
 import json
 from dataclasses import replace
+from pathlib import Path
 
 import matplotlib
 import networkx as nx
@@ -14,7 +16,9 @@ from skill_strategies import random_skill, skills
 
 from rulebase import SRU, FormatError, Gaussian, Skill, SkillGraph, Variable
 from rulebase.common import common_sru_candidates, merge_common
-from rulebase.resolution import reduce, resolution_tree
+from rulebase.graph import sru_attributes
+from rulebase.graph_readwrite import from_scalars, to_scalars
+from rulebase.resolution import reduce_skill, resolution_provenance, resolution_tree
 
 matplotlib.use("Agg")
 
@@ -56,8 +60,10 @@ def test_queries_and_exact_rebuild():
     assert g.sru("wall_follow/a.1") == sk.srus[0]
     assert g.owners("other/r1") == ("other",)
     n = g.graph.nodes["wall_follow/a.1"]
-    assert (n["kind"], n["name"], n["origin"]) == ("sru", "a.1", "wall_follow")
-    assert json.loads(n["premise"]) == [[0.1 + 0.2, 1e-9], [-0.0, 1.0 / 3.0]]
+    assert n == {"kind": "sru", "name": "a.1", "origin": "wall_follow", "sru": sk.srus[0]}
+    assert n["sru"] is sk.srus[0]  # the node holds the value, not a copy or text
+    s = g.graph.nodes["wall_follow"]
+    assert s["stimuli"] is sk.stimuli and s["responses"] is sk.responses
     assert g.graph.edges["wall_follow", "wall_follow/b-2"] == {"kind": "has", "order": 1}
     with pytest.raises(KeyError, match="expected one of the skills"):
         g.skill("nope")
@@ -99,7 +105,7 @@ def test_graphml_reads_back_with_networkx_and_as_a_skill_graph(tmp_path):
     path = tmp_path / "g.graphml"
     g.to_graphml(path)
     G = nx.read_graphml(path)
-    assert graph_data(G) == graph_data(g.graph)
+    assert graph_data(G) == graph_data(to_scalars(g.graph))
     back = SkillGraph.read_graphml(path)
     assert back == g
     for name in g.skills():
@@ -112,9 +118,60 @@ def test_node_link_reads_back_with_networkx_and_as_a_skill_graph(tmp_path):
     path = tmp_path / "g.json"
     data = g.to_node_link(path)
     G = nx.node_link_graph(json.loads(path.read_text()), edges="edges")
-    assert graph_data(G) == graph_data(g.graph)
+    assert graph_data(G) == graph_data(to_scalars(g.graph))
     assert SkillGraph.from_node_link(path) == g == SkillGraph.from_node_link(data)
     assert SkillGraph.from_node_link(path).skill("wall_follow") == labelled_skill()
+
+
+def test_files_hold_text_and_reading_rebuilds_the_values_exactly(tmp_path):
+    sk = labelled_skill()
+    g = two_skill_graph().add_skill(sk)
+    G = to_scalars(g.graph)
+    n = G.nodes["wall_follow/a.1"]
+    assert list(n) == ["kind", "name", "origin", "premise", "consequent"]
+    assert json.loads(n["premise"]) == [[0.1 + 0.2, 1e-9], [-0.0, 1.0 / 3.0]]
+    assert json.loads(G.nodes["wall_follow"]["stimuli"])[0]["labels"] == [["near", 0.3],
+                                                                          ["far", 2.0]]
+    for n, d in G.nodes(data=True):
+        assert all(isinstance(v, (str, int, float, bool)) for v in d.values()), n
+    back = from_scalars(G)
+    assert graph_data(back) == graph_data(g.graph)
+    for n in g.graph:  # attribute order survives both ways
+        assert list(back.nodes[n]) == list(g.graph.nodes[n])
+    g.to_graphml(tmp_path / "g.graphml")
+    g.to_node_link(tmp_path / "g.json")
+    for h in (SkillGraph.read_graphml(tmp_path / "g.graphml"),
+              SkillGraph.from_node_link(tmp_path / "g.json")):
+        assert graph_data(h.graph) == graph_data(g.graph)
+        assert all(list(h.graph.nodes[n]) == list(g.graph.nodes[n]) for n in g.graph)
+        m = h.graph.nodes["wall_follow/a.1"]["sru"]
+        assert m == sk.srus[0] and m.premise[1].mean == -0.0
+        assert str(m.premise[1].mean) == "-0.0" and m.consequent[0].mean == 5e-324
+        h.to_graphml(tmp_path / "again.graphml")
+        assert (tmp_path / "again.graphml").read_bytes() == (tmp_path / "g.graphml").read_bytes()
+
+
+def test_values_are_checked_on_the_nodes_and_in_the_files(tmp_path):
+    sk = labelled_skill()
+    G = SkillGraph.from_skills(sk).to_networkx()
+    G.nodes["wall_follow/a.1"]["sru"] = "[[0.3, 1e-9]]"  # text where the SRU belongs
+    with pytest.raises(FormatError, match="sru"):
+        SkillGraph(G)
+    G = SkillGraph.from_skills(sk).to_networkx()
+    G.nodes["wall_follow/a.1"]["name"] = "other"
+    with pytest.raises(FormatError, match="its SRU's"):
+        SkillGraph(G)
+    G = SkillGraph.from_skills(sk).to_networkx()
+    G.nodes["wall_follow"]["stimuli"] = ("right",)
+    with pytest.raises(FormatError, match="tuple of Variable"):
+        SkillGraph(G)
+    with pytest.raises(ValueError, match="other than"):
+        sru_attributes(sk.srus[0], "wall_follow", premise=1)
+    H = to_scalars(SkillGraph.from_skills(sk).graph)
+    H.nodes["wall_follow/a.1"]["premise"] = "[[0.3]]"
+    nx.write_graphml(H, tmp_path / "bad.graphml")
+    with pytest.raises(FormatError, match="mean, sigma"):
+        SkillGraph.read_graphml(tmp_path / "bad.graphml")
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -126,6 +183,7 @@ def test_any_skill_survives_both_exports(tmp_path_factory, sk):
     g.to_node_link(d / "g.json")
     assert SkillGraph.read_graphml(d / "g.graphml").skill(sk.name) == sk
     assert SkillGraph.from_node_link(d / "g.json").skill(sk.name) == sk
+    assert SkillGraph.read_graphml(d / "g.graphml") == g == SkillGraph.from_node_link(d / "g.json")
 
 
 def test_transitions_are_sanitised_and_checked():
@@ -187,7 +245,7 @@ def test_foreign_or_broken_graphs_are_refused(tmp_path):
 def test_draw_and_notebook_reprs():
     sk = random_skill(4, p=3, k=20)
     T = resolution_tree(sk, seed=0)
-    g = SkillGraph.from_skills(reduce(sk, 8, seed=0)).with_resolution(T)
+    g = resolution_provenance(SkillGraph.from_skills(reduce_skill(sk, 8, seed=0)), T)
     g = g.add_skill(replace(random_skill(5, p=3, k=5), name="other"))
     from matplotlib.figure import Figure
 
@@ -199,3 +257,51 @@ def test_draw_and_notebook_reprs():
     html = g._repr_html_()
     assert "random" in html and "other" in html
     assert "13 SRUs in the pool" in repr(g)
+
+
+def test_graph_modules_import_no_transform_and_have_no_method_twins():
+    import rulebase
+
+    for mod in ("graph", "graph_readwrite", "graph_drawing"):
+        tree = ast.parse((Path(rulebase.__file__).parent / f"{mod}.py").read_text("utf-8"))
+        imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
+        assert not imported & {"resolution", "common", "rulebase.resolution", "rulebase.common"}
+    assert not hasattr(SkillGraph, "with_resolution")  # resolution_provenance(graph, tree)
+
+
+def renamed(skill: Skill, name: str, prefix: str) -> Skill:
+    srus = tuple(replace(u, name=f"{prefix}{i}") for i, u in enumerate(skill.srus))
+    return replace(skill, name=name, srus=srus)
+
+
+@pytest.mark.parametrize("size", [(10, 5), (9, 4.5), (4, 3)])
+def test_every_label_of_a_drawing_is_inside_the_axes_and_the_figure(size):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.text import Text
+
+    sk = random_skill(4, p=3, k=20)
+    T = resolution_tree(sk, seed=0)
+    g = resolution_provenance(SkillGraph.from_skills(reduce_skill(sk, 8, seed=0)), T)
+    g = g.add_skill(replace(random_skill(5, p=3, k=5), name="a_long_skill_name"))
+    plain = SkillGraph.from_skills(renamed(random_skill(1, p=2, k=8), "circle", "L8_"),
+                                   renamed(random_skill(2, p=2, k=16), "ellipse", "L16_"))
+    for graph in (g, two_skill_graph(), plain):  # plain: the pool is the bottom row
+        fig = Figure(figsize=size)
+        canvas = FigureCanvasAgg(fig)
+        ax = graph.draw(ax=fig.add_subplot())
+        canvas.draw()
+        renderer = canvas.get_renderer()
+        texts = [t for t in fig.findobj(Text) if t.get_visible() and t.get_text()]
+        assert sum(t.get_rotation() == 90 for t in texts) == graph.pool_size()
+        for t in texts:
+            box = t.get_window_extent(renderer)
+            # networkx's labels are clipped to the axes (clip_on with the axes patch)
+            clipped = t.get_clip_on() and (t.get_clip_box() is not None
+                                           or t.get_clip_path() is not None)
+            inside = ax.bbox if clipped else fig.bbox
+            assert (box.x0 >= inside.x0 - 0.5 and box.x1 <= inside.x1 + 0.5
+                    and box.y0 >= inside.y0 - 0.5 and box.y1 <= inside.y1 + 0.5), (
+                t.get_text(), box.bounds, inside.bounds)
+            assert fig.bbox.x0 <= box.x0 and box.x1 <= fig.bbox.x1
+            assert fig.bbox.y0 <= box.y0 and box.y1 <= fig.bbox.y1
