@@ -48,9 +48,10 @@ from typing import Any
 import numpy as np
 
 from .errors import NotFittedError
-from .network import forward, gradients
+from .inference import AND_OPS, SkillArrays, forward
+from .network import gradients
 from .sets import Gaussian, Variable
-from .skill import AND_OPS, SRU, Skill, SkillArrays
+from .skill import SRU, Skill
 from .types import FloatArray, IntArray
 
 __all__ = ["METHODS", "SkillLearner"]

@@ -1,10 +1,10 @@
-"""FALCON's five layers as free functions of the parameter arrays: forward pass and
-analytic gradients.
+"""Analytic gradients of FALCON's five layers with respect to every set's mean and width.
 
-These are what the supervised learner (:class:`rulebase.SkillLearner`) and the
-reinforcement learner (:func:`planner.refine`) backpropagate through.  They work on the
-:class:`~rulebase.SkillArrays` of a skill, in whatever coordinates the caller chooses
-(the learners use normalised ones), for ``or_op="sum"`` (see :mod:`rulebase.skill`).
+The supervised learner (:class:`rulebase.SkillLearner`) and the reinforcement learner
+(:func:`planner.refine`) backpropagate through these.  They work on the
+:class:`~rulebase.SkillArrays` of a skill, in whatever coordinates the caller chooses (the
+learners use normalised ones), for ``or_op="sum"``, from the activations of
+:func:`rulebase.inference.forward` (re-exported here with :class:`~rulebase.inference.Forward`).
 
 With ``z_ki = (x_i - m_ki) / sigma_ki`` and the log firing ``L_k = -sum_i z_ki^2``
 (product AND) or ``L_k = -max_i z_ki^2`` (min AND), rescaled strengths
@@ -23,74 +23,13 @@ form is the same gradient and stays finite far from every rule.
 
 from __future__ import annotations
 
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 
-from .skill import AND_OPS, SkillArrays
-from .types import FloatArray, IntArray
+from .inference import Forward, SkillArrays, forward
 
 __all__ = ["Forward", "forward", "gradients"]
-
-
-class Forward(NamedTuple):
-    """Activations of one forward pass over ``n`` samples and ``K`` SRUs.
-
-    Attributes
-    ----------
-    z : ndarray of shape (n, K, p)
-        Standardised distances ``(x - m) / sigma``.
-    log_firing : ndarray of shape (n, K)
-        ``L = log phi`` (layer 3).
-    weights : ndarray of shape (n, K)
-        ``exp(L - max L)`` per sample.
-    winner_stimulus : ndarray of shape (n, K) or None
-        For min AND, the stimulus attaining each SRU's minimum membership.
-    S : ndarray of shape (n, q)
-        Denominators ``sum_k s_ko w_k``.
-    y : ndarray of shape (n, q)
-        Outputs (layer 5).
-    """
-
-    z: FloatArray
-    log_firing: FloatArray
-    weights: FloatArray
-    winner_stimulus: IntArray | None
-    S: FloatArray
-    y: FloatArray
-
-
-def forward(arrays: SkillArrays, X: Any, and_op: str = "min") -> Forward:
-    """Forward pass of the five-layer network with ``or_op="sum"``.
-
-    Parameters
-    ----------
-    arrays : SkillArrays
-        ``premise_mean``/``premise_sigma`` of shape (K, p), ``consequent_mean``/
-        ``consequent_sigma`` of shape (K, q).
-    X : ndarray of shape (n, p)
-    and_op : {"min", "product"}
-
-    Returns
-    -------
-    Forward
-    """
-    if and_op not in AND_OPS:
-        raise ValueError(f"and_op: expected one of {AND_OPS}, but got {and_op!r}")
-    pm, ps, cm, cs = arrays
-    X = np.asarray(X, dtype=np.float64)
-    z = (X[:, None, :] - pm[None, :, :]) / ps[None, :, :]
-    z2 = z * z
-    if and_op == "min":
-        win = np.argmax(z2, axis=2)
-        L = -np.take_along_axis(z2, win[:, :, None], axis=2)[:, :, 0]
-    else:
-        win = None
-        L = -z2.sum(axis=2)
-    W = np.exp(L - L.max(axis=1, keepdims=True))
-    S = W @ cs
-    y = (W @ (cm * cs)) / S
-    return Forward(z, L, W, win, S, y)
 
 
 def gradients(

@@ -1,0 +1,157 @@
+"""FALCON inference (rulebase.inference): shapes, the paper's layers, the log domain."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from rulebase.inference import Z_MAX, CompiledSkill, SkillArrays, forward
+
+
+def random_arrays(
+    seed: int, k: int = 9, p: int = 3, q: int = 2, shared: bool = True
+) -> SkillArrays:
+    """Parameter arrays near [0, 1]; with ``shared``, consequents drawn from 3 terms a response."""
+    rng = np.random.default_rng(seed)
+    pm = rng.random((k, p))
+    ps = 0.1 + 0.3 * rng.random((k, p))
+    if shared:
+        table_m, table_s = rng.random((3, q)), 0.05 + 0.2 * rng.random((3, q))
+        pick = rng.integers(0, 3, size=(k, q))
+        cm = np.take_along_axis(table_m, pick, axis=0)
+        cs = np.take_along_axis(table_s, pick, axis=0)
+    else:
+        cm, cs = rng.random((k, q)), 0.05 + 0.2 * rng.random((k, q))
+    return SkillArrays(pm, ps, cm, cs)
+
+
+def paper_act(arrays: SkillArrays, and_op: str, or_op: str, x) -> list[float]:
+    """The paper's layers 2-5 for one sample, element by element in the linear domain."""
+    pm, ps, cm, cs = (a.tolist() for a in arrays)
+    K, p, q = len(pm), len(pm[0]), len(cm[0])
+    phi = []
+    for k in range(K):
+        mu = [math.exp(-(((x[i] - pm[k][i]) / ps[k][i]) ** 2)) for i in range(p)]  # layer 2
+        phi.append(min(mu) if and_op == "min" else math.prod(mu))  # layer 3
+    out = []
+    for o in range(q):
+        terms: dict[tuple[float, float], list[float]] = {}
+        for k in range(K):
+            terms.setdefault((cm[k][o], cs[k][o]), []).append(phi[k])
+        # layer 4: OR of the rules that share an output term
+        g = {t: (sum(f) if or_op == "sum" else max(f)) for t, f in terms.items()}
+        # layer 5: centre of area, each term weighted by its width
+        num = sum(c * s * v for (c, s), v in g.items())
+        out.append(num / sum(s * v for (_, s), v in g.items()))
+    return out
+
+
+@pytest.mark.parametrize("and_op", ["min", "product"])
+@pytest.mark.parametrize("or_op", ["sum", "max"])
+@pytest.mark.parametrize("shared", [False, True])
+def test_act_agrees_with_the_papers_layers(and_op, or_op, shared):
+    arrays = random_arrays(5, shared=shared)
+    net = CompiledSkill(arrays, and_op, or_op)
+    X = np.random.default_rng(1).random((40, 3))
+    expected = np.array([paper_act(arrays, and_op, or_op, x) for x in X.tolist()])
+    np.testing.assert_allclose(net.act(X), expected, rtol=1e-12, atol=1e-13)
+    for x, y in zip(X, expected, strict=True):
+        np.testing.assert_allclose(net.act_one(np.ascontiguousarray(x)), y, rtol=1e-12, atol=1e-13)
+
+
+def test_max_or_differs_from_sum_only_where_rules_share_a_term():
+    own = random_arrays(2, shared=False)
+    X = np.random.default_rng(3).random((20, 3))
+    np.testing.assert_allclose(CompiledSkill(own, "min", "max").act(X),
+                               CompiledSkill(own, "min", "sum").act(X), rtol=1e-13)
+    shared = random_arrays(2, shared=True)
+    assert not np.allclose(CompiledSkill(shared, "min", "max").act(X),
+                           CompiledSkill(shared, "min", "sum").act(X))
+
+
+def test_shapes():
+    arrays = random_arrays(0, k=7, p=4, q=3)
+    X = np.random.default_rng(0).random((11, 4))
+    for and_op in ("min", "product"):
+        net = CompiledSkill(arrays, and_op, "sum")
+        assert net.p == 4 and net.q == 3 and net.n_srus == 7
+        assert net.act(X).shape == (11, 3)
+        assert net.act(X[:0]).shape == (0, 3)
+        assert net.log_firing(X).shape == (11, 7)
+        assert net.act_one(np.ascontiguousarray(X[0])).shape == (3,)
+        assert net.defuzzify(np.ones((5, 7))).shape == (5, 3)
+        f = forward(arrays, X, and_op)
+        assert f.z.shape == (11, 7, 4) and f.log_firing.shape == (11, 7)
+        assert f.weights.shape == (11, 7) and f.S.shape == (11, 3) and f.y.shape == (11, 3)
+        assert (f.winner_stimulus is None) == (and_op == "product")
+        if and_op == "min":
+            assert f.winner_stimulus.shape == (11, 7)
+
+
+def test_blocks_of_many_samples_agree_with_single_samples():
+    net = CompiledSkill(random_arrays(4, k=200), "product", "sum")  # 80 rows a block
+    X = np.random.default_rng(4).random((500, 3))
+    Y = net.act(X)
+    singles = np.array([net.act_one(np.ascontiguousarray(x)) for x in X])
+    np.testing.assert_allclose(Y, singles, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("and_op", ["min", "product"])
+def test_forward_agrees_with_the_compiled_skill(and_op):
+    arrays = random_arrays(6, shared=False)
+    X = np.random.default_rng(6).random((30, 3))
+    net = CompiledSkill(arrays, and_op, "sum")
+    f = forward(arrays, X, and_op)
+    np.testing.assert_allclose(f.y, net.act(X), rtol=1e-12, atol=1e-13)
+    np.testing.assert_allclose(f.log_firing, net.log_firing(X), rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(f.weights.max(axis=1), 1.0, rtol=0, atol=0)
+    np.testing.assert_allclose(f.S, f.weights @ arrays.consequent_sigma, rtol=1e-14)
+    z = (X[:, None, :] - arrays.premise_mean) / arrays.premise_sigma
+    np.testing.assert_allclose(f.z, z, rtol=1e-15)
+    if and_op == "min":
+        np.testing.assert_array_equal(f.winner_stimulus, np.argmax(z * z, axis=2))
+
+
+@pytest.mark.parametrize("and_op", ["min", "product"])
+@pytest.mark.parametrize("or_op", ["sum", "max"])
+def test_far_from_every_rule_the_most_activated_rule_wins(and_op, or_op):
+    arrays = random_arrays(8, shared=False)
+    net = CompiledSkill(arrays, and_op, or_op)
+    X = np.array([[50.0, -40.0, 30.0], [1e5, -1e5, 1e5], [-300.0, 0.5, 0.5]])
+    for x in X.tolist():  # every linear-domain firing underflows to 0: 0 / 0
+        with pytest.raises(ZeroDivisionError):
+            paper_act(arrays, and_op, or_op, x)
+    Y = net.act(X)
+    L = net.log_firing(X)
+    assert np.isfinite(Y).all() and np.isfinite(L).all() and (L < -100).all()
+    for i, k in enumerate(np.argmax(L, axis=1)):
+        assert (L[i] < L[i, k]).sum() == net.n_srus - 1  # one rule wins by far
+        np.testing.assert_allclose(Y[i], arrays.consequent_mean[k], rtol=0, atol=1e-12)
+    if or_op == "sum":
+        f = forward(arrays, X, and_op)
+        np.testing.assert_allclose(f.y, Y, rtol=0, atol=1e-12)
+        assert np.isfinite(f.weights).all() and (f.weights.max(axis=1) == 1.0).all()
+
+
+@pytest.mark.parametrize("and_op", ["min", "product"])
+def test_distances_are_clipped_before_squaring(and_op):
+    arrays = random_arrays(9, p=2)
+    net = CompiledSkill(arrays, and_op, "sum")
+    X = np.array([[1e300, -1e300], [1.7e308, -1.7e308]])
+    L = net.log_firing(X)
+    expected = -(Z_MAX**2) if and_op == "min" else -2 * Z_MAX**2
+    np.testing.assert_array_equal(L, np.full(L.shape, expected))
+    assert np.isfinite(net.act(X)).all()
+
+
+def test_unknown_operators_are_rejected():
+    arrays = random_arrays(0)
+    expected = r"and_op: expected one of \('min', 'product'\), but got 'max'"
+    with pytest.raises(ValueError, match=expected):
+        CompiledSkill(arrays, "max", "sum")
+    with pytest.raises(ValueError, match=r"or_op: expected one of \('sum', 'max'\), but got 'min'"):
+        CompiledSkill(arrays, "min", "min")
+    with pytest.raises(ValueError, match=r"and_op: expected one of"):
+        forward(arrays, np.zeros((1, 3)), "prod")
