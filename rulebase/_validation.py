@@ -9,7 +9,7 @@ import numpy as np
 
 from .types import FloatArray
 
-__all__ = ["as_finite_float", "as_matrix"]
+__all__ = ["as_finite_float", "as_matrix", "as_real_array"]
 
 
 def as_finite_float(value: Any, what: str) -> float:
@@ -22,19 +22,36 @@ def as_finite_float(value: Any, what: str) -> float:
     return out
 
 
-def as_matrix(X: Any, n_columns: int, what: str = "X") -> tuple[FloatArray, bool]:
-    """Return ``X`` as a C-contiguous float64 ``(n, n_columns)`` array.
+def as_real_array(X: Any, what: str) -> FloatArray:
+    """Return ``X`` as a float64 array, or raise ``TypeError`` for complex or non-numeric input.
 
-    A 1-D input of length ``n_columns`` is one sample; the flag says so.  Raises
-    ``ValueError`` for other shapes and for NaN or infinite entries, naming the first
-    offending row and column.
+    numpy would cut a complex value to its real part (with a warning); here it is refused.
+    NaN and infinities pass through.
     """
     try:
-        arr = np.asarray(X, dtype=np.float64)
+        arr = np.asarray(X)
     except (TypeError, ValueError) as exc:
         raise TypeError(
             f"{what}: expected an array of real numbers, but got {type(X).__name__}: {exc}"
         ) from None
+    if arr.dtype.kind == "c":
+        raise TypeError(f"{what}: expected real numbers, but got complex values ({arr.dtype})")
+    try:
+        return np.asarray(arr, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(
+            f"{what}: expected an array of real numbers, but got {type(X).__name__}: {exc}"
+        ) from None
+
+
+def as_matrix(X: Any, n_columns: int, what: str = "X") -> tuple[FloatArray, bool]:
+    """Return ``X`` as a C-contiguous float64 ``(n, n_columns)`` array.
+
+    A 1-D input of length ``n_columns`` is one sample; the flag says so.  Raises
+    ``TypeError`` for complex or non-numeric input and ``ValueError`` for other shapes and for
+    NaN or infinite entries, naming the first offending row and column.
+    """
+    arr = as_real_array(X, what)
     single = arr.ndim == 1
     if single:
         arr = arr.reshape(1, -1)

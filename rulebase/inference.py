@@ -32,7 +32,13 @@ fuzzylite also reproduces by grouping terms with ``Maximum``.
 
 Everything is computed in the log domain: the firing strengths are rescaled by the
 largest one before the centre of area, so an input far from every rule gives the output
-of the most activated rules instead of ``0/0``.
+of the most activated rules instead of ``0/0``.  The standardised distance
+``|x - m| / sigma`` is clipped at ``Z_MAX = 1e150`` before it is squared.  With the bounds
+of :class:`rulebase.Gaussian` (widths in ``[1e-150, 1e150]``, means in ``[-1e150, 1e150]``)
+every intermediate is then finite for every finite input in float64's range, for fewer than
+``1e8`` SRUs and stimuli: outputs are never NaN or infinite.  Rules farther than
+``Z_MAX`` widths from an input (membership ``exp(-1e300)``, 0 to any float) tie with each
+other.
 """
 
 from __future__ import annotations
@@ -42,6 +48,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from ._validation import as_real_array
 from .types import FloatArray, IntArray
 
 __all__ = ["AND_OPS", "OR_OPS", "Z_MAX", "CompiledSkill", "Forward", "SkillArrays", "forward"]
@@ -223,12 +230,11 @@ class CompiledSkill:
         return self.defuzzify(L)
 
     def act_one(self, x: FloatArray) -> FloatArray:
-        """Outputs ``(q,)`` for one sample ``x`` ``(p,)``, without clipping.
+        """Outputs ``(q,)`` for one sample ``x`` ``(p,)``: the lean path for control loops.
 
-        The lean path for control loops: an overflow (``|x - m| / sigma > 1e154``) gives a
-        non-finite output without a warning, for which the caller falls back to :meth:`act`.
+        The same as ``act(x[None])[0]`` to rounding, distances clipped as there.
         """
-        with np.errstate(over="ignore", invalid="ignore"):
+        with np.errstate(over="ignore"):  # |x - m| / sigma > 1e308 is inf, clipped below
             return self._act_one(x)
 
     def _act_one(self, x: FloatArray) -> FloatArray:
@@ -237,11 +243,14 @@ class CompiledSkill:
             z *= self.inv
             np.abs(z, out=z)
             L = z.max(axis=1)
+            np.minimum(L, Z_MAX, out=L)
             L *= L
             L = L.min() - L
         else:
             z = x - self.mean
             z *= self.inv
+            np.abs(z, out=z)
+            np.minimum(z, Z_MAX, out=z)
             z *= z
             L = z.sum(axis=1)
             L = L.min() - L
@@ -258,7 +267,7 @@ class Forward(NamedTuple):
     Attributes
     ----------
     z : ndarray of shape (n, K, p)
-        Standardised distances ``(x - m) / sigma``.
+        Standardised distances ``(x - m) / sigma``, clipped to ``[-Z_MAX, Z_MAX]``.
     log_firing : ndarray of shape (n, K)
         ``L = log phi`` (layer 3).
     weights : ndarray of shape (n, K)
@@ -297,8 +306,10 @@ def forward(arrays: SkillArrays, X: Any, and_op: str = "min") -> Forward:
     if and_op not in AND_OPS:
         raise ValueError(f"and_op: expected one of {AND_OPS}, but got {and_op!r}")
     pm, ps, cm, cs = arrays
-    X = np.asarray(X, dtype=np.float64)
-    z = (X[:, None, :] - pm[None, :, :]) / ps[None, :, :]
+    X = as_real_array(X, "forward X")
+    with np.errstate(over="ignore"):
+        z = (X[:, None, :] - pm[None, :, :]) / ps[None, :, :]
+    np.clip(z, -Z_MAX, Z_MAX, out=z)  # keep z^2 finite for any finite input
     z2 = z * z
     if and_op == "min":
         win = np.argmax(z2, axis=2)

@@ -50,25 +50,42 @@ import numpy as np
 from .errors import NotFittedError
 from .inference import AND_OPS, SkillArrays, forward
 from .network import gradients
-from .sets import Gaussian, Variable
+from .sets import MEAN_MAX, SIGMA_MAX, SIGMA_MIN, Gaussian, Variable
 from .skill import SRU, Skill
 from .types import FloatArray, IntArray
 
-__all__ = ["METHODS", "SkillLearner"]
+__all__ = ["DATA_MAX", "DATA_MIN_SPAN", "METHODS", "SkillLearner"]
 
 logger = logging.getLogger(__name__)
 
 METHODS = ("backprop", "lbfgs")
 _MAX_CANDIDATES = 200_000
 _GRID_BLOCK = 2_000_000  # entries of the (samples, candidate rules) block in phase 1
+#: Largest ``|value|`` of a demonstration.  With it, a column's span is at most 2e100, the
+#: ranges of variables named by ``fit`` stay within ``[-3e100, 3e100]``, and learned sets map
+#: back into ``Gaussian``'s bounds ([-1e150, 1e150]) unless a normalised mean leaves
+#: ``[-4e49, 4e49]``.
+DATA_MAX = 1e100
+#: Smallest span of a column that is not constant: a width of ``sigma_floor`` (the default
+#: 1e-3, normalised) is then at least ``1e-3 * 1e-100``, above ``Gaussian``'s 1e-150.
+DATA_MIN_SPAN = 1e-100
 
 
 # --------------------------------------------------------------------------- helpers
 def _as_data(A: Any, what: str) -> FloatArray:
-    """``A`` as a finite float64 2-D array (a 1-D ``Y`` is one response)."""
+    """``A`` as a finite float64 2-D array (a 1-D ``Y`` is one response) within the bounds.
+
+    Raises ``TypeError`` for complex values and ``ValueError`` for values that are not
+    numbers, NaN or infinite, beyond ``[-DATA_MAX, DATA_MAX]``, or a column whose values
+    span less than ``DATA_MIN_SPAN`` without being constant.
+    """
     try:
-        arr = np.asarray(A, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
+        raw = np.asarray(A)
+        if raw.dtype.kind == "c":
+            raise TypeError(f"{what}: expected real numbers, but got complex values "
+                            f"({raw.dtype})")
+        arr = np.asarray(raw, dtype=np.float64)
+    except ValueError as exc:
         raise ValueError(f"{what}: expected an array of real numbers, but got "
                          f"{type(A).__name__} ({exc})") from None
     if arr.ndim == 1 and what == "Y":
@@ -84,6 +101,17 @@ def _as_data(A: Any, what: str) -> FloatArray:
         raise ValueError(f"{what}: expected finite values, but got {float(arr[r, c])!r} at "
                          f"row {r}, column {c} ({rows.size} row(s) with NaN or infinity, "
                          f"first rows {rows[:5].tolist()})")
+    big = np.abs(arr) > DATA_MAX
+    if big.any():
+        r, c = np.argwhere(big)[0]
+        raise ValueError(f"{what} column {c}: expected values in [-1e100, 1e100] (rescale the "
+                         f"column), but got {float(arr[r, c])!r} at row {r}")
+    span = arr.max(axis=0) - arr.min(axis=0)
+    narrow = np.flatnonzero((span > 0) & (span < DATA_MIN_SPAN))
+    if narrow.size:
+        c = int(narrow[0])
+        raise ValueError(f"{what} column {c}: expected values that span at least 1e-100 "
+                         f"(rescale the column), but got a span of {float(span[c])!r}")
     return np.ascontiguousarray(arr)
 
 
@@ -320,7 +348,9 @@ class SkillLearner:
         ``n_iter_no_change`` epochs (``"lbfgs"``: scipy's ``ftol``).
     n_iter_no_change : int
     sigma_floor : float
-        Smallest width, in the learning coordinates (the data's range is 1).
+        Smallest width, in the learning coordinates (the data's range is 1).  A learned width
+        below Gaussian's bound 1e-150 in physical units (only for ``sigma_floor < 1e-50``) is
+        raised to it.
     margin : float
         Ranges of variables given by name are the data's ``[min, max]`` widened by this
         fraction of the span on each side.
@@ -500,9 +530,11 @@ class SkillLearner:
         Parameters
         ----------
         X : array-like of shape (n_samples, n_stimuli)
-            Stimuli, physical units.
+            Stimuli, physical units: real, finite, within ``[-1e100, 1e100]``
+            (``DATA_MAX``), each column constant (rejected with its own message) or spanning
+            at least ``1e-100`` (``DATA_MIN_SPAN``).
         Y : array-like of shape (n_samples, n_responses) or (n_samples,)
-            Responses, physical units.
+            Responses, physical units, under the same conditions.
         stimuli, responses : sequence of Variable or str, optional
             The variables (names, ranges, units, labels are kept in the skill), or their
             names (ranges from the data, widened by ``margin``).  Default ``x0, x1, ...`` and
@@ -512,6 +544,14 @@ class SkillLearner:
         -------
         SkillLearner
             ``self``.
+
+        Raises
+        ------
+        TypeError
+            Complex ``X`` or ``Y`` (not cut to the real part).
+        ValueError
+            Data outside the conditions above (the message names the column: rescale it),
+            too few samples, or parameters out of their ranges.
         """
         t0 = time.perf_counter()
         self._check_params()
@@ -754,10 +794,12 @@ class SkillLearner:
     def _to_skill(self, a: SkillArrays, stim: tuple[Variable, ...],
                   resp: tuple[Variable, ...], scale: tuple[FloatArray, ...]) -> Skill:
         lo_s, sp_s, lo_r, sp_r = scale
-        pm = a.premise_mean * sp_s + lo_s
-        ps = a.premise_sigma * sp_s
-        cm = a.consequent_mean * sp_r + lo_r
-        cs = a.consequent_sigma * sp_r
+        # physical sets, held to Gaussian's bounds: within them unless a width went below
+        # sigma_floor * DATA_MIN_SPAN or a normalised set diverged past ~1e49
+        pm = np.clip(a.premise_mean * sp_s + lo_s, -MEAN_MAX, MEAN_MAX)
+        ps = np.clip(a.premise_sigma * sp_s, SIGMA_MIN, SIGMA_MAX)
+        cm = np.clip(a.consequent_mean * sp_r + lo_r, -MEAN_MAX, MEAN_MAX)
+        cs = np.clip(a.consequent_sigma * sp_r, SIGMA_MIN, SIGMA_MAX)
         K = pm.shape[0]
         width = max(3, len(str(K)))
         srus = tuple(

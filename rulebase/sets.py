@@ -9,10 +9,20 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import as_finite_float
+from ._validation import as_finite_float, as_real_array
+from .inference import Z_MAX
 from .types import FloatArray
 
-__all__ = ["Gaussian", "Variable"]
+__all__ = ["MEAN_MAX", "SIGMA_MAX", "SIGMA_MIN", "Gaussian", "Variable"]
+
+#: Smallest width of a set: ``1 / sigma`` and ``1 / sigma**2`` stay finite (at most 1e300).
+SIGMA_MIN = 1e-150
+#: Largest width of a set: a consequent's ``|c| * sigma`` stays at most 1e300.
+SIGMA_MAX = 1e150
+#: Largest ``|mean|`` of a set: a consequent's ``|c| * sigma`` stays at most 1e300.
+MEAN_MAX = 1e150
+_SIGMA_RANGE = "[1e-150, 1e150]"
+_MEAN_RANGE = "[-1e150, 1e150]"
 
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 SQRT_PI = math.sqrt(math.pi)
@@ -28,9 +38,19 @@ class Gaussian:
     Parameters
     ----------
     mean : float
-        Centre, in the variable's physical units.
+        Centre, in the variable's physical units, in ``[-1e150, 1e150]`` (``MEAN_MAX``).
     sigma : float
-        Width, finite and > 0.
+        Width, in ``[1e-150, 1e150]`` (``SIGMA_MIN``, ``SIGMA_MAX``).
+
+    Notes
+    -----
+    The bounds hold wherever a skill is made (rule text, JSON, FLL, learning, refinement all
+    build their sets here) and keep every intermediate of inference finite for every finite
+    input (:mod:`rulebase.inference`): ``1 / sigma <= 1e150``, so ``(x - m) / sigma`` is never
+    ``0 * inf``; the distance is clipped at ``Z_MAX = 1e150`` before squaring, so a log
+    firing strength is at least ``-n_stimuli * 1e300``; a consequent's ``|c| * sigma <= 1e300``,
+    so the centre of area's numerator stays finite for fewer than ``1e8`` SRUs, and its
+    denominator is at least ``SIGMA_MIN`` (the most activated SRU has weight 1).
 
     Examples
     --------
@@ -45,20 +65,40 @@ class Gaussian:
     sigma: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "mean", as_finite_float(self.mean, "Gaussian mean"))
+        mean = as_finite_float(self.mean, "Gaussian mean")
+        if not abs(mean) <= MEAN_MAX:
+            raise ValueError(
+                f"Gaussian mean: expected a number in {_MEAN_RANGE}, "
+                f"but got {mean!r}"
+            )
+        object.__setattr__(self, "mean", mean)
         sigma = as_finite_float(self.sigma, "Gaussian sigma")
         if sigma <= 0.0:
             raise ValueError(f"Gaussian sigma: expected a number > 0, but got {sigma!r}")
+        if not SIGMA_MIN <= sigma <= SIGMA_MAX:
+            raise ValueError(
+                f"Gaussian sigma: expected a number in {_SIGMA_RANGE}, "
+                f"but got {sigma!r}"
+            )
         object.__setattr__(self, "sigma", sigma)
 
+    def _distance(self, x: Any) -> FloatArray:
+        """``|x - mean| / sigma`` clipped at ``Z_MAX`` (NaN passes through)."""
+        with np.errstate(over="ignore"):
+            z = np.abs(as_real_array(x, "Gaussian x") - self.mean) / self.sigma
+        return np.minimum(z, Z_MAX)
+
     def __call__(self, x: Any) -> FloatArray:
-        """Membership of ``x`` (any shape; NaN passes through)."""
-        z = (np.asarray(x, dtype=np.float64) - self.mean) / self.sigma
+        """Membership of ``x`` (any shape; NaN passes through; complex raises ``TypeError``)."""
+        z = self._distance(x)
         return np.exp(-z * z)
 
     def log_membership(self, x: Any) -> FloatArray:
-        """``log mu(x) = -((x - mean) / sigma) ** 2``, finite for every finite ``x``."""
-        z = (np.asarray(x, dtype=np.float64) - self.mean) / self.sigma
+        """``log mu(x) = -((x - mean) / sigma) ** 2``, finite for every finite ``x``.
+
+        The distance is clipped at ``Z_MAX = 1e150`` first, so the result is at least ``-1e300``.
+        """
+        z = self._distance(x)
         return -z * z
 
     @property
@@ -79,8 +119,8 @@ class Variable:
     name : str
         An identifier (letters, digits, underscores; not starting with a digit).
     low, high : float
-        The variable's range, ``low < high``.  Learning and the resolution tree work in
-        the normalised coordinate ``(x - low) / (high - low)``.
+        The variable's range, ``low < high``, with a finite span ``high - low``.  Learning
+        and the resolution tree work in the normalised coordinate ``(x - low) / (high - low)``.
     unit : str
         Unit for display (``"m"``, ``"deg"``, ``"rad/s"``); may be empty.
     labels : tuple of (str, float)
@@ -114,6 +154,11 @@ class Variable:
         if not low < high:
             raise ValueError(
                 f"Variable {self.name!r}: expected low < high, but got low={low!r}, high={high!r}"
+            )
+        if not math.isfinite(high - low):
+            raise ValueError(
+                f"Variable {self.name!r}: expected a range whose span high - low is finite, "
+                f"but got low={low!r}, high={high!r}"
             )
         object.__setattr__(self, "low", low)
         object.__setattr__(self, "high", high)

@@ -252,13 +252,17 @@ class Skill:
         ndarray of shape (n_samples, n_responses) or (n_responses,)
         """
         comp = self._compiled
-        if type(X) is np.ndarray and X.ndim == 1 and X.shape[0] == comp.p and X.dtype == np.float64:
-            y = comp.act_one(X)  # lean path for control loops
-            if math.isfinite(y.sum()):
-                return y
+        if (
+            type(X) is np.ndarray
+            and X.ndim == 1
+            and X.shape[0] == comp.p
+            and X.dtype == np.float64
+            and all(map(math.isfinite, X.tolist()))
+        ):
+            return comp.act_one(X)  # lean path for control loops
         arr, single = as_matrix(X, comp.p, f"Skill {self.name!r} stimuli X")
         if single:
-            return comp.act(arr)[0]  # the clipped batch path: finite for any finite input
+            return comp.act(arr)[0]
         if arr.shape[0] <= _CHUNK:
             return comp.act(arr)
         return np.concatenate(

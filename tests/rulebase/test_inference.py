@@ -155,3 +155,52 @@ def test_unknown_operators_are_rejected():
         CompiledSkill(arrays, "min", "min")
     with pytest.raises(ValueError, match=r"and_op: expected one of"):
         forward(arrays, np.zeros((1, 3)), "prod")
+
+
+def bound_arrays() -> SkillArrays:
+    """Arrays at Gaussian's bounds (widths 1e-150 and 1e150, centres +-1e150)."""
+    pm = np.array([[0.5, -1e150], [1e150, 0.0], [-1e150, 1e150], [0.0, 0.5]])
+    ps = np.array([[1e-150, 1e150], [1e-150, 1.0], [1e150, 1e-150], [1.0, 1e150]])
+    cm = np.array([[1e150], [-1e150], [0.5], [1e150]])
+    cs = np.array([[1e150], [1e-150], [1e-150], [1e150]])
+    return SkillArrays(pm, ps, cm, cs)
+
+
+MAXF = 1.7976931348623157e308
+EXTREME_X = np.array([[0.5, -1e150], [0.5, 0.5], [MAXF, -MAXF], [-MAXF, MAXF], [1e300, 0.5],
+                      [1e150, 1e150], [5e-324, 0.0]])
+
+
+@pytest.mark.parametrize("and_op", ["min", "product"])
+@pytest.mark.parametrize("or_op", ["sum", "max"])
+def test_sets_at_the_bounds_stay_finite_and_quiet(and_op, or_op):
+    import warnings
+
+    arrays = bound_arrays()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        net = CompiledSkill(arrays, and_op, or_op)
+        Y = net.act(EXTREME_X)
+        singles = np.array([net.act_one(np.ascontiguousarray(x)) for x in EXTREME_X])
+        L = net.log_firing(EXTREME_X)
+        f = forward(arrays, EXTREME_X, and_op) if or_op == "sum" else None
+    assert np.isfinite(Y).all() and np.isfinite(L).all() and (L <= 0).all()
+    assert (np.abs(Y) <= 1e150 * (1 + 1e-12)).all()  # a centre of area of centres in +-1e150
+    np.testing.assert_allclose(singles, Y, rtol=1e-12)
+    if f is not None:
+        assert all(np.isfinite(a).all() for a in (f.z, f.log_firing, f.weights, f.S, f.y))
+        assert (np.abs(f.z) <= Z_MAX).all()
+        np.testing.assert_allclose(f.y, Y, rtol=1e-12)
+
+
+def test_a_rule_centred_on_the_input_with_the_narrowest_width_fires_fully():
+    arrays = bound_arrays()
+    net = CompiledSkill(arrays, "min", "sum")
+    L = net.log_firing(np.array([[0.5, -1e150]]))
+    assert L[0, 0] == 0.0 and (L[0, 1:] < 0).all()
+    np.testing.assert_allclose(net.act(np.array([[0.5, -1e150]])), [[1e150]], rtol=1e-12)
+
+
+def test_complex_input_to_forward_is_rejected():
+    with pytest.raises(TypeError, match=r"forward X: expected real numbers, but got complex"):
+        forward(random_arrays(0), np.array([[0.5 + 1j, 0.1, 0.2]]))

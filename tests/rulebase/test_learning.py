@@ -325,3 +325,45 @@ def test_load_demonstrations_errors(tmp_path):
     with pytest.raises(ValueError, match="line 2: expected 3 cells, but got 2"):
         load_demonstrations(csv, ["a", "b"], ["y"])
 
+
+
+# ------------------------------------------------------------------ scale bounds, complex data
+def test_data_whose_scale_would_overflow_is_rejected_naming_the_column(small):
+    X, Y = small
+    # responses near 1e200 gave inf/NaN with only numpy warnings
+    with pytest.raises(ValueError, match=r"Y column 0: expected values in \[-1e100, 1e100\] "
+                                         r"\(rescale the column\), but got 1\.\d+e\+200 at row 0"):
+        SkillLearner().fit(X, 1e200 + 1e199 * Y)
+    big = X.copy()
+    big[4, 1] = -3e120
+    with pytest.raises(ValueError, match=r"X column 1: expected values in \[-1e100, 1e100\].*"
+                                         r"but got -3e\+120 at row 4"):
+        SkillLearner().fit(big, Y)
+    narrow = X.copy()
+    narrow[:, 0] = 1e-200 * X[:, 0]
+    with pytest.raises(ValueError, match=r"X column 0: expected values that span at least "
+                                         r"1e-100 \(rescale the column\), but got a span of"):
+        SkillLearner().fit(narrow, Y)
+
+
+def test_data_at_the_scale_bound_learns_a_finite_skill(small):
+    import warnings
+
+    X, Y = small
+    learner = SkillLearner(n_stimulus_terms=3, n_response_terms=3, epochs=3, private_epochs=1,
+                           random_state=0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        learner.fit(1e100 * (X - 0.5) * 1.9, 1e-90 * Y)
+        Yhat = learner.predict(1e100 * (X - 0.5) * 1.9)
+    assert np.isfinite(Yhat).all() and np.isfinite(learner.rmse_).all()
+    assert learner.rmse_[0] < 1e-90
+
+
+def test_complex_data_is_rejected_not_cut_to_its_real_part(small):
+    X, Y = small
+    with pytest.raises(TypeError, match=r"X: expected real numbers, but got complex values "
+                                        r"\(complex128\)"):
+        SkillLearner().fit(X + 1j, Y)
+    with pytest.raises(TypeError, match=r"Y: expected real numbers, but got complex"):
+        SkillLearner().fit(X, Y.astype(np.complex64))

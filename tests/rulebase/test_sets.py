@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from rulebase import Gaussian, Variable
+from rulebase.sets import MEAN_MAX, SIGMA_MAX, SIGMA_MIN
 
 
 def test_membership_reference_values():
@@ -109,3 +110,60 @@ BAD_VALUES = [
 def test_bad_values_are_rejected_with_clear_errors(make, error, pattern):
     with pytest.raises(error, match=pattern):
         make()
+
+
+# ------------------------------------------------------------------ bounds (finite inference)
+OUT_OF_BOUNDS = [
+    (lambda: Gaussian(0.5, 1e-310), r"Gaussian sigma: expected a number in \[1e-150, 1e150\], "
+     r"but got 1e-310"),
+    (lambda: Gaussian(0.5, 1e200), r"Gaussian sigma: expected a number in \[1e-150, 1e150\], "
+     r"but got 1e\+200"),
+    (lambda: Gaussian(1e200, 1e200), r"Gaussian mean: expected a number in \[-1e150, 1e150\], "
+     r"but got 1e\+200"),
+    (lambda: Gaussian(-2e150, 1.0), r"Gaussian mean: expected a number in \[-1e150, 1e150\]"),
+    (lambda: Variable("x", -1e308, 1e308), r"Variable 'x': expected a range whose span "
+     r"high - low is finite, but got low=-1e\+308, high=1e\+308"),
+]
+
+
+@pytest.mark.parametrize(("make", "pattern"), OUT_OF_BOUNDS)
+def test_sets_and_ranges_beyond_the_bounds_are_rejected(make, pattern):
+    with pytest.raises(ValueError, match=pattern):
+        make()
+
+
+def test_the_bounds_themselves_are_accepted_and_stated():
+    assert (SIGMA_MIN, SIGMA_MAX, MEAN_MAX) == (1e-150, 1e150, 1e150)
+    for g in (Gaussian(MEAN_MAX, SIGMA_MAX), Gaussian(-MEAN_MAX, SIGMA_MIN)):
+        assert eval(repr(g)) == g
+    assert Variable("x", -1e300, 1e300).span == 2e300
+    for bound in ("1e-150", "1e150"):
+        assert bound in Gaussian.__doc__
+
+
+def test_membership_is_finite_and_quiet_for_every_finite_input():
+    import warnings
+
+    x = np.array([-1.7976931348623157e308, -1e300, 0.0, 1e-150, 1e300, 1.7976931348623157e308])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sets = (Gaussian(0.0, SIGMA_MIN), Gaussian(MEAN_MAX, SIGMA_MAX), Gaussian(-MEAN_MAX, 1.0))
+        for g in sets:
+            L = g.log_membership(x)
+            assert np.isfinite(L).all() and (L <= 0).all()
+            mu = g(x)
+            assert np.isfinite(mu).all() and ((mu >= 0) & (mu <= 1)).all()
+    assert Gaussian(0.0, SIGMA_MIN).log_membership(0.0) == 0.0
+    assert np.isnan(Gaussian(0.0, 1.0)(np.nan))  # NaN passes through
+
+
+def test_complex_values_are_rejected_not_cut_to_their_real_part():
+    expected = r"Gaussian mean: expected a real number, but got \(1\+1j\)"
+    with pytest.raises(TypeError, match=expected):
+        Gaussian(1 + 1j, 1.0)
+    g = Gaussian(0.0, 1.0)
+    for x in (0.5 + 1j, np.array([0.5 + 0j]), [0.5 + 2j]):
+        with pytest.raises(TypeError, match="expected real numbers, but got complex"):
+            g(x)
+        with pytest.raises(TypeError, match="expected real numbers, but got complex"):
+            g.log_membership(x)

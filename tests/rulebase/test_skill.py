@@ -210,3 +210,80 @@ def test_any_finite_input_gives_a_finite_output_without_warnings(and_op):
         singles = np.array([skill.act(x) for x in X])
     assert np.isfinite(Y).all() and np.isfinite(singles).all()
     np.testing.assert_allclose(Y, singles, rtol=0, atol=1e-12)
+
+
+# ------------------------------------------------------------------ bounds (finite inference)
+MAXF = 1.7976931348623157e308
+
+
+def extreme_skill(and_op: str, or_op: str) -> Skill:
+    """Sets at Gaussian's bounds: the narrowest and widest widths, the farthest centres."""
+    v = [Variable(f"x{i}", -1e150, 1e150) for i in range(2)]
+    y = (Variable("y", -1e150, 1e150), Variable("z", -1e150, 1e150))
+    pairs = [(0.5, 1e-150), (-1e150, 1e150), (1e150, 1e-150), (0.0, 1.0), (1e150, 1e150)]
+    cons = [(1e150, 1e150), (-1e150, 1e-150), (1e150, 1e-150), (-1e150, 1e150), (0.5, 1e-150)]
+    srus = tuple(
+        SRU((Gaussian(*pairs[k]), Gaussian(*pairs[(k + 2) % 5])),
+            (Gaussian(*cons[k]), Gaussian(*cons[(k + 1) % 5])), f"r{k}")
+        for k in range(5)
+    )
+    return Skill("extreme", tuple(v), y, srus, and_op, or_op)
+
+
+@pytest.mark.parametrize("and_op", ["min", "product"])
+@pytest.mark.parametrize("or_op", ["sum", "max"])
+def test_sets_at_the_bounds_give_finite_outputs_for_every_finite_input(and_op, or_op):
+    import warnings
+
+    skill = extreme_skill(and_op, or_op)
+    X = np.array([[0.5, 0.5], [0.5, 1e150], [1e150, -1e150], [MAXF, -MAXF], [-MAXF, MAXF],
+                  [0.0, 0.0], [5e-324, -5e-324], [1e-150, 1e150], [1e300, 0.5]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        Y = skill.act(X)
+        singles = np.array([skill.act(x) for x in X])
+        L = skill.log_firing(X)
+        F = skill.firing(X)
+    assert np.isfinite(Y).all() and np.isfinite(singles).all() and np.isfinite(L).all()
+    assert ((F >= 0) & (F <= 1)).all()
+    # a centre of area lies within the consequent centres
+    assert (np.abs(Y) <= 1e150 * (1 + 1e-12)).all()
+    np.testing.assert_allclose(singles, Y, rtol=1e-12)
+
+
+def test_the_reported_non_finite_skills_cannot_be_made():
+    # a width of 1e-310 gave act([0.5]) == [nan]; a consequent G(1e200, 1e200) gave inf/nan
+    with pytest.raises(ValueError, match=r"sigma: expected a number in \[1e-150, 1e150\], "
+                                         r"but got 1e-310"):
+        SRU((Gaussian(0.5, 1e-310),), (Gaussian(0.5, 0.1),))
+    with pytest.raises(ValueError, match=r"mean: expected a number in \[-1e150, 1e150\]"):
+        SRU((Gaussian(0.5, 0.1),), (Gaussian(1e200, 1e200),))
+    a = SK.arrays()
+    with pytest.raises(ValueError, match=r"sigma: expected a number in \[1e-150, 1e150\]"):
+        SK.with_arrays((a.premise_mean, a.premise_sigma * 1e-310, a.consequent_mean,
+                        a.consequent_sigma))
+
+
+def test_rule_text_and_json_go_through_the_bounds():
+    import json
+
+    from rulebase import FormatError, RuleSyntaxError, parse_skill
+    from rulebase.io import from_json, to_json
+
+    text = str(SK).replace("IF x is G(0.5, 0.1)", "IF x is G(0.5, 1e-310)")
+    with pytest.raises(RuleSyntaxError, match=r"expected a number in \[1e-150, 1e150\], "
+                                              r"but got 1e-310"):
+        parse_skill(text)
+    doc = json.loads(json.dumps(to_json(SK)))
+    doc["srus"][0]["consequent"][0] = [1e200, 1e200]
+    with pytest.raises(FormatError, match=r"mean: expected a number in \[-1e150, 1e150\], "
+                                          r"but got 1e\+200"):
+        from_json(doc)
+
+
+@pytest.mark.parametrize("method", ["act", "firing", "log_firing", "winner"])
+def test_complex_stimuli_are_rejected_not_cut_to_their_real_part(method):
+    for X in ([0.5 + 1j], np.array([0.5 + 0j]), np.array([[0.5 + 2j], [0.1]]), [[1j]]):
+        with pytest.raises(TypeError, match=r"Skill 's' stimuli X: expected real numbers, "
+                                            r"but got complex values \(complex128\)"):
+            getattr(SK, method)(X)
