@@ -39,7 +39,7 @@ def old_log(tmp_path, capsys):
 @pytest.mark.parametrize(
     ("extra", "message"),
     [
-        (["SKILL=hallway_example"], "are not observed"),
+        (["SKILL=unobserved"], "are not observed"),
         (["--seed", "-1"], "--seed: expected an integer in [0, 2**64), but got '-1'"),
         (["--start-angle", "inf"], "--start-angle: expected a finite number of degrees, but got "
                                    "'inf'"),
@@ -59,8 +59,11 @@ def test_simulate_that_fails_before_the_run_keeps_an_existing_log(
     monkeypatch.chdir(tmp_path)
     before = old_log.read_bytes()
     skill = RUNS
-    if extra[0].startswith("SKILL="):
-        skill, extra = str(example_path(extra[0][6:])), extra[1:]
+    if extra[0] == "SKILL=unobserved":  # a stimulus the hallway task does not observe
+        text = example_path("hallway_example").read_text(encoding="utf-8")
+        unobserved = tmp_path.parent / "unobserved.rules"
+        unobserved.write_text(text.replace("centre", "centre_range"), encoding="utf-8")
+        skill, extra = str(unobserved), extra[1:]
     assert run(["simulate", skill, "--seconds", "2", "--mcap", str(old_log), *extra]) == 2
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err, err
