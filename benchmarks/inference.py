@@ -7,7 +7,7 @@ The rule base of research/peers.md, built identically for every engine: 4 stimul
 - ``Skill.act``: the batch of 10,000 (µs per sample) and one sample per call (the
   control-loop path, µs per call).  Every figure of every engine is the best of several
   runs, as timeit advises: on a shared 2-core machine the other runs measure the load.
-- pyfuzzylite: the skill's own FLL export (:func:`rulebase.io.to_fll`), a Takagi-Sugeno
+- pyfuzzylite: the skill's own FLL export (:func:`rulebase.formats.fll.dumps`), a Takagi-Sugeno
   weighted average with the same semantics; its outputs are checked against ``act``.
 - scikit-fuzzy and simpful: their Mamdani centroid on a 1000-point grid (the nearest they
   offer; a different defuzzifier), one sample per call on a small subset of the inputs.
@@ -59,7 +59,7 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from rulebase import SRU, Gaussian, Skill, Variable  # noqa: E402
-from rulebase.io import to_fll  # noqa: E402
+from rulebase.formats.fll import dumps as to_fll  # noqa: E402
 
 N_IN, N_OUT, IN_TERMS, OUT_TERMS = 4, 2, 5, 10
 IN_SIGMA = 0.15  # FALCON width of the input terms; fuzzylite/skfuzzy/simpful sd = sigma / sqrt 2

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from rulebase import SRU, Gaussian, Skill, Variable
-from rulebase.io import example_path, load_skill, to_fll
+from rulebase.formats.fll import dumps as to_fll
+from rulebase.io import example_path, load_skill
 
 fl = pytest.importorskip("fuzzylite")
 

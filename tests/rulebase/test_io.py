@@ -12,18 +12,15 @@ from hypothesis import HealthCheck, given, settings
 from skill_strategies import random_skill, skills
 
 from rulebase import FormatError, RuleSyntaxError, load_skill, save_skill
-from rulebase.io import (
-    FORMAT,
-    example_names,
-    example_path,
-    from_fll,
-    from_json,
-    skill_expressions,
-    to_fcl,
-    to_fll,
-    to_json,
-    to_latex,
-)
+from rulebase.formats.fcl import dumps as to_fcl
+from rulebase.formats.fll import dumps as to_fll
+from rulebase.formats.fll import loads as from_fll
+from rulebase.formats.json import FORMAT
+from rulebase.formats.json import from_document as from_json
+from rulebase.formats.json import to_document as to_json
+from rulebase.formats.tex import dumps as to_latex
+from rulebase.formats.tex import skill_expressions
+from rulebase.io import example_names, example_path
 
 
 @pytest.fixture
