@@ -1,9 +1,9 @@
 """Reading demonstrations (stimulus and response columns) from CSV or NPZ files.
 
-A CSV file has one header line of column names and one sample per line; an NPZ file
-holds one 1-D array per column name (``np.savez(path, right=..., left=..., ...)``).
-Nothing is evaluated or unpickled: CSV cells go through :func:`float`, NPZ files are read
-with ``allow_pickle=False``.
+A CSV file (UTF-8, with or without a byte order mark) has one header line of column
+names and one sample per line; an NPZ file holds one 1-D array per column name
+(``np.savez(path, right=..., left=..., ...)``).  Nothing is evaluated or unpickled: CSV
+cells go through :func:`float`, NPZ files are read with ``allow_pickle=False``.
 """
 
 from __future__ import annotations
@@ -64,7 +64,7 @@ def read_columns(path: str | os.PathLike[str]) -> dict[str, FloatArray]:
 
 
 def _read_csv(p: Path) -> dict[str, FloatArray]:
-    with p.open(newline="", encoding="utf-8") as fh:
+    with p.open(newline="", encoding="utf-8-sig") as fh:  # a leading BOM is dropped
         reader = csv.reader(fh)
         try:
             header = [h.strip() for h in next(reader)]

@@ -74,7 +74,7 @@ def save_skill(skill: Skill, path: str | Path) -> Path:
 
 
 def load_skill(path: str | Path) -> Skill:
-    """Read a skill from a ``.rules``, ``.json`` or ``.fll`` file.
+    """Read a skill from a ``.rules``, ``.json`` or ``.fll`` file (UTF-8, with or without a BOM).
 
     Raises
     ------
@@ -90,7 +90,7 @@ def load_skill(path: str | Path) -> Skill:
     path = Path(path)
     _, load = _format(path, "load_skill")
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")  # a leading byte order mark is dropped
     except UnicodeDecodeError as exc:
         raise FormatError(
             f"{path}: expected UTF-8 text, but got {exc.reason} at byte {exc.start}"

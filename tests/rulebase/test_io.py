@@ -237,3 +237,20 @@ def test_save_rejects_unknown_suffix_and_non_skills(tmp_path, hallway):
         save_skill(hallway, tmp_path / "skill.txt")
     with pytest.raises(TypeError, match="expected a Skill, but got dict"):
         save_skill({}, tmp_path / "skill.json")
+
+
+# ------------------------------------------------------------------ byte order mark
+@pytest.mark.parametrize("suffix", [".rules", ".json", ".fll"])
+def test_a_utf8_bom_at_the_start_of_a_file_is_accepted(tmp_path, hallway, suffix):
+    text = save_skill(hallway, tmp_path / f"h{suffix}").read_text(encoding="utf-8")
+    bom = tmp_path / f"bom{suffix}"
+    bom.write_bytes(b"\xef\xbb\xbf" + text.encode("utf-8"))
+    back = load_skill(bom)
+    assert back == load_skill(tmp_path / f"h{suffix}")
+
+
+def test_a_bom_inside_a_rule_file_is_still_an_error(tmp_path, hallway):
+    path = tmp_path / "h.rules"
+    path.write_bytes(str(hallway).replace("\nstimulus", "\n\ufeffstimulus", 1).encode("utf-8"))
+    with pytest.raises(RuleSyntaxError, match="line 3, column 1"):
+        load_skill(path)
