@@ -3,13 +3,13 @@
 A CSV file (UTF-8, with or without a byte order mark) has one header line of column
 names and one sample per line; an NPZ file holds one 1-D array per column name
 (``np.savez(path, right=..., left=..., ...)``).  Nothing is evaluated or unpickled: CSV
-cells go through :func:`float`, NPZ files are read with ``allow_pickle=False``.
+cells are numbers in ASCII digits (:mod:`rulebase.formats.numbers`; surrounding spaces
+are allowed), NPZ files are read with ``allow_pickle=False``.
 """
 
 from __future__ import annotations
 
 import csv
-import math
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from .errors import FormatError, UnknownVariableError
+from .formats.numbers import NUMBER, parse_number
 from .types import FloatArray
 
 __all__ = ["load_demonstrations", "read_columns"]
@@ -84,15 +85,13 @@ def _read_csv(p: Path) -> dict[str, FloatArray]:
                 raise ValueError(f"demonstrations {str(p)!r} line {line}: expected {len(header)} "
                                  f"cells, but got {len(row)}")
             vals = []
-            for name, cell in zip(header, row, strict=True):
-                try:
-                    v = float(cell)
-                except ValueError:
-                    raise ValueError(f"demonstrations {str(p)!r} line {line}, column {name!r}: "
-                                     f"expected a number, but got {cell!r}") from None
-                if not math.isfinite(v):
-                    raise ValueError(f"demonstrations {str(p)!r} line {line}, column {name!r}: "
-                                     f"expected a finite number, but got {cell!r}")
+            for j, (name, cell) in enumerate(zip(header, row, strict=True), start=1):
+                v = parse_number(cell.strip())
+                if v is None:
+                    what = "a finite number" if NUMBER.fullmatch(cell.strip()) else "a number"
+                    raise FormatError(f"demonstrations {str(p)!r} line {line}, column {name!r}: "
+                                      f"expected {what}, but got {cell!r:.60} (cell {j}; numbers "
+                                      "are written in ASCII digits, such as 0.25 or -1e-3)")
                 vals.append(v)
             rows.append(vals)
     data = np.array(rows, dtype=np.float64).reshape(len(rows), len(header))

@@ -29,8 +29,9 @@ The syntax
   one SRU.  ``G(m, s)`` is the Gaussian ``exp(-((x - m) / s) ** 2)``.  Every stimulus
   appears once after ``IF`` and every response once after ``THEN``, in any order.
 - Keywords ``IF``, ``THEN``, ``AND``, ``is`` are case-insensitive; line breaks and
-  indentation are free (a rule may span lines).  Numbers are decimal floats
-  (``0.1``, ``-3``, ``1e-300``).
+  indentation are free (a rule may span lines).  Numbers are decimal floats in ASCII
+  digits (``0.1``, ``-3``, ``1e-300``; see :mod:`rulebase.formats.numbers`: other
+  scripts' digits, underscores, ``inf``, ``nan`` and complex-looking text are not numbers).
 
 A description may contain ``{}``: the reading then puts the hedged label there instead
 of writing "description is label" (``"turn {}"`` reads "turn fairly left").  The readings
@@ -49,6 +50,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 
 from .errors import RuleSyntaxError
+from .formats.numbers import NUMBER
 from .sets import Gaussian, Variable
 from .skill import AND_OPS, OR_OPS, SRU, Skill
 
@@ -58,7 +60,6 @@ _KEYWORDS = frozenset(
     {"skill", "stimulus", "response", "rule", "labels", "unit", "in", "if", "then", "and", "is"}
 )
 _BARE_UNIT = re.compile(r'^[^\s"#\[\](),:=]+$')
-_NUMBER = re.compile(r"^[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?$")
 _PUNCT = "[](),:="
 
 
@@ -66,7 +67,7 @@ _PUNCT = "[](),:="
 def _unit_text(unit: str) -> str:
     if not unit:
         return ""
-    if _BARE_UNIT.match(unit) and unit.lower() not in _KEYWORDS and not _NUMBER.match(unit):
+    if _BARE_UNIT.match(unit) and unit.lower() not in _KEYWORDS and not NUMBER.fullmatch(unit):
         return f" {unit}"
     return f' unit "{unit}"'
 
@@ -339,7 +340,7 @@ class _Parser:
 
     def expect_number(self, what: str) -> float:
         tok = self.next()
-        if tok.kind != "word" or not _NUMBER.match(tok.text):
+        if tok.kind != "word" or not NUMBER.fullmatch(tok.text):
             raise self.error(
                 f"expected {what} (a number such as 0.25 or -1e-3), but got {_describe(tok)}", tok
             )

@@ -27,6 +27,7 @@ from typing import Any
 from ..errors import FormatError
 from ..sets import Gaussian, Variable
 from ..skill import SRU, Skill
+from .numbers import parse_number
 
 __all__ = ["SQRT2", "dumps", "loads", "term_names"]
 
@@ -108,6 +109,16 @@ _FLL_RULE = re.compile(
 )
 
 
+def _number(token: str, ln: int, raw: str, what: str) -> float:
+    value = parse_number(token)
+    if value is None:
+        raise FormatError(
+            f"FLL line {ln}, column {raw.find(token) + 1}: expected {what} as a finite number "
+            f"in ASCII digits (such as 0.25 or -1e-3), but got {token!r:.40}"
+        )
+    return value
+
+
 def loads(text: str) -> Skill:
     """Read an FLL engine of the shape :func:`dumps` writes.
 
@@ -116,17 +127,19 @@ def loads(text: str) -> Skill:
     ``# fuzzy-skills sigma-scale:`` comment (1 without it; only the ratios matter for the
     outputs).  Rule names come from the comment after each rule, else ``r1, r2, ...``.
     Units and labels are not carried by FLL.  Other FLL engines (other terms, Mamdani
-    defuzzifiers, hedges, ``or`` in antecedents) raise :class:`FormatError`.
+    defuzzifiers, hedges, ``or`` in antecedents) raise :class:`FormatError`, as do numbers
+    that are not finite or not in ASCII digits (see :mod:`rulebase.formats.numbers`).
     """
     engine = ""
     blocks: list[tuple[str, str, int, dict[str, Any]]] = []  # (kind, name, line, fields)
-    for ln, raw in enumerate(text.split("\n"), start=1):
+    lines = text.split("\n")
+    for ln, raw in enumerate(lines, start=1):
         line, _, comment = raw.partition("#")
         line, comment = line.strip(), comment.strip()
         if not line:
             scale = _FLL_SCALE.match(comment)
             if scale and blocks and blocks[-1][0] == "RuleBlock":
-                blocks[-1][3]["scale"] = scale[1]
+                blocks[-1][3]["scale"] = _number(scale[1], ln, raw, "the sigma-scale")
             continue
         key, sep, value = line.partition(":")
         key, value = key.strip(), value.strip()
@@ -153,14 +166,19 @@ def loads(text: str) -> Skill:
                         f"FLL line {ln}: expected 'term: NAME {want} ...' in an "
                         f"{kind}, but got {value!r:.80}"
                     )
-                try:
-                    fields["terms"][parts[0]] = tuple(float(p) for p in parts[2:])
-                except ValueError:
-                    raise FormatError(
-                        f"FLL line {ln}: expected numbers, but got {value!r:.80}"
-                    ) from None
+                fields["terms"][parts[0]] = tuple(
+                    _number(p, ln, raw, "the term's parameter") for p in parts[2:]
+                )
             elif key == "rule":
                 fields["rules"].append((ln, value, comment))
+            elif key == "range":
+                ends = value.split()
+                if len(ends) != 2:
+                    raise FormatError(
+                        f"FLL line {ln}: expected 'range: LOW HIGH' for {blocks[-1][1]!r}, but "
+                        f"got {value!r:.80}"
+                    )
+                fields["range"] = tuple(_number(e, ln, raw, "the range's end") for e in ends)
             else:
                 fields[key] = value
     if not engine:
@@ -174,15 +192,13 @@ def loads(text: str) -> Skill:
             if kind == "RuleBlock":
                 rule_blocks.append((name, ln, fields))
                 continue
-            rng = fields.get("range", "").split()
-            if len(rng) != 2:
+            rng = fields.get("range")
+            if rng is None:
                 raise FormatError(
                     f"FLL line {ln}: expected 'range: LOW HIGH' for {name!r}, but got "
-                    f"{fields.get('range')!r}"
+                    "no range line"
                 )
-            var = Variable(
-                name, float(rng[0]), float(rng[1]), "", (), fields.get("description", "")
-            )
+            var = Variable(name, rng[0], rng[1], "", (), fields.get("description", ""))
             if kind == "InputVariable":
                 stimuli.append(var)
                 in_terms[name] = fields["terms"]
@@ -218,7 +234,7 @@ def loads(text: str) -> Skill:
                     f"FLL: expected one RuleBlock named {v.name!r}, but got {len(block)}"
                 )
             parsed = []
-            scale = float(block[0][2].get("scale", 1.0))
+            scale = block[0][2].get("scale", 1.0)
             for ln, rule, comment in block[0][2]["rules"]:
                 m = _FLL_RULE.match(rule)
                 if not m or m["var"] != v.name or m["term"] not in out_terms[v.name]:
@@ -250,7 +266,8 @@ def loads(text: str) -> Skill:
                     (
                         tuple(terms[n] for n in names_in),
                         m["term"],
-                        (float(m["w"]) if m["w"] else 1.0) * scale,
+                        (_number(m["w"], ln, lines[ln - 1], "the rule's weight") if m["w"] else 1.0)
+                        * scale,
                         comment,
                     )
                 )

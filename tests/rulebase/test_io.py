@@ -254,3 +254,19 @@ def test_a_bom_inside_a_rule_file_is_still_an_error(tmp_path, hallway):
     path.write_bytes(str(hallway).replace("\nstimulus", "\n\ufeffstimulus", 1).encode("utf-8"))
     with pytest.raises(RuleSyntaxError, match="line 3, column 1"):
         load_skill(path)
+
+
+@pytest.mark.parametrize("number", ["\uff10.5", "0.\u0665", "1_0", "nan", "inf", "1e999"])
+@pytest.mark.parametrize("where", ["range", "term", "weight"])
+def test_only_finite_ascii_numbers_are_numbers_in_fll(hallway, number, where):
+    text = to_fll(hallway)
+    lines = text.split("\n")
+    prefix = {"range": "  range: ", "term": "  term: t1 Gaussian ", "weight": "  rule: if"}[where]
+    ln = next(i for i, line in enumerate(lines) if line.startswith(prefix))
+    line = lines[ln]
+    old = line.split()[-1] if where == "range" else line.split()[3 if where == "term" else -3]
+    lines[ln] = line.replace(f" {old}", f" {number}", 1) if where != "weight" else line.replace(
+        f"with {old}", f"with {number}"
+    )
+    with pytest.raises(FormatError, match=rf"FLL line {ln + 1}, column \d+: expected .* finite"):
+        from_fll("\n".join(lines))

@@ -314,3 +314,23 @@ def test_error_message_shows_a_caret():
     assert shown[1].strip().startswith("rule r:")
     caret = shown[2].index("^") - 4
     assert re.match(r"-1\)", shown[1][4:][caret:])
+
+
+# ------------------------------------------------------------------ what a number is
+@pytest.mark.parametrize(
+    "number",
+    ["\u0663", "\u06f3", "\uff10.5", "0.\uff15", "1_0", "1+2j", "2j", "(1+2j)", "0x1p-2", "inf"],
+)
+def test_only_ascii_decimal_numbers_are_numbers_in_rule_text(number):
+    text = f"skill s\nstimulus x in [0, 1]\nresponse y in [0, 1]\nrule r: IF x is G({number}, 1)"
+    text += " THEN y is G(0, 1)"
+    with pytest.raises(RuleSyntaxError, match="expected the set's mean") as info:
+        parse_skill(text)
+    assert (info.value.line, info.value.column) == (4, 19)
+
+
+def test_ascii_numbers_of_every_shape_still_parse():
+    for number, value in [("3", 3.0), ("-.5", -0.5), ("+2.", 2.0), ("1E-3", 1e-3)]:
+        text = f"skill s\nstimulus x in [0, 1]\nresponse y in [0, 1]\nrule r: IF x is G({number}"
+        sk = parse_skill(text + ", 1) THEN y is G(0, 1)")
+        assert sk.srus[0].premise[0].mean == value
