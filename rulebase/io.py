@@ -99,6 +99,8 @@ def load_skill(path: str | Path) -> Skill:
         return load(text)
     except RuleSyntaxError as exc:
         raise RuleSyntaxError(f"{path}: {exc.msg}", exc.line, exc.column, exc.text) from None
+    except FormatError as exc:
+        raise FormatError(f"{path}: {exc}") from None
 
 
 # ---------------------------------------------------------------------- examples

@@ -5,11 +5,18 @@ pairs.  ``json.dumps`` writes floats with ``repr``, so ``loads(dumps(skill)) == 
 exactly.  Loading validates the document: a foreign document, another version, a missing
 key or a value of the wrong type is a :class:`~rulebase.errors.FormatError` naming the
 place (``srus[2].premise[0]``).
+
+The reader is bounded: a document nested deeper than :data:`MAX_DEPTH` (a skill document
+is 4 deep) is refused before it is decoded, and every number must be finite as a float
+(``NaN``, ``Infinity``, ``1e999`` and integers beyond the float range are refused), each a
+:class:`~rulebase.errors.FormatError` with the line and column.
 """
 
 from __future__ import annotations
 
 import json
+import math
+import re
 from typing import Any
 
 from ..errors import FormatError
@@ -18,6 +25,7 @@ from ..skill import SRU, Skill
 
 __all__ = [
     "FORMAT",
+    "MAX_DEPTH",
     "VERSION",
     "dumps",
     "from_document",
@@ -29,6 +37,10 @@ __all__ = [
 
 FORMAT = "fuzzy-skills.skill"
 VERSION = 1
+MAX_DEPTH = 32
+"""The deepest nesting of arrays and objects :func:`loads` decodes."""
+
+_BRACKETS = re.compile(r'"(?:[^"\\]|\\.)*"|[\[{\]}]')
 
 
 def variable_to_json(v: Variable) -> dict[str, Any]:
@@ -104,7 +116,13 @@ def _get(obj: dict[str, Any], key: str, types: type | tuple[type, ...], where: s
 def _number(value: Any, where: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise FormatError(f"{where}: expected a number, but got {_kind(value)} {value!r:.60}")
-    return float(value)
+    try:
+        out = float(value)
+    except OverflowError:
+        out = math.inf
+    if not math.isfinite(out):
+        raise FormatError(f"{where}: expected a finite number, but got {str(value)[:40]}")
+    return out
 
 
 def variable_from_json(obj: Any, where: str) -> Variable:
@@ -193,16 +211,69 @@ def from_document(obj: Any) -> Skill:
         raise FormatError(f"invalid skill: {exc}") from None
 
 
+def _position(text: str, index: int) -> str:
+    line = text.count("\n", 0, index) + 1
+    return f"line {line}, column {index - (text.rfind(chr(10), 0, index) + 1) + 1}"
+
+
+def _check_depth(text: str) -> None:
+    depth = 0
+    for m in _BRACKETS.finditer(text):
+        c = m.group()
+        if c in "[{":
+            depth += 1
+            if depth > MAX_DEPTH:
+                raise FormatError(
+                    f"expected JSON nested at most {MAX_DEPTH} deep, but got deeper nesting "
+                    f"at {_position(text, m.start())}"
+                )
+        elif c in "]}":
+            depth -= 1
+
+
+class _NotFinite(Exception):
+    def __init__(self, literal: str) -> None:
+        self.literal = literal
+
+
+def _finite_float(literal: str) -> float:
+    value = float(literal)
+    if not math.isfinite(value):
+        raise _NotFinite(literal)
+    return value
+
+
+def _finite_int(literal: str) -> int:
+    if not math.isfinite(float(literal)):  # float() of a digit string overflows to inf
+        raise _NotFinite(literal)
+    return int(literal)
+
+
+def _constant(literal: str) -> float:
+    raise _NotFinite(literal)
+
+
 def loads(text: str) -> Skill:
     """Read a ``.json`` skill file's text.
 
     Raises
     ------
     FormatError
-        Malformed JSON (with line and column) or a document :func:`from_document` rejects.
+        Malformed JSON, nesting deeper than :data:`MAX_DEPTH` or a number that is not
+        finite as a float (each with line and column), or a document
+        :func:`from_document` rejects.
     """
+    _check_depth(text)
     try:
-        obj = json.loads(text)
+        obj = json.loads(
+            text, parse_float=_finite_float, parse_int=_finite_int, parse_constant=_constant
+        )
+    except _NotFinite as exc:
+        index = text.find(exc.literal)
+        raise FormatError(
+            f"expected a finite number (within +-1.8e308; no NaN or Infinity), but got "
+            f"{exc.literal[:40]} at {_position(text, max(index, 0))}"
+        ) from None
     except json.JSONDecodeError as exc:
         raise FormatError(
             f"expected a complete JSON document, but it is truncated or malformed at line "

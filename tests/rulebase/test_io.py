@@ -270,3 +270,47 @@ def test_only_finite_ascii_numbers_are_numbers_in_fll(hallway, number, where):
     )
     with pytest.raises(FormatError, match=rf"FLL line {ln + 1}, column \d+: expected .* finite"):
         from_fll("\n".join(lines))
+
+
+# ------------------------------------------------------------------ bounded JSON
+@pytest.mark.parametrize("opener", ["[", '{"a": ', '{"format": "fuzzy-skills.skill", "x": ['])
+def test_deeply_nested_json_is_a_format_error(tmp_path, opener):
+    path = _write(tmp_path, "deep.json", opener * 100_000)
+    with pytest.raises(FormatError, match=r"deep.json: expected JSON nested at most 32 deep"):
+        load_skill(path)
+
+
+def test_the_depth_bound_counts_brackets_outside_strings_only(tmp_path, hallway):
+    skill = replace(hallway, name="x")
+    doc = to_json(skill)
+    doc["stimuli"][0]["description"] = "[{" * 1000
+    path = _write(tmp_path, "s.json", json.dumps(doc))
+    assert load_skill(path).stimuli[0].description == "[{" * 1000
+
+
+@pytest.mark.parametrize(
+    ("literal", "shown"),
+    [
+        ("1" + "0" * 400, "1000000000"),
+        ("-" + "9" * 5000, "-999999999"),
+        ("1e999", "1e999"),
+        ("-1E+400", "-1E+400"),
+        ("NaN", "NaN"),
+        ("Infinity", "Infinity"),
+        ("-Infinity", "-Infinity"),
+    ],
+)
+def test_huge_and_non_finite_json_numbers_are_format_errors(tmp_path, literal, shown):
+    text = _doc().replace('"low": 0.0', f'"low": {literal}', 1)
+    assert literal in text
+    path = _write(tmp_path, "n.json", text)
+    with pytest.raises(FormatError, match=r"n.json: expected a finite number .* but got") as info:
+        load_skill(path)
+    assert shown in str(info.value) and "line " in str(info.value)
+
+
+def test_from_document_rejects_huge_python_numbers(hallway):
+    doc = to_json(hallway)
+    doc["stimuli"][0]["low"] = 10**400
+    with pytest.raises(FormatError, match=r"stimuli\[0\].low: expected a finite number"):
+        from_json(doc)
