@@ -4,13 +4,18 @@ A CSV file (UTF-8, with or without a byte order mark) has one header line of col
 names and one sample per line; an NPZ file holds one 1-D array per column name
 (``np.savez(path, right=..., left=..., ...)``).  Nothing is evaluated or unpickled: CSV
 cells are numbers in ASCII digits (:mod:`rulebase.formats.numbers`; surrounding spaces
-are allowed), NPZ files are read with ``allow_pickle=False``.
+are allowed).  An NPZ file is read member by member through :mod:`zipfile` and
+:mod:`numpy.lib.format`: each member's header is checked (a 1-D integer or float array, its
+data exactly the bytes the shape declares) before its data is read, object arrays are
+refused without unpickling, and an archive may declare at most :data:`MAX_NPZ_BYTES`.
 """
 
 from __future__ import annotations
 
 import csv
 import os
+import zipfile
+import zlib
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -21,7 +26,10 @@ from .errors import FormatError, UnknownVariableError
 from .formats.numbers import NUMBER, parse_number
 from .types import FloatArray
 
-__all__ = ["load_demonstrations", "read_columns"]
+__all__ = ["MAX_NPZ_BYTES", "load_demonstrations", "read_columns"]
+
+MAX_NPZ_BYTES = 1 << 30
+"""The most bytes of arrays an NPZ archive may declare (1 GiB, 134 million float64 values)."""
 
 
 def _names(spec: Any, what: str) -> list[str]:
@@ -50,9 +58,16 @@ def read_columns(path: str | os.PathLike[str]) -> dict[str, FloatArray]:
 
     Raises
     ------
+    FormatError
+        Any malformed file, naming it and what was expected: text that is not UTF-8 or
+        not CSV, a cell that is not a finite number (with its line and column), a row of
+        the wrong length; an archive that is not numpy's NPZ, a member that is not a 1-D
+        integer or float array of the size its header declares, non-finite values, no
+        columns; columns of unequal length.
     ValueError
-        A non-numeric CSV cell (naming its line and column), a row of the wrong length,
-        columns of unequal length, or an unknown suffix.
+        An unknown suffix.
+    OSError
+        The file cannot be opened.
     """
     p = Path(path)
     suffix = p.suffix.lower()
@@ -65,62 +80,115 @@ def read_columns(path: str | os.PathLike[str]) -> dict[str, FloatArray]:
 
 
 def _read_csv(p: Path) -> dict[str, FloatArray]:
-    with p.open(newline="", encoding="utf-8-sig") as fh:  # a leading BOM is dropped
-        reader = csv.reader(fh)
+    where = f"demonstrations {str(p)!r}"
+    try:
+        with p.open(newline="", encoding="utf-8-sig") as fh:  # a leading BOM is dropped
+            return _csv_columns(csv.reader(fh), where)
+    except UnicodeDecodeError as exc:
+        raise FormatError(f"{where}: expected UTF-8 text, but got {exc.reason} "
+                          f"(byte {exc.start} of a decoded block)") from None
+
+
+def _csv_columns(reader: Any, where: str) -> dict[str, FloatArray]:
+    try:
         try:
             header = [h.strip() for h in next(reader)]
         except StopIteration:
-            raise FormatError(f"demonstrations {str(p)!r}: expected a header line of column names, "
+            raise FormatError(f"{where}: expected a header line of column names, "
                               "but got an empty file") from None
         dup = sorted({h for h in header if header.count(h) > 1})
         if dup or not all(header):
-            raise FormatError(f"demonstrations {str(p)!r}: expected distinct, non-empty column "
-                              f"names in the header, but got {header!r}")
+            raise FormatError(f"{where}: expected distinct, non-empty column "
+                              f"names in the header, but got {header!r:.200}")
         rows: list[list[float]] = []
         for row in reader:
             line = reader.line_num
             if not row or all(not c.strip() for c in row):
                 continue
             if len(row) != len(header):
-                raise ValueError(f"demonstrations {str(p)!r} line {line}: expected {len(header)} "
-                                 f"cells, but got {len(row)}")
+                raise FormatError(f"{where} line {line}: expected {len(header)} "
+                                  f"cells, but got {len(row)}")
             vals = []
             for j, (name, cell) in enumerate(zip(header, row, strict=True), start=1):
                 v = parse_number(cell.strip())
                 if v is None:
                     what = "a finite number" if NUMBER.fullmatch(cell.strip()) else "a number"
-                    raise FormatError(f"demonstrations {str(p)!r} line {line}, column {name!r}: "
+                    raise FormatError(f"{where} line {line}, column {name!r}: "
                                       f"expected {what}, but got {cell!r:.60} (cell {j}; numbers "
                                       "are written in ASCII digits, such as 0.25 or -1e-3)")
                 vals.append(v)
             rows.append(vals)
+    except csv.Error as exc:
+        raise FormatError(f"{where} line {reader.line_num}: expected CSV, but got: {exc}") from None
     data = np.array(rows, dtype=np.float64).reshape(len(rows), len(header))
     return {h: np.ascontiguousarray(data[:, j]) for j, h in enumerate(header)}
 
 
+_NPZ_ERRORS = (OSError, EOFError, ValueError, zipfile.BadZipFile, zlib.error,
+               NotImplementedError, RuntimeError, SyntaxError, TypeError, KeyError)
+
+
+def _npy_column(zf: zipfile.ZipFile, info: zipfile.ZipInfo, where: str) -> FloatArray:
+    """One ``.npy`` member as a float column, its header checked before any data is read."""
+    name = info.filename[: -len(".npy")]
+    with zf.open(info) as f:
+        version = np.lib.format.read_magic(f)
+        if version == (1, 0):
+            shape, _, dtype = np.lib.format.read_array_header_1_0(f)
+        elif version == (2, 0):
+            shape, _, dtype = np.lib.format.read_array_header_2_0(f)
+        else:
+            raise FormatError(f"{where} array {name!r}: expected an .npy array of format "
+                              f"version 1.0 or 2.0, but got {version}")
+        if len(shape) != 1 or dtype.kind not in "iuf":
+            raise FormatError(f"{where} array {name!r}: expected a 1-D column of integers or "
+                              f"floats, but got dtype {dtype} and shape {shape}")
+        nbytes = shape[0] * dtype.itemsize
+        data = f.read(nbytes) if nbytes <= info.file_size else b""
+        rest = len(f.read())  # to the end, so that the archive's checksum is verified
+        if len(data) != nbytes or rest:
+            raise FormatError(f"{where} array {name!r}: expected {nbytes} bytes of data for "
+                              f"shape {shape} and dtype {dtype}, but the member holds "
+                              f"{info.file_size} bytes in all")
+    column = np.frombuffer(data, dtype=dtype).astype(np.float64)
+    bad = np.flatnonzero(~np.isfinite(column))
+    if bad.size:
+        raise FormatError(f"{where} array {name!r}: expected finite values, "
+                          f"but got {float(column[bad[0]])!r} at row {int(bad[0])}")
+    return column
+
+
 def _read_npz(p: Path) -> dict[str, FloatArray]:
-    try:
-        npz = np.load(p, allow_pickle=False)
-    except (OSError, ValueError) as exc:
-        raise FormatError(f"demonstrations {str(p)!r}: expected an NPZ archive, "
-                          f"but got: {exc}") from None
+    where = f"demonstrations {str(p)!r}"
+    with p.open("rb") as fh:  # a missing or unreadable file stays an OSError
+        return _npz_columns(fh, where)
+
+
+def _npz_columns(fh: Any, where: str) -> dict[str, FloatArray]:
     out: dict[str, FloatArray] = {}
-    with npz:
-        for name in npz.files:
-            a = npz[name]
-            if a.ndim != 1 or not np.issubdtype(a.dtype, np.number):
-                raise ValueError(f"demonstrations {str(p)!r} array {name!r}: expected a 1-D "
-                                 f"numeric column, but got dtype {a.dtype} and shape {a.shape}")
-            out[name] = np.asarray(a, dtype=np.float64)
+    try:
+        with zipfile.ZipFile(fh) as zf:
+            infos = zf.infolist()
+            total = sum(i.file_size for i in infos)
+            if total > MAX_NPZ_BYTES:
+                raise FormatError(f"{where}: expected at most {MAX_NPZ_BYTES} bytes of "
+                                  f"arrays, but the archive declares {total}")
+            for info in infos:
+                if not info.filename.endswith(".npy"):
+                    raise FormatError(f"{where} member {info.filename!r:.80}: expected a .npy "
+                                      "array (an archive written by numpy.savez)")
+                out[info.filename[: -len(".npy")]] = _npy_column(zf, info, where)
+    except FormatError:
+        raise
+    except _NPZ_ERRORS as exc:
+        raise FormatError(f"{where}: expected an NPZ archive (numpy.savez) of 1-D numeric "
+                          f"arrays, but got: {type(exc).__name__}: {str(exc)[:200]}") from None
+    if not out:
+        raise FormatError(f"{where}: expected at least one column (a 1-D array), but the "
+                          "archive holds none")
     lengths = {k: v.shape[0] for k, v in out.items()}
     if len(set(lengths.values())) > 1:
-        raise ValueError(f"demonstrations {str(p)!r}: expected columns of equal length, "
-                         f"but got {lengths}")
-    for name, a in out.items():
-        bad = np.flatnonzero(~np.isfinite(a))
-        if bad.size:
-            raise ValueError(f"demonstrations {str(p)!r} array {name!r}: expected finite values, "
-                             f"but got {float(a[bad[0]])!r} at row {int(bad[0])}")
+        raise FormatError(f"{where}: expected columns of equal length, but got {lengths}")
     return out
 
 
