@@ -23,6 +23,7 @@ from importlib import resources
 from pathlib import Path
 
 from .errors import FormatError, RuleSyntaxError
+from .files import check_output, write_text
 from .formats import fcl, fll, json, rules, tex
 from .formats.json import variable_from_json, variable_to_json  # noqa: F401 (rulebase.graph)
 from .skill import Skill
@@ -60,16 +61,23 @@ def _format(path: Path, what: str) -> tuple[Callable[[Skill], str], Callable[[st
 def save_skill(skill: Skill, path: str | Path) -> Path:
     """Write ``skill`` to ``path`` in the format its suffix names; returns the path.
 
+    The path is checked first (:func:`rulebase.files.check_output`: a known suffix, an
+    existing writable folder), then the text is rendered and written whole or not at all
+    (:func:`rulebase.files.write_text`): a failing save leaves an existing file as it was.
+
     Raises
     ------
     ValueError
-        For an unknown suffix.
+        For an unknown suffix, or a path that is a folder.
+    FileNotFoundError, PermissionError
+        The folder does not exist or is not writable.
     """
     path = Path(path)
     save, _ = _format(path, "save_skill")
     if not isinstance(skill, Skill):
         raise TypeError(f"save_skill: expected a Skill, but got {type(skill).__name__}")
-    path.write_text(save(skill), encoding="utf-8")
+    check_output(path, SUFFIXES, "save_skill")
+    write_text(path, save(skill))
     return path
 
 

@@ -314,3 +314,30 @@ def test_from_document_rejects_huge_python_numbers(hallway):
     doc["stimuli"][0]["low"] = 10**400
     with pytest.raises(FormatError, match=r"stimuli\[0\].low: expected a finite number"):
         from_json(doc)
+
+
+# ------------------------------------------------------------------ saving
+def test_save_checks_the_path_before_rendering(tmp_path, hallway, monkeypatch):
+    import rulebase.io as rio
+
+    def render(skill):
+        raise AssertionError("rendered before the path was checked")
+
+    monkeypatch.setitem(rio.SUFFIXES, ".tex", (render, rio.SUFFIXES[".tex"][1]))
+    with pytest.raises(FileNotFoundError, match="save_skill: expected an existing folder"):
+        save_skill(hallway, tmp_path / "nodir" / "h.tex")
+
+
+def test_a_failing_save_leaves_an_existing_file_whole(tmp_path, hallway, monkeypatch):
+    import rulebase.io as rio
+
+    path = save_skill(hallway, tmp_path / "h.rules")
+    before = path.read_bytes()
+    # text that cannot be encoded, after a long valid prefix: the write fails part-way
+    monkeypatch.setitem(
+        rio.SUFFIXES, ".rules", (lambda s: str(s) * 50 + "\udc80", rio.SUFFIXES[".rules"][1])
+    )
+    with pytest.raises(UnicodeEncodeError):
+        save_skill(hallway, path)
+    assert path.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["h.rules"]
