@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import csv
 import os
+import tokenize
+import warnings
 import zipfile
 import zlib
 from collections.abc import Sequence
@@ -124,8 +126,10 @@ def _csv_columns(reader: Any, where: str) -> dict[str, FloatArray]:
     return {h: np.ascontiguousarray(data[:, j]) for j, h in enumerate(header)}
 
 
+# what zipfile, zlib and numpy.lib.format raise on malformed archives and .npy headers
 _NPZ_ERRORS = (OSError, EOFError, ValueError, zipfile.BadZipFile, zlib.error,
-               NotImplementedError, RuntimeError, SyntaxError, TypeError, KeyError)
+               NotImplementedError, RuntimeError, SyntaxError, TypeError, KeyError,
+               tokenize.TokenError)
 
 
 def _npy_column(zf: zipfile.ZipFile, info: zipfile.ZipInfo, where: str) -> FloatArray:
@@ -133,10 +137,13 @@ def _npy_column(zf: zipfile.ZipFile, info: zipfile.ZipInfo, where: str) -> Float
     name = info.filename[: -len(".npy")]
     with zf.open(info) as f:
         version = np.lib.format.read_magic(f)
-        if version == (1, 0):
-            shape, _, dtype = np.lib.format.read_array_header_1_0(f)
-        elif version == (2, 0):
-            shape, _, dtype = np.lib.format.read_array_header_2_0(f)
+        if version in ((1, 0), (2, 0)):
+            with warnings.catch_warnings():  # numpy warns when it re-reads a header
+                warnings.simplefilter("ignore", UserWarning)
+                if version == (1, 0):
+                    shape, _, dtype = np.lib.format.read_array_header_1_0(f)
+                else:
+                    shape, _, dtype = np.lib.format.read_array_header_2_0(f)
         else:
             raise FormatError(f"{where} array {name!r}: expected an .npy array of format "
                               f"version 1.0 or 2.0, but got {version}")

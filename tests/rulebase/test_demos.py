@@ -82,6 +82,8 @@ def _foreign_npz(tmp_path, kind):
     elif kind == "huge shape":
         data = good.replace(b"(3,)", b"(300000000000000,)")
         _zip(path, {"a.npy": data})
+    elif kind == "bad header":
+        _zip(path, {"a.npy": good.replace(b"(3,)", b"((3,")})
     elif kind == "short data":
         _zip(path, {"a.npy": good[:-8]})
     elif kind == "non-finite":
@@ -102,6 +104,7 @@ NPZ_CASES = [
     ("2-D", r"array 'a': expected a 1-D column .* shape \(2, 2\)"),
     ("unequal", "expected columns of equal length"),
     ("huge shape", r"array 'a': expected .* bytes of data for shape \(300000000000000,\)"),
+    ("bad header", "expected an NPZ archive .* but got: TokenError"),
     ("short data", r"array 'a': expected .* bytes of data for shape \(3,\)"),
     ("non-finite", r"array 'a': expected finite values, but got inf at row 1"),
 ]
