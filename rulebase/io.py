@@ -89,9 +89,10 @@ def load_skill(path: str | Path) -> Skill:
     ValueError
         For an unknown suffix or an export-only format (``.fcl``, ``.tex``).
     RuleSyntaxError
-        Malformed ``.rules`` text (a ``ValueError``).
+        Malformed ``.rules`` text (a ``ValueError``), with the path, line and column.
     FormatError
-        A truncated, foreign, other-version or invalid ``.json`` / ``.fll`` file.
+        Text that is not UTF-8, or a truncated, foreign, other-version, too deeply nested
+        or invalid ``.json`` / ``.fll`` file; the message starts with the path.
     OSError
         The file cannot be read.
     """
