@@ -12,18 +12,15 @@ from hypothesis import HealthCheck, given, settings
 from skill_strategies import random_skill, skills
 
 from rulebase import FormatError, RuleSyntaxError, load_skill, save_skill
-from rulebase.io import (
-    FORMAT,
-    example_names,
-    example_path,
-    from_fll,
-    from_json,
-    skill_expressions,
-    to_fcl,
-    to_fll,
-    to_json,
-    to_latex,
-)
+from rulebase.formats.fcl import dumps as to_fcl
+from rulebase.formats.fll import dumps as to_fll
+from rulebase.formats.fll import loads as from_fll
+from rulebase.formats.json import FORMAT
+from rulebase.formats.json import from_document as from_json
+from rulebase.formats.json import to_document as to_json
+from rulebase.formats.tex import dumps as to_latex
+from rulebase.formats.tex import skill_expressions
+from rulebase.io import example_names, example_path
 
 
 @pytest.fixture
@@ -240,3 +237,107 @@ def test_save_rejects_unknown_suffix_and_non_skills(tmp_path, hallway):
         save_skill(hallway, tmp_path / "skill.txt")
     with pytest.raises(TypeError, match="expected a Skill, but got dict"):
         save_skill({}, tmp_path / "skill.json")
+
+
+# ------------------------------------------------------------------ byte order mark
+@pytest.mark.parametrize("suffix", [".rules", ".json", ".fll"])
+def test_a_utf8_bom_at_the_start_of_a_file_is_accepted(tmp_path, hallway, suffix):
+    text = save_skill(hallway, tmp_path / f"h{suffix}").read_text(encoding="utf-8")
+    bom = tmp_path / f"bom{suffix}"
+    bom.write_bytes(b"\xef\xbb\xbf" + text.encode("utf-8"))
+    back = load_skill(bom)
+    assert back == load_skill(tmp_path / f"h{suffix}")
+
+
+def test_a_bom_inside_a_rule_file_is_still_an_error(tmp_path, hallway):
+    path = tmp_path / "h.rules"
+    path.write_bytes(str(hallway).replace("\nstimulus", "\n\ufeffstimulus", 1).encode("utf-8"))
+    with pytest.raises(RuleSyntaxError, match="line 3, column 1"):
+        load_skill(path)
+
+
+@pytest.mark.parametrize("number", ["\uff10.5", "0.\u0665", "1_0", "nan", "inf", "1e999"])
+@pytest.mark.parametrize("where", ["range", "term", "weight"])
+def test_only_finite_ascii_numbers_are_numbers_in_fll(hallway, number, where):
+    text = to_fll(hallway)
+    lines = text.split("\n")
+    prefix = {"range": "  range: ", "term": "  term: t1 Gaussian ", "weight": "  rule: if"}[where]
+    ln = next(i for i, line in enumerate(lines) if line.startswith(prefix))
+    line = lines[ln]
+    old = line.split()[-1] if where == "range" else line.split()[3 if where == "term" else -3]
+    lines[ln] = line.replace(f" {old}", f" {number}", 1) if where != "weight" else line.replace(
+        f"with {old}", f"with {number}"
+    )
+    with pytest.raises(FormatError, match=rf"FLL line {ln + 1}, column \d+: expected .* finite"):
+        from_fll("\n".join(lines))
+
+
+# ------------------------------------------------------------------ bounded JSON
+@pytest.mark.parametrize("opener", ["[", '{"a": ', '{"format": "fuzzy-skills.skill", "x": ['])
+def test_deeply_nested_json_is_a_format_error(tmp_path, opener):
+    path = _write(tmp_path, "deep.json", opener * 100_000)
+    with pytest.raises(FormatError, match=r"deep.json: expected JSON nested at most 32 deep"):
+        load_skill(path)
+
+
+def test_the_depth_bound_counts_brackets_outside_strings_only(tmp_path, hallway):
+    skill = replace(hallway, name="x")
+    doc = to_json(skill)
+    doc["stimuli"][0]["description"] = "[{" * 1000
+    path = _write(tmp_path, "s.json", json.dumps(doc))
+    assert load_skill(path).stimuli[0].description == "[{" * 1000
+
+
+@pytest.mark.parametrize(
+    ("literal", "shown"),
+    [
+        ("1" + "0" * 400, "1000000000"),
+        ("-" + "9" * 5000, "-999999999"),
+        ("1e999", "1e999"),
+        ("-1E+400", "-1E+400"),
+        ("NaN", "NaN"),
+        ("Infinity", "Infinity"),
+        ("-Infinity", "-Infinity"),
+    ],
+)
+def test_huge_and_non_finite_json_numbers_are_format_errors(tmp_path, literal, shown):
+    text = _doc().replace('"low": 0.0', f'"low": {literal}', 1)
+    assert literal in text
+    path = _write(tmp_path, "n.json", text)
+    with pytest.raises(FormatError, match=r"n.json: expected a finite number .* but got") as info:
+        load_skill(path)
+    assert shown in str(info.value) and "line " in str(info.value)
+
+
+def test_from_document_rejects_huge_python_numbers(hallway):
+    doc = to_json(hallway)
+    doc["stimuli"][0]["low"] = 10**400
+    with pytest.raises(FormatError, match=r"stimuli\[0\].low: expected a finite number"):
+        from_json(doc)
+
+
+# ------------------------------------------------------------------ saving
+def test_save_checks_the_path_before_rendering(tmp_path, hallway, monkeypatch):
+    import rulebase.io as rio
+
+    def render(skill):
+        raise AssertionError("rendered before the path was checked")
+
+    monkeypatch.setitem(rio.SUFFIXES, ".tex", (render, rio.SUFFIXES[".tex"][1]))
+    with pytest.raises(FileNotFoundError, match="save_skill: expected an existing folder"):
+        save_skill(hallway, tmp_path / "nodir" / "h.tex")
+
+
+def test_a_failing_save_leaves_an_existing_file_whole(tmp_path, hallway, monkeypatch):
+    import rulebase.io as rio
+
+    path = save_skill(hallway, tmp_path / "h.rules")
+    before = path.read_bytes()
+    # text that cannot be encoded, after a long valid prefix: the write fails part-way
+    monkeypatch.setitem(
+        rio.SUFFIXES, ".rules", (lambda s: str(s) * 50 + "\udc80", rio.SUFFIXES[".rules"][1])
+    )
+    with pytest.raises(UnicodeEncodeError):
+        save_skill(hallway, path)
+    assert path.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["h.rules"]
