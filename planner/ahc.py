@@ -102,8 +102,10 @@ import numpy as np
 from rulebase.network import Forward, forward, gradients
 from rulebase.skill import Skill, SkillArrays
 
-__all__ = ["OUTCOMES", "FuzzyAHC", "RefineParams", "RefineResult", "evaluate", "exploration_sigma",
-           "refine"]
+from .binding import SkillBinding
+
+__all__ = ["OUTCOMES", "FuzzyAHC", "RefineParams", "RefineResult", "bind_for_refine", "evaluate",
+           "exploration_sigma", "refine"]
 
 log = logging.getLogger(__name__)
 
@@ -321,65 +323,26 @@ def exploration_sigma(p: float, k: float) -> float:
     return k / (1.0 + math.exp(z))
 
 
+def bind_for_refine(skill: Skill, env: Any) -> SkillBinding:
+    """Bind ``skill`` to ``env`` as :func:`refine` and :func:`evaluate` need it.
+
+    The observation must be exactly the skill's stimuli and the action exactly its responses
+    (matched by name where the environment names them), and the skill's ``or_op`` must be
+    ``"sum"``, the network that :func:`refine` backpropagates through.
+
+    Raises
+    ------
+    ValueError
+        If the spaces do not match the skill or its ``or_op`` is not ``"sum"``.
+    """
+    binding = SkillBinding(skill, env, complete=True)
+    if skill.or_op != "sum":
+        raise ValueError(f"Skill {skill.name!r} or_op: expected 'sum' (the network that refine "
+                         f"backpropagates through), but got {skill.or_op!r}")
+    return binding
+
+
 # --------------------------------------------------------------------------- helpers
-
-class _Spaces:
-    """Checks an environment against a skill and holds the normalisation constants."""
-
-    __slots__ = ("act_high", "act_low", "r_low", "r_span", "s_low", "s_span")
-
-    def __init__(self, skill: Skill, env: Any) -> None:
-        from gymnasium import spaces
-
-        p, q = len(skill.stimuli), len(skill.responses)
-        obs, act = getattr(env, "observation_space", None), getattr(env, "action_space", None)
-        if not isinstance(obs, spaces.Box):
-            raise ValueError(
-                f"environment observation_space: expected a gymnasium Box of shape ({p},) "
-                f"(the skill's stimuli {list(skill.stimulus_names)}), but got {obs!r}")
-        if not isinstance(act, spaces.Box):
-            raise ValueError(
-                f"environment action_space: expected a gymnasium Box of shape ({q},) "
-                f"(the skill's responses {list(skill.response_names)}), but got {act!r}")
-        if obs.shape != (p,):
-            raise ValueError(
-                f"environment observation_space: expected shape ({p},) for the skill's "
-                f"stimuli {list(skill.stimulus_names)}, but got shape {obs.shape}")
-        if act.shape != (q,):
-            raise ValueError(
-                f"environment action_space: expected shape ({q},) for the skill's "
-                f"responses {list(skill.response_names)}, but got shape {act.shape}")
-        if skill.or_op != "sum":
-            raise ValueError(f"Skill {skill.name!r} or_op: expected 'sum' (the network that refine "
-                             f"backpropagates through), but got {skill.or_op!r}")
-        self.s_low = np.array([v.low for v in skill.stimuli])
-        self.s_span = np.array([v.span for v in skill.stimuli])
-        self.r_low = np.array([v.low for v in skill.responses])
-        self.r_span = np.array([v.span for v in skill.responses])
-        self.act_low = np.asarray(act.low, dtype=np.float64)
-        self.act_high = np.asarray(act.high, dtype=np.float64)
-
-    def to_normalised(self, a: SkillArrays) -> list[np.ndarray]:
-        pm, ps, cm, cs = a
-        return [(pm - self.s_low) / self.s_span, ps / self.s_span,
-                (cm - self.r_low) / self.r_span, cs / self.r_span]
-
-    def to_physical(self, a: list[np.ndarray]) -> SkillArrays:
-        pm, ps, cm, cs = a
-        return SkillArrays(self.s_low + pm * self.s_span, ps * self.s_span,
-                           self.r_low + cm * self.r_span, cs * self.r_span)
-
-    def stimuli(self, obs: Any) -> np.ndarray:
-        x = (np.asarray(obs, dtype=np.float64).reshape(-1) - self.s_low) / self.s_span
-        if not np.all(np.isfinite(x)):
-            raise ValueError(f"environment observation: expected finite values, but got {obs!r}")
-        return x[None, :]
-
-    def action(self, y_norm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Physical action clipped to the action space, and the same action normalised."""
-        a = np.clip(self.r_low + y_norm * self.r_span, self.act_low, self.act_high)
-        return a, (a - self.r_low) / self.r_span
-
 
 def _seed_sequence(seed: Any) -> tuple[np.random.SeedSequence, int]:
     if seed is None:
@@ -569,13 +532,13 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
         raise TypeError(f"skill: expected a rulebase.Skill, but got {skill!r}")
     max_trials = _check_max(max_trials, "max_trials", False)  # type: ignore[assignment]
     max_steps = _check_max(max_steps, "max_steps", True)
-    spaces = _Spaces(skill, env)
+    binding = bind_for_refine(skill, env)
     ss, seed_value = _seed_sequence(seed)
     noise_ss, env_ss = ss.spawn(2)
     rng = np.random.default_rng(noise_ss)
     env_rng = np.random.default_rng(env_ss)  # one draw per trial: trial i's seed is the same
     # whatever max_trials is
-    ahc = FuzzyAHC(spaces.to_normalised(skill.arrays()), skill.and_op, params)
+    ahc = FuzzyAHC(binding.to_normalised(skill.arrays()), skill.and_op, params)
     k = params.exploration
     punish_timeout = params.punish_timeout
     clip_reference = params.clipped_reference
@@ -595,7 +558,7 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
         obs, _ = env.reset(seed=int(env_rng.integers(2**31 - 1)), options=options)
         ahc.reset_traces()
         u = None  # the correlated exploration restarts
-        x = spaces.stimuli(obs)
+        x = binding.normalised_stimuli(obs)
         fwd, phibar, p = ahc.forward(x)
         n = 0
         while True:
@@ -607,9 +570,9 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
                 eps = u
             if scale is not None:
                 eps = eps * scale
-            a, yhat = spaces.action(y + sig * eps)
+            a, yhat = binding.normalised_action(y + sig * eps)
             if clip_reference:  # the perturbation actually applied: noise past a bound is none
-                y = spaces.action(y)[1]
+                y = binding.normalised_action(y)[1]
             ahc.trace(phibar)
             obs, _, terminated, truncated, info = env.step(a.astype(dtype))
             n += 1
@@ -620,7 +583,7 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
             if terminated or success or failed:
                 p_new = 0.0
             else:
-                x_new = spaces.stimuli(obs)
+                x_new = binding.normalised_stimuli(obs)
                 _, _, p_new = ahc.forward(x_new)
             rhat = ahc.critic(-1.0 if failed else 0.0, p_new, p)
             ahc.actor(x, fwd, yhat, y, sig, rhat)
@@ -636,7 +599,7 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
             callback(trial + 1, outcome, n)
         if outcome == "success":
             break
-    tuned = skill.with_arrays(spaces.to_physical(ahc.arrays))
+    tuned = skill.with_arrays(binding.to_physical(ahc.arrays))
     return RefineResult(tuned, outcomes[-1] == "success", len(outcomes), tuple(steps),
                         tuple(outcomes), seed_value, tuple(float(v) for v in ahc.v))
 
@@ -663,7 +626,7 @@ def evaluate(skill: Skill, env: Any, options: dict[str, Any] | None = None, seed
         ``"success"``, ``"failure"`` or ``"timeout"``.
     steps : int
     """
-    spaces = _Spaces(skill, env)
+    binding = bind_for_refine(skill, env)
     max_steps = _check_max(max_steps, "max_steps", True)
     if seed is not None:
         seed = int(_seed_sequence(seed)[1])
@@ -671,8 +634,7 @@ def evaluate(skill: Skill, env: Any, options: dict[str, Any] | None = None, seed
     dtype = env.action_space.dtype
     n = 0
     while True:
-        y = skill.act(np.asarray(obs, dtype=np.float64).reshape(-1))
-        a = np.clip(y, spaces.act_low, spaces.act_high).astype(dtype)
+        a = binding.clip(binding.policy(obs)).astype(dtype)
         obs, _, terminated, truncated, info = env.step(a)
         n += 1
         if terminated or truncated or (max_steps is not None and n >= max_steps):

@@ -113,6 +113,7 @@ from rulebase.types import FloatArray, IntArray
 
 from .ahc import _check_max as _int_arg
 from .ahc import _outcome, _seed_sequence
+from .binding import SkillBinding, env_responses, env_stimuli
 
 __all__ = ["NEW_OPTION", "PolicyRun", "SOSParams", "SOSResult", "candidate_actions",
            "check_skills", "run_policy", "synthesize"]
@@ -552,97 +553,25 @@ def _as_graph(skills: Any) -> SkillGraph:
     return SkillGraph.from_skills(*items)
 
 
-def _env_stimuli(env: Any, stimulus_names: Any, skills: Sequence[Skill]
-                 ) -> tuple[Variable, ...]:
-    """The environment's stimuli as Variables, in observation order."""
-    from gymnasium import spaces
-
-    obs = getattr(env, "observation_space", None)
-    if not isinstance(obs, spaces.Box) or len(obs.shape) != 1:
-        raise ValueError(f"environment observation_space: expected a 1-D gymnasium Box, "
-                         f"but got {obs!r}")
-    if stimulus_names is None:
-        declared = getattr(getattr(env, "unwrapped", env), "stimuli", None)
-        if declared is None:
-            raise ValueError("stimulus_names: the environment does not declare its stimuli "
-                             "(env.stimuli); expected the observation's column names")
-        variables = tuple(declared)
-        if not all(isinstance(v, Variable) for v in variables):
-            raise TypeError(f"environment stimuli: expected rulebase.Variable objects, "
-                            f"but got {variables!r}")
-    else:
-        if isinstance(stimulus_names, str):
-            stimulus_names = (stimulus_names,)
-        names = tuple(stimulus_names)
-        if not all(isinstance(n, str) for n in names):
-            raise TypeError(f"stimulus_names: expected a sequence of str, but got "
-                            f"{stimulus_names!r}")
-        if len(names) != obs.shape[0]:
-            raise ValueError(f"stimulus_names: expected {obs.shape[0]} names (one per "
-                             f"observation column), but got {len(names)}: {list(names)}")
-        known = {v.name: v for sk in skills for v in sk.stimuli}
-        variables = []
-        for j, n in enumerate(names):
-            if n in known:
-                variables.append(known[n])
-                continue
-            lo, hi = float(obs.low[j]), float(obs.high[j])
-            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-                lo, hi = -1.0, 1.0  # only the covering width of a new SRU's set uses it
-            variables.append(Variable(n, lo, hi))
-        variables = tuple(variables)
-    names = [v.name for v in variables]
-    if len(set(names)) != len(names):
-        raise ValueError(f"environment stimuli: expected unique names, but got {names}")
-    if obs.shape != (len(variables),):
-        raise ValueError(f"environment observation_space: expected shape ({len(variables)},) "
-                         f"for the stimuli {names}, but got shape {obs.shape}")
-    return variables
-
-
 class _Machine:
     """Everything fixed during a synthesis: columns, states, options, candidates."""
 
     def __init__(self, graph: SkillGraph, env: Any, stimulus_names: Any,
                  params: SOSParams) -> None:
-        from gymnasium import spaces
-
         self.graph = graph
         self.params = params
         names = graph.skills()
         self.skills = tuple(graph.skill(n) for n in names)
-        self.stimuli = _env_stimuli(env, stimulus_names, self.skills)
+        self.stimuli = env_stimuli(env, stimulus_names, self.skills)
         index = {v.name: j for j, v in enumerate(self.stimuli)}
-        self.columns = []
-        for sk in self.skills:
-            missing = [n for n in sk.stimulus_names if n not in index]
-            if missing:
-                raise ValueError(f"skill {sk.name!r} stimuli: expected names among the "
-                                 f"environment's stimuli {list(index)}, but {missing} "
-                                 f"are missing")
-            self.columns.append(np.array([index[n] for n in sk.stimulus_names], dtype=np.intp))
         # responses: the environment's, matched by name when it names them
-        act = getattr(env, "action_space", None)
-        if not isinstance(act, spaces.Box) or len(act.shape) != 1:
-            raise ValueError(f"environment action_space: expected a 1-D gymnasium Box, "
-                             f"but got {act!r}")
-        declared = getattr(getattr(env, "unwrapped", env), "responses", None)
-        first = self.skills[0].responses
-        self.responses = tuple(declared) if declared is not None else first
-        rnames = [v.name for v in self.responses]
-        if act.shape != (len(self.responses),):
-            raise ValueError(f"environment action_space: expected shape ({len(rnames)},) for "
-                             f"the responses {rnames}, but got shape {act.shape}")
-        self.orders = []
-        for sk in self.skills:
-            if sorted(sk.response_names) != sorted(rnames):
-                raise ValueError(f"skill {sk.name!r} responses: expected the environment's "
-                                 f"responses {rnames}, but got {list(sk.response_names)}")
-            self.orders.append(np.array([sk.response_names.index(n) for n in rnames],
-                                        dtype=np.intp))
-        self.act_low = np.asarray(act.low, dtype=np.float64)
-        self.act_high = np.asarray(act.high, dtype=np.float64)
-        self.dtype = act.dtype
+        self.responses = env_responses(env, self.skills)
+        self.bindings = [SkillBinding(sk, env, stimuli=self.stimuli, responses=self.responses,
+                                      all_responses=True) for sk in self.skills]
+        self.columns = [b.columns for b in self.bindings]
+        self.act_low = self.bindings[0].act_low
+        self.act_high = self.bindings[0].act_high
+        self.dtype = self.bindings[0].dtype
         # states: the pool of SRUs, each fired through its owners
         # the pool in skill order (a common SRU once, where its first owner has it)
         pool = tuple(dict.fromkeys(s for n in names for s in graph.srus(n)))
@@ -712,8 +641,8 @@ class _Machine:
         return sorted(out)
 
     def skill_action(self, m: int, x: FloatArray) -> FloatArray:
-        y = self.skills[m].act(x[self.columns[m]])[self.orders[m]]
-        return np.clip(y, self.act_low, self.act_high)
+        b = self.bindings[m]
+        return b.clip(b.policy(x))
 
     def crisp_action(self, a: int) -> FloatArray:
         return np.clip(self.centres[a], self.act_low, self.act_high)

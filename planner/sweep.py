@@ -34,7 +34,7 @@ import numpy as np
 
 from rulebase.skill import Skill
 
-from .ahc import RefineParams, RefineResult, refine
+from .ahc import RefineParams, RefineResult, bind_for_refine, refine
 
 __all__ = ["InlineExecutor", "TestStats", "make_executor", "run_tests", "test_seeds"]
 
@@ -265,11 +265,9 @@ def run_tests(skill: Skill, env_factory: Callable[[], Any], *, n_tests: int, see
         raise TypeError(f"env_factory: expected a callable that builds an environment, "
                         f"but got {env_factory!r}")
     # fail early and clearly in this process on a mismatching environment
-    from .ahc import _Spaces
-
     probe = env_factory()
     try:
-        _Spaces(skill, probe)
+        bind_for_refine(skill, probe)
     finally:
         if hasattr(probe, "close"):
             probe.close()

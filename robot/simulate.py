@@ -14,8 +14,6 @@ from typing import Any
 
 import numpy as np
 
-from rulebase.types import FloatArray
-
 from .trajectory import Trajectory
 
 __all__ = ["EpisodeResult", "as_policy", "command_variation", "heading_reversals",
@@ -70,38 +68,19 @@ class EpisodeResult:
 def as_policy(controller: Any, env: Any) -> Any:
     """A callable ``obs -> action`` for ``env`` from a policy or a skill.
 
+    A skill is bound through :class:`planner.binding.SkillBinding`: its stimuli are taken from
+    the observation by name, and the responses it does not drive come from
+    ``env.default_action``.
+
     Returns the callable and, for a skill, the skill itself (for firing logs) as
     ``(policy, skill_or_None, column_index)``.
     """
+    from planner.binding import SkillBinding
     from rulebase.skill import Skill
 
-    base = env.unwrapped
     if isinstance(controller, Skill):
-        obs_names = [v.name for v in base.stimuli]
-        act_names = [v.name for v in base.responses]
-        missing = [n for n in controller.stimulus_names if n not in obs_names]
-        if missing:
-            raise ValueError(
-                f"skill {controller.name!r}: expected stimuli among the task's {obs_names}, but "
-                f"{missing} are not observed"
-            )
-        unknown = [n for n in controller.response_names if n not in act_names]
-        if unknown:
-            raise ValueError(
-                f"skill {controller.name!r}: expected responses among {act_names}, "
-                f"but got {unknown}"
-            )
-        cols = np.array([obs_names.index(n) for n in controller.stimulus_names])
-        outs = np.array([act_names.index(n) for n in controller.response_names])
-        default = np.asarray(base.default_action, dtype=np.float64)
-
-        def policy(obs: Any) -> FloatArray:
-            x = np.asarray(obs, dtype=np.float64)[cols]
-            a = default.copy()
-            a[outs] = controller.act(x)
-            return a
-
-        return policy, controller, cols
+        binding = SkillBinding(controller, env)
+        return binding.policy, controller, binding.columns
     if not callable(controller):
         raise TypeError(
             f"controller: expected a callable policy or a Skill, but got {controller!r}"
