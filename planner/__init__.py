@@ -1,5 +1,6 @@
 """Learning that needs an environment: AHC refinement, common-SRU verification, SOS synthesis,
-and sweeps of seeded tests over any ``concurrent.futures.Executor``.
+and sweeps of seeded tests over any ``concurrent.futures.Executor``; :mod:`planner.binding`
+binds a skill to an environment for all of them.
 
 Names are imported lazily (PEP 562), so ``import planner`` stays cheap.
 """
@@ -10,7 +11,11 @@ from rulebase._lazy import lazy_exports
 
 # public name -> submodule that defines it
 _LAZY = {
-    "OUTCOMES": "ahc",
+    "OUTCOMES": "binding",
+    "SkillBinding": "binding",
+    "bind_for_refine": "ahc",
+    "episode_outcome": "binding",
+    "seed_sequence": "binding",
     "RefineParams": "ahc",
     "RefineResult": "ahc",
     "evaluate": "ahc",

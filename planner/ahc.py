@@ -102,15 +102,12 @@ import numpy as np
 from rulebase.network import Forward, forward, gradients
 from rulebase.skill import Skill, SkillArrays
 
-from .binding import SkillBinding
+from .binding import OUTCOMES, SkillBinding, check_count, episode_outcome, seed_sequence
 
 __all__ = ["OUTCOMES", "FuzzyAHC", "RefineParams", "RefineResult", "bind_for_refine", "evaluate",
            "exploration_sigma", "refine"]
 
 log = logging.getLogger(__name__)
-
-OUTCOMES = ("success", "failure", "timeout")
-
 
 @dataclass(frozen=True, slots=True)
 class RefineParams:
@@ -344,29 +341,6 @@ def bind_for_refine(skill: Skill, env: Any) -> SkillBinding:
 
 # --------------------------------------------------------------------------- helpers
 
-def _seed_sequence(seed: Any) -> tuple[np.random.SeedSequence, int]:
-    if seed is None:
-        ss = np.random.SeedSequence()
-        return ss, int(ss.entropy)  # type: ignore[arg-type]
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed: expected None or an integer >= 0, but got {seed!r}")
-    return np.random.SeedSequence(int(seed)), int(seed)
-
-
-def _outcome(terminated: bool, info: dict[str, Any]) -> str:
-    if info.get("success"):
-        return "success"
-    return "failure" if terminated else "timeout"
-
-
-def _check_max(value: Any, what: str, allow_none: bool) -> int | None:
-    if value is None and allow_none:
-        return None
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-        raise ValueError(f"{what}: expected an integer >= 1, but got {value!r}")
-    return int(value)
-
-
 class FuzzyAHC:
     """The learner state of one test: the SRU network's arrays, critic weights and traces.
 
@@ -530,10 +504,10 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
         raise TypeError(f"params: expected RefineParams, but got {params!r}")
     if not isinstance(skill, Skill):
         raise TypeError(f"skill: expected a rulebase.Skill, but got {skill!r}")
-    max_trials = _check_max(max_trials, "max_trials", False)  # type: ignore[assignment]
-    max_steps = _check_max(max_steps, "max_steps", True)
+    max_trials = check_count(max_trials, "max_trials", False)  # type: ignore[assignment]
+    max_steps = check_count(max_steps, "max_steps", True)
     binding = bind_for_refine(skill, env)
-    ss, seed_value = _seed_sequence(seed)
+    ss, seed_value = seed_sequence(seed)
     noise_ss, env_ss = ss.spawn(2)
     rng = np.random.default_rng(noise_ss)
     env_rng = np.random.default_rng(env_ss)  # one draw per trial: trial i's seed is the same
@@ -588,7 +562,7 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
             rhat = ahc.critic(-1.0 if failed else 0.0, p_new, p)
             ahc.actor(x, fwd, yhat, y, sig, rhat)
             if done:
-                outcome = _outcome(bool(terminated), info)
+                outcome = episode_outcome(bool(terminated), info)
                 break
             x = x_new
             fwd, phibar, p = ahc.forward(x)  # with the updated sets and critic
@@ -627,9 +601,9 @@ def evaluate(skill: Skill, env: Any, options: dict[str, Any] | None = None, seed
     steps : int
     """
     binding = bind_for_refine(skill, env)
-    max_steps = _check_max(max_steps, "max_steps", True)
+    max_steps = check_count(max_steps, "max_steps", True)
     if seed is not None:
-        seed = int(_seed_sequence(seed)[1])
+        seed = int(seed_sequence(seed)[1])
     obs, _ = env.reset(seed=seed, options=options)
     dtype = env.action_space.dtype
     n = 0
@@ -638,4 +612,4 @@ def evaluate(skill: Skill, env: Any, options: dict[str, Any] | None = None, seed
         obs, _, terminated, truncated, info = env.step(a)
         n += 1
         if terminated or truncated or (max_steps is not None and n >= max_steps):
-            return _outcome(bool(terminated), info), n
+            return episode_outcome(bool(terminated), info), n

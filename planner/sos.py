@@ -111,9 +111,14 @@ from rulebase.sets import Gaussian, Variable
 from rulebase.skill import SRU, Skill
 from rulebase.types import FloatArray, IntArray
 
-from .ahc import _check_max as _int_arg
-from .ahc import _outcome, _seed_sequence
-from .binding import SkillBinding, env_responses, env_stimuli
+from .binding import (
+    SkillBinding,
+    check_count,
+    env_responses,
+    env_stimuli,
+    episode_outcome,
+    seed_sequence,
+)
 
 __all__ = ["NEW_OPTION", "PolicyRun", "SOSParams", "SOSResult", "candidate_actions",
            "check_skills", "run_policy", "synthesize"]
@@ -765,7 +770,7 @@ def _episode(mach: _Machine, st: _State | None, env: Any, reset_seed: int | None
             x, s2, best = mach.observe(obs)
             if done or (s2 != s and k >= seg_min) or k >= seg_cap:
                 break
-        outcome = _outcome(bool(terminated), info) if done else ""
+        outcome = episode_outcome(bool(terminated), info) if done else ""
         failed = outcome == "failure" or (outcome == "timeout" and p.punish_timeout)
         # ---- update (S4 outer, S9 inner) -------------------------------------------
         if learn and st is not None:
@@ -928,8 +933,8 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
     params = SOSParams() if params is None else params
     if not isinstance(params, SOSParams):
         raise TypeError(f"params: expected SOSParams, but got {params!r}")
-    max_trials = _int_arg(max_trials, "max_trials", False)  # type: ignore[assignment]
-    max_steps = _int_arg(max_steps, "max_steps", True)
+    max_trials = check_count(max_trials, "max_trials", False)  # type: ignore[assignment]
+    max_steps = check_count(max_steps, "max_steps", True)
     if callback is not None and not callable(callback):
         raise TypeError(f"callback: expected a callable, but got {callback!r}")
     if not isinstance(new_skill_name, str):
@@ -939,7 +944,7 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
         raise ValueError(f"new_skill_name: expected a name other than the skills', "
                          f"but got {new_skill_name!r}")
     mach = _Machine(graph, env, stimulus_names, params)
-    ss, seed_value = _seed_sequence(seed)
+    ss, seed_value = seed_sequence(seed)
     outer_ss, env_ss = ss.spawn(2)
     rng = np.random.default_rng(outer_ss)
     env_rng = np.random.default_rng(env_ss)
@@ -1060,9 +1065,9 @@ def run_policy(result: SOSResult, env: Any, *, seed: Any = None,
     """
     if not isinstance(result, SOSResult):
         raise TypeError(f"result: expected an SOSResult, but got {result!r}")
-    max_steps = _int_arg(max_steps, "max_steps", True)
+    max_steps = check_count(max_steps, "max_steps", True)
     if seed is not None:
-        seed = _seed_sequence(seed)[1]
+        seed = seed_sequence(seed)[1]
     graph = _pool_graph(result)
     mach = _Machine(graph, env, stimulus_names, result.params)
     if tuple(mach.states) != result.states:
