@@ -90,7 +90,7 @@ def one_core(name: str, skill: Any, factory: Any, n_tests: int, max_trials: int,
     env = factory()
     trials = steps = wins = 0
     t0 = time.perf_counter()
-    for s in planner.test_seeds(seed, n_tests):
+    for s in planner.sweep_seeds(seed, n_tests):
         r = planner.refine(skill, env, max_trials=max_trials, seed=s, options=options)
         trials += r.trials_used
         steps += r.total_steps

@@ -36,10 +36,10 @@ _LAZY = {
     "run_policy": "sos",
     "synthesize": "sos",
     "InlineExecutor": "sweep",
-    "TestStats": "sweep",
+    "SweepStats": "sweep",
     "make_executor": "sweep",
     "run_tests": "sweep",
-    "test_seeds": "sweep",
+    "sweep_seeds": "sweep",
 }
 
 __all__ = sorted(_LAZY)

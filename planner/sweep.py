@@ -6,7 +6,7 @@ reports the paper's statistics (achievement rate, mean and variance of the trial
 
 Seeds.  Test ``i`` of a sweep with seed ``s`` uses the integer
 ``SeedSequence(s).spawn(n_tests)[i].generate_state(1, numpy.uint64)[0]`` (see
-:func:`test_seeds`), so a result depends only on ``(s, i)``, never on the executor, the
+:func:`sweep_seeds`), so a result depends only on ``(s, i)``, never on the executor, the
 number of workers or the chunking; each test also builds its own environment.
 
 Executors.  :func:`make_executor` gives a local process pool (the default), an in-process
@@ -36,11 +36,11 @@ from rulebase.skill import Skill
 
 from .ahc import RefineParams, RefineResult, bind_for_refine, refine
 
-__all__ = ["InlineExecutor", "TestStats", "make_executor", "run_tests", "test_seeds"]
+__all__ = ["InlineExecutor", "SweepStats", "make_executor", "run_tests", "sweep_seeds"]
 
 
 @dataclass(frozen=True, slots=True)
-class TestStats:
+class SweepStats:
     """Statistics of a sweep of independent tests.
 
     Attributes
@@ -61,8 +61,6 @@ class TestStats:
     seed : int
         The sweep's seed.
     """
-
-    __test__ = False  # not a pytest class
 
     results: tuple[RefineResult, ...]
     achievement_rate: float
@@ -185,19 +183,16 @@ def make_executor(workers: int | None = None, scheduler: str | None = None) -> c
     return _DaskExecutor(Client(scheduler))
 
 
-def test_seeds(seed: int, n_tests: int) -> list[int]:
+def sweep_seeds(seed: int, n_tests: int) -> list[int]:
     """The seed of each test of a sweep: ``SeedSequence(seed).spawn(n_tests)[i]`` as an int.
 
     Examples
     --------
-    >>> test_seeds(0, 3) == test_seeds(0, 5)[:3]
+    >>> sweep_seeds(0, 3) == sweep_seeds(0, 5)[:3]
     True
     """
     return [int(c.generate_state(1, np.uint64)[0])
             for c in np.random.SeedSequence(seed).spawn(n_tests)]
-
-
-test_seeds.__test__ = False  # type: ignore[attr-defined]  # not a pytest test
 
 
 def _run_chunk(skill: Skill, env_factory: Callable[[], Any], indices: Sequence[int],
@@ -226,7 +221,7 @@ def run_tests(skill: Skill, env_factory: Callable[[], Any], *, n_tests: int, see
               params: RefineParams | None = None, max_steps: int | None = None,
               executor: cf.Executor | None = None, workers: int | None = None,
               chunk_size: int | None = None,
-              progress: Callable[[int], Any] | None = None) -> TestStats:
+              progress: Callable[[int], Any] | None = None) -> SweepStats:
     """Run ``n_tests`` independent seeded tests of :func:`~planner.ahc.refine`.
 
     Parameters
@@ -239,7 +234,7 @@ def run_tests(skill: Skill, env_factory: Callable[[], Any], *, n_tests: int, see
     n_tests : int
         Number of tests (the paper: 100).
     seed : int
-        Seed of the sweep; test ``i`` uses ``test_seeds(seed, n_tests)[i]``.
+        Seed of the sweep; test ``i`` uses ``sweep_seeds(seed, n_tests)[i]``.
     max_trials, options, params, max_steps
         Passed to :func:`~planner.ahc.refine`.
     executor : concurrent.futures.Executor, optional
@@ -254,7 +249,7 @@ def run_tests(skill: Skill, env_factory: Callable[[], Any], *, n_tests: int, see
 
     Returns
     -------
-    TestStats
+    SweepStats
     """
     for value, what in ((n_tests, "n_tests"), (max_trials, "max_trials")):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
@@ -271,7 +266,7 @@ def run_tests(skill: Skill, env_factory: Callable[[], Any], *, n_tests: int, see
     finally:
         if hasattr(probe, "close"):
             probe.close()
-    seeds = test_seeds(int(seed), int(n_tests))
+    seeds = sweep_seeds(int(seed), int(n_tests))
     kwargs = {"max_trials": int(max_trials), "options": options, "params": params,
               "max_steps": max_steps}
     own = executor is None
@@ -299,4 +294,4 @@ def run_tests(skill: Skill, env_factory: Callable[[], Any], *, n_tests: int, see
     rate = used.size / len(ordered)
     mean = float(used.mean()) if used.size else math.nan
     var = float(used.var(ddof=0)) if used.size else math.nan
-    return TestStats(ordered, rate, mean, var, int(n_tests), int(max_trials), int(seed))
+    return SweepStats(ordered, rate, mean, var, int(n_tests), int(max_trials), int(seed))

@@ -58,7 +58,7 @@ Readings chosen here:
 - *Seeds.*  Test sweep ``t`` (0 for task a, 1 for task b) of verification ``k`` (0 is the
   baseline, ``k >= 1`` the ``k``-th candidate verified) uses the sweep seed
   ``SeedSequence([seed, k, t]).generate_state(1)[0]``; within a sweep the tests' seeds
-  come from :func:`planner.test_seeds`.  The result therefore depends only on ``seed``,
+  come from :func:`planner.sweep_seeds`.  The result therefore depends only on ``seed``,
   never on the executor or the number of workers.
 """
 
@@ -84,7 +84,7 @@ from rulebase.similarity import METHODS
 from rulebase.skill import Skill
 
 from .ahc import RefineParams
-from .sweep import TestStats, make_executor, run_tests
+from .sweep import SweepStats, make_executor, run_tests
 
 __all__ = [
     "CommonSRUResult",
@@ -116,7 +116,7 @@ class CommonVerdict:
         Achievement rates of the refinement tests on task a and task b from the skills
         with this merge (and those accepted before it); ``rate_b`` is None when task b
         was not tested (``stop_early`` after task a failed).
-    stats_a, stats_b : TestStats or None
+    stats_a, stats_b : SweepStats or None
         The sweeps themselves.
     """
 
@@ -124,12 +124,12 @@ class CommonVerdict:
     accepted: bool
     rate_a: float
     rate_b: float | None
-    stats_a: TestStats
-    stats_b: TestStats | None
+    stats_a: SweepStats
+    stats_b: SweepStats | None
 
     def figures(self) -> dict[str, Any]:
         """JSON-ready summary (names, ``S_rule``, threshold, rates, mean trials)."""
-        def mean(st: TestStats | None) -> float | None:
+        def mean(st: SweepStats | None) -> float | None:
             if st is None or math.isnan(st.trials_mean):
                 return None
             return float(st.trials_mean)
@@ -187,7 +187,7 @@ class CommonSRUResult:
         The walk, from high to low.
     pool_before, pool_after : int
         Distinct SRUs of the two skills before and after sharing.
-    baseline : tuple of (TestStats, TestStats) or None
+    baseline : tuple of (SweepStats, SweepStats) or None
         Refinement tests of the given skills on tasks a and b (``check_baseline=True``).
     rate_a, rate_b : float or None
         Achievement rates of the final skills (see the module docstring); None when
@@ -204,7 +204,7 @@ class CommonSRUResult:
     thresholds: tuple[ThresholdRow, ...]
     pool_before: int
     pool_after: int
-    baseline: tuple[TestStats, TestStats] | None
+    baseline: tuple[SweepStats, SweepStats] | None
     rate_a: float | None
     rate_b: float | None
     required_rate: float
@@ -516,7 +516,7 @@ def find_common_srus(
     ex = make_executor(workers) if own else executor
 
     def sweep(sk: Skill, env: Callable[[], Any], options: dict[str, Any] | None,
-              k: int, task: int) -> TestStats:
+              k: int, task: int) -> SweepStats:
         return run_tests(sk, env, n_tests=n_tests, seed=_sweep_seed(seed, k, task),
                          max_trials=max_trials, options=options, params=params,
                          max_steps=max_steps, executor=ex, workers=workers)
@@ -524,7 +524,7 @@ def find_common_srus(
     accepted: list[CommonVerdict] = []
     rejected: list[CommonVerdict] = []
     rows: list[ThresholdRow] = []
-    baseline: tuple[TestStats, TestStats] | None = None
+    baseline: tuple[SweepStats, SweepStats] | None = None
     limit = min(skill_a.n_srus, skill_b.n_srus)
     counter = [0]
 

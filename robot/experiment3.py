@@ -91,7 +91,7 @@ Readings of the paper taken here (beyond :mod:`planner.sos`'s):
   heading along it, ``start_angle_deg=0``): the earlier hallway skill then drove into the
   obstacle, as in the paper's first trials (the present ones: above).
 - *A test* is one call of :func:`planner.sos.synthesize` from the learned skills with the seed
-  ``planner.test_seeds(seed_tests, n_tests)[i]``; it builds its own environment, so results do
+  ``planner.sweep_seeds(seed_tests, n_tests)[i]``; it builds its own environment, so results do
   not depend on the executor or the number of workers.  "Trials until sequencing succeeds"
   is the first successful trial of a test; mean and variance (``ddof=0``) are over the tests
   that succeeded, as for experiment 1.
@@ -331,7 +331,7 @@ def run_experiment3(
     """
     import concurrent.futures as cf
 
-    from planner import InlineExecutor, test_seeds
+    from planner import InlineExecutor, sweep_seeds
     from planner.sos import check_skills, run_policy
     from rulebase import Skill, save_skill
 
@@ -374,7 +374,7 @@ def run_experiment3(
         probe.close()
 
     # 2. the SOS tests -------------------------------------------------------------------
-    seeds = test_seeds(int(s_tests), config.n_tests)
+    seeds = sweep_seeds(int(s_tests), config.n_tests)
     kwargs = {"max_trials": config.max_trials, "params": config.sos_params,
               "options": dict(config.options), "max_steps": config.max_steps}
     ex = executor if executor is not None else InlineExecutor()

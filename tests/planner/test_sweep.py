@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from toyenv import BAND_ID, BandEnv, drifting_skill, make_band, make_band_2d
 
-from planner import InlineExecutor, make_executor, refine, run_tests, test_seeds
+from planner import InlineExecutor, make_executor, refine, run_tests, sweep_seeds
 
 SKILL = drifting_skill(1)
 KW = {"n_tests": 12, "seed": 5, "max_trials": 30}
@@ -28,9 +28,9 @@ def serial():
 
 
 def test_test_seeds_depend_only_on_seed_and_index():
-    assert test_seeds(0, 3) == test_seeds(0, 7)[:3]
-    assert test_seeds(0, 3) != test_seeds(1, 3)
-    assert len(set(test_seeds(0, 50))) == 50
+    assert sweep_seeds(0, 3) == sweep_seeds(0, 7)[:3]
+    assert sweep_seeds(0, 3) != sweep_seeds(1, 3)
+    assert len(set(sweep_seeds(0, 50))) == 50
 
 
 def test_statistics_are_the_papers(serial):
@@ -46,7 +46,7 @@ def test_statistics_are_the_papers(serial):
 
 
 def test_each_test_is_refine_with_its_seed(serial):
-    seeds = test_seeds(5, 12)
+    seeds = sweep_seeds(5, 12)
     for i in (0, 3):
         r = refine(SKILL, BandEnv(1), max_trials=30, seed=seeds[i])
         assert serial.results[i].seed == seeds[i]
