@@ -94,11 +94,12 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, fields
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, ClassVar
 
 import numpy as np
 
+from rulebase.constraints import Boolean, Interval, Options, Tuple, validate
 from rulebase.network import Forward, forward, gradients
 from rulebase.skill import Skill, SkillArrays
 
@@ -215,54 +216,29 @@ class RefineParams:
                    max_step=math.inf, premise_step="plain", actor_trace=0.0, critic_terms=0,
                    clipped_reference=False, noise_correlation=0.0)
 
+    _parameter_constraints: ClassVar[dict[str, Any]] = {
+        "rate_response_mean": Interval(float, 0, None),
+        "rate_response_sigma": Interval(float, 0, None),
+        "rate_stimulus_mean": Interval(float, 0, None),
+        "rate_stimulus_sigma": Interval(float, 0, None),
+        "exploration": Interval(float, 0, None),
+        "gamma": Interval(float, 0, 1),
+        "beta": Interval(float, 0, None),
+        "lam": Interval(float, 0, 1),
+        "min_sigma": Interval(float, 0, None, closed="neither"),
+        "max_step": Interval(float, 0, None, closed="neither", inf=True),
+        "premise_step": Options("plain", "natural"),
+        "actor_trace": Interval(float, 0, 1),
+        "critic_terms": Interval(int, 0, None),
+        "clipped_reference": Boolean(),
+        "noise_correlation": Interval(float, 0, 1, closed="left"),
+        "punish_timeout": Boolean(),
+        "response_exploration": [None, Tuple(Interval(float, 0, None),
+                                             text="a non-empty sequence of finite numbers >= 0")],
+    }
+
     def __post_init__(self) -> None:
-        for name in ("punish_timeout", "clipped_reference"):
-            if not isinstance(getattr(self, name), (bool, np.bool_)):
-                raise ValueError(f"RefineParams {name}: expected a bool, "
-                                 f"but got {getattr(self, name)!r}")
-            object.__setattr__(self, name, bool(getattr(self, name)))
-        if self.premise_step not in ("plain", "natural"):
-            raise ValueError(f"RefineParams premise_step: expected 'plain' or 'natural', "
-                             f"but got {self.premise_step!r}")
-        if isinstance(self.critic_terms, bool) or not isinstance(
-                self.critic_terms, (int, np.integer)) or self.critic_terms < 0:
-            raise ValueError(f"RefineParams critic_terms: expected an integer >= 0, "
-                             f"but got {self.critic_terms!r}")
-        object.__setattr__(self, "critic_terms", int(self.critic_terms))
-        if self.response_exploration is not None:
-            scale = self.response_exploration
-            if isinstance(scale, (str, bytes)) or not hasattr(scale, "__len__") or not all(
-                    not isinstance(v, bool) and isinstance(v, (int, float, np.number))
-                    and math.isfinite(v) and v >= 0 for v in scale) or len(scale) == 0:
-                raise ValueError(f"RefineParams response_exploration: expected None or a "
-                                 f"non-empty sequence of finite numbers >= 0, but got {scale!r}")
-            object.__setattr__(self, "response_exploration", tuple(float(v) for v in scale))
-        for f in fields(self):
-            if f.name in ("punish_timeout", "clipped_reference", "premise_step", "critic_terms",
-                          "response_exploration"):
-                continue
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                    or math.isnan(value) or (math.isinf(value) and f.name != "max_step"):
-                raise ValueError(
-                    f"RefineParams {f.name}: expected a finite number, but got {value!r}")
-            object.__setattr__(self, f.name, float(value))
-            if value < 0:
-                raise ValueError(
-                    f"RefineParams {f.name}: expected a number >= 0, but got {value!r}")
-        if self.noise_correlation >= 1:
-            raise ValueError(f"RefineParams noise_correlation: expected a number in [0, 1), "
-                             f"but got {self.noise_correlation!r}")
-        for name in ("gamma", "lam", "actor_trace"):
-            if getattr(self, name) > 1:
-                raise ValueError(f"RefineParams {name}: expected a number in [0, 1], "
-                                 f"but got {getattr(self, name)!r}")
-        if self.max_step <= 0:
-            raise ValueError(f"RefineParams max_step: expected a number > 0 (or inf), "
-                             f"but got {self.max_step!r}")
-        if self.min_sigma <= 0:
-            raise ValueError(
-                f"RefineParams min_sigma: expected a number > 0, but got {self.min_sigma!r}")
+        validate(self, self._parameter_constraints, "RefineParams")
 
 
 @dataclass(frozen=True, slots=True)

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from rulebase.constraints import Interval, check
 from rulebase.sets import Variable
 from rulebase.skill import Skill, SkillArrays
 from rulebase.types import FloatArray, IntArray
@@ -44,15 +45,14 @@ def seed_sequence(seed: Any) -> tuple[np.random.SeedSequence, int]:
 
     Raises
     ------
-    ValueError
-        If ``seed`` is neither None nor an integer >= 0.
+    ParameterError
+        If ``seed`` is neither None nor an integer >= 0 (a ValueError).
     """
+    seed = check(seed, [None, Interval(int, 0, None)], "seed")
     if seed is None:
         ss = np.random.SeedSequence()
         return ss, int(ss.entropy)  # type: ignore[arg-type]
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed: expected None or an integer >= 0, but got {seed!r}")
-    return np.random.SeedSequence(int(seed)), int(seed)
+    return np.random.SeedSequence(seed), seed
 
 
 def episode_outcome(terminated: bool, info: dict[str, Any]) -> str:
@@ -71,14 +71,12 @@ def check_count(value: Any, what: str, allow_none: bool) -> int | None:
 
     Raises
     ------
-    ValueError
-        ``"<what>: expected an integer >= 1, but got <value>"``.
+    ParameterError
+        ``"<what>: expected an integer >= 1, but got <value>"`` (a ValueError).
     """
     if value is None and allow_none:
         return None
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-        raise ValueError(f"{what}: expected an integer >= 1, but got {value!r}")
-    return int(value)
+    return check(value, Interval(int, 1, None), what)
 
 
 def _box(env: Any, attr: str) -> Any:

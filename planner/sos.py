@@ -100,12 +100,13 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from itertools import product
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
+from rulebase.constraints import Boolean, Custom, Interval, validate
 from rulebase.graph import SkillGraph
 from rulebase.sets import Gaussian, Variable
 from rulebase.skill import SRU, Skill
@@ -128,8 +129,21 @@ log = logging.getLogger(__name__)
 #: Name of the option column of the new SRUs in :attr:`SOSResult.options`.
 NEW_OPTION = "new"
 
-_INT_FIELDS = ("n_accept", "n_accept_new", "max_segment_steps", "min_segment_steps")
-_UNIT_FIELDS = ("alpha", "gamma", "beta", "delta", "epsilon", "epsilon_new", "applicable_firing")
+def _check_partitions(value: Any) -> int | tuple[int, ...]:
+    """``SOSParams.partitions`` as an int or a tuple of ints >= 1."""
+    parts = (value,) if isinstance(value, (int, np.integer)) \
+        and not isinstance(value, bool) else value
+    try:
+        parts = tuple(parts)
+    except TypeError:
+        raise TypeError(f"SOSParams partitions: expected an int or a tuple of "
+                        f"ints, but got {value!r}") from None
+    if not parts or any(isinstance(p, bool) or not isinstance(p, (int, np.integer))
+                        or p < 1 for p in parts):
+        raise ValueError(f"SOSParams partitions: expected integers >= 1, "
+                         f"but got {value!r}")
+    return int(parts[0]) if isinstance(value, (int, np.integer)) \
+        else tuple(int(p) for p in parts)
 
 
 def _check_grid(value: Any) -> tuple[tuple[Any, ...], ...]:
@@ -261,59 +275,33 @@ class SOSParams:
     direct_fail: bool = False
     give_up: bool = True
 
+    _parameter_constraints: ClassVar[dict[str, Any]] = {
+        "alpha": Interval(float, 0, 1),
+        "gamma": Interval(float, 0, 1),
+        "beta": Interval(float, 0, 1),
+        "delta": Interval(float, 0, 1),
+        "epsilon": Interval(float, 0, 1),
+        "epsilon_new": Interval(float, 0, 1),
+        "q_init": Interval(float),
+        "q_new_init": Interval(float),
+        "failure_reward": Interval(float, None, 0, closed="neither", text="a negative number"),
+        "n_accept": Interval(int, 1, None),
+        "n_accept_new": Interval(int, 1, None),
+        "partitions": Custom(lambda value, _label: _check_partitions(value)),
+        "applicable_firing": [None, Interval(float, 0, 1)],
+        "max_segment_steps": Interval(int, 1, None),
+        "min_segment_steps": Interval(int, 1, None),
+        "state_grid": Custom(lambda value, _label: None if value is None else _check_grid(value)),
+        "punish_timeout": Boolean(),
+        "create_srus": Boolean(),
+        "all_fail": Boolean(),
+        "charge_steps": Interval(int, 0, None),
+        "direct_fail": Boolean(),
+        "give_up": Boolean(),
+    }
+
     def __post_init__(self) -> None:
-        for f in fields(self):
-            name, value = f.name, getattr(self, f.name)
-            if name in ("punish_timeout", "create_srus", "all_fail", "give_up",
-                        "direct_fail"):
-                if not isinstance(value, (bool, np.bool_)):
-                    raise TypeError(f"SOSParams {name}: expected a bool, but got {value!r}")
-                object.__setattr__(self, name, bool(value))
-            elif name == "charge_steps":
-                if isinstance(value, bool) or not isinstance(value, (int, np.integer)) \
-                        or value < 0:
-                    raise ValueError(f"SOSParams {name}: expected an integer >= 0, "
-                                     f"but got {value!r}")
-                object.__setattr__(self, name, int(value))
-            elif name in _INT_FIELDS:
-                if isinstance(value, bool) or not isinstance(value, (int, np.integer)) \
-                        or value < 1:
-                    raise ValueError(f"SOSParams {name}: expected an integer >= 1, "
-                                     f"but got {value!r}")
-                object.__setattr__(self, name, int(value))
-            elif name == "partitions":
-                parts = (value,) if isinstance(value, (int, np.integer)) \
-                    and not isinstance(value, bool) else value
-                try:
-                    parts = tuple(parts)
-                except TypeError:
-                    raise TypeError(f"SOSParams partitions: expected an int or a tuple of "
-                                    f"ints, but got {value!r}") from None
-                if not parts or any(isinstance(p, bool) or not isinstance(p, (int, np.integer))
-                                    or p < 1 for p in parts):
-                    raise ValueError(f"SOSParams partitions: expected integers >= 1, "
-                                     f"but got {value!r}")
-                object.__setattr__(self, name, int(parts[0]) if isinstance(
-                    value, (int, np.integer)) else tuple(int(p) for p in parts))
-            elif name == "applicable_firing" and value is None:
-                continue
-            elif name == "state_grid":
-                if value is not None:
-                    object.__setattr__(self, name, _check_grid(value))
-                continue
-            else:
-                if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) \
-                        or not math.isfinite(value):
-                    raise ValueError(f"SOSParams {name}: expected a finite number, "
-                                     f"but got {value!r}")
-                value = float(value)
-                object.__setattr__(self, name, value)
-                if name in _UNIT_FIELDS and not 0.0 <= value <= 1.0:
-                    raise ValueError(f"SOSParams {name}: expected a number in [0, 1], "
-                                     f"but got {value!r}")
-        if self.failure_reward >= 0:
-            raise ValueError(f"SOSParams failure_reward: expected a negative number, "
-                             f"but got {self.failure_reward!r}")
+        validate(self, self._parameter_constraints, "SOSParams")
 
     def parts_for(self, n_responses: int) -> tuple[int, ...]:
         """``N_i`` for each of ``n_responses`` responses."""

@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from rulebase.constraints import Interval, validate
 from rulebase.skill import Skill
 
 from .ahc import RefineParams, RefineResult, bind_for_refine, refine
@@ -216,6 +217,11 @@ def _chunks(n: int, size: int) -> Iterable[range]:
     return (range(i, min(n, i + size)) for i in range(0, n, size))
 
 
+#: The checked arguments of :func:`run_tests`.
+_RUN_TESTS_CONSTRAINTS = {"n_tests": Interval(int, 1, None), "max_trials": Interval(int, 1, None),
+                          "seed": Interval(int, 0, None)}
+
+
 def run_tests(skill: Skill, env_factory: Callable[[], Any], *, n_tests: int, seed: int,
               max_trials: int = 100, options: dict[str, Any] | None = None,
               params: RefineParams | None = None, max_steps: int | None = None,
@@ -251,11 +257,9 @@ def run_tests(skill: Skill, env_factory: Callable[[], Any], *, n_tests: int, see
     -------
     SweepStats
     """
-    for value, what in ((n_tests, "n_tests"), (max_trials, "max_trials")):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-            raise ValueError(f"{what}: expected an integer >= 1, but got {value!r}")
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed: expected an integer >= 0, but got {seed!r}")
+    checked = validate({"n_tests": n_tests, "max_trials": max_trials, "seed": seed},
+                       _RUN_TESTS_CONSTRAINTS)
+    n_tests, max_trials, seed = checked["n_tests"], checked["max_trials"], checked["seed"]
     if not callable(env_factory):
         raise TypeError(f"env_factory: expected a callable that builds an environment, "
                         f"but got {env_factory!r}")

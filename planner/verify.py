@@ -79,6 +79,7 @@ from rulebase.common import (
     merge_common,
     similarity_matrix,
 )
+from rulebase.constraints import Boolean, Interval, Options, check, validate
 from rulebase.graph import SkillGraph
 from rulebase.similarity import METHODS
 from rulebase.skill import Skill
@@ -296,13 +297,12 @@ def _thresholds_below(S: Any, lo: float) -> tuple[float, ...]:
     return tuple(round(k * THRESHOLD_STEP, 2) for k in range(k_hi, k_lo - 1, -1))
 
 
+_UNIT = Interval(float, 0, 1)
+_METHOD = Options(*METHODS, text=f"one of {METHODS}")
+
+
 def _check_unit(value: Any, what: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise TypeError(f"{what}: expected a number in [0, 1], but got {value!r}")
-    v = float(value)
-    if not (math.isfinite(v) and 0.0 <= v <= 1.0):
-        raise ValueError(f"{what}: expected a number in [0, 1], but got {value!r}")
-    return v
+    return check(value, _UNIT, what)
 
 
 def _walk(S: Any, thresholds: Iterable[float] | None) -> tuple[float, ...]:
@@ -347,8 +347,7 @@ def candidate_table(skill_a: Skill, skill_b: Skill, thresholds: Iterable[float] 
     [(0.9, 0), (0.5, 1), (0.0, 2)]
     """
     _check_skills(skill_a, skill_b)
-    if method not in METHODS:
-        raise ValueError(f"method: expected one of {METHODS}, but got {method!r}")
+    check(method, _METHOD, "method")
     S = similarity_matrix(skill_a, skill_b, method)
     return [(t, len(common_sru_candidates(skill_a, skill_b, t, similarity=S)))
             for t in _walk(S, thresholds)]
@@ -380,10 +379,17 @@ def _best_free_pair(S: Any, t: float, used_a: set[int], used_b: set[int],
     return CommonPair(i, skill_a.srus[i].name, j, skill_b.srus[j].name, float(S[i, j]), t)
 
 
-def _check_int(value: Any, what: str, low: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-        raise ValueError(f"{what}: expected an integer >= {low}, but got {value!r}")
-    return int(value)
+#: The checked arguments of :func:`find_common_srus`.
+_FIND_CONSTRAINTS = {
+    "n_tests": Interval(int, 1, None),
+    "max_trials": Interval(int, 1, None),
+    "seed": Interval(int, 0, None),
+    "required_rate": _UNIT,
+    "method": _METHOD,
+    "check_baseline": Boolean(),
+    "stop_early": Boolean(),
+    "rematch": Boolean(),
+}
 
 
 def find_common_srus(
@@ -494,18 +500,14 @@ def find_common_srus(
         if not callable(f):
             raise TypeError(f"{what}: expected a zero-argument environment factory, "
                             f"but got {f!r}")
-    n_tests = _check_int(n_tests, "n_tests", 1)
-    max_trials = _check_int(max_trials, "max_trials", 1)
-    seed = _check_int(seed, "seed", 0)
-    required = _check_unit(required_rate, "required_rate")
-    if method not in METHODS:
-        raise ValueError(f"method: expected one of {METHODS}, but got {method!r}")
+    kw = validate({"n_tests": n_tests, "max_trials": max_trials, "seed": seed,
+                   "required_rate": required_rate, "method": method,
+                   "check_baseline": check_baseline, "stop_early": stop_early,
+                   "rematch": rematch}, _FIND_CONSTRAINTS)
+    n_tests, max_trials, seed = kw["n_tests"], kw["max_trials"], kw["seed"]
+    required = kw["required_rate"]
     if params is not None and not isinstance(params, RefineParams):
         raise TypeError(f"params: expected RefineParams, but got {params!r}")
-    for what, flag in (("check_baseline", check_baseline), ("stop_early", stop_early),
-                       ("rematch", rematch)):
-        if not isinstance(flag, (bool, np.bool_)):
-            raise TypeError(f"{what}: expected a bool, but got {flag!r}")
     S = similarity_matrix(skill_a, skill_b, method)
     walk = _walk(S, thresholds)
     tick = progress or (lambda stage, n: None)
