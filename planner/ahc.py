@@ -33,60 +33,31 @@ Action subnet (the skill with Gaussian exploration)
     (after clipping), normalised.
 
 Everything inside works on the skill's parameter arrays in normalised coordinates
-``(x - low) / (high - low)`` of each variable, where the paper's rates act; the tuned skill
-is built once, in physical units, at the end.
+``(x - low) / (high - low)`` of each variable (:class:`planner.binding.SkillBinding`), where the
+paper's rates act; the tuned skill is built once, in physical units, at the end.
 
-Readings chosen here (see also :class:`RefineParams`):
+Notes
+-----
+Readings of the paper taken here (each a decision record in ``docs/readings/refinement.md``):
 
 - A *trial* is one episode; a *test* is up to ``max_trials`` trials from the given skill,
   parameters and critic weights carrying over between trials.  The test stops at the first
   successful trial; ``trials_used`` is its 1-based index (the paper's "trials to finish the
   task").
-- Every trial is a learning trial with exploration on, the successful one included: the
-  robot finishes the task while it is still learning, as in the paper's Fig. 13 where the
-  trial that passes is a trial of the reinforcement stage.  :func:`evaluate` runs one greedy
-  episode without learning for "does it pass on the first trial".
-- A timeout is punished like a failure by default (see ``punish_timeout``): the paper's
-  episodes end in a collision or at the hallway's end, and a robot that learned to stop
-  would otherwise never be corrected.
-- Outcome of an episode: ``"success"`` if the final ``info["success"]`` is true,
-  ``"failure"`` if ``terminated`` without success, ``"timeout"`` if ``truncated`` (or
-  ``max_steps`` reached) without success.
+- Every trial is a learning trial with exploration on, the successful one included (the
+  paper's Fig. 13 passes on a trial of the reinforcement stage).  :func:`evaluate` runs one
+  greedy episode without learning for "does it pass on the first trial".
+- A timeout is punished like a failure by default (``punish_timeout``): the paper's episodes
+  end in a collision or at the hallway's end, and a robot that learned to stop would
+  otherwise never be corrected.
+- Outcome of an episode: :func:`planner.binding.episode_outcome`.
 
-Options beyond the paper (all off by default, :meth:`RefineParams.paper` names the paper's
-values; each is measured on experiment 1's hallway, the quick pipeline's 8-SRU level, with
-``benchmarks/refinement_hallway.py``, 10 tests x 100 trials, 900-step trials, seed 1):
-
-- ``clipped_reference``: a bug of the literal reading rather than a tuning.  Once the
-  output passes a bound of the action space the pseudo-error has one sign whatever the
-  noise and failures push the output further out: measured, the turn rate pinned at
-  +1.5 rad/s for 17 trials in a row, each failing after the same 11 steps.  With the option
-  the runaway does not occur (``tests/planner/test_ahc.py`` shows both).
-- ``premise_step="natural"``: with plain steps the premise gradients grow as
-  ``1 / sigma``; measured with the paper's rates, within 20 trials widths collapsed to the
-  floor and a left-wall mean went to -1.5 m (outside its range).  Inverse-Fisher steps
-  keep every move a fraction of the set's width: nothing diverges, but with the rate 0.3
-  and widths of ~0.1 (normalised) the premises then hardly move in 20 trials (< 0.05 m).
-- ``critic_terms``: the merged 8 SRUs have nearly the same wall-distance premises, so
-  their firing, the paper's critic features, hardly changes between a safe and a doomed
-  state; stimulus terms let the critic predict failures from the distances themselves.
-- ``actor_trace``: the ASE's eligibility trace, so a failure is credited to the noise of
-  the last ~``1 / (1 - delta)`` steps rather than to the last step alone, whose noise did
-  not cause the collision.
-- ``noise_correlation``: temporally correlated exploration (see the parameter).
-
-None of them, nor their combination, makes the 8-SRU level pass the hallway in most tests:
-the best measured combination (``clipped_reference, critic_terms=7, premise_step="natural",
-actor_trace=0.9, lam=0.8, beta=0.5``) passed from 30 degrees in 1 test of 10 (the paper's
-values: 0 of 10).  The measurements point upstream: the level's turn consequents are near
-0 everywhere and its premises hardly discriminate (a least-squares fit of its 8 turn
-consequents to a steering law needs values beyond the +-1.5 rad/s range); and even a skill
-that nearly passes (fails only at the final turn, after 435 steps) is not refined by the
-AHC at the paper's rates: its trial lengths fall to ~30 steps within 5 trials, because at
-10 Hz, hundreds of updates per trial, each of ``0.3 rhat z`` with ``z ~ N(0, 1)``, move the
-consequents by a random walk far larger than the signal.  A failure-only critic also never
-punishes a robot that spins on the spot (measured: headings of -5000 degrees in 900-step
-timeouts), hence the time limit of the experiment.
+Options beyond the paper, all off by default (:meth:`RefineParams.paper` names the paper's
+values): ``clipped_reference`` (the pseudo-error measured from the clipped output, against the
+runaway of the literal reading at a bound), ``premise_step="natural"`` (steps a fraction of a
+set's width), ``critic_terms`` (the critic also sees the stimuli), ``actor_trace`` (the ASE's
+eligibility trace) and ``noise_correlation`` (temporally correlated exploration).  What each
+measured, and with which command, is in ``docs/readings/refinement.md``.
 """
 
 from __future__ import annotations

@@ -5,94 +5,46 @@ research falcon.md section 5, items 15-22): learned skills are sequenced by an o
 Q-learning loop, and where every learned skill keeps failing (a *singular* state) an inner
 Q-learning loop learns new SRUs from a set of candidates that partition the responses.
 
-States and options
-    The state ``s`` is the index of the most activated SRU in the union of all the skills'
-    SRUs, each SRU fired (layer 3, in the log domain) on its own skill's stimuli, taken
-    from the environment's observation by name; ties go to the first SRU, in skill order
-    (falcon.md 15).  Given a :class:`rulebase.SkillGraph`, the states are its pool, so a
-    common SRU is one state owned by both of its skills.  The options of the outer loop are
-    the skills, plus, once new SRUs exist, the new skill (column ``n_skills`` of ``q``).
+:func:`synthesize` runs one test (up to ``max_trials`` episodes) and returns an
+:class:`SOSResult`; :func:`run_policy` replays its policy greedily; :func:`check_skills`
+checks skills against an environment without running it.  Skills are bound to the
+environment's columns by name (:class:`planner.binding.SkillBinding`).
 
-    ``SOSParams.state_grid`` takes falcon.md 15's alternative (the paper's Fig. 9): the
-    state is the cell of a uniform grid over the stimuli named (``bins`` equal parts of
-    ``[low, high]`` each, outer values in the end cells; cell ids ``"grid/i,j,..."``).  No
-    skill owns a cell, so ``I(m)`` is the firing test alone (``applicable_firing=None``:
-    every skill in every cell); a new SRU's premise takes half a cell as the width on the
-    grid's stimuli; the result's graph then has the switch transitions only (cells are not
-    nodes of the skill graph).  Measured on the robot's obstacle hallway
-    (:mod:`robot.experiment3`), the winner SRU aliases poses that need different skills
-    (the hallway skill's one winner SRU spans the first 6 m of the approach to the
-    obstacle, where the switch to the circle skill must happen), which the grid avoids.
+Notes
+-----
+Readings of the paper taken here; each is a decision record in ``docs/readings/synthesis.md``
+(the section number in brackets), with what the alternatives measured.
 
-Possible initial states ``I(m)``
-    ``s`` is in ``I(m)`` when the winner SRU belongs to ``m`` (falcon.md 16).  That reading
-    alone leaves the outer loop no choice wherever the skills share no SRU (each state then
-    has exactly one owner, and there is nothing to sequence): so, by default, a skill is
-    also applicable when its own most activated SRU fires at least
-    ``SOSParams.applicable_firing`` (0.5, falcon.md 16's alternative) at the current
-    observation.  ``applicable_firing=None`` is the strict winner reading.  The test is made
-    on the perception at each decision, so ``I(m)`` as a set of states is what was met;
-    :attr:`SOSResult.visits` records it.  The new skill is applicable exactly in the states
-    that have a new SRU.
-
-Executing an option (falcon.md 17)
-    A skill runs its controller (:meth:`rulebase.Skill.act` on its stimuli) at the environment's
-    rate until the state changes, the episode ends (failure, success, timeout) or
-    ``SOSParams.max_segment_steps`` steps have passed (then ``s' = s``): one semi-MDP step.
-    ``min_segment_steps`` (beyond the paper; 1 by default) lets a change of state end the option
-    only after that many steps.  A candidate or a new SRU applies its consequent centres as
-    crisp responses, as the candidates did while they were learned (S8).  Actions are clipped to
-    the action space; responses are matched to the environment's by name when it names them
-    (``env.responses``).
-
-Q updates (falcon.md 18)
-    The literal S4/S9 subtract ``Q`` twice; we use
-    ``Q(s, m) <- Q(s, m) + alpha (r + gamma V(s') - Q(s, m))`` with target ``r`` at the end
-    of an episode, ``r = -100`` on failure (and, with ``punish_timeout``, on a timeout) and
-    0 otherwise, ``alpha = gamma = 0.5``, ``Q`` initialised to 0.01, and the inner
-    ``Q_new(s, a)`` likewise with ``beta = delta = 0.5`` and initial 0.  ``V(s')`` is the
-    largest value among the options that will be available in ``s'``: ``max_a Q_new(s', a)``
-    if ``s'`` is a singular state still learning its new SRU, else ``max Q(s', m)`` over the
-    options applicable at the observation of ``s'``.  So the inner loop's value of leaving
-    a singular state is what the outer loop expects after it (S8's "next state in which
-    another new SRU, or a SRU of a learned skill is taken"), and a candidate that escapes
-    into a state where the learned skills then fail is not mistaken for a good one.
-    Choices are epsilon-greedy (``epsilon = 0.1``, unspecified in the paper), ties broken
-    at random (seeded): with ``Q_new`` starting at 0, the candidates that have not failed
-    yet are tried in turn.
-
-Singular states and new SRUs (falcon.md 19-22)
-    ``n(s)`` counts the failures charged to the last decision state ``s`` of the outer loop
-    (``charge_steps=k > 0``, beyond the paper: to the last decision state whose option began at
-    least ``k`` control steps before the failure, so that a state in which the robot is already
-    doomed is not the one blamed). When it reaches ``n_accept`` (10) and every learned skill
-    taken in ``s`` has a negative ``Q(s, m)`` (the paper's singular situation, where the robot
-    "always fails the task using all existing learned skills"; ``SOSParams(all_fail=False)`` is
-    the bare count: exploratory failures then make any state singular in time), ``s`` becomes
-    singular (S5 -> S6; ``direct_fail=True`` reads "fails using every skill" as every skill
-    taken in ``s`` having had a failure charged to ``(s, m)`` itself, not a negative value that
-    came back from later states): whenever the system is in a singular state without a new SRU,
-    the inner loop chooses among the ``prod N_i`` candidates (``N_i = 4`` per response: 16 for
-    two responses), whose centres split each response range ``[lo, hi]`` into ``N_i`` equal
-    parts, ``lo + (j - 1/2)(hi - lo)/N_i``, with widths ``(hi - lo) / (2 N_i)`` (half the
-    distance to the nearest centre). Control returns to the outer loop as soon as the state is
-    no longer such a state (S10's exit). S7's ``s <- s_new`` is a new trial that the outer loop
-    brings back to ``s_new``. ``n_new(s)`` counts the trials in which the inner loop acted in
-    ``s``; when it reaches ``n_accept_new`` (20; the paper's new SRUs took trials 10 to 26), the
-    new SRU of ``s`` is recorded if some candidate ever left ``s`` without a failure: its
-    consequent is the tried candidate of largest ``Q_new(s, .)`` (ties: the one that left ``s``
-    safely most often), its premise the mean observed stimuli at the inner loop's decisions in
-    ``s`` (every stimulus of the environment), with the widths of the winner SRU ``s`` on its
-    skill's stimuli and the stimulus range on the others (a covering set). The new SRU's option
-    starts at ``Q(s, new) = Q_new(s, a*)``. If no candidate ever left ``s`` safely, the
-    synthesis ends (S11) and :attr:`SOSResult.terminated` is set. A state becomes singular once.
-
-Trials
-    A trial is an episode from ``env.reset`` (seeded, ``options`` passed on).  By default the
-    synthesis stops at the first successful trial (S12); ``stop_at_success=False`` keeps
-    learning for all ``max_trials`` (to watch the success rate).  Outcome of a trial:
-    ``"success"`` if the final ``info["success"]`` is true, ``"failure"`` if
-    ``terminated`` without it, ``"timeout"`` if truncated or ``max_steps`` reached.
+- *State* [1]: the index of the most activated SRU in the union of the skills' SRUs, each
+  fired (layer 3, log domain) on its own skill's stimuli; ties to the first SRU in skill
+  order.  Given a :class:`rulebase.SkillGraph`, a common SRU is one state owned by both skills.
+  ``SOSParams.state_grid`` takes the cells of a uniform grid instead (the paper's Fig. 9;
+  cell ids ``"grid/i,j,..."``), which no skill owns.
+- *I(m)* [2]: ``s`` is in ``I(m)`` when ``m`` owns the winner SRU or its own strongest SRU
+  fires at least ``SOSParams.applicable_firing`` at the observation (None: the owner only; on
+  a grid, every skill).  The new skill is applicable in the states that have a new SRU.  The
+  options of the outer loop are the skills, then the new skill (column ``n_skills`` of ``q``).
+- *An option* [3] runs its controller until the state changes (after at least
+  ``min_segment_steps``), the episode ends or ``max_segment_steps`` have passed: one semi-MDP
+  step.  Candidates and new SRUs apply their consequent centres as crisp responses.
+- *Q updates* [4]: ``Q(s, m) <- Q(s, m) + alpha (r + gamma V(s') - Q(s, m))`` (the literal
+  S4/S9 subtract ``Q`` twice), target ``r`` at the end of an episode, ``r = failure_reward``
+  on failure (and on a timeout with ``punish_timeout``); ``Q_new`` likewise with ``beta``,
+  ``delta``.  ``V(s')`` is ``max_a Q_new(s', a)`` in a singular state still learning, else the
+  largest ``Q(s', m)`` over the options applicable at ``s'``.  Epsilon-greedy choices, ties at
+  random (seeded).
+- *Singular states* [5]: ``n(s)`` counts the failures charged to the last decision state (or,
+  with ``charge_steps=k``, to the last one whose option began ``k`` steps before); at
+  ``n_accept`` a state becomes singular, once, if every learned skill taken in it has a
+  negative ``Q(s, m)`` (``all_fail``; ``direct_fail``: a failure charged to ``(s, m)``).
+- *New SRUs* [6]: in a singular state without a new SRU the inner loop chooses among the
+  :func:`candidate_actions`; ``n_new(s)`` counts the trials in which it acted in ``s``; at
+  ``n_accept_new`` the new SRU of ``s`` is recorded from the tried candidate of largest
+  ``Q_new(s, .)`` that ever left ``s`` safely (premise: the mean stimuli at the inner loop's
+  decisions in ``s``), else the synthesis ends (S11, ``give_up``) or abandons ``s``.
+- *Trials* [7]: a trial is an episode from a seeded ``env.reset``; the synthesis stops at the
+  first success (S12) unless ``stop_at_success=False``.  Outcomes:
+  :func:`planner.binding.episode_outcome`.
 """
 
 from __future__ import annotations
