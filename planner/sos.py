@@ -58,7 +58,15 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from rulebase.constraints import Boolean, Custom, Interval, validate
+from rulebase.constraints import (
+    Boolean,
+    Custom,
+    Interval,
+    ParameterError,
+    Tuple,
+    check,
+    validate,
+)
 from rulebase.graph import SkillGraph
 from rulebase.sets import Gaussian, Variable
 from rulebase.skill import SRU, Skill
@@ -81,21 +89,23 @@ log = logging.getLogger(__name__)
 #: Name of the option column of the new SRUs in :attr:`SOSResult.options`.
 NEW_OPTION = "new"
 
+_PART = Interval(int, 1, None, text="integers >= 1")
+
+
 def _check_partitions(value: Any) -> int | tuple[int, ...]:
     """``SOSParams.partitions`` as an int or a tuple of ints >= 1."""
-    parts = (value,) if isinstance(value, (int, np.integer)) \
-        and not isinstance(value, bool) else value
+    label = "SOSParams partitions"
+    if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
+        return check(value, _PART, label)
     try:
-        parts = tuple(parts)
+        parts = tuple(value)
     except TypeError:
-        raise TypeError(f"SOSParams partitions: expected an int or a tuple of "
-                        f"ints, but got {value!r}") from None
-    if not parts or any(isinstance(p, bool) or not isinstance(p, (int, np.integer))
-                        or p < 1 for p in parts):
-        raise ValueError(f"SOSParams partitions: expected integers >= 1, "
-                         f"but got {value!r}")
-    return int(parts[0]) if isinstance(value, (int, np.integer)) \
-        else tuple(int(p) for p in parts)
+        raise TypeError(f"{label}: expected an int or a tuple of ints, "
+                        f"but got {value!r}") from None
+    try:
+        return check(parts, Tuple(_PART), label)
+    except ParameterError:
+        raise ParameterError(f"{label}: expected integers >= 1, but got {value!r}") from None
 
 
 def _check_grid(value: Any) -> tuple[tuple[Any, ...], ...]:
@@ -114,10 +124,8 @@ def _check_grid(value: Any) -> tuple[tuple[Any, ...], ...]:
     for e in entries:
         if e is None or len(e) not in (2, 4) or not isinstance(e[0], str):
             raise TypeError(bad)
-        bins = e[1]
-        if isinstance(bins, bool) or not isinstance(bins, (int, np.integer)) or bins < 1:
-            raise ValueError(f"SOSParams state_grid: expected bins >= 1 for {e[0]!r}, "
-                             f"but got {bins!r}")
+        bins = check(e[1], Interval(int, 1, None, text=f"bins >= 1 for {e[0]!r}"),
+                     "SOSParams state_grid")
         lo = hi = None
         if len(e) == 4 and not (e[2] is None and e[3] is None):  # None, None: the normal form
             lo, hi = e[2], e[3]
