@@ -66,7 +66,7 @@ import logging
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any
 
 import numpy as np
 
@@ -80,6 +80,29 @@ __all__ = ["OUTCOMES", "FuzzyAHC", "RefineParams", "RefineResult", "bind_for_ref
            "exploration_sigma", "refine"]
 
 log = logging.getLogger(__name__)
+
+#: The declared constraint of each RefineParams field (:func:`rulebase.constraints.validate`).
+_REFINE_CONSTRAINTS: dict[str, Any] = {
+    "rate_response_mean": Interval(float, 0, None),
+    "rate_response_sigma": Interval(float, 0, None),
+    "rate_stimulus_mean": Interval(float, 0, None),
+    "rate_stimulus_sigma": Interval(float, 0, None),
+    "exploration": Interval(float, 0, None),
+    "gamma": Interval(float, 0, 1),
+    "beta": Interval(float, 0, None),
+    "lam": Interval(float, 0, 1),
+    "min_sigma": Interval(float, 0, None, closed="neither"),
+    "max_step": Interval(float, 0, None, closed="neither", inf=True),
+    "premise_step": Options("plain", "natural"),
+    "actor_trace": Interval(float, 0, 1),
+    "critic_terms": Interval(int, 0, None),
+    "clipped_reference": Boolean(),
+    "noise_correlation": Interval(float, 0, 1, closed="left"),
+    "punish_timeout": Boolean(),
+    "response_exploration": [None, Tuple(Interval(float, 0, None),
+                                         text="a non-empty sequence of finite numbers >= 0")],
+}
+
 
 @dataclass(frozen=True, slots=True)
 class RefineParams:
@@ -187,29 +210,9 @@ class RefineParams:
                    max_step=math.inf, premise_step="plain", actor_trace=0.0, critic_terms=0,
                    clipped_reference=False, noise_correlation=0.0)
 
-    _parameter_constraints: ClassVar[dict[str, Any]] = {
-        "rate_response_mean": Interval(float, 0, None),
-        "rate_response_sigma": Interval(float, 0, None),
-        "rate_stimulus_mean": Interval(float, 0, None),
-        "rate_stimulus_sigma": Interval(float, 0, None),
-        "exploration": Interval(float, 0, None),
-        "gamma": Interval(float, 0, 1),
-        "beta": Interval(float, 0, None),
-        "lam": Interval(float, 0, 1),
-        "min_sigma": Interval(float, 0, None, closed="neither"),
-        "max_step": Interval(float, 0, None, closed="neither", inf=True),
-        "premise_step": Options("plain", "natural"),
-        "actor_trace": Interval(float, 0, 1),
-        "critic_terms": Interval(int, 0, None),
-        "clipped_reference": Boolean(),
-        "noise_correlation": Interval(float, 0, 1, closed="left"),
-        "punish_timeout": Boolean(),
-        "response_exploration": [None, Tuple(Interval(float, 0, None),
-                                             text="a non-empty sequence of finite numbers >= 0")],
-    }
 
     def __post_init__(self) -> None:
-        validate(self, self._parameter_constraints, "RefineParams")
+        validate(self, _REFINE_CONSTRAINTS, "RefineParams")
 
 
 @dataclass(frozen=True, slots=True)

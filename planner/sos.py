@@ -54,7 +54,7 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from itertools import product
-from typing import Any, ClassVar
+from typing import Any
 
 import numpy as np
 
@@ -139,6 +139,33 @@ def _check_grid(value: Any) -> tuple[tuple[Any, ...], ...]:
     if len(set(names)) != len(names):
         raise ValueError(f"SOSParams state_grid: expected each stimulus once, but got {names}")
     return tuple(out)
+
+
+#: The declared constraint of each SOSParams field (:func:`rulebase.constraints.validate`).
+_SOS_CONSTRAINTS: dict[str, Any] = {
+    "alpha": Interval(float, 0, 1),
+    "gamma": Interval(float, 0, 1),
+    "beta": Interval(float, 0, 1),
+    "delta": Interval(float, 0, 1),
+    "epsilon": Interval(float, 0, 1),
+    "epsilon_new": Interval(float, 0, 1),
+    "q_init": Interval(float),
+    "q_new_init": Interval(float),
+    "failure_reward": Interval(float, None, 0, closed="neither", text="a negative number"),
+    "n_accept": Interval(int, 1, None),
+    "n_accept_new": Interval(int, 1, None),
+    "partitions": Custom(lambda value, _label: _check_partitions(value)),
+    "applicable_firing": [None, Interval(float, 0, 1)],
+    "max_segment_steps": Interval(int, 1, None),
+    "min_segment_steps": Interval(int, 1, None),
+    "state_grid": Custom(lambda value, _label: None if value is None else _check_grid(value)),
+    "punish_timeout": Boolean(),
+    "create_srus": Boolean(),
+    "all_fail": Boolean(),
+    "charge_steps": Interval(int, 0, None),
+    "direct_fail": Boolean(),
+    "give_up": Boolean(),
+}
 
 
 @dataclass(frozen=True, slots=True)
@@ -235,33 +262,9 @@ class SOSParams:
     direct_fail: bool = False
     give_up: bool = True
 
-    _parameter_constraints: ClassVar[dict[str, Any]] = {
-        "alpha": Interval(float, 0, 1),
-        "gamma": Interval(float, 0, 1),
-        "beta": Interval(float, 0, 1),
-        "delta": Interval(float, 0, 1),
-        "epsilon": Interval(float, 0, 1),
-        "epsilon_new": Interval(float, 0, 1),
-        "q_init": Interval(float),
-        "q_new_init": Interval(float),
-        "failure_reward": Interval(float, None, 0, closed="neither", text="a negative number"),
-        "n_accept": Interval(int, 1, None),
-        "n_accept_new": Interval(int, 1, None),
-        "partitions": Custom(lambda value, _label: _check_partitions(value)),
-        "applicable_firing": [None, Interval(float, 0, 1)],
-        "max_segment_steps": Interval(int, 1, None),
-        "min_segment_steps": Interval(int, 1, None),
-        "state_grid": Custom(lambda value, _label: None if value is None else _check_grid(value)),
-        "punish_timeout": Boolean(),
-        "create_srus": Boolean(),
-        "all_fail": Boolean(),
-        "charge_steps": Interval(int, 0, None),
-        "direct_fail": Boolean(),
-        "give_up": Boolean(),
-    }
 
     def __post_init__(self) -> None:
-        validate(self, self._parameter_constraints, "SOSParams")
+        validate(self, _SOS_CONSTRAINTS, "SOSParams")
 
     def parts_for(self, n_responses: int) -> tuple[int, ...]:
         """``N_i`` for each of ``n_responses`` responses."""

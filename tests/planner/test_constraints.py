@@ -9,6 +9,8 @@ import numpy as np
 import pytest
 
 from planner import RefineParams, SOSParams
+from planner.ahc import _REFINE_CONSTRAINTS
+from planner.sos import _SOS_CONSTRAINTS
 from rulebase.constraints import (
     Boolean,
     Custom,
@@ -85,7 +87,9 @@ def test_custom_checks_raise_their_own_errors():
         validate({"k": 3}, {"k": Custom(even)}, "Q")
 
 
-@pytest.mark.parametrize("cls", [RefineParams, SOSParams])
-def test_every_parameter_of_the_planner_classes_is_declared(cls):
-    assert list(cls._parameter_constraints) == [f.name for f in dataclasses.fields(cls)]
+@pytest.mark.parametrize(("cls", "table"), [(RefineParams, _REFINE_CONSTRAINTS),
+                                            (SOSParams, _SOS_CONSTRAINTS)])
+def test_every_parameter_of_the_planner_classes_is_declared(cls, table):
+    assert list(table) == [f.name for f in dataclasses.fields(cls)]
+    assert list(cls.__dataclass_fields__) == list(table)  # the table is no pseudo-field
     cls()  # the defaults pass their own table
