@@ -33,60 +33,31 @@ Action subnet (the skill with Gaussian exploration)
     (after clipping), normalised.
 
 Everything inside works on the skill's parameter arrays in normalised coordinates
-``(x - low) / (high - low)`` of each variable, where the paper's rates act; the tuned skill
-is built once, in physical units, at the end.
+``(x - low) / (high - low)`` of each variable (:class:`planner.binding.SkillBinding`), where the
+paper's rates act; the tuned skill is built once, in physical units, at the end.
 
-Readings chosen here (see also :class:`RefineParams`):
+Notes
+-----
+Readings of the paper taken here (each a decision record in ``docs/readings/refinement.md``):
 
 - A *trial* is one episode; a *test* is up to ``max_trials`` trials from the given skill,
   parameters and critic weights carrying over between trials.  The test stops at the first
   successful trial; ``trials_used`` is its 1-based index (the paper's "trials to finish the
   task").
-- Every trial is a learning trial with exploration on, the successful one included: the
-  robot finishes the task while it is still learning, as in the paper's Fig. 13 where the
-  trial that passes is a trial of the reinforcement stage.  :func:`evaluate` runs one greedy
-  episode without learning for "does it pass on the first trial".
-- A timeout is punished like a failure by default (see ``punish_timeout``): the paper's
-  episodes end in a collision or at the hallway's end, and a robot that learned to stop
-  would otherwise never be corrected.
-- Outcome of an episode: ``"success"`` if the final ``info["success"]`` is true,
-  ``"failure"`` if ``terminated`` without success, ``"timeout"`` if ``truncated`` (or
-  ``max_steps`` reached) without success.
+- Every trial is a learning trial with exploration on, the successful one included (the
+  paper's Fig. 13 passes on a trial of the reinforcement stage).  :func:`evaluate` runs one
+  greedy episode without learning for "does it pass on the first trial".
+- A timeout is punished like a failure by default (``punish_timeout``): the paper's episodes
+  end in a collision or at the hallway's end, and a robot that learned to stop would
+  otherwise never be corrected.
+- Outcome of an episode: :func:`planner.binding.episode_outcome`.
 
-Options beyond the paper (all off by default, :meth:`RefineParams.paper` names the paper's
-values; each is measured on experiment 1's hallway, the quick pipeline's 8-SRU level, with
-``benchmarks/refinement_hallway.py``, 10 tests x 100 trials, 900-step trials, seed 1):
-
-- ``clipped_reference``: a bug of the literal reading rather than a tuning.  Once the
-  output passes a bound of the action space the pseudo-error has one sign whatever the
-  noise and failures push the output further out: measured, the turn rate pinned at
-  +1.5 rad/s for 17 trials in a row, each failing after the same 11 steps.  With the option
-  the runaway does not occur (``tests/planner/test_ahc.py`` shows both).
-- ``premise_step="natural"``: with plain steps the premise gradients grow as
-  ``1 / sigma``; measured with the paper's rates, within 20 trials widths collapsed to the
-  floor and a left-wall mean went to -1.5 m (outside its range).  Inverse-Fisher steps
-  keep every move a fraction of the set's width: nothing diverges, but with the rate 0.3
-  and widths of ~0.1 (normalised) the premises then hardly move in 20 trials (< 0.05 m).
-- ``critic_terms``: the merged 8 SRUs have nearly the same wall-distance premises, so
-  their firing, the paper's critic features, hardly changes between a safe and a doomed
-  state; stimulus terms let the critic predict failures from the distances themselves.
-- ``actor_trace``: the ASE's eligibility trace, so a failure is credited to the noise of
-  the last ~``1 / (1 - delta)`` steps rather than to the last step alone, whose noise did
-  not cause the collision.
-- ``noise_correlation``: temporally correlated exploration (see the parameter).
-
-None of them, nor their combination, makes the 8-SRU level pass the hallway in most tests:
-the best measured combination (``clipped_reference, critic_terms=7, premise_step="natural",
-actor_trace=0.9, lam=0.8, beta=0.5``) passed from 30 degrees in 1 test of 10 (the paper's
-values: 0 of 10).  The measurements point upstream: the level's turn consequents are near
-0 everywhere and its premises hardly discriminate (a least-squares fit of its 8 turn
-consequents to a steering law needs values beyond the +-1.5 rad/s range); and even a skill
-that nearly passes (fails only at the final turn, after 435 steps) is not refined by the
-AHC at the paper's rates: its trial lengths fall to ~30 steps within 5 trials, because at
-10 Hz, hundreds of updates per trial, each of ``0.3 rhat z`` with ``z ~ N(0, 1)``, move the
-consequents by a random walk far larger than the signal.  A failure-only critic also never
-punishes a robot that spins on the spot (measured: headings of -5000 degrees in 900-step
-timeouts), hence the time limit of the experiment.
+Options beyond the paper, all off by default (:meth:`RefineParams.paper` names the paper's
+values): ``clipped_reference`` (the pseudo-error measured from the clipped output, against the
+runaway of the literal reading at a bound), ``premise_step="natural"`` (steps a fraction of a
+set's width), ``critic_terms`` (the critic also sees the stimuli), ``actor_trace`` (the ASE's
+eligibility trace) and ``noise_correlation`` (temporally correlated exploration).  What each
+measured, and with which command, is in ``docs/readings/refinement.md``.
 """
 
 from __future__ import annotations
@@ -94,20 +65,43 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from rulebase.constraints import Boolean, Interval, Options, Tuple, validate
 from rulebase.network import Forward, forward, gradients
 from rulebase.skill import Skill, SkillArrays
 
-__all__ = ["OUTCOMES", "FuzzyAHC", "RefineParams", "RefineResult", "evaluate", "exploration_sigma",
-           "refine"]
+from .binding import OUTCOMES, SkillBinding, check_count, episode_outcome, seed_sequence
+
+__all__ = ["OUTCOMES", "FuzzyAHC", "RefineParams", "RefineResult", "bind_for_refine", "evaluate",
+           "exploration_sigma", "refine"]
 
 log = logging.getLogger(__name__)
 
-OUTCOMES = ("success", "failure", "timeout")
+#: The declared constraint of each RefineParams field (:func:`rulebase.constraints.validate`).
+_REFINE_CONSTRAINTS: dict[str, Any] = {
+    "rate_response_mean": Interval(float, 0, None),
+    "rate_response_sigma": Interval(float, 0, None),
+    "rate_stimulus_mean": Interval(float, 0, None),
+    "rate_stimulus_sigma": Interval(float, 0, None),
+    "exploration": Interval(float, 0, None),
+    "gamma": Interval(float, 0, 1),
+    "beta": Interval(float, 0, None),
+    "lam": Interval(float, 0, 1),
+    "min_sigma": Interval(float, 0, None, closed="neither"),
+    "max_step": Interval(float, 0, None, closed="neither", inf=True),
+    "premise_step": Options("plain", "natural"),
+    "actor_trace": Interval(float, 0, 1),
+    "critic_terms": Interval(int, 0, None),
+    "clipped_reference": Boolean(),
+    "noise_correlation": Interval(float, 0, 1, closed="left"),
+    "punish_timeout": Boolean(),
+    "response_exploration": [None, Tuple(Interval(float, 0, None),
+                                         text="a non-empty sequence of finite numbers >= 0")],
+}
 
 
 @dataclass(frozen=True, slots=True)
@@ -216,54 +210,9 @@ class RefineParams:
                    max_step=math.inf, premise_step="plain", actor_trace=0.0, critic_terms=0,
                    clipped_reference=False, noise_correlation=0.0)
 
+
     def __post_init__(self) -> None:
-        for name in ("punish_timeout", "clipped_reference"):
-            if not isinstance(getattr(self, name), (bool, np.bool_)):
-                raise ValueError(f"RefineParams {name}: expected a bool, "
-                                 f"but got {getattr(self, name)!r}")
-            object.__setattr__(self, name, bool(getattr(self, name)))
-        if self.premise_step not in ("plain", "natural"):
-            raise ValueError(f"RefineParams premise_step: expected 'plain' or 'natural', "
-                             f"but got {self.premise_step!r}")
-        if isinstance(self.critic_terms, bool) or not isinstance(
-                self.critic_terms, (int, np.integer)) or self.critic_terms < 0:
-            raise ValueError(f"RefineParams critic_terms: expected an integer >= 0, "
-                             f"but got {self.critic_terms!r}")
-        object.__setattr__(self, "critic_terms", int(self.critic_terms))
-        if self.response_exploration is not None:
-            scale = self.response_exploration
-            if isinstance(scale, (str, bytes)) or not hasattr(scale, "__len__") or not all(
-                    not isinstance(v, bool) and isinstance(v, (int, float, np.number))
-                    and math.isfinite(v) and v >= 0 for v in scale) or len(scale) == 0:
-                raise ValueError(f"RefineParams response_exploration: expected None or a "
-                                 f"non-empty sequence of finite numbers >= 0, but got {scale!r}")
-            object.__setattr__(self, "response_exploration", tuple(float(v) for v in scale))
-        for f in fields(self):
-            if f.name in ("punish_timeout", "clipped_reference", "premise_step", "critic_terms",
-                          "response_exploration"):
-                continue
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                    or math.isnan(value) or (math.isinf(value) and f.name != "max_step"):
-                raise ValueError(
-                    f"RefineParams {f.name}: expected a finite number, but got {value!r}")
-            object.__setattr__(self, f.name, float(value))
-            if value < 0:
-                raise ValueError(
-                    f"RefineParams {f.name}: expected a number >= 0, but got {value!r}")
-        if self.noise_correlation >= 1:
-            raise ValueError(f"RefineParams noise_correlation: expected a number in [0, 1), "
-                             f"but got {self.noise_correlation!r}")
-        for name in ("gamma", "lam", "actor_trace"):
-            if getattr(self, name) > 1:
-                raise ValueError(f"RefineParams {name}: expected a number in [0, 1], "
-                                 f"but got {getattr(self, name)!r}")
-        if self.max_step <= 0:
-            raise ValueError(f"RefineParams max_step: expected a number > 0 (or inf), "
-                             f"but got {self.max_step!r}")
-        if self.min_sigma <= 0:
-            raise ValueError(
-                f"RefineParams min_sigma: expected a number > 0, but got {self.min_sigma!r}")
+        validate(self, _REFINE_CONSTRAINTS, "RefineParams")
 
 
 @dataclass(frozen=True, slots=True)
@@ -321,88 +270,26 @@ def exploration_sigma(p: float, k: float) -> float:
     return k / (1.0 + math.exp(z))
 
 
+def bind_for_refine(skill: Skill, env: Any) -> SkillBinding:
+    """Bind ``skill`` to ``env`` as :func:`refine` and :func:`evaluate` need it.
+
+    The observation must be exactly the skill's stimuli and the action exactly its responses
+    (matched by name where the environment names them), and the skill's ``or_op`` must be
+    ``"sum"``, the network that :func:`refine` backpropagates through.
+
+    Raises
+    ------
+    ValueError
+        If the spaces do not match the skill or its ``or_op`` is not ``"sum"``.
+    """
+    binding = SkillBinding(skill, env, complete=True)
+    if skill.or_op != "sum":
+        raise ValueError(f"Skill {skill.name!r} or_op: expected 'sum' (the network that refine "
+                         f"backpropagates through), but got {skill.or_op!r}")
+    return binding
+
+
 # --------------------------------------------------------------------------- helpers
-
-class _Spaces:
-    """Checks an environment against a skill and holds the normalisation constants."""
-
-    __slots__ = ("act_high", "act_low", "r_low", "r_span", "s_low", "s_span")
-
-    def __init__(self, skill: Skill, env: Any) -> None:
-        from gymnasium import spaces
-
-        p, q = len(skill.stimuli), len(skill.responses)
-        obs, act = getattr(env, "observation_space", None), getattr(env, "action_space", None)
-        if not isinstance(obs, spaces.Box):
-            raise ValueError(
-                f"environment observation_space: expected a gymnasium Box of shape ({p},) "
-                f"(the skill's stimuli {list(skill.stimulus_names)}), but got {obs!r}")
-        if not isinstance(act, spaces.Box):
-            raise ValueError(
-                f"environment action_space: expected a gymnasium Box of shape ({q},) "
-                f"(the skill's responses {list(skill.response_names)}), but got {act!r}")
-        if obs.shape != (p,):
-            raise ValueError(
-                f"environment observation_space: expected shape ({p},) for the skill's "
-                f"stimuli {list(skill.stimulus_names)}, but got shape {obs.shape}")
-        if act.shape != (q,):
-            raise ValueError(
-                f"environment action_space: expected shape ({q},) for the skill's "
-                f"responses {list(skill.response_names)}, but got shape {act.shape}")
-        if skill.or_op != "sum":
-            raise ValueError(f"Skill {skill.name!r} or_op: expected 'sum' (the network that refine "
-                             f"backpropagates through), but got {skill.or_op!r}")
-        self.s_low = np.array([v.low for v in skill.stimuli])
-        self.s_span = np.array([v.span for v in skill.stimuli])
-        self.r_low = np.array([v.low for v in skill.responses])
-        self.r_span = np.array([v.span for v in skill.responses])
-        self.act_low = np.asarray(act.low, dtype=np.float64)
-        self.act_high = np.asarray(act.high, dtype=np.float64)
-
-    def to_normalised(self, a: SkillArrays) -> list[np.ndarray]:
-        pm, ps, cm, cs = a
-        return [(pm - self.s_low) / self.s_span, ps / self.s_span,
-                (cm - self.r_low) / self.r_span, cs / self.r_span]
-
-    def to_physical(self, a: list[np.ndarray]) -> SkillArrays:
-        pm, ps, cm, cs = a
-        return SkillArrays(self.s_low + pm * self.s_span, ps * self.s_span,
-                           self.r_low + cm * self.r_span, cs * self.r_span)
-
-    def stimuli(self, obs: Any) -> np.ndarray:
-        x = (np.asarray(obs, dtype=np.float64).reshape(-1) - self.s_low) / self.s_span
-        if not np.all(np.isfinite(x)):
-            raise ValueError(f"environment observation: expected finite values, but got {obs!r}")
-        return x[None, :]
-
-    def action(self, y_norm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Physical action clipped to the action space, and the same action normalised."""
-        a = np.clip(self.r_low + y_norm * self.r_span, self.act_low, self.act_high)
-        return a, (a - self.r_low) / self.r_span
-
-
-def _seed_sequence(seed: Any) -> tuple[np.random.SeedSequence, int]:
-    if seed is None:
-        ss = np.random.SeedSequence()
-        return ss, int(ss.entropy)  # type: ignore[arg-type]
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed: expected None or an integer >= 0, but got {seed!r}")
-    return np.random.SeedSequence(int(seed)), int(seed)
-
-
-def _outcome(terminated: bool, info: dict[str, Any]) -> str:
-    if info.get("success"):
-        return "success"
-    return "failure" if terminated else "timeout"
-
-
-def _check_max(value: Any, what: str, allow_none: bool) -> int | None:
-    if value is None and allow_none:
-        return None
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-        raise ValueError(f"{what}: expected an integer >= 1, but got {value!r}")
-    return int(value)
-
 
 class FuzzyAHC:
     """The learner state of one test: the SRU network's arrays, critic weights and traces.
@@ -567,15 +454,15 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
         raise TypeError(f"params: expected RefineParams, but got {params!r}")
     if not isinstance(skill, Skill):
         raise TypeError(f"skill: expected a rulebase.Skill, but got {skill!r}")
-    max_trials = _check_max(max_trials, "max_trials", False)  # type: ignore[assignment]
-    max_steps = _check_max(max_steps, "max_steps", True)
-    spaces = _Spaces(skill, env)
-    ss, seed_value = _seed_sequence(seed)
+    max_trials = check_count(max_trials, "max_trials", False)  # type: ignore[assignment]
+    max_steps = check_count(max_steps, "max_steps", True)
+    binding = bind_for_refine(skill, env)
+    ss, seed_value = seed_sequence(seed)
     noise_ss, env_ss = ss.spawn(2)
     rng = np.random.default_rng(noise_ss)
     env_rng = np.random.default_rng(env_ss)  # one draw per trial: trial i's seed is the same
     # whatever max_trials is
-    ahc = FuzzyAHC(spaces.to_normalised(skill.arrays()), skill.and_op, params)
+    ahc = FuzzyAHC(binding.to_normalised(skill.arrays()), skill.and_op, params)
     k = params.exploration
     punish_timeout = params.punish_timeout
     clip_reference = params.clipped_reference
@@ -595,7 +482,7 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
         obs, _ = env.reset(seed=int(env_rng.integers(2**31 - 1)), options=options)
         ahc.reset_traces()
         u = None  # the correlated exploration restarts
-        x = spaces.stimuli(obs)
+        x = binding.normalised_stimuli(obs)
         fwd, phibar, p = ahc.forward(x)
         n = 0
         while True:
@@ -607,9 +494,9 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
                 eps = u
             if scale is not None:
                 eps = eps * scale
-            a, yhat = spaces.action(y + sig * eps)
+            a, yhat = binding.normalised_action(y + sig * eps)
             if clip_reference:  # the perturbation actually applied: noise past a bound is none
-                y = spaces.action(y)[1]
+                y = binding.normalised_action(y)[1]
             ahc.trace(phibar)
             obs, _, terminated, truncated, info = env.step(a.astype(dtype))
             n += 1
@@ -620,12 +507,12 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
             if terminated or success or failed:
                 p_new = 0.0
             else:
-                x_new = spaces.stimuli(obs)
+                x_new = binding.normalised_stimuli(obs)
                 _, _, p_new = ahc.forward(x_new)
             rhat = ahc.critic(-1.0 if failed else 0.0, p_new, p)
             ahc.actor(x, fwd, yhat, y, sig, rhat)
             if done:
-                outcome = _outcome(bool(terminated), info)
+                outcome = episode_outcome(bool(terminated), info)
                 break
             x = x_new
             fwd, phibar, p = ahc.forward(x)  # with the updated sets and critic
@@ -636,7 +523,7 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
             callback(trial + 1, outcome, n)
         if outcome == "success":
             break
-    tuned = skill.with_arrays(spaces.to_physical(ahc.arrays))
+    tuned = skill.with_arrays(binding.to_physical(ahc.arrays))
     return RefineResult(tuned, outcomes[-1] == "success", len(outcomes), tuple(steps),
                         tuple(outcomes), seed_value, tuple(float(v) for v in ahc.v))
 
@@ -663,17 +550,16 @@ def evaluate(skill: Skill, env: Any, options: dict[str, Any] | None = None, seed
         ``"success"``, ``"failure"`` or ``"timeout"``.
     steps : int
     """
-    spaces = _Spaces(skill, env)
-    max_steps = _check_max(max_steps, "max_steps", True)
+    binding = bind_for_refine(skill, env)
+    max_steps = check_count(max_steps, "max_steps", True)
     if seed is not None:
-        seed = int(_seed_sequence(seed)[1])
+        seed = int(seed_sequence(seed)[1])
     obs, _ = env.reset(seed=seed, options=options)
     dtype = env.action_space.dtype
     n = 0
     while True:
-        y = skill.act(np.asarray(obs, dtype=np.float64).reshape(-1))
-        a = np.clip(y, spaces.act_low, spaces.act_high).astype(dtype)
+        a = binding.clip(binding.policy(obs)).astype(dtype)
         obs, _, terminated, truncated, info = env.step(a)
         n += 1
         if terminated or truncated or (max_steps is not None and n >= max_steps):
-            return _outcome(bool(terminated), info), n
+            return episode_outcome(bool(terminated), info), n

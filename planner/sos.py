@@ -5,94 +5,46 @@ research falcon.md section 5, items 15-22): learned skills are sequenced by an o
 Q-learning loop, and where every learned skill keeps failing (a *singular* state) an inner
 Q-learning loop learns new SRUs from a set of candidates that partition the responses.
 
-States and options
-    The state ``s`` is the index of the most activated SRU in the union of all the skills'
-    SRUs, each SRU fired (layer 3, in the log domain) on its own skill's stimuli, taken
-    from the environment's observation by name; ties go to the first SRU, in skill order
-    (falcon.md 15).  Given a :class:`rulebase.SkillGraph`, the states are its pool, so a
-    common SRU is one state owned by both of its skills.  The options of the outer loop are
-    the skills, plus, once new SRUs exist, the new skill (column ``n_skills`` of ``q``).
+:func:`synthesize` runs one test (up to ``max_trials`` episodes) and returns an
+:class:`SOSResult`; :func:`run_policy` replays its policy greedily; :func:`check_skills`
+checks skills against an environment without running it.  Skills are bound to the
+environment's columns by name (:class:`planner.binding.SkillBinding`).
 
-    ``SOSParams.state_grid`` takes falcon.md 15's alternative (the paper's Fig. 9): the
-    state is the cell of a uniform grid over the stimuli named (``bins`` equal parts of
-    ``[low, high]`` each, outer values in the end cells; cell ids ``"grid/i,j,..."``).  No
-    skill owns a cell, so ``I(m)`` is the firing test alone (``applicable_firing=None``:
-    every skill in every cell); a new SRU's premise takes half a cell as the width on the
-    grid's stimuli; the result's graph then has the switch transitions only (cells are not
-    nodes of the skill graph).  Measured on the robot's obstacle hallway
-    (:mod:`robot.experiment3`), the winner SRU aliases poses that need different skills
-    (the hallway skill's one winner SRU spans the first 6 m of the approach to the
-    obstacle, where the switch to the circle skill must happen), which the grid avoids.
+Notes
+-----
+Readings of the paper taken here; each is a decision record in ``docs/readings/synthesis.md``
+(the section number in brackets), with what the alternatives measured.
 
-Possible initial states ``I(m)``
-    ``s`` is in ``I(m)`` when the winner SRU belongs to ``m`` (falcon.md 16).  That reading
-    alone leaves the outer loop no choice wherever the skills share no SRU (each state then
-    has exactly one owner, and there is nothing to sequence): so, by default, a skill is
-    also applicable when its own most activated SRU fires at least
-    ``SOSParams.applicable_firing`` (0.5, falcon.md 16's alternative) at the current
-    observation.  ``applicable_firing=None`` is the strict winner reading.  The test is made
-    on the perception at each decision, so ``I(m)`` as a set of states is what was met;
-    :attr:`SOSResult.visits` records it.  The new skill is applicable exactly in the states
-    that have a new SRU.
-
-Executing an option (falcon.md 17)
-    A skill runs its controller (:meth:`rulebase.Skill.act` on its stimuli) at the environment's
-    rate until the state changes, the episode ends (failure, success, timeout) or
-    ``SOSParams.max_segment_steps`` steps have passed (then ``s' = s``): one semi-MDP step.
-    ``min_segment_steps`` (beyond the paper; 1 by default) lets a change of state end the option
-    only after that many steps.  A candidate or a new SRU applies its consequent centres as
-    crisp responses, as the candidates did while they were learned (S8).  Actions are clipped to
-    the action space; responses are matched to the environment's by name when it names them
-    (``env.responses``).
-
-Q updates (falcon.md 18)
-    The literal S4/S9 subtract ``Q`` twice; we use
-    ``Q(s, m) <- Q(s, m) + alpha (r + gamma V(s') - Q(s, m))`` with target ``r`` at the end
-    of an episode, ``r = -100`` on failure (and, with ``punish_timeout``, on a timeout) and
-    0 otherwise, ``alpha = gamma = 0.5``, ``Q`` initialised to 0.01, and the inner
-    ``Q_new(s, a)`` likewise with ``beta = delta = 0.5`` and initial 0.  ``V(s')`` is the
-    largest value among the options that will be available in ``s'``: ``max_a Q_new(s', a)``
-    if ``s'`` is a singular state still learning its new SRU, else ``max Q(s', m)`` over the
-    options applicable at the observation of ``s'``.  So the inner loop's value of leaving
-    a singular state is what the outer loop expects after it (S8's "next state in which
-    another new SRU, or a SRU of a learned skill is taken"), and a candidate that escapes
-    into a state where the learned skills then fail is not mistaken for a good one.
-    Choices are epsilon-greedy (``epsilon = 0.1``, unspecified in the paper), ties broken
-    at random (seeded): with ``Q_new`` starting at 0, the candidates that have not failed
-    yet are tried in turn.
-
-Singular states and new SRUs (falcon.md 19-22)
-    ``n(s)`` counts the failures charged to the last decision state ``s`` of the outer loop
-    (``charge_steps=k > 0``, beyond the paper: to the last decision state whose option began at
-    least ``k`` control steps before the failure, so that a state in which the robot is already
-    doomed is not the one blamed). When it reaches ``n_accept`` (10) and every learned skill
-    taken in ``s`` has a negative ``Q(s, m)`` (the paper's singular situation, where the robot
-    "always fails the task using all existing learned skills"; ``SOSParams(all_fail=False)`` is
-    the bare count: exploratory failures then make any state singular in time), ``s`` becomes
-    singular (S5 -> S6; ``direct_fail=True`` reads "fails using every skill" as every skill
-    taken in ``s`` having had a failure charged to ``(s, m)`` itself, not a negative value that
-    came back from later states): whenever the system is in a singular state without a new SRU,
-    the inner loop chooses among the ``prod N_i`` candidates (``N_i = 4`` per response: 16 for
-    two responses), whose centres split each response range ``[lo, hi]`` into ``N_i`` equal
-    parts, ``lo + (j - 1/2)(hi - lo)/N_i``, with widths ``(hi - lo) / (2 N_i)`` (half the
-    distance to the nearest centre). Control returns to the outer loop as soon as the state is
-    no longer such a state (S10's exit). S7's ``s <- s_new`` is a new trial that the outer loop
-    brings back to ``s_new``. ``n_new(s)`` counts the trials in which the inner loop acted in
-    ``s``; when it reaches ``n_accept_new`` (20; the paper's new SRUs took trials 10 to 26), the
-    new SRU of ``s`` is recorded if some candidate ever left ``s`` without a failure: its
-    consequent is the tried candidate of largest ``Q_new(s, .)`` (ties: the one that left ``s``
-    safely most often), its premise the mean observed stimuli at the inner loop's decisions in
-    ``s`` (every stimulus of the environment), with the widths of the winner SRU ``s`` on its
-    skill's stimuli and the stimulus range on the others (a covering set). The new SRU's option
-    starts at ``Q(s, new) = Q_new(s, a*)``. If no candidate ever left ``s`` safely, the
-    synthesis ends (S11) and :attr:`SOSResult.terminated` is set. A state becomes singular once.
-
-Trials
-    A trial is an episode from ``env.reset`` (seeded, ``options`` passed on).  By default the
-    synthesis stops at the first successful trial (S12); ``stop_at_success=False`` keeps
-    learning for all ``max_trials`` (to watch the success rate).  Outcome of a trial:
-    ``"success"`` if the final ``info["success"]`` is true, ``"failure"`` if
-    ``terminated`` without it, ``"timeout"`` if truncated or ``max_steps`` reached.
+- *State* [1]: the index of the most activated SRU in the union of the skills' SRUs, each
+  fired (layer 3, log domain) on its own skill's stimuli; ties to the first SRU in skill
+  order.  Given a :class:`rulebase.SkillGraph`, a common SRU is one state owned by both skills.
+  ``SOSParams.state_grid`` takes the cells of a uniform grid instead (the paper's Fig. 9;
+  cell ids ``"grid/i,j,..."``), which no skill owns.
+- *I(m)* [2]: ``s`` is in ``I(m)`` when ``m`` owns the winner SRU or its own strongest SRU
+  fires at least ``SOSParams.applicable_firing`` at the observation (None: the owner only; on
+  a grid, every skill).  The new skill is applicable in the states that have a new SRU.  The
+  options of the outer loop are the skills, then the new skill (column ``n_skills`` of ``q``).
+- *An option* [3] runs its controller until the state changes (after at least
+  ``min_segment_steps``), the episode ends or ``max_segment_steps`` have passed: one semi-MDP
+  step.  Candidates and new SRUs apply their consequent centres as crisp responses.
+- *Q updates* [4]: ``Q(s, m) <- Q(s, m) + alpha (r + gamma V(s') - Q(s, m))`` (the literal
+  S4/S9 subtract ``Q`` twice), target ``r`` at the end of an episode, ``r = failure_reward``
+  on failure (and on a timeout with ``punish_timeout``); ``Q_new`` likewise with ``beta``,
+  ``delta``.  ``V(s')`` is ``max_a Q_new(s', a)`` in a singular state still learning, else the
+  largest ``Q(s', m)`` over the options applicable at ``s'``.  Epsilon-greedy choices, ties at
+  random (seeded).
+- *Singular states* [5]: ``n(s)`` counts the failures charged to the last decision state (or,
+  with ``charge_steps=k``, to the last one whose option began ``k`` steps before); at
+  ``n_accept`` a state becomes singular, once, if every learned skill taken in it has a
+  negative ``Q(s, m)`` (``all_fail``; ``direct_fail``: a failure charged to ``(s, m)``).
+- *New SRUs* [6]: in a singular state without a new SRU the inner loop chooses among the
+  :func:`candidate_actions`; ``n_new(s)`` counts the trials in which it acted in ``s``; at
+  ``n_accept_new`` the new SRU of ``s`` is recorded from the tried candidate of largest
+  ``Q_new(s, .)`` that ever left ``s`` safely (premise: the mean stimuli at the inner loop's
+  decisions in ``s``), else the synthesis ends (S11, ``give_up``) or abandons ``s``.
+- *Trials* [7]: a trial is an episode from a seeded ``env.reset``; the synthesis stops at the
+  first success (S12) unless ``stop_at_success=False``.  Outcomes:
+  :func:`planner.binding.episode_outcome`.
 """
 
 from __future__ import annotations
@@ -100,19 +52,34 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from itertools import product
 from typing import Any
 
 import numpy as np
 
+from rulebase.constraints import (
+    Boolean,
+    Custom,
+    Interval,
+    ParameterError,
+    Tuple,
+    check,
+    validate,
+)
 from rulebase.graph import SkillGraph
 from rulebase.sets import Gaussian, Variable
 from rulebase.skill import SRU, Skill
 from rulebase.types import FloatArray, IntArray
 
-from .ahc import _check_max as _int_arg
-from .ahc import _outcome, _seed_sequence
+from .binding import (
+    SkillBinding,
+    check_count,
+    env_responses,
+    env_stimuli,
+    episode_outcome,
+    seed_sequence,
+)
 
 __all__ = ["NEW_OPTION", "PolicyRun", "SOSParams", "SOSResult", "candidate_actions",
            "check_skills", "run_policy", "synthesize"]
@@ -122,8 +89,23 @@ log = logging.getLogger(__name__)
 #: Name of the option column of the new SRUs in :attr:`SOSResult.options`.
 NEW_OPTION = "new"
 
-_INT_FIELDS = ("n_accept", "n_accept_new", "max_segment_steps", "min_segment_steps")
-_UNIT_FIELDS = ("alpha", "gamma", "beta", "delta", "epsilon", "epsilon_new", "applicable_firing")
+_PART = Interval(int, 1, None, text="integers >= 1")
+
+
+def _check_partitions(value: Any) -> int | tuple[int, ...]:
+    """``SOSParams.partitions`` as an int or a tuple of ints >= 1."""
+    label = "SOSParams partitions"
+    if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
+        return check(value, _PART, label)
+    try:
+        parts = tuple(value)
+    except TypeError:
+        raise TypeError(f"{label}: expected an int or a tuple of ints, "
+                        f"but got {value!r}") from None
+    try:
+        return check(parts, Tuple(_PART), label)
+    except ParameterError:
+        raise ParameterError(f"{label}: expected integers >= 1, but got {value!r}") from None
 
 
 def _check_grid(value: Any) -> tuple[tuple[Any, ...], ...]:
@@ -142,10 +124,8 @@ def _check_grid(value: Any) -> tuple[tuple[Any, ...], ...]:
     for e in entries:
         if e is None or len(e) not in (2, 4) or not isinstance(e[0], str):
             raise TypeError(bad)
-        bins = e[1]
-        if isinstance(bins, bool) or not isinstance(bins, (int, np.integer)) or bins < 1:
-            raise ValueError(f"SOSParams state_grid: expected bins >= 1 for {e[0]!r}, "
-                             f"but got {bins!r}")
+        bins = check(e[1], Interval(int, 1, None, text=f"bins >= 1 for {e[0]!r}"),
+                     "SOSParams state_grid")
         lo = hi = None
         if len(e) == 4 and not (e[2] is None and e[3] is None):  # None, None: the normal form
             lo, hi = e[2], e[3]
@@ -159,6 +139,33 @@ def _check_grid(value: Any) -> tuple[tuple[Any, ...], ...]:
     if len(set(names)) != len(names):
         raise ValueError(f"SOSParams state_grid: expected each stimulus once, but got {names}")
     return tuple(out)
+
+
+#: The declared constraint of each SOSParams field (:func:`rulebase.constraints.validate`).
+_SOS_CONSTRAINTS: dict[str, Any] = {
+    "alpha": Interval(float, 0, 1),
+    "gamma": Interval(float, 0, 1),
+    "beta": Interval(float, 0, 1),
+    "delta": Interval(float, 0, 1),
+    "epsilon": Interval(float, 0, 1),
+    "epsilon_new": Interval(float, 0, 1),
+    "q_init": Interval(float),
+    "q_new_init": Interval(float),
+    "failure_reward": Interval(float, None, 0, closed="neither", text="a negative number"),
+    "n_accept": Interval(int, 1, None),
+    "n_accept_new": Interval(int, 1, None),
+    "partitions": Custom(lambda value, _label: _check_partitions(value)),
+    "applicable_firing": [None, Interval(float, 0, 1)],
+    "max_segment_steps": Interval(int, 1, None),
+    "min_segment_steps": Interval(int, 1, None),
+    "state_grid": Custom(lambda value, _label: None if value is None else _check_grid(value)),
+    "punish_timeout": Boolean(),
+    "create_srus": Boolean(),
+    "all_fail": Boolean(),
+    "charge_steps": Interval(int, 0, None),
+    "direct_fail": Boolean(),
+    "give_up": Boolean(),
+}
 
 
 @dataclass(frozen=True, slots=True)
@@ -255,59 +262,9 @@ class SOSParams:
     direct_fail: bool = False
     give_up: bool = True
 
+
     def __post_init__(self) -> None:
-        for f in fields(self):
-            name, value = f.name, getattr(self, f.name)
-            if name in ("punish_timeout", "create_srus", "all_fail", "give_up",
-                        "direct_fail"):
-                if not isinstance(value, (bool, np.bool_)):
-                    raise TypeError(f"SOSParams {name}: expected a bool, but got {value!r}")
-                object.__setattr__(self, name, bool(value))
-            elif name == "charge_steps":
-                if isinstance(value, bool) or not isinstance(value, (int, np.integer)) \
-                        or value < 0:
-                    raise ValueError(f"SOSParams {name}: expected an integer >= 0, "
-                                     f"but got {value!r}")
-                object.__setattr__(self, name, int(value))
-            elif name in _INT_FIELDS:
-                if isinstance(value, bool) or not isinstance(value, (int, np.integer)) \
-                        or value < 1:
-                    raise ValueError(f"SOSParams {name}: expected an integer >= 1, "
-                                     f"but got {value!r}")
-                object.__setattr__(self, name, int(value))
-            elif name == "partitions":
-                parts = (value,) if isinstance(value, (int, np.integer)) \
-                    and not isinstance(value, bool) else value
-                try:
-                    parts = tuple(parts)
-                except TypeError:
-                    raise TypeError(f"SOSParams partitions: expected an int or a tuple of "
-                                    f"ints, but got {value!r}") from None
-                if not parts or any(isinstance(p, bool) or not isinstance(p, (int, np.integer))
-                                    or p < 1 for p in parts):
-                    raise ValueError(f"SOSParams partitions: expected integers >= 1, "
-                                     f"but got {value!r}")
-                object.__setattr__(self, name, int(parts[0]) if isinstance(
-                    value, (int, np.integer)) else tuple(int(p) for p in parts))
-            elif name == "applicable_firing" and value is None:
-                continue
-            elif name == "state_grid":
-                if value is not None:
-                    object.__setattr__(self, name, _check_grid(value))
-                continue
-            else:
-                if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) \
-                        or not math.isfinite(value):
-                    raise ValueError(f"SOSParams {name}: expected a finite number, "
-                                     f"but got {value!r}")
-                value = float(value)
-                object.__setattr__(self, name, value)
-                if name in _UNIT_FIELDS and not 0.0 <= value <= 1.0:
-                    raise ValueError(f"SOSParams {name}: expected a number in [0, 1], "
-                                     f"but got {value!r}")
-        if self.failure_reward >= 0:
-            raise ValueError(f"SOSParams failure_reward: expected a negative number, "
-                             f"but got {self.failure_reward!r}")
+        validate(self, _SOS_CONSTRAINTS, "SOSParams")
 
     def parts_for(self, n_responses: int) -> tuple[int, ...]:
         """``N_i`` for each of ``n_responses`` responses."""
@@ -552,97 +509,25 @@ def _as_graph(skills: Any) -> SkillGraph:
     return SkillGraph.from_skills(*items)
 
 
-def _env_stimuli(env: Any, stimulus_names: Any, skills: Sequence[Skill]
-                 ) -> tuple[Variable, ...]:
-    """The environment's stimuli as Variables, in observation order."""
-    from gymnasium import spaces
-
-    obs = getattr(env, "observation_space", None)
-    if not isinstance(obs, spaces.Box) or len(obs.shape) != 1:
-        raise ValueError(f"environment observation_space: expected a 1-D gymnasium Box, "
-                         f"but got {obs!r}")
-    if stimulus_names is None:
-        declared = getattr(getattr(env, "unwrapped", env), "stimuli", None)
-        if declared is None:
-            raise ValueError("stimulus_names: the environment does not declare its stimuli "
-                             "(env.stimuli); expected the observation's column names")
-        variables = tuple(declared)
-        if not all(isinstance(v, Variable) for v in variables):
-            raise TypeError(f"environment stimuli: expected rulebase.Variable objects, "
-                            f"but got {variables!r}")
-    else:
-        if isinstance(stimulus_names, str):
-            stimulus_names = (stimulus_names,)
-        names = tuple(stimulus_names)
-        if not all(isinstance(n, str) for n in names):
-            raise TypeError(f"stimulus_names: expected a sequence of str, but got "
-                            f"{stimulus_names!r}")
-        if len(names) != obs.shape[0]:
-            raise ValueError(f"stimulus_names: expected {obs.shape[0]} names (one per "
-                             f"observation column), but got {len(names)}: {list(names)}")
-        known = {v.name: v for sk in skills for v in sk.stimuli}
-        variables = []
-        for j, n in enumerate(names):
-            if n in known:
-                variables.append(known[n])
-                continue
-            lo, hi = float(obs.low[j]), float(obs.high[j])
-            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-                lo, hi = -1.0, 1.0  # only the covering width of a new SRU's set uses it
-            variables.append(Variable(n, lo, hi))
-        variables = tuple(variables)
-    names = [v.name for v in variables]
-    if len(set(names)) != len(names):
-        raise ValueError(f"environment stimuli: expected unique names, but got {names}")
-    if obs.shape != (len(variables),):
-        raise ValueError(f"environment observation_space: expected shape ({len(variables)},) "
-                         f"for the stimuli {names}, but got shape {obs.shape}")
-    return variables
-
-
 class _Machine:
     """Everything fixed during a synthesis: columns, states, options, candidates."""
 
     def __init__(self, graph: SkillGraph, env: Any, stimulus_names: Any,
                  params: SOSParams) -> None:
-        from gymnasium import spaces
-
         self.graph = graph
         self.params = params
         names = graph.skills()
         self.skills = tuple(graph.skill(n) for n in names)
-        self.stimuli = _env_stimuli(env, stimulus_names, self.skills)
+        self.stimuli = env_stimuli(env, stimulus_names, self.skills)
         index = {v.name: j for j, v in enumerate(self.stimuli)}
-        self.columns = []
-        for sk in self.skills:
-            missing = [n for n in sk.stimulus_names if n not in index]
-            if missing:
-                raise ValueError(f"skill {sk.name!r} stimuli: expected names among the "
-                                 f"environment's stimuli {list(index)}, but {missing} "
-                                 f"are missing")
-            self.columns.append(np.array([index[n] for n in sk.stimulus_names], dtype=np.intp))
         # responses: the environment's, matched by name when it names them
-        act = getattr(env, "action_space", None)
-        if not isinstance(act, spaces.Box) or len(act.shape) != 1:
-            raise ValueError(f"environment action_space: expected a 1-D gymnasium Box, "
-                             f"but got {act!r}")
-        declared = getattr(getattr(env, "unwrapped", env), "responses", None)
-        first = self.skills[0].responses
-        self.responses = tuple(declared) if declared is not None else first
-        rnames = [v.name for v in self.responses]
-        if act.shape != (len(self.responses),):
-            raise ValueError(f"environment action_space: expected shape ({len(rnames)},) for "
-                             f"the responses {rnames}, but got shape {act.shape}")
-        self.orders = []
-        for sk in self.skills:
-            if sorted(sk.response_names) != sorted(rnames):
-                raise ValueError(f"skill {sk.name!r} responses: expected the environment's "
-                                 f"responses {rnames}, but got {list(sk.response_names)}")
-            self.orders.append(np.array([sk.response_names.index(n) for n in rnames],
-                                        dtype=np.intp))
-        self.act_low = np.asarray(act.low, dtype=np.float64)
-        self.act_high = np.asarray(act.high, dtype=np.float64)
-        self.dtype = act.dtype
+        self.responses = env_responses(env, self.skills)
+        self.bindings = [SkillBinding(sk, env, stimuli=self.stimuli, responses=self.responses,
+                                      all_responses=True) for sk in self.skills]
+        self.columns = [b.columns for b in self.bindings]
+        self.act_low = self.bindings[0].act_low
+        self.act_high = self.bindings[0].act_high
+        self.dtype = self.bindings[0].dtype
         # states: the pool of SRUs, each fired through its owners
         # the pool in skill order (a common SRU once, where its first owner has it)
         pool = tuple(dict.fromkeys(s for n in names for s in graph.srus(n)))
@@ -712,8 +597,8 @@ class _Machine:
         return sorted(out)
 
     def skill_action(self, m: int, x: FloatArray) -> FloatArray:
-        y = self.skills[m].act(x[self.columns[m]])[self.orders[m]]
-        return np.clip(y, self.act_low, self.act_high)
+        b = self.bindings[m]
+        return b.clip(b.policy(x))
 
     def crisp_action(self, a: int) -> FloatArray:
         return np.clip(self.centres[a], self.act_low, self.act_high)
@@ -836,7 +721,7 @@ def _episode(mach: _Machine, st: _State | None, env: Any, reset_seed: int | None
             x, s2, best = mach.observe(obs)
             if done or (s2 != s and k >= seg_min) or k >= seg_cap:
                 break
-        outcome = _outcome(bool(terminated), info) if done else ""
+        outcome = episode_outcome(bool(terminated), info) if done else ""
         failed = outcome == "failure" or (outcome == "timeout" and p.punish_timeout)
         # ---- update (S4 outer, S9 inner) -------------------------------------------
         if learn and st is not None:
@@ -999,8 +884,8 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
     params = SOSParams() if params is None else params
     if not isinstance(params, SOSParams):
         raise TypeError(f"params: expected SOSParams, but got {params!r}")
-    max_trials = _int_arg(max_trials, "max_trials", False)  # type: ignore[assignment]
-    max_steps = _int_arg(max_steps, "max_steps", True)
+    max_trials = check_count(max_trials, "max_trials", False)  # type: ignore[assignment]
+    max_steps = check_count(max_steps, "max_steps", True)
     if callback is not None and not callable(callback):
         raise TypeError(f"callback: expected a callable, but got {callback!r}")
     if not isinstance(new_skill_name, str):
@@ -1010,7 +895,7 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
         raise ValueError(f"new_skill_name: expected a name other than the skills', "
                          f"but got {new_skill_name!r}")
     mach = _Machine(graph, env, stimulus_names, params)
-    ss, seed_value = _seed_sequence(seed)
+    ss, seed_value = seed_sequence(seed)
     outer_ss, env_ss = ss.spawn(2)
     rng = np.random.default_rng(outer_ss)
     env_rng = np.random.default_rng(env_ss)
@@ -1131,9 +1016,9 @@ def run_policy(result: SOSResult, env: Any, *, seed: Any = None,
     """
     if not isinstance(result, SOSResult):
         raise TypeError(f"result: expected an SOSResult, but got {result!r}")
-    max_steps = _int_arg(max_steps, "max_steps", True)
+    max_steps = check_count(max_steps, "max_steps", True)
     if seed is not None:
-        seed = _seed_sequence(seed)[1]
+        seed = seed_sequence(seed)[1]
     graph = _pool_graph(result)
     mach = _Machine(graph, env, stimulus_names, result.params)
     if tuple(mach.states) != result.states:

@@ -6,7 +6,7 @@ reports the paper's statistics (achievement rate, mean and variance of the trial
 
 Seeds.  Test ``i`` of a sweep with seed ``s`` uses the integer
 ``SeedSequence(s).spawn(n_tests)[i].generate_state(1, numpy.uint64)[0]`` (see
-:func:`test_seeds`), so a result depends only on ``(s, i)``, never on the executor, the
+:func:`sweep_seeds`), so a result depends only on ``(s, i)``, never on the executor, the
 number of workers or the chunking; each test also builds its own environment.
 
 Executors.  :func:`make_executor` gives a local process pool (the default), an in-process
@@ -33,15 +33,16 @@ from typing import Any
 
 import numpy as np
 
+from rulebase.constraints import Interval, validate
 from rulebase.skill import Skill
 
-from .ahc import RefineParams, RefineResult, refine
+from .ahc import RefineParams, RefineResult, bind_for_refine, refine
 
-__all__ = ["InlineExecutor", "TestStats", "make_executor", "run_tests", "test_seeds"]
+__all__ = ["InlineExecutor", "SweepStats", "make_executor", "run_tests", "sweep_seeds"]
 
 
 @dataclass(frozen=True, slots=True)
-class TestStats:
+class SweepStats:
     """Statistics of a sweep of independent tests.
 
     Attributes
@@ -62,8 +63,6 @@ class TestStats:
     seed : int
         The sweep's seed.
     """
-
-    __test__ = False  # not a pytest class
 
     results: tuple[RefineResult, ...]
     achievement_rate: float
@@ -195,19 +194,16 @@ def make_executor(workers: int | None = None, scheduler: str | None = None) -> c
     return _DaskExecutor(Client(scheduler))
 
 
-def test_seeds(seed: int, n_tests: int) -> list[int]:
+def sweep_seeds(seed: int, n_tests: int) -> list[int]:
     """The seed of each test of a sweep: ``SeedSequence(seed).spawn(n_tests)[i]`` as an int.
 
     Examples
     --------
-    >>> test_seeds(0, 3) == test_seeds(0, 5)[:3]
+    >>> sweep_seeds(0, 3) == sweep_seeds(0, 5)[:3]
     True
     """
     return [int(c.generate_state(1, np.uint64)[0])
             for c in np.random.SeedSequence(seed).spawn(n_tests)]
-
-
-test_seeds.__test__ = False  # type: ignore[attr-defined]  # not a pytest test
 
 
 def _run_chunk(skill: Skill, env_factory: Callable[[], Any], indices: Sequence[int],
@@ -231,12 +227,17 @@ def _chunks(n: int, size: int) -> Iterable[range]:
     return (range(i, min(n, i + size)) for i in range(0, n, size))
 
 
+#: The checked arguments of :func:`run_tests`.
+_RUN_TESTS_CONSTRAINTS = {"n_tests": Interval(int, 1, None), "max_trials": Interval(int, 1, None),
+                          "seed": Interval(int, 0, None)}
+
+
 def run_tests(skill: Skill, env_factory: Callable[[], Any], *, n_tests: int, seed: int,
               max_trials: int = 100, options: dict[str, Any] | None = None,
               params: RefineParams | None = None, max_steps: int | None = None,
               executor: cf.Executor | None = None, workers: int | None = None,
               chunk_size: int | None = None,
-              progress: Callable[[int], Any] | None = None) -> TestStats:
+              progress: Callable[[int], Any] | None = None) -> SweepStats:
     """Run ``n_tests`` independent seeded tests of :func:`~planner.ahc.refine`.
 
     Parameters
@@ -249,7 +250,7 @@ def run_tests(skill: Skill, env_factory: Callable[[], Any], *, n_tests: int, see
     n_tests : int
         Number of tests (the paper: 100).
     seed : int
-        Seed of the sweep; test ``i`` uses ``test_seeds(seed, n_tests)[i]``.
+        Seed of the sweep; test ``i`` uses ``sweep_seeds(seed, n_tests)[i]``.
     max_trials, options, params, max_steps
         Passed to :func:`~planner.ahc.refine`.
     executor : concurrent.futures.Executor, optional
@@ -264,26 +265,22 @@ def run_tests(skill: Skill, env_factory: Callable[[], Any], *, n_tests: int, see
 
     Returns
     -------
-    TestStats
+    SweepStats
     """
-    for value, what in ((n_tests, "n_tests"), (max_trials, "max_trials")):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-            raise ValueError(f"{what}: expected an integer >= 1, but got {value!r}")
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed: expected an integer >= 0, but got {seed!r}")
+    checked = validate({"n_tests": n_tests, "max_trials": max_trials, "seed": seed},
+                       _RUN_TESTS_CONSTRAINTS)
+    n_tests, max_trials, seed = checked["n_tests"], checked["max_trials"], checked["seed"]
     if not callable(env_factory):
         raise TypeError(f"env_factory: expected a callable that builds an environment, "
                         f"but got {env_factory!r}")
     # fail early and clearly in this process on a mismatching environment
-    from .ahc import _Spaces
-
     probe = env_factory()
     try:
-        _Spaces(skill, probe)
+        bind_for_refine(skill, probe)
     finally:
         if hasattr(probe, "close"):
             probe.close()
-    seeds = test_seeds(int(seed), int(n_tests))
+    seeds = sweep_seeds(int(seed), int(n_tests))
     kwargs = {"max_trials": int(max_trials), "options": options, "params": params,
               "max_steps": max_steps}
     own = executor is None
@@ -311,4 +308,4 @@ def run_tests(skill: Skill, env_factory: Callable[[], Any], *, n_tests: int, see
     rate = used.size / len(ordered)
     mean = float(used.mean()) if used.size else math.nan
     var = float(used.var(ddof=0)) if used.size else math.nan
-    return TestStats(ordered, rate, mean, var, int(n_tests), int(max_trials), int(seed))
+    return SweepStats(ordered, rate, mean, var, int(n_tests), int(max_trials), int(seed))

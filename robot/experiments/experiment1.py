@@ -57,7 +57,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from planner import InlineExecutor, RefineParams
-from planner.sweep import TestStats
+from planner.sweep import SweepStats
 from rulebase import Skill, SkillGraph, SkillLearner
 from rulebase.resolution import resolution_provenance
 from rulebase.text import reading
@@ -76,7 +76,7 @@ from .stages import (
     LearningFigures,
     Progress,
     Resolution,
-    TestFigures,
+    SweepFigures,
     check_run,
     hallway_env,
     no_progress,
@@ -454,7 +454,7 @@ class RefinementRow:
 
     srus: int
     start_angle_deg: float
-    figures: TestFigures
+    figures: SweepFigures
 
     def summary(self) -> dict[str, object]:
         return {"srus": self.srus, "start_angle_deg": self.start_angle_deg,
@@ -467,7 +467,7 @@ class OtherAngleRow:
 
     start_angle_deg: float
     episode: EpisodeFigures
-    figures: TestFigures
+    figures: SweepFigures
 
     def summary(self) -> dict[str, object]:
         return {"srus": 8, "start_angle_deg": self.start_angle_deg, **self.episode.summary(),
@@ -510,7 +510,7 @@ class FinalChoice:
                 "greedy_zigzag": self.greedy_zigzag, "tests_checked": self.tests_checked}
 
 
-def final_skill(runs: Mapping[float, TestStats], env: gym.Env, config: Exp1Config,
+def final_skill(runs: Mapping[float, SweepStats], env: gym.Env, config: Exp1Config,
                 seed: int) -> FinalChoice | None:
     """The refined 8-SRU skill that the later stages use (the other angles, Table I).
 
@@ -687,7 +687,7 @@ def run(config: Exp1Config, *, seed: int = 0, executor: cf.Executor | None = Non
             config, levels, env, seed=seed, progress=lambda: tick("levels", 1))
 
         # 5. AHC refinement of the small levels
-        def tests(skill: Skill, n: int, seed: int, angle: float) -> TestStats:
+        def tests(skill: Skill, n: int, seed: int, angle: float) -> SweepStats:
             return refinement_tests(skill, make, n_tests=n, seed=seed,
                                     max_trials=config.max_trials, params=config.refine_params,
                                     max_steps=config.max_steps, executor=ex,
@@ -699,7 +699,7 @@ def run(config: Exp1Config, *, seed: int = 0, executor: cf.Executor | None = Non
                 stats = tests(levels[n], config.n_tests, s_tests + 1000 * n + int(angle) % 360,
                               angle)
                 refined[(n, angle)] = stats
-                refinement.append(RefinementRow(n, angle, TestFigures.of(stats)))
+                refinement.append(RefinementRow(n, angle, SweepFigures.of(stats)))
                 tick("refinement", 1)
         # 6. the refined 8-SRU skill from other angles
         runs8 = {a: refined[(8, a)] for a in config.angles if (8, a) in refined}
@@ -711,7 +711,7 @@ def run(config: Exp1Config, *, seed: int = 0, executor: cf.Executor | None = Non
                 r = run_episode(final, env, seed=s_eval, options={"start_angle_deg": angle})
                 stats = tests(final, config.other_tests, s_tests + 7 + int(angle) % 360, angle)
                 other_rows.append(OtherAngleRow(angle, EpisodeFigures.of(r),
-                                                TestFigures.of(stats)))
+                                                SweepFigures.of(stats)))
                 final_runs[angle] = r
                 tick("other angles", 1)
             for angle in config.angles:

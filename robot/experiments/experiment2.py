@@ -71,7 +71,7 @@ from .stages import (
     LearningFigures,
     Progress,
     Resolution,
-    TestFigures,
+    SweepFigures,
     check_run,
     demonstrate,
     learn,
@@ -253,7 +253,7 @@ class TriedLevel:
 
     srus: int
     real_srus: int
-    figures: TestFigures
+    figures: SweepFigures
 
     def summary(self) -> dict[str, object]:
         return {"srus": self.srus, "real_srus": self.real_srus, **self.figures.summary()}
@@ -367,7 +367,7 @@ def _choose_level(task: str, levels: Mapping[int, Skill], wanted: int, config: E
                                  params=config.refine_params, max_steps=config.max_steps,
                                  executor=ex)
         tried.append((n, stats))
-        rows.append(TriedLevel(n, levels[n].n_srus, TestFigures.of(stats)))
+        rows.append(TriedLevel(n, levels[n].n_srus, SweepFigures.of(stats)))
         tick("refinement", 1)
         log.info("experiment 2 %s: %d SRUs refine to rate %.3f", task, n,
                  stats.achievement_rate)

@@ -35,7 +35,7 @@ says what each measured):
 - every trial starts at the hallway's default pose (x = 1 m, on the centre line, heading
   along it);
 - a test is one call of :func:`planner.sos.synthesize` with the seed
-  ``planner.test_seeds(seed_tests, n_tests)[i]`` in its own environment, so results do not
+  ``planner.sweep_seeds(seed_tests, n_tests)[i]`` in its own environment, so results do not
   depend on the executor; "trials until sequencing succeeds" is a test's first successful
   trial, mean and variance (``ddof=0``) are over the tests that succeeded;
 - the reported test (files, replay) is the first test in test order that succeeded, else
@@ -52,7 +52,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
-from planner import InlineExecutor, test_seeds
+from planner import InlineExecutor, sweep_seeds
 from planner.sos import PolicyRun, SOSParams, SOSResult, check_skills, run_policy, synthesize
 from rulebase import Skill
 
@@ -361,7 +361,7 @@ def run(config: Exp3Config, *, seed: int = 0, executor: cf.Executor | None = Non
               "options": dict(config.options), "max_steps": config.max_steps}
     ex = executor if executor is not None else InlineExecutor()
     futures = {ex.submit(_sos_test, (hallway, circle), dict(config.obstacle_env), s, kwargs): i
-               for i, s in enumerate(test_seeds(int(s_tests), config.n_tests))}
+               for i, s in enumerate(sweep_seeds(int(s_tests), config.n_tests))}
     results: dict[int, SOSResult] = {}
     for fut in cf.as_completed(futures):
         results[futures[fut]] = fut.result()

@@ -24,7 +24,7 @@ import networkx as nx
 import numpy as np
 
 from planner import RefineParams, run_tests
-from planner.sweep import TestStats
+from planner.sweep import SweepStats
 from rulebase import Skill, SkillLearner, resolution_tree
 from rulebase.resolution import tree_levels
 from rulebase.types import FloatArray
@@ -41,7 +41,7 @@ __all__ = [
     "LearningFigures",
     "Progress",
     "Resolution",
-    "TestFigures",
+    "SweepFigures",
     "check_run",
     "demonstrate",
     "hallway_env",
@@ -208,7 +208,7 @@ class Resolution:
 
 
 @dataclass(frozen=True)
-class TestFigures:
+class SweepFigures:
     """Figures of a sweep of refinement tests (:func:`planner.run_tests`)."""
 
     __test__ = False  # not a pytest class
@@ -221,7 +221,7 @@ class TestFigures:
     trials_used: tuple[int | None, ...]
 
     @classmethod
-    def of(cls, stats: TestStats) -> TestFigures:
+    def of(cls, stats: SweepStats) -> SweepFigures:
         f = stats.figures()
         return cls(f["tests"], f["max_trials"], f["achievement_rate"], f["trials_mean"],
                    f["trials_var"], tuple(f["trials_used"]))
@@ -235,7 +235,7 @@ class TestFigures:
 def refinement_tests(skill: Skill, factory: Callable[[], gym.Env], *, n_tests: int, seed: int,
                      max_trials: int, params: RefineParams | None, max_steps: int | None,
                      executor: cf.Executor,
-                     start_angle_deg: float | None = None) -> TestStats:
+                     start_angle_deg: float | None = None) -> SweepStats:
     """:func:`planner.run_tests` of ``skill`` (from ``start_angle_deg``, if given)."""
     options = None if start_angle_deg is None else {"start_angle_deg": start_angle_deg}
     return run_tests(skill, factory, n_tests=n_tests, seed=seed, max_trials=max_trials,
