@@ -39,7 +39,7 @@ def old_log(tmp_path, capsys):
 @pytest.mark.parametrize(
     ("extra", "message"),
     [
-        (["SKILL=unobserved"], "are not observed"),
+        (["SKILL=unobserved"], "not observed"),
         (["--seed", "-1"], "--seed: expected an integer in [0, 2**64), but got '-1'"),
         (["--start-angle", "inf"], "--start-angle: expected a finite number of degrees, but got "
                                    "'inf'"),

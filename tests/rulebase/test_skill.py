@@ -268,7 +268,7 @@ def test_rule_text_and_json_go_through_the_bounds():
     import json
 
     from rulebase import FormatError, RuleSyntaxError, parse_skill
-    from rulebase.io import from_json, to_json
+    from rulebase.formats.json import from_document as from_json, to_document as to_json
 
     text = str(SK).replace("IF x is G(0.5, 0.1)", "IF x is G(0.5, 1e-310)")
     with pytest.raises(RuleSyntaxError, match=r"expected a number in \[1e-150, 1e150\], "
