@@ -20,11 +20,17 @@ The stimuli:
   the robot, and a stimulus must be defined at every pose.
 
 All stimuli are clipped to their variable's range.
+
+Every function has a batch form over many robots (``cast_many``, ``scan_many``,
+``hallway_stimuli_many``, ``orbit_stimuli_many``) whose row ``i`` equals the single-robot
+result for robot ``i`` bit for bit (the vector environment, :mod:`robot.vector_env`, relies
+on it).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,7 +46,9 @@ __all__ = [
     "LaserSpec",
     "RayCaster",
     "hallway_stimuli",
+    "hallway_stimuli_many",
     "orbit_stimuli",
+    "orbit_stimuli_many",
     "wrap_angle",
 ]
 
@@ -193,6 +201,7 @@ class RayCaster:
             segs.append(world.polygon_edges(i))
         s = np.vstack(segs) if segs else np.empty((0, 4))
         self._seg = np.ascontiguousarray(s)
+        self._seg2 = self._seg.reshape(-1, 2, 2)  # (n, end, xy)
         dx, dy = s[:, 2] - s[:, 0], s[:, 3] - s[:, 1]
         norm = np.hypot(dx, dy)
         # Chipmunk's segment normal: rperp(normalize(b - a)) = (dy, -dx) / |b - a|
@@ -286,6 +295,127 @@ class RayCaster:
         best *= R
         return best
 
+    def cast_many(self, x: FloatArray, y: FloatArray, theta: FloatArray) -> FloatArray:
+        """Noise-free scans of many robots at once, shape (n_robots, n_beams).
+
+        Row ``i`` equals ``cast(x[i], y[i], theta[i])`` bit for bit: the arithmetic is the
+        same, element by element, with every robot's segments in view padded to the largest
+        count (the padding is masked out).
+
+        Parameters
+        ----------
+        x, y, theta : array_like of shape (n_robots,)
+            The robots' poses (m, m, rad).
+        """
+        x = np.asarray(x, dtype=np.float64).reshape(-1)
+        y = np.asarray(y, dtype=np.float64).reshape(-1)
+        th = np.asarray(theta, dtype=np.float64).reshape(-1)
+        if not x.shape == y.shape == th.shape:
+            raise ValueError(
+                f"cast_many: expected x, y and theta of one length, but got {x.size}, "
+                f"{y.size} and {th.size}"
+            )
+        # the scalar libm cos/sin of the single-robot path (numpy's may differ by an ulp)
+        hx = np.array([math.cos(t) for t in th.tolist()])
+        hy = np.array([math.sin(t) for t in th.tolist()])
+        m = self.spec.mount_x
+        return self._cast_batch(x + m * hx, y + m * hy, hx, hy)
+
+    def _cast_batch(
+        self, ox: FloatArray, oy: FloatArray, hx: FloatArray, hy: FloatArray
+    ) -> FloatArray:
+        """Ranges (n, n_beams) from the points ``(ox, oy)``, heading vectors ``(hx, hy)``."""
+        R = self.spec.max_range
+        N, B = ox.shape[0], self._rel.shape[0]
+        # beam directions by rotating the precomputed relative ones
+        D = np.empty((N, 2, B))
+        np.multiply(self._cos, hx[:, None], out=D[:, 0])
+        D[:, 0] -= self._sin * hy[:, None]
+        np.multiply(self._sin, hx[:, None], out=D[:, 1])
+        D[:, 1] += self._cos * hy[:, None]
+        # Chipmunk queries from a to b = a + R u; keep its delta exactly
+        D *= R
+        D[:, 0] += ox[:, None]
+        D[:, 0] -= ox[:, None]
+        D[:, 1] += oy[:, None]
+        D[:, 1] -= oy[:, None]
+        best = np.ones((N, B))
+        S = self._seg.shape[0]
+        o = np.empty((N, 1, 1, 2))
+        o[:, 0, 0, 0] = ox
+        o[:, 0, 0, 1] = oy
+        rel = (self._seg2 - o).reshape(N, S, 4)  # a - o, b - o
+        if S:
+            H = np.empty((N, 2, 2))
+            H[:, 0, 0] = hx
+            H[:, 1, 1] = hx
+            H[:, 1, 0] = hy
+            np.negative(hy, out=H[:, 0, 1])
+            fl = rel.reshape(N, 2 * S, 2) @ H  # forward, lateral
+            fa, la = fl[:, 0::2, 0], fl[:, 0::2, 1]
+            fb, lb = fl[:, 1::2, 0], fl[:, 1::2, 1]
+            d = rel[:, :, 0] * self._nx + rel[:, :, 1] * self._ny
+            far = R
+            drop = (fa > far) & (fb > far)
+            drop |= (la > far) & (lb > far)
+            drop |= (la < -far) & (lb < -far)
+            if self._cull_behind:
+                drop |= (fa < -1e-9) & (fb < -1e-9)
+            drop |= self._is_face & (d >= 0.0)  # polygon faces turned away
+            counts = S - drop.sum(axis=1)
+            n = int(counts.max())
+        else:
+            n = 0
+        if n:
+            # each robot's segments in view first, in index order, then padding
+            if N == 1:
+                order = np.flatnonzero(~drop[0])[None, :]
+                rows: FloatArray | int = 0
+            else:
+                order = np.argsort(drop, axis=1, kind="stable")[:, :n]
+                rows = np.arange(N)[:, None]
+            r = rel[rows, order]
+            # a matrix of one row would go through another BLAS kernel (gemv): keep >= 3
+            M = np.empty((N, 3 * n, 2))
+            M[:, :n, 0] = self._nx[order]
+            M[:, :n, 1] = self._ny[order]
+            M[:, n : 2 * n, 0] = r[:, :, 1]
+            M[:, n : 2 * n, 1] = -r[:, :, 0]
+            M[:, 2 * n :, 0] = r[:, :, 3]
+            M[:, 2 * n :, 1] = -r[:, :, 2]
+            # rows: delta.n, cross(delta, a-o), cross(delta, b-o); one gemm per robot, as
+            # the single-robot path (the same kernel gives the same rounding)
+            P = M @ D
+            dn = P[:, :n]
+            side = P[:, n : 2 * n] * P[:, 2 * n :]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = d[rows, order][:, :, None] / dn
+            ok = side <= 0.0
+            ok &= t > 0.0
+            ok &= t < 1.0
+            if n > int(counts.min()):
+                ok &= (np.arange(n)[None, :] < counts[:, None])[:, :, None]
+            np.minimum(best, np.where(ok, t, 1.0).min(axis=1), out=best)
+        if self._circles.shape[0]:
+            dxr, dyr = D[:, 0], D[:, 1]
+            qa = dxr * dxr + dyr * dyr  # = |da|^2 - 2 da.db + |db|^2 up to rounding
+            for cx, cy, rad in self._circles:
+                dax, day = ox - cx, oy - cy
+                aa = dax * dax + day * day
+                near = np.sqrt(aa) - rad < R
+                if not near.any():
+                    continue
+                qb = dax[:, None] * dxr + day[:, None] * dyr  # = da.db - |da|^2
+                det = qb * qb - qa * (aa - rad * rad)[:, None]
+                t = (-qb - np.sqrt(np.maximum(det, 0.0))) / qa
+                ok = det >= 0.0
+                ok &= t >= 0.0
+                ok &= t <= 1.0
+                ok &= near[:, None]
+                np.minimum(best, np.where(ok, t, 1.0), out=best)
+        best *= R
+        return best
+
     def scan(self, x: float, y: float, theta: float, rng: np.random.Generator) -> FloatArray:
         """A noisy scan: :meth:`cast` plus seeded Gaussian noise, clipped to ``[0, max_range]``.
 
@@ -295,6 +425,34 @@ class RayCaster:
         sigma = self.spec.noise_sigma
         if sigma > 0.0:
             noise = rng.normal(0.0, sigma, r.shape[0])
+            hit = r < self.spec.max_range
+            r = np.where(hit, np.clip(r + noise, 0.0, self.spec.max_range), r)
+        return r
+
+    def scan_many(
+        self,
+        x: FloatArray,
+        y: FloatArray,
+        theta: FloatArray,
+        rngs: Sequence[np.random.Generator],
+    ) -> FloatArray:
+        """Noisy scans of many robots, shape (n_robots, n_beams): :meth:`cast_many` plus noise.
+
+        Robot ``i``'s noise comes from ``rngs[i]`` (one draw of ``n_beams`` normals, as
+        :meth:`scan`), so row ``i`` equals ``scan(x[i], y[i], theta[i], rngs[i])``.
+        """
+        r = self.cast_many(x, y, theta)
+        if len(rngs) != r.shape[0]:
+            raise ValueError(
+                f"scan_many: expected one generator per robot ({r.shape[0]}), but got "
+                f"{len(rngs)}"
+            )
+        sigma = self.spec.noise_sigma
+        if sigma > 0.0:
+            B = r.shape[1]
+            noise = np.empty_like(r)
+            for i, rng in enumerate(rngs):
+                noise[i] = rng.normal(0.0, sigma, B)
             hit = r < self.spec.max_range
             r = np.where(hit, np.clip(r + noise, 0.0, self.spec.max_range), r)
         return r
@@ -327,14 +485,30 @@ def hallway_stimuli(
     ndarray of shape (4,)
         ``right_wall, left_wall, centre, heading`` in m, m, m, rad.
     """
-    n = ranges.shape[0]
-    mid = n // 2
-    out = np.empty(4)
-    out[0] = ranges[:mid].min()
-    out[1] = ranges[mid + 1 :].min()
-    out[2] = ranges[mid]
-    np.clip(out[:3], 0.0, max_range, out=out[:3])
-    out[3] = wrap_angle(theta - axis)
+    return hallway_stimuli_many(ranges[None, :], np.array([theta]), axis, max_range)[0]
+
+
+def hallway_stimuli_many(
+    ranges: FloatArray, theta: FloatArray, axis: float = 0.0, max_range: float = 8.0
+) -> FloatArray:
+    """The hallway stimuli of many scans, shape (n_robots, 4); row ``i`` from ``ranges[i]``.
+
+    ``ranges`` has shape (n_robots, n_beams), ``theta`` shape (n_robots,); see
+    :func:`hallway_stimuli`.
+    """
+    r = np.asarray(ranges, dtype=np.float64)
+    if r.ndim != 2 or r.shape[1] < 3:
+        raise ValueError(
+            f"hallway_stimuli: expected scans of shape (n_robots, n_beams >= 3), but got "
+            f"shape {r.shape}"
+        )
+    mid = r.shape[1] // 2
+    out = np.empty((r.shape[0], 4))
+    out[:, 0] = r[:, :mid].min(axis=1)
+    out[:, 1] = r[:, mid + 1 :].min(axis=1)
+    out[:, 2] = r[:, mid]
+    np.clip(out[:, :3], 0.0, max_range, out=out[:, :3])
+    out[:, 3] = wrap_angle(np.asarray(theta, dtype=np.float64) - axis)
     return out
 
 
@@ -347,7 +521,32 @@ def orbit_stimuli(
     robot's heading minus the boundary's direction of travel at the nearest point
     (clockwise travel keeps the obstacle on the robot's right).
     """
-    dist, tangent = world.target_distance(x, y)
+    return orbit_stimuli_many(
+        world, np.array([x]), np.array([y]), np.array([theta]), clockwise, max_range
+    )[0]
+
+
+def orbit_stimuli_many(
+    world: World,
+    x: FloatArray,
+    y: FloatArray,
+    theta: FloatArray,
+    clockwise: bool = True,
+    max_range: float = 8.0,
+) -> FloatArray:
+    """The orbit stimuli of many poses, shape (n_robots, 2); see :func:`orbit_stimuli`.
+
+    The distance and tangent come from :meth:`robot.world.World.target_distance` pose by
+    pose (its scalar ``math`` functions); the rest is array arithmetic.
+    """
+    dist = np.empty(len(x))
+    tangent = np.empty(len(x))
+    xs, ys = np.asarray(x).tolist(), np.asarray(y).tolist()
+    for i, (xi, yi) in enumerate(zip(xs, ys, strict=True)):
+        dist[i], tangent[i] = world.target_distance(xi, yi)
     if clockwise:
         tangent += _PI
-    return np.array([min(max(dist, 0.0), max_range), wrap_angle(theta - tangent)])
+    out = np.empty((dist.shape[0], 2))
+    np.clip(dist, 0.0, max_range, out=out[:, 0])
+    out[:, 1] = wrap_angle(np.asarray(theta, dtype=np.float64) - tangent)
+    return out
