@@ -43,6 +43,7 @@ Examples
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any, ClassVar
 
 import gymnasium
@@ -58,8 +59,8 @@ from .laser import (
     ORBIT_STIMULI,
     LaserSpec,
     RayCaster,
-    hallway_stimuli,
-    orbit_stimuli,
+    hallway_stimuli_many,
+    orbit_stimuli_many,
     wrap_angle,
 )
 from .pioneer import PioneerSpec, Simulator, responses_for
@@ -155,7 +156,11 @@ class RobotEnv(gymnasium.Env):
     def _stimulus_variables(self) -> tuple[Variable, ...]:
         raise NotImplementedError
 
-    def _raw_stimuli(self, x: float, y: float, theta: float) -> FloatArray:
+    def _stimuli_many(
+        self, pose: FloatArray, ranges: FloatArray, rngs: Sequence[np.random.Generator]
+    ) -> FloatArray:
+        """Raw stimuli (n, n_stimuli) of ``n`` robots of this task: poses (n, 3), scans
+        (n, n_beams), each robot's noise from its generator in ``rngs``."""
         raise NotImplementedError
 
     def _start_pose(self, options: dict[str, Any]) -> tuple[float, float, float]:
@@ -228,8 +233,16 @@ class RobotEnv(gymnasium.Env):
             )
         a = np.minimum(np.maximum(a, self._alo), self._ahi)
         hit = self.sim.step(a[0], a[1])
-        x, y, th = self.sim.pose
-        obs = self._observe()
+        pose = self.sim.pose
+        return self._conclude(a, hit, pose, self._observe(pose))
+
+    def _conclude(
+        self, a: FloatArray, hit: bool, pose: tuple[float, float, float], obs: np.ndarray
+    ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """The rest of a step once the command ``a`` has moved the robot to ``pose`` and
+        ``obs`` is observed there: the record, the judgement, the step's return value."""
+        x, y, th = pose
+        self._obs = obs
         self._recorder.add(
             (float(a[0]), float(a[1])), self.sim.time, (x, y, th), obs.astype(np.float64)
         )
@@ -249,13 +262,17 @@ class RobotEnv(gymnasium.Env):
             self._info(success, failure, reason),
         )
 
-    def _observe(self) -> np.ndarray:
-        x, y, th = self.sim.pose
+    def _observe(self, pose: tuple[float, float, float] | None = None) -> np.ndarray:
+        x, y, th = self.sim.pose if pose is None else pose
         self.ranges = self.caster.scan(x, y, th, self.np_random)
-        raw = self._raw_stimuli(x, y, th)
+        raw = self._stimuli_many(np.array([[x, y, th]]), self.ranges[None, :], (self.np_random,))
+        self._obs = self._clip_observation(raw)[0]
+        return self._obs
+
+    def _clip_observation(self, raw: FloatArray) -> np.ndarray:
+        """Raw stimuli as float32 observations clipped to the observation space."""
         obs = raw.astype(np.float32)
         np.clip(obs, self.observation_space.low, self.observation_space.high, out=obs)
-        self._obs = obs
         return obs
 
     def _info(self, success: bool, failure: bool, reason: str) -> dict[str, Any]:
@@ -283,21 +300,23 @@ class RobotEnv(gymnasium.Env):
         )
 
     # ----------------------------------------------------------- helpers
-    def _orbit(self, x: float, y: float, theta: float) -> FloatArray:
+    def _orbit_many(self, pose: FloatArray, rngs: Sequence[np.random.Generator]) -> FloatArray:
         """The orbit stimuli about the target obstacle, with the laser's and heading noise."""
-        s = orbit_stimuli(self.world, x, y, theta, self.clockwise, self.caster.spec.max_range)
+        R = self.caster.spec.max_range
+        s = orbit_stimuli_many(self.world, pose[:, 0], pose[:, 1], pose[:, 2], self.clockwise, R)
         sigma = self.caster.spec.noise_sigma
         if sigma > 0.0:  # like a beam: noisy when in range, max_range exactly beyond
-            noise = float(self.np_random.normal(0.0, sigma))
-            if s[0] < self.caster.spec.max_range:
-                s[0] = min(max(0.0, s[0] + noise), self.caster.spec.max_range)
-        s[1] += self._noisy_heading()
+            noise = np.array([float(rng.normal(0.0, sigma)) for rng in rngs])
+            noisy = np.minimum(np.maximum(0.0, s[:, 0] + noise), R)
+            s[:, 0] = np.where(s[:, 0] < R, noisy, s[:, 0])
+        s[:, 1] += self._heading_noise(rngs)
         return s
 
-    def _noisy_heading(self) -> float:
-        return (
-            float(self.np_random.normal(0.0, self.heading_noise)) if self.heading_noise > 0 else 0.0
-        )
+    def _heading_noise(self, rngs: Sequence[np.random.Generator]) -> FloatArray:
+        """One draw of heading noise per robot (zeros without noise)."""
+        if self.heading_noise > 0:
+            return np.array([float(rng.normal(0.0, self.heading_noise)) for rng in rngs])
+        return np.zeros(len(rngs))
 
 
 class _HallwayBase(RobotEnv):
@@ -313,10 +332,11 @@ class _HallwayBase(RobotEnv):
         angle = float(options.get("start_angle_deg", 0.0))
         return float(options.get("start_x", 1.0)), float(options.get("start_y", 0.0)), angle * _DEG
 
-    def _hallway_stimuli(self, theta: float) -> FloatArray:
-        return hallway_stimuli(
-            self.ranges, theta + self._noisy_heading(), 0.0, self.caster.spec.max_range
-        )
+    def _hallway_stimuli(
+        self, pose: FloatArray, ranges: FloatArray, rngs: Sequence[np.random.Generator]
+    ) -> FloatArray:
+        heading = pose[:, 2] + self._heading_noise(rngs)
+        return hallway_stimuli_many(ranges, heading, 0.0, self.caster.spec.max_range)
 
     def _judge(self, x: float, y: float, theta: float) -> tuple[bool, bool, str]:
         h = self.world.hallway
@@ -377,8 +397,10 @@ class HallwayPassEnv(_HallwayBase):
     def _stimulus_variables(self) -> tuple[Variable, ...]:
         return HALLWAY_STIMULI
 
-    def _raw_stimuli(self, x: float, y: float, theta: float) -> FloatArray:
-        return self._hallway_stimuli(theta)
+    def _stimuli_many(
+        self, pose: FloatArray, ranges: FloatArray, rngs: Sequence[np.random.Generator]
+    ) -> FloatArray:
+        return self._hallway_stimuli(pose, ranges, rngs)
 
 
 class HallwayObstacleEnv(_HallwayBase):
@@ -414,10 +436,12 @@ class HallwayObstacleEnv(_HallwayBase):
     def _stimulus_variables(self) -> tuple[Variable, ...]:
         return HALLWAY_STIMULI + ORBIT_STIMULI
 
-    def _raw_stimuli(self, x: float, y: float, theta: float) -> FloatArray:
-        out = np.empty(6)
-        out[:4] = self._hallway_stimuli(theta)
-        out[4:] = self._orbit(x, y, theta)
+    def _stimuli_many(
+        self, pose: FloatArray, ranges: FloatArray, rngs: Sequence[np.random.Generator]
+    ) -> FloatArray:
+        out = np.empty((pose.shape[0], 6))
+        out[:, :4] = self._hallway_stimuli(pose, ranges, rngs)
+        out[:, 4:] = self._orbit_many(pose, rngs)
         return out
 
 
@@ -461,8 +485,10 @@ class _OrbitBase(RobotEnv):
     def _stimulus_variables(self) -> tuple[Variable, ...]:
         return ORBIT_STIMULI
 
-    def _raw_stimuli(self, x: float, y: float, theta: float) -> FloatArray:
-        return self._orbit(x, y, theta)
+    def _stimuli_many(
+        self, pose: FloatArray, ranges: FloatArray, rngs: Sequence[np.random.Generator]
+    ) -> FloatArray:
+        return self._orbit_many(pose, rngs)
 
     def _start_pose(self, options: dict[str, Any]) -> tuple[float, float, float]:
         if not options:  # a random start from the seeded generator
