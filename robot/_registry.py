@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["ENV_IDS", "MAX_EPISODE_STEPS", "register_envs"]
+__all__ = ["ENV_IDS", "MAX_EPISODE_STEPS", "VECTOR_ENTRY_POINTS", "register_envs"]
 
 # id -> entry point
 ENV_IDS: dict[str, str] = {
@@ -10,6 +10,14 @@ ENV_IDS: dict[str, str] = {
     "fuzzy_skills/CircleTravel-v0": "robot.envs:CircleTravelEnv",
     "fuzzy_skills/EllipseTravel-v0": "robot.envs:EllipseTravelEnv",
     "fuzzy_skills/HallwayObstacle-v0": "robot.envs:HallwayObstacleEnv",
+}
+#: id -> vector entry point (:mod:`robot.vector_env`), for ``gymnasium.make_vec(id,
+#: num_envs=N, vectorization_mode="vector_entry_point")``
+VECTOR_ENTRY_POINTS: dict[str, str] = {
+    "fuzzy_skills/HallwayPass-v0": "robot.vector_env:HallwayPassVectorEnv",
+    "fuzzy_skills/CircleTravel-v0": "robot.vector_env:CircleTravelVectorEnv",
+    "fuzzy_skills/EllipseTravel-v0": "robot.vector_env:EllipseTravelVectorEnv",
+    "fuzzy_skills/HallwayObstacle-v0": "robot.vector_env:HallwayObstacleVectorEnv",
 }
 #: id -> control steps (0.1 s) of the default ``time_limit``: 120 s for the hallway, 90 s a
 #: lap for the orbits, 150 s with the obstacle.
@@ -28,12 +36,16 @@ def register_envs() -> None:
     of the environment's default ``time_limit``), so ``gymnasium.make`` adds Gymnasium's
     ``TimeLimit``.  The environments also end an episode at their own ``time_limit`` (with
     ``info["reason"] == "time limit"``) when stepped unwrapped; to change the limit through
-    ``gymnasium.make``, give ``max_episode_steps`` with ``time_limit``.
+    ``gymnasium.make``, give ``max_episode_steps`` with ``time_limit``.  Each also has a
+    vector entry point (:data:`VECTOR_ENTRY_POINTS`): N robots stepped in one call.
     """
     import gymnasium
 
     for env_id, entry in ENV_IDS.items():
         if env_id not in gymnasium.registry:
             gymnasium.register(
-                id=env_id, entry_point=entry, max_episode_steps=MAX_EPISODE_STEPS[env_id]
+                id=env_id,
+                entry_point=entry,
+                vector_entry_point=VECTOR_ENTRY_POINTS[env_id],
+                max_episode_steps=MAX_EPISODE_STEPS[env_id],
             )

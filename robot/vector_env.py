@@ -1,0 +1,293 @@
+"""The robot's tasks as Gymnasium vector environments: N robots stepped in one call.
+
+``gymnasium.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")`` returns a
+:class:`RobotVectorEnv` for each id of :mod:`robot.envs`.  Each robot is a sub-environment
+of the task (its own pymunk space and body, its own seeded ``np_random``, its own
+trajectory record); one :meth:`RobotVectorEnv.step` moves every robot's body, then casts
+all the robots' beams in one numpy pass (:meth:`robot.laser.RayCaster.scan_many`),
+computes the stimuli as arrays (the task's ``_stimuli_many``) and judges each robot with
+the single environment's code (``_conclude``).  Robot ``i``'s episode is bit-identical to
+the same episode of ``gymnasium.make(id)`` with the same seed and actions.
+
+Autoreset follows Gymnasium 1.x (:class:`gymnasium.vector.AutoresetMode`):
+
+- ``NEXT_STEP`` (default): the step after a robot's episode ends resets that robot (its
+  action is ignored; reward 0, not terminated, not truncated, the reset's info);
+- ``SAME_STEP``: the robot is reset in the step that ends its episode; the last observation
+  and info are in ``info["final_obs"]`` and ``info["final_info"]``;
+- ``DISABLED``: reset robots yourself with ``reset(options={"reset_mask": mask})``.
+
+``reset(seed=s)`` seeds robot ``i`` with ``s + i`` (a list: one seed per robot).  Options
+go to every robot's reset, except ``reset_mask`` (bool, shape (N,): which robots to reset)
+and ``env_options`` (a sequence of N dicts or None: one robot's options each).
+
+Infos are dicts of arrays with a ``_key`` mask each, as Gymnasium's vector environments
+give them; ``info["pose"]`` is an array of shape (N, 3).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any, ClassVar
+
+import numpy as np
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from .envs import (
+    CircleTravelEnv,
+    EllipseTravelEnv,
+    HallwayObstacleEnv,
+    HallwayPassEnv,
+    RobotEnv,
+)
+
+__all__ = [
+    "CircleTravelVectorEnv",
+    "EllipseTravelVectorEnv",
+    "HallwayObstacleVectorEnv",
+    "HallwayPassVectorEnv",
+    "RobotVectorEnv",
+]
+
+_INFO_KEYS = ("success", "failure", "reason", "time", "pose", "progress")
+
+
+class RobotVectorEnv(VectorEnv):
+    """``num_envs`` robots of one task, stepped together.
+
+    Parameters
+    ----------
+    num_envs : int
+        Robots (>= 1).
+    max_episode_steps : int or None
+        Truncate a robot's episode after this many steps (as Gymnasium's ``TimeLimit``,
+        which ``gymnasium.make`` adds to the single environment); ``make_vec`` passes the
+        registered value.
+    autoreset_mode : AutoresetMode or str
+        See the module's docstring.
+    **kwargs : Any
+        Passed to every robot's environment (``env_class``).
+
+    Attributes
+    ----------
+    envs : list of RobotEnv
+        The robots' single environments (read their ``trajectory``, ``pose``, ...).
+    """
+
+    env_class: ClassVar[type[RobotEnv]]
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        max_episode_steps: int | None = None,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        **kwargs: Any,
+    ) -> None:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or (
+            num_envs < 1
+        ):
+            raise ValueError(f"num_envs: expected an int >= 1, but got {num_envs!r}")
+        if max_episode_steps is not None and (
+            isinstance(max_episode_steps, bool)
+            or not isinstance(max_episode_steps, (int, np.integer))
+            or max_episode_steps < 1
+        ):
+            raise ValueError(
+                f"max_episode_steps: expected an int >= 1 or None, but got {max_episode_steps!r}"
+            )
+        try:
+            self.autoreset_mode = AutoresetMode(autoreset_mode)
+        except ValueError:
+            raise ValueError(
+                f"autoreset_mode: expected one of {[m.value for m in AutoresetMode]}, but got "
+                f"{autoreset_mode!r}"
+            ) from None
+        self.num_envs = int(num_envs)
+        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
+        self.envs: list[RobotEnv] = [self.env_class(**kwargs) for _ in range(self.num_envs)]
+        proto = self.envs[0]
+        self._proto = proto
+        self.render_mode = proto.render_mode
+        self.metadata = {**proto.metadata, "autoreset_mode": self.autoreset_mode}
+        self.single_observation_space = proto.observation_space
+        self.single_action_space = proto.action_space
+        self.observation_space = batch_space(proto.observation_space, self.num_envs)
+        self.action_space = batch_space(proto.action_space, self.num_envs)
+        self.stimuli = proto.stimuli
+        self.responses = proto.responses
+        self._alo, self._ahi = proto._alo, proto._ahi
+        n = self.num_envs
+        self._obs = np.zeros((n, len(proto.stimuli)), dtype=np.float32)
+        self._steps = np.zeros(n, dtype=np.int64)
+        self._done = np.zeros(n, dtype=bool)
+        self._started = np.zeros(n, dtype=bool)
+
+    # ------------------------------------------------------------------ reset
+    def reset(
+        self,
+        *,
+        seed: int | Sequence[int | None] | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        n = self.num_envs
+        if seed is None:
+            seeds: list[int | None] = [None] * n
+        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            seeds = [int(seed) + i for i in range(n)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != n:
+                raise ValueError(
+                    f"reset seed: expected an int, None or {n} seeds, but got {len(seeds)}"
+                )
+        opts = dict(options or {})
+        mask = opts.pop("reset_mask", None)
+        if mask is None:
+            mask = np.ones(n, dtype=bool)
+        else:
+            mask = np.asarray(mask)
+            if mask.shape != (n,) or mask.dtype != np.bool_ or not mask.any():
+                raise ValueError(
+                    f"reset_mask: expected a bool array of shape ({n},) with a True, but got "
+                    f"{options['reset_mask']!r}"
+                )
+        per_env = opts.pop("env_options", None)
+        if per_env is not None and len(per_env) != n:
+            raise ValueError(
+                f"env_options: expected {n} dicts (or None), but got {len(per_env)}"
+            )
+        infos: list[dict[str, Any] | None] = [None] * n
+        for i in np.flatnonzero(mask).tolist():
+            o = dict(opts)
+            if per_env is not None and per_env[i] is not None:
+                o.update(per_env[i])
+            self._obs[i], infos[i] = self.envs[i].reset(seed=seeds[i], options=o or None)
+            self._steps[i] = 0
+            self._done[i] = False
+            self._started[i] = True
+        return self._obs.copy(), self._batch_infos(infos)
+
+    # ------------------------------------------------------------------- step
+    def step(
+        self, actions: Any
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        n = self.num_envs
+        a = np.asarray(actions, dtype=np.float64)
+        if a.shape != (n, 2) or not np.isfinite(a).all():
+            raise ValueError(
+                f"actions: expected {n} rows of 2 finite numbers (turn_rate, speed), but got "
+                f"shape {a.shape}" + ("" if a.shape != (n, 2) else " with a non-finite value")
+            )
+        if not self._started.all():
+            raise ValueError("step: expected every robot reset first, but some are not")
+        a = np.minimum(np.maximum(a, self._alo), self._ahi)
+        rewards = np.zeros(n)
+        terminated = np.zeros(n, dtype=bool)
+        truncated = np.zeros(n, dtype=bool)
+        infos: list[dict[str, Any] | None] = [None] * n
+        if self.autoreset_mode is AutoresetMode.NEXT_STEP:
+            resetting = self._done.copy()
+            for i in np.flatnonzero(resetting).tolist():
+                self._obs[i], infos[i] = self.envs[i].reset()
+                self._steps[i] = 0
+        else:
+            if self._done.any():
+                raise ValueError(
+                    f"step: expected running robots, but robots "
+                    f"{np.flatnonzero(self._done).tolist()} ended their episodes: reset them "
+                    "with reset(options={'reset_mask': ...})"
+                )
+            resetting = np.zeros(n, dtype=bool)
+        active = np.flatnonzero(~resetting).tolist()
+        if active:
+            envs = [self.envs[i] for i in active]
+            hits = [e.sim.step(a[i, 0], a[i, 1]) for e, i in zip(envs, active, strict=True)]
+            poses = [e.sim.pose for e in envs]
+            pose = np.array(poses)
+            rngs = [e.np_random for e in envs]
+            ranges = self._proto.caster.scan_many(pose[:, 0], pose[:, 1], pose[:, 2], rngs)
+            raw = self._proto._stimuli_many(pose, ranges, rngs)
+            obs = self._proto._clip_observation(raw)
+            for j, i in enumerate(active):
+                e = envs[j]
+                e.ranges = ranges[j]
+                o, r, te, tr, info = e._conclude(a[i], hits[j], poses[j], obs[j])
+                self._steps[i] += 1
+                if self.max_episode_steps is not None and self._steps[i] >= self.max_episode_steps:
+                    tr = True
+                self._obs[i] = o
+                rewards[i], terminated[i], truncated[i], infos[i] = r, te, tr, info
+        done = terminated | truncated
+        out: dict[str, Any] = {}
+        if self.autoreset_mode is AutoresetMode.SAME_STEP and done.any():
+            final_obs = np.full(n, None, dtype=object)
+            final_infos: list[dict[str, Any] | None] = [None] * n
+            for i in np.flatnonzero(done).tolist():
+                final_obs[i] = self._obs[i].copy()
+                final_infos[i] = infos[i]
+                self._obs[i], infos[i] = self.envs[i].reset()
+                self._steps[i] = 0
+            out["final_obs"] = final_obs
+            out["_final_obs"] = done.copy()
+            out["final_info"] = self._batch_infos(final_infos)
+            out["_final_info"] = done.copy()
+            self._done[:] = False
+        else:
+            self._done = done
+        out.update(self._batch_infos(infos))
+        return self._obs.copy(), rewards, terminated, truncated, out
+
+    # ---------------------------------------------------------------- helpers
+    def _batch_infos(self, infos: Sequence[dict[str, Any] | None]) -> dict[str, Any]:
+        """The robots' info dicts as arrays with ``_key`` masks (None: no info)."""
+        n = self.num_envs
+        has = np.array([i is not None for i in infos], dtype=bool)
+        full = [i if i is not None else {} for i in infos]
+        out: dict[str, Any] = {
+            "success": np.array([i.get("success", False) for i in full], dtype=bool),
+            "failure": np.array([i.get("failure", False) for i in full], dtype=bool),
+            "reason": np.array([i.get("reason") for i in full], dtype=object),
+            "time": np.array([i.get("time", 0.0) for i in full], dtype=np.float64),
+            "pose": np.array(
+                [i.get("pose", (0.0, 0.0, 0.0)) for i in full], dtype=np.float64
+            ).reshape(n, 3),
+            "progress": np.array([i.get("progress", 0.0) for i in full], dtype=np.float64),
+        }
+        for key in _INFO_KEYS:
+            out["_" + key] = has.copy()
+        return out
+
+    def render(self) -> tuple[Any, ...] | None:
+        """The robots' frames (``render_mode="rgb_array"``), else None."""
+        if self.render_mode is None:
+            return None
+        return tuple(e.render() for e in self.envs)
+
+    def close_extras(self, **kwargs: Any) -> None:
+        for e in self.envs:
+            e.close()
+
+
+class HallwayPassVectorEnv(RobotVectorEnv):
+    """:class:`robot.envs.HallwayPassEnv`, N robots at once."""
+
+    env_class = HallwayPassEnv
+
+
+class CircleTravelVectorEnv(RobotVectorEnv):
+    """:class:`robot.envs.CircleTravelEnv`, N robots at once."""
+
+    env_class = CircleTravelEnv
+
+
+class EllipseTravelVectorEnv(RobotVectorEnv):
+    """:class:`robot.envs.EllipseTravelEnv`, N robots at once."""
+
+    env_class = EllipseTravelEnv
+
+
+class HallwayObstacleVectorEnv(RobotVectorEnv):
+    """:class:`robot.envs.HallwayObstacleEnv`, N robots at once."""
+
+    env_class = HallwayObstacleEnv

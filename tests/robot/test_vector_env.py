@@ -1,0 +1,139 @@
+"""The vector environment: each robot's episode bit-identical to the single environment's."""
+
+from __future__ import annotations
+
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode
+
+import robot  # noqa: F401  (registers the ids)
+from robot.envs import make_env
+from robot.vector_env import HallwayPassVectorEnv, RobotVectorEnv
+
+IDS = [
+    "fuzzy_skills/HallwayPass-v0",
+    "fuzzy_skills/CircleTravel-v0",
+    "fuzzy_skills/EllipseTravel-v0",
+    "fuzzy_skills/HallwayObstacle-v0",
+]
+
+
+def _actions(n_envs: int, steps: int, seed: int) -> np.ndarray:
+    """Seeded commands: slow drifts with random turns, so that robots collide, leave, run on."""
+    rng = np.random.default_rng(seed)
+    turn = np.cumsum(rng.normal(0.0, 0.4, (steps, n_envs)), axis=0).clip(-1.5, 1.5)
+    speed = rng.uniform(0.1, 1.2, (steps, n_envs))
+    return np.stack([turn, speed], axis=2)
+
+
+def _same_info(single: dict, vec: dict, i: int) -> None:
+    for key in ("success", "failure", "reason", "time", "progress"):
+        assert vec["_" + key][i]
+        assert vec[key][i] == single[key], key
+    assert tuple(vec["pose"][i]) == single["pose"]
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_each_robot_bit_identical_to_the_single_env(env_id: str) -> None:
+    n, steps, limit = 5, 120, 70
+    vec = gymnasium.make_vec(
+        env_id, num_envs=n, vectorization_mode="vector_entry_point", max_episode_steps=limit
+    )
+    assert isinstance(vec, RobotVectorEnv)
+    assert vec.metadata["autoreset_mode"] is AutoresetMode.NEXT_STEP
+    singles = [gymnasium.make(env_id, max_episode_steps=limit) for _ in range(n)]
+    # robot 0 starts from the seeded generator, the others from their own options
+    if "Hallway" in env_id:
+        per = [None] + [{"start_angle_deg": a, "start_y": y}
+                        for a, y in ((40, 0.3), (-30, -0.4), (5, 0.0), (70, 0.2))]
+    else:
+        per = [None] + [{"start_angle_deg": a, "start_polar_deg": p}
+                        for a, p in ((10, 0), (-15, 120), (0, -150), (25, 45))]
+    obs, info = vec.reset(seed=11, options={"env_options": per})
+    assert obs.shape == (n, len(vec.stimuli)) and obs.dtype == np.float32
+    done = [False] * n
+    for i, env in enumerate(singles):
+        o, inf = env.reset(seed=11 + i, options=per[i])
+        assert np.array_equal(o, obs[i])
+        _same_info(inf, info, i)
+    ends = 0
+    for a in _actions(n, steps, seed=3):
+        obs, rew, term, trunc, info = vec.step(a)
+        for i, env in enumerate(singles):
+            if done[i]:  # NEXT_STEP: this step resets the robot, its action ignored
+                o, inf = env.reset()
+                r, te, tr = 0.0, False, False
+            else:
+                o, r, te, tr, inf = env.step(a[i])
+            assert np.array_equal(o, obs[i]), (i, o, obs[i])
+            assert (r, te, tr) == (rew[i], term[i], trunc[i])
+            _same_info(inf, info, i)
+            done[i] = te or tr
+            ends += te or tr
+    assert ends >= n  # the comparison went through ends of episodes and resets
+    # the record of each robot is the single environment's
+    for i, env in enumerate(singles):
+        t_s, t_v = env.unwrapped.trajectory, vec.envs[i].trajectory
+        assert np.array_equal(t_s.pose, t_v.pose)
+
+
+def test_same_step_autoreset_gives_final_obs_and_resets() -> None:
+    vec = HallwayPassVectorEnv(num_envs=3, autoreset_mode="SameStep", max_episode_steps=5)
+    single = gymnasium.make("fuzzy_skills/HallwayPass-v0", max_episode_steps=5)
+    vec.reset(seed=0)
+    single.reset(seed=2)
+    a = np.tile([0.0, 0.4], (3, 1))
+    for _ in range(5):
+        obs, _r, _te, trunc, info = vec.step(a)
+        o, *_ = single.step(a[2])
+    assert trunc.all() and info["_final_obs"].all()
+    assert np.array_equal(info["final_obs"][2], o)
+    o_reset, _ = single.reset()
+    assert np.array_equal(obs[2], o_reset)  # reset in the same step, generator continued
+
+
+def test_disabled_autoreset_needs_an_explicit_reset() -> None:
+    vec = HallwayPassVectorEnv(num_envs=2, autoreset_mode=AutoresetMode.DISABLED,
+                               max_episode_steps=2)
+    vec.reset(seed=0)
+    a = np.tile([0.0, 0.4], (2, 1))
+    vec.step(a)
+    _, _, _, trunc, _ = vec.step(a)
+    assert trunc.all()
+    with pytest.raises(ValueError, match="reset_mask"):
+        vec.step(a)
+    _, info = vec.reset(seed=[5, None], options={"reset_mask": np.array([True, False])})
+    assert info["_success"].tolist() == [True, False]
+    with pytest.raises(ValueError, match="robots \\[1\\]"):
+        vec.step(a)
+
+
+def test_bad_input_is_refused_with_what_was_expected() -> None:
+    with pytest.raises(ValueError, match="num_envs: expected an int >= 1"):
+        HallwayPassVectorEnv(num_envs=0)
+    with pytest.raises(ValueError, match="autoreset_mode: expected one of"):
+        HallwayPassVectorEnv(num_envs=1, autoreset_mode="sometimes")
+    vec = HallwayPassVectorEnv(num_envs=2)
+    with pytest.raises(ValueError, match="reset first"):
+        vec.step(np.zeros((2, 2)))
+    vec.reset(seed=0)
+    with pytest.raises(ValueError, match="expected 2 rows"):
+        vec.step(np.zeros((3, 2)))
+    with pytest.raises(ValueError, match="non-finite"):
+        vec.step(np.array([[0.0, np.nan], [0.0, 0.1]]))
+    with pytest.raises(ValueError, match="env_options: expected 2"):
+        vec.reset(options={"env_options": [None]})
+    with pytest.raises(ValueError, match="expected keys among"):
+        vec.reset(options={"start_speed": 1.0})
+
+
+def test_batch_scan_rows_equal_single_scans_in_every_world() -> None:
+    rng = np.random.default_rng(7)
+    for task in ("hallway", "circle", "ellipse", "hallway-obstacle"):
+        env = make_env(task)
+        poses = env.world.sample_free_poses(60, rng)
+        caster = env.caster
+        many = caster.cast_many(poses[:, 0], poses[:, 1], poses[:, 2])
+        for i, (x, y, th) in enumerate(poses):
+            assert np.array_equal(many[i], caster.cast(x, y, th)), (task, i)
