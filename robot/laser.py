@@ -53,6 +53,8 @@ __all__ = [
 ]
 
 _PI = math.pi
+#: Elements (segments x beams x robots) of one chunk of the batch ray cast.
+_CHUNK_ELEMENTS = 16384
 
 HALLWAY_STIMULI: tuple[Variable, ...] = (
     Variable(
@@ -385,17 +387,26 @@ class RayCaster:
             M[:, 2 * n :, 1] = -r[:, :, 2]
             # rows: delta.n, cross(delta, a-o), cross(delta, b-o); one gemm per robot, as
             # the single-robot path (the same kernel gives the same rounding)
-            P = M @ D
-            dn = P[:, :n]
-            side = P[:, n : 2 * n] * P[:, 2 * n :]
-            with np.errstate(divide="ignore", invalid="ignore"):
-                t = d[rows, order][:, :, None] / dn
-            ok = side <= 0.0
-            ok &= t > 0.0
-            ok &= t < 1.0
-            if n > int(counts.min()):
-                ok &= (np.arange(n)[None, :] < counts[:, None])[:, :, None]
-            np.minimum(best, np.where(ok, t, 1.0).min(axis=1), out=best)
+            dk = d[rows, order][:, :, None]
+            if n > int(counts.min()):  # padding: a numerator that never gives 0 < t < 1
+                dk[np.arange(n)[None, :] >= counts[:, None]] = np.nan
+            # robots in chunks whose temporaries stay in cache; the arithmetic per element
+            # is the same whatever the chunk
+            step = max(1, _CHUNK_ELEMENTS // (n * B))
+            for c in range(0, N, step):
+                sl = slice(c, c + step)
+                P = M[sl] @ D[sl]  # one gemm per robot, as the single-robot path
+                side = P[:, n : 2 * n]
+                side *= P[:, 2 * n :]
+                t = P[:, :n]
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    np.divide(dk[sl], t, out=t)
+                bad = side > 0.0
+                bad |= t <= 0.0
+                bad |= t >= 1.0
+                bad |= np.isnan(t)
+                np.copyto(t, 1.0, where=bad)
+                np.minimum(best[sl], t.min(axis=1), out=best[sl])
         if self._circles.shape[0]:
             dxr, dyr = D[:, 0], D[:, 1]
             qa = dxr * dxr + dyr * dyr  # = |da|^2 - 2 da.db + |db|^2 up to rounding
