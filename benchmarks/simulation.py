@@ -16,9 +16,16 @@ the same answer.  Also printed: the full Gymnasium ``env.step`` rate (with bookk
 the trajectory record).  Figures are the best of ``--repeats`` runs; BLAS is pinned to one
 thread and the process to one core where the OS allows it.
 
+Then, in the same run, the vector environment (:mod:`robot.vector_env`, one
+``VectorEnv.step`` for N robots) against N single environments stepped in a loop, at
+N = 1, 8, 32 and 100 (``--vector-n``): control steps per second (robot steps: N per call)
+and the ratio, each robot driving its own replayed command sequence, and the plain pymunk
+loop (:meth:`robot.pioneer.Simulator.step` alone) so that machines can be compared.
+
 Run::
 
-    /work/venv/bin/python benchmarks/simulation.py [--steps 3000] [--repeats 3]
+    /work/venv/bin/python benchmarks/simulation.py [--steps 3000] [--repeats 3] \
+        [--vector-n 1,8,32,100]
 """
 
 from __future__ import annotations
@@ -38,6 +45,7 @@ from robot.demonstrators import HallwayDemonstrator, OrbitFollower  # noqa: E402
 from robot.envs import make_env  # noqa: E402
 from robot.laser import hallway_stimuli, orbit_stimuli  # noqa: E402
 from robot.pioneer import Simulator  # noqa: E402
+from robot.vector_env import RobotVectorEnv  # noqa: E402
 
 
 def _record_actions(task: str, steps: int, seed: int) -> tuple[list, list]:
@@ -115,11 +123,69 @@ def _env_loop(task: str, actions, starts):
     return len(actions) / (time.perf_counter() - t0)
 
 
+def _plain_pymunk(task: str, actions, starts) -> float:
+    """Steps per second of the physics alone (the pymunk loop of one robot)."""
+    env = make_env(task)
+    sim = env.sim
+    starts_at = dict(starts)
+    t0 = time.perf_counter()
+    for k, (w, v) in enumerate(actions):
+        if k in starts_at:
+            sim.reset(*starts_at[k])
+        sim.step(w, v)
+    return len(actions) / (time.perf_counter() - t0)
+
+
+def _robot_streams(actions, starts, n: int, length: int):
+    """``n`` robots' command streams of ``length`` steps: robot ``j`` replays the recording
+    from offset ``j * 37`` (wrapping), restarting at the recorded starts."""
+    total = len(actions)
+    acts = np.empty((length, n, 2))
+    restart: list[dict[int, tuple]] = []
+    starts_at = dict(starts)
+    for j in range(n):
+        off = (j * 37) % total
+        # begin each robot at the start of the episode its offset falls in
+        begin = max(k for k in starts_at if k <= off)
+        idx = [(begin + k) % total for k in range(length)]
+        acts[:, j] = np.asarray(actions)[idx]
+        rs = {k: starts_at[i] for k, i in enumerate(idx) if i in starts_at}
+        restart.append(rs)
+    return acts, restart
+
+
+def _vector_vs_loop(task: str, actions, starts, n: int, length: int) -> tuple[float, float]:
+    """Robot steps per second: n single environments in a loop, then one vector env."""
+    acts, restart = _robot_streams(actions, starts, n, length)
+    singles = [make_env(task) for _ in range(n)]
+    t0 = time.perf_counter()
+    for k in range(length):
+        for j, env in enumerate(singles):
+            if k in restart[j]:
+                env.reset(seed=j, options={"start_pose": restart[j][k]})
+            env.step(acts[k, j])
+    loop = n * length / (time.perf_counter() - t0)
+    cls = type(singles[0])
+    vec_cls = type(f"{cls.__name__}Vector", (RobotVectorEnv,), {"env_class": cls})
+    vec = vec_cls(num_envs=n, autoreset_mode="Disabled")
+    t0 = time.perf_counter()
+    for k in range(length):
+        mask = np.array([k in restart[j] for j in range(n)])
+        if mask.any():
+            per = [{"start_pose": restart[j][k]} if mask[j] else None for j in range(n)]
+            vec.reset(seed=list(range(n)), options={"reset_mask": mask, "env_options": per})
+        vec.step(acts[k])
+    vector = n * length / (time.perf_counter() - t0)
+    return loop, vector
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=3000)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--tasks", default="hallway,circle,ellipse")
+    ap.add_argument("--vector-n", default="1,8,32,100")
+    ap.add_argument("--vector-steps", type=int, default=3000, help="robot steps per measurement")
     args = ap.parse_args()
     try:
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
@@ -148,6 +214,25 @@ def main() -> None:
             f"{task:<9} {fast:>14,.0f} {slow:>20,.0f} {fast / slow:>5.1f}x {diff:>13.2e} "
             f"{envr:>11,.0f}"
         )
+    print()
+    print("vector environment against N single environments in a loop (robot steps/s)")
+    print(
+        f"{'task':<9} {'N':>4} {'loop steps/s':>13} {'vector steps/s':>15} {'ratio':>6} "
+        f"{'plain pymunk steps/s':>21}"
+    )
+    for task in args.tasks.split(","):
+        actions, starts = _record_actions(task, args.steps, seed=1)
+        for n in (int(v) for v in args.vector_n.split(",")):
+            length = max(10, args.vector_steps // n)
+            loop = vec = plain = 0.0
+            for _ in range(args.repeats):
+                lo, ve = _vector_vs_loop(task, actions, starts, n, length)
+                loop, vec = max(loop, lo), max(vec, ve)
+                plain = max(plain, _plain_pymunk(task, actions, starts))
+            print(
+                f"{task:<9} {n:>4} {loop:>13,.0f} {vec:>15,.0f} {vec / loop:>5.1f}x "
+                f"{plain:>21,.0f}"
+            )
 
 
 if __name__ == "__main__":
