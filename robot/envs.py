@@ -73,11 +73,30 @@ __all__ = [
     "HallwayObstacleEnv",
     "HallwayPassEnv",
     "RobotEnv",
+    "as_observation",
     "make_env",
     "register_envs",
 ]
 
 _DEG = math.pi / 180.0
+
+
+def as_observation(raw: FloatArray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    """An observation from a task's raw stimuli: as float32, clipped to ``[low, high]``.
+
+    Parameters
+    ----------
+    raw : ndarray of shape (n_stimuli,)
+    low, high : ndarray of shape (n_stimuli,)
+        The observation space's bounds (float32).
+
+    Returns
+    -------
+    ndarray of shape (n_stimuli,), float32
+    """
+    obs = np.asarray(raw).astype(np.float32)
+    np.clip(obs, low, high, out=obs)
+    return obs
 
 
 class RobotEnv(gymnasium.Env):
@@ -253,8 +272,7 @@ class RobotEnv(gymnasium.Env):
         x, y, th = self.sim.pose
         self.ranges = self.caster.scan(x, y, th, self.np_random)
         raw = self._raw_stimuli(x, y, th)
-        obs = raw.astype(np.float32)
-        np.clip(obs, self.observation_space.low, self.observation_space.high, out=obs)
+        obs = as_observation(raw, self.observation_space.low, self.observation_space.high)
         self._obs = obs
         return obs
 
