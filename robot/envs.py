@@ -319,6 +319,16 @@ class RobotEnv(gymnasium.Env):
 
 
 class _HallwayBase(RobotEnv):
+    """The hallway tasks' machinery.
+
+    Attributes
+    ----------
+    perceived_heading : float
+        The heading (rad, unwrapped) the last observation's ``heading`` stimulus was
+        computed from: the pose's heading plus the heading noise.
+    """
+
+    perceived_heading: float = 0.0
     _option_keys = frozenset({"start_angle_deg", "start_x", "start_y", "start_pose"})
     #: Heading (rad, from the hallway's first leg) beyond which the robot has turned back
     #: and failed; None: never.
@@ -332,8 +342,9 @@ class _HallwayBase(RobotEnv):
         return float(options.get("start_x", 1.0)), float(options.get("start_y", 0.0)), angle * _DEG
 
     def _hallway_stimuli(self, theta: float) -> FloatArray:
+        self.perceived_heading = theta + self._noisy_heading()
         return hallway_stimuli(
-            self.ranges, theta + self._noisy_heading(), 0.0, self.caster.spec.max_range
+            self.ranges, self.perceived_heading, 0.0, self.caster.spec.max_range
         )
 
     def _judge(self, x: float, y: float, theta: float) -> tuple[bool, bool, str]:
