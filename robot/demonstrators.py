@@ -272,6 +272,7 @@ def record_demonstrations(
     start_angles: tuple[float, ...] | None = None,
     env_kwargs: dict[str, Any] | None = None,
     demonstrator: Any = None,
+    logger: Any = None,
 ) -> tuple[FloatArray, FloatArray, tuple[str, ...]]:
     """Record ``seconds`` of demonstrations at 10 Hz.
 
@@ -292,6 +293,10 @@ def record_demonstrations(
         Passed to the environment (e.g. ``{"scale": 0.6}``).
     demonstrator : callable, optional
         A policy with ``reset(seed)``; default :func:`make_demonstrator`.
+    logger : McapLogger or RosbagLogger, optional
+        Receives every episode through ``start_episode``, ``log_step`` and, for the
+        episodes kept, ``end_episode`` (a dropped episode is not ended: a
+        :class:`~robot.bags.RosbagLogger` leaves it out).
 
     Returns
     -------
@@ -326,12 +331,16 @@ def record_demonstrations(
             )
         obs, _ = env.reset(seed=seed + k, options={"start_angle_deg": angles[k % len(angles)]})
         policy.reset(seed + k)
+        if logger is not None:
+            logger.start_episode(env, {"start_angle_deg": angles[k % len(angles)]})
         ex, ey = [], []
         while True:
             a = np.clip(np.asarray(policy(obs), dtype=np.float64), env._alo, env._ahi)
             ex.append(obs.astype(np.float64))
             ey.append(a)
             obs, _r, term, trunc, info = env.step(a)
+            if logger is not None:
+                logger.log_step(env, a)
             if term or trunc:
                 break
             if total + len(ex) >= n_wanted:
@@ -347,6 +356,8 @@ def record_demonstrations(
             )
             continue
         failures = 0
+        if logger is not None:
+            logger.end_episode(env, bool(info["success"]), False, info["reason"] or "")
         take = min(len(ex), n_wanted - total)
         xs.append(np.array(ex[:take]))
         ys.append(np.array(ey[:take]))
