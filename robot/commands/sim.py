@@ -18,13 +18,13 @@ from typing import Any
 
 from ._args import angle_list, check_outputs, degrees, load_skill, positive_float, seed
 
-__all__ = ["DEMO_SUFFIXES", "TASK_CHOICES", "register"]
+__all__ = ["DEMO_SUFFIXES", "TASK_CHOICES", "register", "write_columns"]
 
 TASK_CHOICES = ("hallway", "circle", "ellipse", "hallway-obstacle", "obstacle")
 DEMO_SUFFIXES = (".csv", ".npz")
 
 
-def _write_columns(path: Path, X: Any, Y: Any, names: tuple[str, ...]) -> None:
+def write_columns(path: Path, X: Any, Y: Any, names: tuple[str, ...]) -> None:
     """Write the columns to ``path`` (.csv with a header, or .npz) whole or not at all."""
     import numpy as np
 
@@ -58,7 +58,7 @@ def _demo(args: argparse.Namespace) -> int:
     except RuntimeError as exc:  # the demonstrator failed every episode
         raise ValueError(f"{exc}; expected --start-angles (and --scale) the demonstrator "
                          "can drive from") from None
-    _write_columns(out, X, Y, names)
+    write_columns(out, X, Y, names)
     print(
         f"wrote {X.shape[0]} samples ({X.shape[0] / 10:.1f} s at 10 Hz) of "
         f"{', '.join(names)} to {out}"
