@@ -4,6 +4,8 @@
   stimuli and responses at 10 Hz (CSV with a header of column names, or ``.npz``).
 - ``fuzzy-skills simulate SKILL.rules --task hallway --start-angle 30 --mcap run.mcap
   --png run.png`` runs a skill as the controller and reports the outcome.
+- ``--rosbag DIR`` (``demo``, ``simulate``) also writes the run as a ROS 2 bag (MCAP
+  storage; :mod:`robot.bags`), written whole or not at all.
 - ``fuzzy-skills mcap-recover BROKEN OUT`` rewrites a killed run's MCAP file into a valid one.
 - ``fuzzy-skills mcap-info FILE`` prints topics, schemas and message counts.
 """
@@ -48,22 +50,53 @@ def _demo(args: argparse.Namespace) -> int:
     from ..demonstrators import record_demonstrations
 
     (out,) = check_outputs((args.output, DEMO_SUFFIXES, "-o"))
+    bag = _check_rosbag(args, out)
     env_kwargs = {"scale": _scale(args)} if args.scale is not None else {}
     env_kwargs.update(_straight(args))
-    try:
-        X, Y, names = record_demonstrations(
-            args.task, seconds=args.seconds, seed=args.seed, start_angles=args.start_angles,
-            env_kwargs=env_kwargs,
-        )
-    except RuntimeError as exc:  # the demonstrator failed every episode
-        raise ValueError(f"{exc}; expected --start-angles (and --scale) the demonstrator "
-                         "can drive from") from None
-    write_columns(out, X, Y, names)
+    with _rosbag_logger(bag) as log:
+        try:
+            X, Y, names = record_demonstrations(
+                args.task, seconds=args.seconds, seed=args.seed, start_angles=args.start_angles,
+                env_kwargs=env_kwargs, logger=log,
+            )
+        except RuntimeError as exc:  # the demonstrator failed every episode
+            raise ValueError(f"{exc}; expected --start-angles (and --scale) the demonstrator "
+                             "can drive from") from None
+        write_columns(out, X, Y, names)
     print(
         f"wrote {X.shape[0]} samples ({X.shape[0] / 10:.1f} s at 10 Hz) of "
         f"{', '.join(names)} to {out}"
     )
+    if bag is not None:
+        print(f"wrote the demonstrations as a ROS 2 bag (MCAP) to {bag}")
     return 0
+
+
+def _check_rosbag(args: argparse.Namespace, *others: Path | None) -> Path | None:
+    """``--rosbag DIR``: a new bag folder, checked before any work (no other output's name)."""
+    if args.rosbag is None:
+        return None
+    from ..bags import check_bag_output
+
+    bag = check_bag_output(args.rosbag, "mcap", "--rosbag")
+    for o in others:
+        if o is not None and o.resolve() == bag.resolve():
+            raise ValueError(f"--rosbag: expected a folder other than the command's other "
+                             f"outputs, but got {str(bag)!r}")
+    return bag
+
+
+@contextlib.contextmanager
+def _rosbag_logger(bag: Path | None) -> Any:
+    """A :class:`robot.bags.RosbagLogger` for ``bag`` (None: no logger); the bag is moved
+    into place when the block ends normally and not written at all when it raises."""
+    if bag is None:
+        yield None
+        return
+    from ..bags import RosbagLogger
+
+    with RosbagLogger(bag, storage="mcap") as log:
+        yield log
 
 
 def _scale(args: argparse.Namespace) -> float:
@@ -93,6 +126,7 @@ def _simulate(args: argparse.Namespace) -> int:
     mcap, png = check_outputs(
         (args.mcap, (".mcap",), "--mcap"), (args.png, (".png",), "--png")
     )
+    bag = _check_rosbag(args, mcap, png)
     skill = load_skill(args.skill)
     kwargs: dict[str, Any] = {}
     if args.scale is not None:
@@ -105,11 +139,15 @@ def _simulate(args: argparse.Namespace) -> int:
     options = {"start_angle_deg": args.start_angle}
     created = mcap is not None and not mcap.exists()
     try:
-        if mcap is not None:
-            with McapLogger(mcap) as log:
-                result = run_episode(skill, env, seed=args.seed, options=options, logger=log)
-        else:
-            result = run_episode(skill, env, seed=args.seed, options=options)
+        with _rosbag_logger(bag) as bag_log:
+            if mcap is not None:
+                with McapLogger(mcap) as log:
+                    loggers = log if bag_log is None else _Both(log, bag_log)
+                    result = run_episode(skill, env, seed=args.seed, options=options,
+                                         logger=loggers)
+            else:
+                result = run_episode(skill, env, seed=args.seed, options=options,
+                                     logger=bag_log)
         if png is not None:
             from rulebase.files import atomic_path
 
@@ -132,6 +170,10 @@ def _simulate(args: argparse.Namespace) -> int:
         if created and mcap is not None:
             with contextlib.suppress(OSError):
                 mcap.unlink()
+        if bag is not None and bag.is_dir():  # checked not to exist before the run
+            import shutil
+
+            shutil.rmtree(bag, ignore_errors=True)
         raise
     summary = {
         "skill": skill.name,
@@ -153,6 +195,25 @@ def _simulate(args: argparse.Namespace) -> int:
         f"({result.reason}) after {result.time:.1f} s, zig-zag {result.zigzag:.3f} reversals/m"
     )
     return 0 if result.success else 1
+
+
+class _Both:
+    """Two loggers fed the same episode hooks (an MCAP log and a ROS bag)."""
+
+    def __init__(self, *loggers: Any) -> None:
+        self.loggers = loggers
+
+    def start_episode(self, *a: Any, **k: Any) -> None:
+        for log in self.loggers:
+            log.start_episode(*a, **k)
+
+    def log_step(self, *a: Any, **k: Any) -> None:
+        for log in self.loggers:
+            log.log_step(*a, **k)
+
+    def end_episode(self, *a: Any, **k: Any) -> None:
+        for log in self.loggers:
+            log.end_episode(*a, **k)
 
 
 def _recover(args: argparse.Namespace) -> int:
@@ -216,6 +277,8 @@ def register(subparsers: Any) -> None:
     p.add_argument("--straight", action="store_true",
                    help="experiment 1's hallway: no right turn at the end, turning back fails")
     p.add_argument("-o", "--output", required=True, help="output .csv or .npz")
+    p.add_argument("--rosbag", metavar="DIR", default=None,
+                   help="also write the demonstrations as a ROS 2 bag (MCAP) in this new folder")
     p.set_defaults(func=_demo)
 
     p = subparsers.add_parser("simulate", help="run a skill as the controller of a task")
@@ -235,6 +298,8 @@ def register(subparsers: Any) -> None:
                    help="experiment 1's hallway: no right turn at the end, turning back fails")
     p.add_argument("--mcap", default=None, help="write the run to this MCAP file")
     p.add_argument("--png", default=None, help="draw the trajectory over the map")
+    p.add_argument("--rosbag", metavar="DIR", default=None,
+                   help="write the run as a ROS 2 bag (MCAP) in this new folder")
     p.add_argument("--json", action="store_true", help="print the outcome as JSON")
     p.set_defaults(func=_simulate)
 
