@@ -552,8 +552,11 @@ def read_recording(
                 where = f"--scan {topic} at {(ns - start) / _NS:.3f} s"
                 ranges = np.asarray(msg.ranges, dtype=np.float64)
                 angles = scan_angles(msg.angle_min, msg.angle_increment, ranges.size)
-                values[role].append(task_ranges(ranges, angles, float(msg.range_min),
-                                                float(msg.range_max), laser, where))
+                try:
+                    values[role].append(task_ranges(ranges, angles, float(msg.range_min),
+                                                    float(msg.range_max), laser, where))
+                except FormatError as exc:
+                    raise BagError(str(exc)) from None
             elif role == "cmd":
                 ns = _time(msg, bag_ns)
                 tw = msg.twist if conn.msgtype == TWIST_STAMPED else msg

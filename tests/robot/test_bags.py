@@ -11,6 +11,7 @@ import pytest
 pytest.importorskip("rosbags")
 
 from robot.bags import (
+    BagError,
     RosbagLogger,
     demonstrations_from_bag,
     read_recording,
@@ -125,3 +126,160 @@ def test_heading_from_the_scan_gives_demonstrations_close_to_the_odometry(tmp_pa
     d = demonstrations_from_bag(bag, heading="scan")
     np.testing.assert_array_equal(d.X[:, :3].astype(np.float32), X[:, :3].astype(np.float32))
     assert np.abs(d.X[:, 3] - X[:, 3]).max() < math.radians(3.0)
+
+
+# ------------------------------------------------------------ bad recordings
+def _bag(path: Path, scans=(), cmds=(), odoms=(), cmd_type="geometry_msgs/msg/Twist",
+         scan_type="sensor_msgs/msg/LaserScan", scan_ranges=None):
+    """A ROS 2 MCAP bag of scans (times s), commands and odometry written by rosbags."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    T = ts.types
+    ns = lambda t: round(t * 1e9)  # noqa: E731
+    hdr = lambda t, f: T["std_msgs/msg/Header"](  # noqa: E731
+        stamp=T["builtin_interfaces/msg/Time"](sec=ns(t) // 10**9, nanosec=ns(t) % 10**9),
+        frame_id=f)
+    vec = lambda x, y, z: T["geometry_msgs/msg/Vector3"](x=x, y=y, z=z)  # noqa: E731
+    with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        cs = w.add_connection("/scan", scan_type, typestore=ts)
+        cc = w.add_connection("/cmd_vel", cmd_type, typestore=ts)
+        co = w.add_connection("/odom", "nav_msgs/msg/Odometry", typestore=ts)
+        for i, t in enumerate(scans):
+            r = np.full(181, 1.0, np.float32) if scan_ranges is None else scan_ranges(i)
+            if scan_type == "sensor_msgs/msg/LaserScan":
+                m = T[scan_type](header=hdr(t, "laser"), angle_min=-math.pi / 2,
+                                 angle_max=math.pi / 2, angle_increment=math.pi / 180,
+                                 time_increment=0.0, scan_time=0.1, range_min=0.0,
+                                 range_max=8.0, ranges=r, intensities=np.empty(0, np.float32))
+            else:
+                m = T[scan_type](linear=vec(0.3, 0, 0), angular=vec(0, 0, 0))
+            w.write(cs, ns(t), ts.serialize_cdr(m, scan_type))
+        for t in cmds:
+            tw = T["geometry_msgs/msg/Twist"](linear=vec(0.3, 0, 0), angular=vec(0, 0, 0.1))
+            m = tw if cmd_type.endswith("Twist") else T[cmd_type](header=hdr(t, "base"),
+                                                                  twist=tw)
+            w.write(cc, ns(t), ts.serialize_cdr(m, cmd_type))
+        for i, t in enumerate(odoms):  # received in order, whatever the header stamps say
+            P = T["geometry_msgs/msg/Pose"](position=T["geometry_msgs/msg/Point"](x=0, y=0, z=0),
+                                            orientation=T["geometry_msgs/msg/Quaternion"](
+                                                x=0, y=0, z=0, w=1))
+            tw = T["geometry_msgs/msg/Twist"](linear=vec(0, 0, 0), angular=vec(0, 0, 0))
+            m = T["nav_msgs/msg/Odometry"](
+                header=hdr(t, "odom"), child_frame_id="base_link",
+                pose=T["geometry_msgs/msg/PoseWithCovariance"](pose=P, covariance=np.zeros(36)),
+                twist=T["geometry_msgs/msg/TwistWithCovariance"](twist=tw,
+                                                                 covariance=np.zeros(36)))
+            w.write(co, ns(1.0 + 0.1 * i) + 1000, ts.serialize_cdr(m, "nav_msgs/msg/Odometry"))
+    return path
+
+
+T10 = [1.0 + 0.1 * k for k in range(20)]
+
+
+def test_a_good_synthetic_bag_with_twist_stamped_reads(tmp_path):
+    bag = _bag(tmp_path / "b", T10, [t + 0.03 for t in T10], T10,
+               cmd_type="geometry_msgs/msg/TwistStamped")
+    d = demonstrations_from_bag(bag)
+    # the grid starts when every topic has published (the first command, 1.03 s)
+    assert d.X.shape == (19, 4) and np.allclose(d.Y, [0.1, 0.3])
+    np.testing.assert_allclose(d.times[:2], [0.03, 0.13], atol=1e-9)
+    np.testing.assert_allclose(d.X[0], [1.0, 1.0, 1.0, 0.0])
+
+
+def test_an_empty_bag(tmp_path):
+    with pytest.raises(BagError, match="expected messages, but the bag is empty"):
+        demonstrations_from_bag(_bag(tmp_path / "b"))
+
+
+def test_a_missing_topic(tmp_path):
+    bag = _bag(tmp_path / "b", T10, T10, T10)
+    with pytest.raises(BagError, match=r"--cmd /teleop: expected a topic of the bag, but it has "
+                                       r"no topic of that name; its topics: /cmd_vel"):
+        demonstrations_from_bag(bag, cmd="/teleop")
+
+
+def test_a_topic_without_messages(tmp_path):
+    bag = _bag(tmp_path / "b", T10, (), T10)
+    with pytest.raises(BagError, match=r"--cmd /cmd_vel: expected messages, but the topic has "
+                                       r"none"):
+        demonstrations_from_bag(bag)
+
+
+def test_a_wrong_message_type(tmp_path):
+    bag = _bag(tmp_path / "b", T10, T10, T10, scan_type="geometry_msgs/msg/Twist")
+    with pytest.raises(BagError, match=r"--scan /scan: expected messages of type "
+                                       r"sensor_msgs/msg/LaserScan, but the topic holds "
+                                       r"geometry_msgs/msg/Twist"):
+        demonstrations_from_bag(bag)
+
+
+def test_unsorted_and_duplicate_stamps(tmp_path):
+    # header stamps (the bag's receive times stay in order): message 5 stamped back in time
+    odd = [*T10[:5], T10[3], *T10[6:]]
+    bag = _bag(tmp_path / "a", T10, T10, odd)
+    with pytest.raises(BagError, match=r"--odom /odom: expected strictly increasing time "
+                                       r"stamps, but message 5 at 0.300 s has a stamp before "
+                                       r"that of message 4 \(0.400 s\)"):
+        demonstrations_from_bag(bag)
+    dup = [*T10[:5], T10[4], *T10[6:]]
+    bag = _bag(tmp_path / "b", T10, T10, dup)
+    with pytest.raises(BagError, match=r"message 5 at 0.400 s has the same stamp as message 4"):
+        demonstrations_from_bag(bag)
+
+
+def test_gaps_are_dropped_and_reported_or_refused(tmp_path):
+    scans = [t for t in T10 if not 1.5 < t < 2.0]  # /scan silent from 1.5 s to 2.0 s
+    bag = _bag(tmp_path / "b", scans, T10, T10)
+    d = demonstrations_from_bag(bag)
+    assert [str(g) for g in d.gaps] == ["/scan silent from 0.500 s to 1.000 s"]
+    np.testing.assert_allclose(d.times, [0.0, 0.1, 0.2, 0.3, 0.4, 0.5] +
+                               [1.0 + 0.1 * k for k in range(10)], atol=1e-9)
+    with pytest.raises(BagError, match=r"/scan: expected no gap longer than 0.25 s, but it is "
+                                       r"silent from 0.500 s to 1.000 s"):
+        demonstrations_from_bag(bag, allow_gaps=False)
+    assert main(["demo-from-bag", str(bag), "-o", str(tmp_path / "d.csv")]) == 0
+
+
+def test_nan_and_inf_ranges_are_no_returns(tmp_path):
+    def ranges(i):
+        r = np.full(181, 1.0, np.float32)
+        r[:90] = np.nan  # the whole right side: no return
+        r[90] = np.inf
+        r[91:] = -np.inf
+        return r
+    bag = _bag(tmp_path / "b", T10, T10, T10, scan_ranges=ranges)
+    d = demonstrations_from_bag(bag)
+    np.testing.assert_array_equal(d.X[:, :3], 8.0)
+
+
+def test_a_scan_too_narrow_for_the_task(tmp_path):
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    T = ts.types
+    path = tmp_path / "narrow"
+    with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        c = w.add_connection("/scan", "sensor_msgs/msg/LaserScan", typestore=ts)
+        w.add_connection("/cmd_vel", "geometry_msgs/msg/Twist", typestore=ts)
+        m = T["sensor_msgs/msg/LaserScan"](
+            header=T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](
+                sec=2, nanosec=0), frame_id="laser"),
+            angle_min=-1.0, angle_max=1.0, angle_increment=0.01, time_increment=0.0,
+            scan_time=0.1, range_min=0.0, range_max=8.0, ranges=np.ones(201, np.float32),
+            intensities=np.empty(0, np.float32))
+        w.write(c, 2 * 10**9, ts.serialize_cdr(m, "sensor_msgs/msg/LaserScan"))
+    with pytest.raises(BagError, match=r"--scan /scan at 0.000 s: expected beams covering -90.0 "
+                                       r"to 90.0 degrees"):
+        read_recording(path, odom=None)
+
+
+def test_not_a_bag(tmp_path):
+    (tmp_path / "x.csv").write_text("a,b\n")
+    with pytest.raises(BagError, match="expected a ROS 1 bag"):
+        demonstrations_from_bag(tmp_path / "x.csv")
+    (tmp_path / "d").mkdir()
+    with pytest.raises(BagError, match=r"metadata\.yaml"):
+        demonstrations_from_bag(tmp_path / "d")
