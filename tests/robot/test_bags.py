@@ -283,3 +283,40 @@ def test_not_a_bag(tmp_path):
     (tmp_path / "d").mkdir()
     with pytest.raises(BagError, match=r"metadata\.yaml"):
         demonstrations_from_bag(tmp_path / "d")
+
+
+@pytest.mark.slow
+def test_a_lidar_of_another_resolution_with_twist_stamped_learns_a_skill_that_passes(tmp_path):
+    """360 beams over 270 degrees, 0-30 m, TwistStamped commands: the skill passes."""
+    from robot.demonstrators import HallwayDemonstrator
+    from robot.envs import make_env
+    from robot.experiments.stages import GRADED_RULE, HALLWAY_WORLD
+    from robot.laser import LaserSpec, RayCaster
+    from robot.simulate import run_episode
+
+    # 719 beams over 270 degrees, every second one kept: 360 beams, 270/359 degrees apart
+    spec = LaserSpec(n_beams=719, fov=math.radians(270.0), max_range=30.0)
+    rng = np.random.default_rng(5)
+    casters: dict[int, RayCaster] = {}
+
+    def lidar(env):
+        rc = casters.setdefault(id(env.world), RayCaster(env.world, spec))
+        r = rc.cast(*env.sim.pose)[::2]
+        r = np.where(r < 30.0, r + rng.normal(0.0, 0.01, r.size), np.inf)  # no return: inf
+        inc = spec.fov / (spec.n_beams - 1) * 2
+        return r, -0.5 * spec.fov, inc, 0.05, 30.0
+
+    bag = tmp_path / "lidar"
+    with RosbagLogger(bag, twist_stamped=True, scanner=lidar) as log:
+        record_demonstrations("hallway", seconds=90, seed=0, env_kwargs=dict(HALLWAY_WORLD),
+                              demonstrator=HallwayDemonstrator(0, **GRADED_RULE), logger=log)
+    rec = read_recording(bag)
+    assert rec.scan.shape[1] == 181
+    d = demonstrations_from_bag(bag)
+    learner = SkillLearner(random_state=0, progress=False, epochs=40)
+    learner.fit(d.X, d.Y, stimuli=list(HALLWAY_STIMULI),
+                responses=list(responses_for(PioneerSpec())))
+    env = make_env("hallway", **HALLWAY_WORLD)
+    results = [run_episode(learner.skill_, env, seed=1, options={"start_angle_deg": a})
+               for a in (0.0, 30.0)]
+    assert all(r.success for r in results), [r.reason for r in results]
