@@ -74,11 +74,30 @@ __all__ = [
     "HallwayObstacleEnv",
     "HallwayPassEnv",
     "RobotEnv",
+    "as_observation",
     "make_env",
     "register_envs",
 ]
 
 _DEG = math.pi / 180.0
+
+
+def as_observation(raw: FloatArray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    """An observation from a task's raw stimuli: as float32, clipped to ``[low, high]``.
+
+    Parameters
+    ----------
+    raw : ndarray of shape (n_stimuli,) or (n_robots, n_stimuli)
+    low, high : ndarray of shape (n_stimuli,)
+        The observation space's bounds (float32).
+
+    Returns
+    -------
+    ndarray of raw's shape, float32
+    """
+    obs = np.asarray(raw).astype(np.float32)
+    np.clip(obs, low, high, out=obs)
+    return obs
 
 
 class RobotEnv(gymnasium.Env):
@@ -271,9 +290,7 @@ class RobotEnv(gymnasium.Env):
 
     def _clip_observation(self, raw: FloatArray) -> np.ndarray:
         """Raw stimuli as float32 observations clipped to the observation space."""
-        obs = raw.astype(np.float32)
-        np.clip(obs, self.observation_space.low, self.observation_space.high, out=obs)
-        return obs
+        return as_observation(raw, self.observation_space.low, self.observation_space.high)
 
     def _info(self, success: bool, failure: bool, reason: str) -> dict[str, Any]:
         return {
@@ -320,6 +337,16 @@ class RobotEnv(gymnasium.Env):
 
 
 class _HallwayBase(RobotEnv):
+    """The hallway tasks' machinery.
+
+    Attributes
+    ----------
+    perceived_heading : float
+        The heading (rad, unwrapped) the last observation's ``heading`` stimulus was
+        computed from: the pose's heading plus the heading noise.
+    """
+
+    perceived_heading: float = 0.0
     _option_keys = frozenset({"start_angle_deg", "start_x", "start_y", "start_pose"})
     #: Heading (rad, from the hallway's first leg) beyond which the robot has turned back
     #: and failed; None: never.
@@ -336,6 +363,8 @@ class _HallwayBase(RobotEnv):
         self, pose: FloatArray, ranges: FloatArray, rngs: Sequence[np.random.Generator]
     ) -> FloatArray:
         heading = pose[:, 2] + self._heading_noise(rngs)
+        if len(heading) == 1:  # the heading with its noise, as a recording carries it
+            self.perceived_heading = float(heading[0])
         return hallway_stimuli_many(ranges, heading, 0.0, self.caster.spec.max_range)
 
     def _judge(self, x: float, y: float, theta: float) -> tuple[bool, bool, str]:
