@@ -31,8 +31,16 @@ class Experiment1Paper:
         Leaves of the resolution binary tree, and the dummy SRUs among them.
     first_trial : str
         What the levels did on their first trial.
+    first_trial_pass : mapping of (int, float) to bool
+        (SRUs, start angle in degrees) -> whether the level passed on its first trial, for
+        the levels of Fig. 12 (128 to 8 SRUs at 30 and 60 degrees): at 30 degrees every level
+        but 8 passes ("when the number of SRUs was 8, the robot could not pass the hallway in
+        the first trial"); at 60 degrees only 128 passes ("when the number of SRUs was less
+        than 128 ... the robot still could not pass").
     refinement_8 : mapping of float to (float, float)
         Start angle (degrees) -> mean and variance of the trials the 8 SRUs took to pass.
+    refinement_8_rate : float
+        The achievement rate of those tests (each of the 100 finished the task).
     insufficient : tuple of int
         Levels that do not pass within 100 trials.
     """
@@ -41,7 +49,9 @@ class Experiment1Paper:
     leaves: int
     dummies: int
     first_trial: str
+    first_trial_pass: Mapping[tuple[int, float], bool]
     refinement_8: Mapping[float, tuple[float, float]]
+    refinement_8_rate: float
     insufficient: tuple[int, ...]
 
 
@@ -121,7 +131,11 @@ PAPER = Paper(
         leaves=128,
         dummies=4,
         first_trial="8 SRUs fail at 30 deg; every level below 128 fails at 60 deg",
+        first_trial_pass=MappingProxyType({
+            **{(n, 30.0): n != 8 for n in (128, 64, 32, 16, 8)},
+            **{(n, 60.0): n == 128 for n in (128, 64, 32, 16, 8)}}),
         refinement_8=MappingProxyType({30.0: (8.21, 1.31), 60.0: (12.12, 1.73)}),
+        refinement_8_rate=1.0,
         insufficient=(4, 2),
     ),
     experiment2=Experiment2Paper(

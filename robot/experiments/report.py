@@ -17,13 +17,15 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
+from typing import Any
 
 from rulebase.files import write_text
 
-from .experiment1 import Experiment1Result, LevelTrial
+from .experiment1 import Experiment1Result, LevelTrial, OtherAngleRow, RefinementRow
 from .experiment2 import Experiment2Result
 from .experiment3 import Experiment3Result
 from .paper import PAPER
+from .stages import TestFigures
 
 __all__ = ["EXPERIMENTS", "reproduce", "write_report"]
 
@@ -215,6 +217,159 @@ def _fmt(v: object, nd: int = 2) -> str:
     return str(v)
 
 
+#: How a row's verdict is reached; report.md states it once, above the experiments.
+VERDICT_RULE = (
+    "Verdicts: a row with a figure of the paper says whether ours **matches** it or "
+    "**differs** (and how). A count, a level, a pass or fail and an achievement rate match "
+    "when they are equal; a mean of trials matches when it lies within the paper's mean "
+    "+- 2 standard deviations (the square root of the paper's variance) and, where at least "
+    "two tests passed, its variance lies within a factor of 4 of the paper's; trials that "
+    "created new SRUs match when every one lies in the paper's range. Rows without a figure "
+    "of the paper have no verdict (\"-\").")
+
+
+def _count(k: int, n: int) -> str:
+    """``"k of n"``."""
+    return f"{k} of {n}"
+
+
+def _passes(f: TestFigures) -> int:
+    """The tests of a sweep that passed."""
+    return round(f.achievement_rate * f.tests)
+
+
+def _rate(f: TestFigures) -> str:
+    """An achievement rate with its count: ``"0.50 (3 of 6)"``."""
+    return f"{_fmt(f.achievement_rate)} ({_count(_passes(f), f.tests)})"
+
+
+def _mean_var(mean: float | None, var: float | None, passed: int) -> str:
+    """``"mean (variance)"`` of the trials of the tests that passed: both ``-`` when none
+    passed, the variance ``-`` when one did (it is not defined for one test)."""
+    if passed == 0 or mean is None:
+        return "- (-)"
+    return f"{_fmt(mean)} ({_fmt(var) if passed >= 2 else '-'})"
+
+
+def _trials(f: TestFigures) -> str:
+    return _mean_var(f.trials_mean, f.trials_var, _passes(f))
+
+
+def verdict_equal(ours: object, paper: object, what: str = "") -> str:
+    """``"matches"`` when ``ours == paper``, else ``"differs: ours X, the paper's Y"``."""
+    if ours == paper:
+        return "matches"
+    label = f" {what}" if what else ""
+    return f"differs: ours{label} {_fmt(ours)}, the paper's {_fmt(paper)}"
+
+
+def verdict_trials(mean: float | None, var: float | None, passed: int,
+                   paper_mean: float, paper_var: float) -> str:
+    """:data:`VERDICT_RULE` for a mean (variance) of trials against the paper's."""
+    if passed == 0 or mean is None:
+        return "differs: no test passed"
+    sd = math.sqrt(paper_var)
+    lo, hi = paper_mean - 2.0 * sd, paper_mean + 2.0 * sd
+    how = []
+    if not lo <= mean <= hi:
+        how.append(f"mean {mean:.2f} outside the paper's {lo:.2f}-{hi:.2f}")
+    if passed >= 2 and var is not None and not paper_var / 4.0 <= var <= 4.0 * paper_var:
+        how.append(f"variance {var:.2f}, the paper's {paper_var:g}")
+    return "matches" if not how else "differs: " + "; ".join(how)
+
+
+def _join(*verdicts: str) -> str:
+    """One verdict of several: matches when all match, else the differences."""
+    how = [v.removeprefix("differs: ") for v in verdicts if v != "matches"]
+    return "matches" if not how else "differs: " + "; ".join(how)
+
+
+def first_trial_cell(passed: bool, reason: str, progress_m: float) -> str:
+    """A first trial: ``pass``, ``crashed (collision at 2.3 m)`` or ``fail (turned back at
+    4.0 m)``."""
+    if passed:
+        return "pass"
+    if reason == "collision":
+        return f"crashed (collision at {progress_m:.1f} m)"
+    return f"fail ({reason or 'no reason given'} at {progress_m:.1f} m)"
+
+
+def _path_figures(passed: bool, *values: float) -> list[str]:
+    """The path's figures of a run, ``-`` for a run that did not pass (its path ended early,
+    so its reversals and sweep per metre say nothing about how it passes)."""
+    return [_fmt(v) if passed else "-" for v in values]
+
+
+def first_trial_table(levels: Sequence[LevelTrial]) -> list[str]:
+    """Experiment 1's first trial of every level, with the paper's outcome and a verdict."""
+    paper = PAPER.experiment1.first_trial_pass
+    lines = [
+        "| SRUs | start | first trial | zig-zag | sweep (m) | command variation | turn away "
+        "(rad/s) | paper | verdict |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for row in levels:
+        ep = row.episode
+        ok = ep.first_trial_success
+        theirs = paper.get((row.srus, row.start_angle_deg))
+        if theirs is None:
+            cell, verdict = "-", "-"
+        else:
+            cell = "pass" if theirs else "fail"
+            verdict = ("matches" if ok == theirs else
+                       f"differs: ours {'passes' if ok else 'fails'}, the paper's "
+                       f"{'passes' if theirs else 'fails'}")
+        zig, sweep, cv = _path_figures(ok, ep.zigzag, ep.sweep_m, ep.command_variation)
+        lines.append(
+            f"| {row.srus} | {row.start_angle_deg:g} deg | "
+            f"{first_trial_cell(ok, row.reason, row.progress_m)} | {zig} | {sweep} | {cv} | "
+            f"{_fmt(row.turn_away_rad_s)} | {cell} | {verdict} |")
+    return lines
+
+
+def refinement_table(rows: Sequence[RefinementRow]) -> list[str]:
+    """Experiment 1's refinement tests per level and angle, with the paper's and a verdict."""
+    p = PAPER.experiment1
+    lines = [
+        "| SRUs | start | tests x max trials | achievement rate | trials mean (variance) | "
+        "paper | verdict |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for row in rows:
+        f = row.figures
+        paper, verdict = "-", "-"
+        if row.srus == 8 and row.start_angle_deg in p.refinement_8:
+            m, v = p.refinement_8[row.start_angle_deg]
+            paper = f"{p.refinement_8_rate:.2f}, {m} ({v})"
+            verdict = _join(verdict_equal(f.achievement_rate, p.refinement_8_rate, "rate"),
+                            verdict_trials(f.trials_mean, f.trials_var, _passes(f), m, v))
+        elif row.srus in p.insufficient:
+            paper = "insufficient (no test passes within 100 trials)"
+            verdict = ("matches" if _passes(f) == 0 else
+                       f"differs: ours refine ({_count(_passes(f), f.tests)} tests pass "
+                       f"within {f.max_trials} trials)")
+        lines.append(
+            f"| {row.srus} | {row.start_angle_deg:g} deg | {f.tests} x {f.max_trials} | "
+            f"{_rate(f)} | {_trials(f)} | {paper} | {verdict} |")
+    return lines
+
+
+def other_angles_table(rows: Sequence[OtherAngleRow]) -> list[str]:
+    """The refined 8 SRUs from the other start angles (Fig. 14 shows trajectories only)."""
+    lines = [
+        "| start | first trial | zig-zag | sweep (m) | command variation | refinement "
+        "tests: rate, trials mean (variance) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for o in rows:
+        ep, f = o.episode, o.figures
+        ok = ep.first_trial_success
+        zig, sweep, cv = _path_figures(ok, ep.zigzag, ep.sweep_m, ep.command_variation)
+        lines.append(f"| {o.start_angle_deg:g} deg | {_fmt(ok)} | {zig} | {sweep} | {cv} | "
+                     f"{_rate(f)}, {_trials(f)} |")
+    return lines
+
+
 def write_report(results: Mapping[str, Result], path: Path, *, seed: int, quick: bool,
                  wall_time_s: float, times: Mapping[str, float]) -> None:
     """``report.md``: the paper's numbers beside ours, from the experiments' results."""
@@ -226,6 +381,8 @@ def write_report(results: Mapping[str, Result], path: Path, *, seed: int, quick:
         + (" (" + ", ".join(f"{k.replace('experiment', 'experiment ')} {v:.0f} s"
                             for k, v in times.items()) + ")" if times else "")
         + ". Every number below is in `summary.json`.",
+        "",
+        VERDICT_RULE,
         "",
     ]
     sections: dict[str, Callable[..., list[str]]] = {
@@ -243,16 +400,19 @@ def _report_experiment1(r: Experiment1Result) -> list[str]:
     lines = [
         "## Experiment 1: passing a hallway",
         "",
-        "| | paper | here |",
-        "|---|---|---|",
-        f"| demonstration samples (10 Hz) | - | {demo.demos.samples} |",
-        f"| initial SRUs | {p.initial_srus} | {r.learning.initial_srus} |",
+        "| | paper | here | verdict |",
+        "|---|---|---|---|",
+        f"| demonstration samples (10 Hz) | - | {demo.demos.samples} | - |",
+        f"| initial SRUs | {p.initial_srus} | {r.learning.initial_srus} | "
+        f"{verdict_equal(r.learning.initial_srus, p.initial_srus)} |",
         f"| RBT leaves (dummies) | {p.leaves} ({p.dummies}) | "
-        f"{r.resolution.leaves} ({r.resolution.dummies}) |",
+        f"{r.resolution.leaves} ({r.resolution.dummies}) | "
+        + _join(verdict_equal(r.resolution.leaves, p.leaves, "leaves"),
+                verdict_equal(r.resolution.dummies, p.dummies, "dummies")) + " |",
     ]
     if r.learning.rmse_fraction_of_range:
         fr = ", ".join(f"{100 * v:.1f} %" for v in r.learning.rmse_fraction_of_range)
-        lines.append(f"| training RMSE (of each response's range) | - | {fr} |")
+        lines.append(f"| training RMSE (of each response's range) | - | {fr} | - |")
     lines += [
         "",
         "### Every level once (first trial, before reinforcement learning)",
@@ -265,64 +425,34 @@ def _report_experiment1(r: Experiment1Result) -> list[str]:
         "turn command's total variation per metre (`robot.simulate.command_variation`, rad/s "
         "per m). Beside them, how hard the level turns away from the nearer wall across the "
         "hallway at heading 0 (mean, rad/s; `robot.experiment1.turn_profile`, figure "
-        "`turn_profiles.png`).",
+        "`turn_profiles.png`). The path's figures are given for runs that pass; a run that "
+        "crashed or turned back ended early, and its figures (\"-\") would say nothing "
+        "about how it passes. The paper's column is Fig. 12's levels (128 to 8 SRUs).",
         "",
-        "| SRUs | start | first trial | zig-zag | sweep (m) | command variation | turn away "
-        "(rad/s) | ended |",
-        "|---|---|---|---|---|---|---|---|",
+        *first_trial_table(r.levels),
     ]
-    for row in r.levels:
-        ep = row.episode
-        lines.append(
-            f"| {row.srus} | {row.start_angle_deg:g} deg | "
-            f"{_fmt(ep.first_trial_success)} | {_fmt(ep.zigzag)} | "
-            f"{_fmt(ep.sweep_m)} | {_fmt(ep.command_variation)} | "
-            f"{_fmt(row.turn_away_rad_s)} | {row.reason} |"
-        )
     lines += [
         "",
         "Demonstrator's zig-zag (sweep; command variation, its turn noise included): "
-        + ", ".join(f"{_fmt(run.zigzag)} ({_fmt(run.sweep)} m; "
-                    f"{_fmt(run.command_variation)}) at {a:g} deg"
+        + ", ".join((f"{_fmt(run.zigzag)} ({_fmt(run.sweep)} m; "
+                     f"{_fmt(run.command_variation)})" if run.success else
+                     first_trial_cell(False, run.reason, run.progress)) + f" at {a:g} deg"
                     for a, run in demo.runs.items())
         + f"; its turn away (without the noise) {_fmt(demo.turn_away_rad_s)} rad/s.",
         "",
         "### Reinforcement refinement (AHC)",
         "",
-        "| SRUs | start | tests x max trials | achievement rate | trials mean (variance) | paper |",
-        "|---|---|---|---|---|---|",
+        *refinement_table(r.refinement),
     ]
-    for row in r.refinement:
-        paper = "-"
-        if row.srus == 8 and row.start_angle_deg in p.refinement_8:
-            m, v = p.refinement_8[row.start_angle_deg]
-            paper = f"1.00, {m} ({v})"
-        elif row.srus in p.insufficient:
-            paper = "insufficient (fails within 100 trials)"
-        f = row.figures
-        lines.append(
-            f"| {row.srus} | {row.start_angle_deg:g} deg | {f.tests} x "
-            f"{f.max_trials} | {_fmt(f.achievement_rate)} | "
-            f"{_fmt(f.trials_mean)} ({_fmt(f.trials_var)}) | {paper} |"
-        )
     if r.other_angles:
         lines += [
             "",
             "### The refined 8 SRUs from other start angles (Fig. 14)",
             "",
-            "| start | first trial | zig-zag | sweep (m) | command variation | refinement "
-            "tests: rate, trials mean (var) |",
-            "|---|---|---|---|---|---|",
+            "Fig. 14 shows these trajectories without figures: no verdicts.",
+            "",
+            *other_angles_table(r.other_angles),
         ]
-        for o in r.other_angles:
-            ep, f = o.episode, o.figures
-            lines.append(
-                f"| {o.start_angle_deg:g} deg | {_fmt(ep.first_trial_success)}"
-                f" | {_fmt(ep.zigzag)} | {_fmt(ep.sweep_m)} | "
-                f"{_fmt(ep.command_variation)} | "
-                f"{_fmt(f.achievement_rate)}, "
-                f"{_fmt(f.trials_mean)} ({_fmt(f.trials_var)}) |"
-            )
     lines += [
         "",
         "### SRU activations across the hallway (Fig. 15)",
@@ -427,8 +557,36 @@ def _zigzag_difference(levels: Sequence[LevelTrial]) -> list[str]:
     ]
 
 
+def threshold_table(rows: Sequence[tuple[float, int]]) -> list[str]:
+    """Experiment 2's common-SRU candidates per ``S_rule`` threshold, with the paper's."""
+    paper = PAPER.experiment2.thresholds
+    lines = ["| threshold | candidates | paper | verdict |", "|---|---|---|---|"]
+    for t, n in rows:
+        lines.append(f"| {t:.2f} | {n} | {paper[t]} | {verdict_equal(n, paper[t])} |")
+    return lines
+
+
+def sharing_table(pool_before: int, pool_after: int,
+                  rates: Mapping[str, float | None]) -> list[str]:
+    """Experiment 2's pool of SRUs before and after sharing, and the rates after it."""
+    p = PAPER.experiment2
+    lines = [
+        "| | paper | here | verdict |",
+        "|---|---|---|---|",
+        f"| pool of SRUs before sharing | {p.pool_before} | {pool_before} | "
+        f"{verdict_equal(pool_before, p.pool_before)} |",
+        f"| pool of SRUs after sharing | {p.pool_after} | {pool_after} | "
+        f"{verdict_equal(pool_after, p.pool_after)} |",
+    ]
+    for task, rate in rates.items():
+        lines.append(f"| {task}'s achievement rate after sharing | "
+                     f"{_fmt(p.rate_after_sharing)} | {_fmt(rate)} | "
+                     f"{verdict_equal(rate, p.rate_after_sharing, 'rate')} |")
+    return lines
+
+
 def _report_experiment2(r: Experiment2Result) -> list[str]:
-    p, c = PAPER.experiment2, r.common
+    c = r.common
     lines = [
         "## Experiment 2: travelling around an ellipse and a circle (common SRUs)",
         "",
@@ -438,34 +596,27 @@ def _report_experiment2(r: Experiment2Result) -> list[str]:
         "reach the required achievement rate (`planner.find_common_srus`).",
         "",
         "| skill | initial SRUs | paper's level | level used | achievement rate, trials mean "
-        "(variance) |",
-        "|---|---|---|---|---|",
+        "(variance) | verdict (level) |",
+        "|---|---|---|---|---|---|",
     ]
     for task, t in r.tasks.items():
         used = next((row.figures for row in t.tried if row.srus == t.used_srus), None)
-        figs = (f"{_fmt(used.achievement_rate)}, {_fmt(used.trials_mean)} "
-                f"({_fmt(used.trials_var)}) over {used.tests} x {used.max_trials}"
+        figs = (f"{_rate(used)}, {_trials(used)} over {used.tests} x {used.max_trials}"
                 if used else "-")
         lines.append(f"| {task} | {t.learning.initial_srus} | {t.wanted_srus} | "
-                     f"{t.used_srus} | {figs} |")
+                     f"{t.used_srus} | {figs} | "
+                     f"{verdict_equal(t.used_srus, t.wanted_srus, 'level')} |")
     lines += [
         "",
         "Common-SRU candidates of the refined skills against the `S_rule` threshold "
         f"(highest `S_rule` {r.similarity.max:.3f}):",
         "",
-        "| threshold | candidates | paper |",
-        "|---|---|---|",
-    ]
-    for t, n in r.similarity.paper_thresholds:
-        lines.append(f"| {t:.2f} | {n} | {p.thresholds[t]} |")
-    lines += [
+        *threshold_table(r.similarity.paper_thresholds),
         "",
-        f"Verified: {len(c.accepted)} common SRUs kept, {len(c.rejected)} reverted; "
-        f"pool of SRUs {c.pool_before} -> {c.pool_after} (paper {p.pool_before} -> "
-        f"{p.pool_after}); achievement rates after sharing "
-        + ", ".join(f"{t} {_fmt(v)}" for t, v in zip(r.tasks, (c.rate_a, c.rate_b),
-                                                      strict=True))
-        + f" (paper {p.rate_after_sharing:g}).",
+        f"Verified: {len(c.accepted)} common SRUs kept, {len(c.rejected)} reverted.",
+        "",
+        *sharing_table(c.pool_before, c.pool_after,
+                       dict(zip(r.tasks, (c.rate_a, c.rate_b), strict=True))),
         "",
     ]
     if c.accepted or c.rejected:
@@ -490,8 +641,48 @@ def _report_experiment2(r: Experiment2Result) -> list[str]:
     return lines
 
 
-def _report_experiment3(r: Experiment3Result) -> list[str]:
+def sos_table(part: Mapping[str, Any]) -> list[str]:
+    """Experiment 3's figures beside the paper's, from its part of ``summary.json``."""
     paper = PAPER.experiment3
+    s, rows = part["summary"], part["tests"]
+    n = int(s["tests"])
+    passed = sum(bool(t["success"]) for t in rows)
+    singular = sum(bool(t["singular"]) for t in rows)
+    created = sum(int(t["new_srus"]) > 0 for t in rows)
+    new_trials = [int(t) for t in s["new_sru_trials"]]
+    lo, hi = paper.new_sru_trials
+    outside = [t for t in new_trials if not lo <= t <= hi]
+    new_verdict = ("differs: no trial created new SRUs" if not new_trials else
+                   "matches" if not outside else
+                   f"differs: trials {', '.join(map(str, outside))} outside {lo}-{hi}")
+    mean, var = s["trials_mean"], s["trials_var"]
+    return [
+        "| | paper | here | verdict |",
+        "|---|---|---|---|",
+        f"| tests x max trials | robot {paper.robot_tests} x {paper.robot_max_trials} | "
+        f"{n} x {s['max_trials']} | "
+        + verdict_equal(f"{n} x {s['max_trials']}",
+                        f"{paper.robot_tests} x {paper.robot_max_trials}") + " |",
+        f"| achievement rate | {paper.achievement_rate:.2f} | "
+        f"{_fmt(s['achievement_rate'])} ({_count(passed, n)}) | "
+        f"{verdict_equal(s['achievement_rate'], paper.achievement_rate, 'rate')} |",
+        f"| trials to succeed, mean (variance) | robot {paper.robot_trials_mean} "
+        f"({paper.robot_trials_var}); simulation about "
+        f"{paper.simulation_sequencing_trials} | {_mean_var(mean, var, passed)} | "
+        + verdict_trials(mean, var, passed, paper.robot_trials_mean, paper.robot_trials_var)
+        + " |",
+        f"| tests with a singular state | - | {_count(singular, n)} | - |",
+        f"| tests that created new SRUs | - | {_count(created, n)} | - |",
+        f"| trials that created new SRUs | {lo}-{hi} | "
+        f"{', '.join(str(t) for t in new_trials) or '-'} | {new_verdict} |",
+        f"| tests ended at S11 (no candidate escapes) | - | "
+        f"{_count(int(s['terminated']), n)} | - |",
+        f"| candidate new SRUs | {paper.candidates} | {s['candidates']} | "
+        f"{verdict_equal(s['candidates'], paper.candidates)} |",
+    ]
+
+
+def _report_experiment3(r: Experiment3Result) -> list[str]:
     part = r.summary()
     s, rep = part["summary"], part["reported_test"]
     lines = [
@@ -505,22 +696,7 @@ def _report_experiment3(r: Experiment3Result) -> list[str]:
         "from experiment 1's demonstrator in that hallway without the obstacle, and the "
         "states are a grid over the stimuli rather than the most activated SRU).",
         "",
-        "| | paper | here |",
-        "|---|---|---|",
-        f"| tests x max trials | robot {paper.robot_tests} x {paper.robot_max_trials} | "
-        f"{s['tests']} x {s['max_trials']} |",
-        f"| achievement rate | {paper.achievement_rate:.2f} | {_fmt(s['achievement_rate'])} |",
-        f"| trials to succeed, mean (variance) | robot {paper.robot_trials_mean} "
-        f"({paper.robot_trials_var}); simulation about "
-        f"{paper.simulation_sequencing_trials} | "
-        f"{_fmt(s['trials_mean'])} ({_fmt(s['trials_var'])}) |",
-        f"| tests with a singular state | - | {_fmt(s['singular_rate'])} |",
-        f"| tests that created new SRUs | - | {_fmt(s['new_sru_rate'])} |",
-        f"| trials that created new SRUs | {paper.new_sru_trials[0]}-"
-        f"{paper.new_sru_trials[1]} | "
-        f"{', '.join(str(t) for t in s['new_sru_trials']) or '-'} |",
-        f"| tests ended at S11 (no candidate escapes) | - | {s['terminated']} |",
-        f"| candidate new SRUs | {paper.candidates} | {s['candidates']} |",
+        *sos_table(part),
         "",
     ]
     if not s["achievement_rate"]:

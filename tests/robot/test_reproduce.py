@@ -11,6 +11,7 @@ from test_experiment3 import TINY as TINY3
 
 from robot.experiments.experiment1 import Exp1Config
 from robot.experiments.paper import PAPER
+from robot.experiments.report import VERDICT_RULE
 from robot.report import EXPERIMENTS, reproduce
 
 TINY1 = Exp1Config(demo_seconds=40.0, n_tests=2, max_trials=2, other_tests=1,
@@ -40,6 +41,11 @@ def test_summary_has_the_documented_shape(tmp_path):
     assert e["learning"]["initial_srus"] > 8
     report = (tmp_path / "report.md").read_text()
     assert f"| initial SRUs | {PAPER.experiment1.initial_srus} |" in report
+    assert report.count(VERDICT_RULE) == 1
+    assert "| paper | verdict |" in report  # the first-trial and refinement tables
+    for table in ("first trial | zig-zag", "tests x max trials | achievement rate",
+                  "threshold | candidates | paper | verdict", "| | paper | here | verdict |"):
+        assert table in report, table
     files = {p.name for p in (tmp_path / "experiment1").rglob("*")}
     assert {"initial.rules", "level_008.rules", "skill_graph.graphml", "demos.csv",
             "fig15_activation.png", "demonstrator_30deg.mcap"} <= files

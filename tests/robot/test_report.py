@@ -1,0 +1,144 @@
+"""report.md's formatting, on small hand-made results (no experiment runs here)."""
+
+from __future__ import annotations
+
+from robot.experiments.experiment1 import LevelTrial, OtherAngleRow, RefinementRow
+from robot.experiments.paper import PAPER
+from robot.experiments.report import (
+    VERDICT_RULE,
+    first_trial_table,
+    other_angles_table,
+    refinement_table,
+    sharing_table,
+    sos_table,
+    threshold_table,
+    verdict_trials,
+    write_report,
+)
+from robot.experiments.stages import EpisodeFigures, TestFigures
+
+
+def _level(srus, angle, passed, reason="passed the hallway", progress=12.0, zigzag=0.3):
+    return LevelTrial(srus, srus, angle, EpisodeFigures(passed, 0.0 if not passed else zigzag,
+                                                        0.23, 0.2),
+                      0.1, reason, progress)
+
+
+def _row(table, first_cells):
+    """The row of ``table`` whose cells start with ``first_cells``, as a list of cells."""
+    for line in table[2:]:
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        if cells[:len(first_cells)] == first_cells:
+            return cells
+    raise AssertionError(f"no row {first_cells} in {table}")
+
+
+def _tests(tests, max_trials, used, passed):
+    """TestFigures of ``tests`` tests of which ``passed`` passed, ``used`` their trials."""
+    import numpy as np
+
+    ok = np.asarray(used[:passed], dtype=float)
+    return TestFigures(tests, max_trials, passed / tests,
+                       float(ok.mean()) if passed else None,
+                       float(ok.var()) if passed else None, tuple(used))
+
+
+def test_first_trial_rows_have_the_papers_outcome_and_a_verdict():
+    table = first_trial_table([_level(256, 30.0, True), _level(8, 30.0, True),
+                               _level(16, 30.0, True), _level(8, 60.0, False, "collision", 2.34),
+                               _level(128, 60.0, False, "collision", 3.0)])
+    assert table[0].split("|")[-3:-1] == [" paper ", " verdict "]
+    assert _row(table, ["256", "30 deg"])[-2:] == ["-", "-"]  # no such level in the paper
+    assert _row(table, ["8", "30 deg"])[-2:] == ["fail", "differs: ours passes, the paper's fails"]
+    assert _row(table, ["16", "30 deg"])[-2:] == ["pass", "matches"]
+    assert _row(table, ["8", "60 deg"])[-2:] == ["fail", "matches"]
+    assert _row(table, ["128", "60 deg"])[-1] == "differs: ours fails, the paper's passes"
+
+
+def test_a_crashed_run_is_marked_and_has_no_path_figures():
+    table = first_trial_table([_level(8, 60.0, False, "collision", 2.34),
+                               _level(4, 30.0, False, "turned back", 4.0),
+                               _level(16, 30.0, True, zigzag=0.0)])
+    crashed = _row(table, ["8", "60 deg"])
+    assert crashed[2] == "crashed (collision at 2.3 m)"
+    assert crashed[3:6] == ["-", "-", "-"]  # not "0.00", which reads as perfectly straight
+    assert _row(table, ["4", "30 deg"])[2] == "fail (turned back at 4.0 m)"
+    assert _row(table, ["16", "30 deg"])[2:4] == ["pass", "0.00"]
+    other = other_angles_table([OtherAngleRow(-30.0, EpisodeFigures(False, 0.0, 0.2, 0.1),
+                                              _tests(2, 40, (40, 40), 0))])
+    assert _row(other, ["-30 deg"])[1:5] == ["fail", "-", "-", "-"]
+
+
+def test_refinement_rows_have_verdicts_by_the_stated_rule():
+    table = refinement_table([
+        RefinementRow(8, 30.0, _tests(6, 40, (7, 8, 9, 10, 8, 8), 6)),
+        RefinementRow(8, 60.0, _tests(6, 40, (17, 30, 5, 20, 20, 15), 6)),
+        RefinementRow(4, 30.0, _tests(6, 40, (20, 25, 30, 22, 24, 24), 6)),
+        RefinementRow(2, 30.0, _tests(6, 40, (40,) * 6, 0)),
+    ])
+    assert _row(table, ["8", "30 deg"])[-2:] == ["1.00, 8.21 (1.31)", "matches"]
+    v = _row(table, ["8", "60 deg"])[-1]
+    assert v.startswith("differs: mean 17.83 outside the paper's 9.49-14.75; variance")
+    assert _row(table, ["4", "30 deg"])[-1] == ("differs: ours refine (6 of 6 tests pass "
+                                                "within 40 trials)")
+    two = _row(table, ["2", "30 deg"])
+    assert two[3:5] == ["0.00 (0 of 6)", "- (-)"] and two[-1] == "matches"
+    # the rule itself: inside mean +- 2 sd, variance within a factor of 4
+    assert verdict_trials(12.12 + 2 * 1.73 ** 0.5 - 0.01, 1.73, 5, 12.12, 1.73) == "matches"
+    assert verdict_trials(12.12, 1.73 * 4.1, 5, 12.12, 1.73).startswith("differs: variance")
+    assert verdict_trials(None, None, 0, 12.12, 1.73) == "differs: no test passed"
+
+
+def test_a_variance_of_one_test_is_undefined_not_zero():
+    table = refinement_table([RefinementRow(4, 60.0, _tests(6, 40, (35, 40, 40, 40, 40, 40),
+                                                            1))])
+    assert _row(table, ["4", "60 deg"])[3:5] == ["0.17 (1 of 6)", "35.00 (-)"]
+
+
+def _sos_part(n=20, passed=19, singular=19, new=(12, 30)):
+    rows = [{"test": i, "success": i < passed, "singular": i < singular,
+             "new_srus": 1 if i < len(new) else 0} for i in range(n)]
+    used = [10 + i for i in range(passed)]
+    import numpy as np
+
+    return {"tests": rows,
+            "summary": {"tests": n, "max_trials": 20, "achievement_rate": passed / n,
+                        "trials_mean": float(np.mean(used)) if used else None,
+                        "trials_var": float(np.var(used)) if used else None,
+                        "singular_rate": singular / n, "new_sru_rate": len(new) / n,
+                        "new_sru_trials": list(new), "terminated": 1, "candidates": 16}}
+
+
+def test_experiment3_counts_where_counts_are_meant():
+    table = sos_table(_sos_part())
+    assert _row(table, ["tests with a singular state"])[2] == "19 of 20"
+    assert _row(table, ["tests that created new SRUs"])[2] == "2 of 20"
+    assert _row(table, ["achievement rate"])[2:] == ["0.95 (19 of 20)",
+                                                     "differs: ours rate 0.95, the paper's 1.00"]
+    assert _row(table, ["trials that created new SRUs"])[-1] == "differs: trials 30 outside 10-26"
+    assert _row(table, ["candidate new SRUs"])[-1] == "matches"
+    assert _row(table, ["tests x max trials"])[-1] == "matches"
+    one = sos_table(_sos_part(n=3, passed=1, singular=0, new=()))
+    assert _row(one, ["trials to succeed, mean (variance)"])[2] == "10.00 (-)"
+    assert _row(one, ["trials that created new SRUs"])[2:] == [
+        "-", "differs: no trial created new SRUs"]
+
+
+def test_experiment2_thresholds_and_pool_have_verdicts():
+    table = threshold_table([(0.41, 1), (0.38, 1)])
+    assert _row(table, ["0.41"])[1:] == ["1", "0", "differs: ours 1, the paper's 0"]
+    assert _row(table, ["0.38"])[-1] == "matches"
+    pool = sharing_table(24, 17, {"ellipse": 1.0, "circle": 0.75})
+    assert _row(pool, ["pool of SRUs before sharing"])[1:] == ["24", "24", "matches"]
+    assert _row(pool, ["pool of SRUs after sharing"])[-1] == "differs: ours 17, the paper's 16"
+    assert _row(pool, ["circle's achievement rate after sharing"])[-1] == (
+        "differs: ours rate 0.75, the paper's 1.00")
+
+
+def test_the_verdict_rule_is_stated_once(tmp_path):
+    write_report({}, tmp_path / "report.md", seed=0, quick=True, wall_time_s=1.0, times={})
+    text = (tmp_path / "report.md").read_text()
+    assert text.count(VERDICT_RULE) == 1
+    assert "mean +- 2 standard deviations" in VERDICT_RULE
+    assert PAPER.experiment1.first_trial_pass[(8, 30.0)] is False
+
