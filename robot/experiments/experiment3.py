@@ -45,6 +45,7 @@ says what each measured):
 from __future__ import annotations
 
 import concurrent.futures as cf
+import itertools
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -53,10 +54,19 @@ import gymnasium as gym
 import numpy as np
 
 from planner import InlineExecutor, test_seeds
-from planner.sos import PolicyRun, SOSParams, SOSResult, check_skills, run_policy, synthesize
+from planner.sos import (
+    NEW_OPTION,
+    PolicyRun,
+    SOSParams,
+    SOSResult,
+    check_skills,
+    run_policy,
+    synthesize,
+)
 from rulebase import Skill
 
 from ..envs import make_env
+from ..trajectory import Trajectory
 from .artefacts import Artefacts
 from .paper import PAPER
 from .stages import (
@@ -72,7 +82,7 @@ from .stages import (
 )
 
 __all__ = ["STATE_GRID", "Exp3Config", "Experiment3Result", "learn_skills", "obstacle_env",
-           "run", "stage_seeds", "write"]
+           "option_runs", "replay_options", "run", "stage_seeds", "write"]
 
 #: The grid of the SOS states: the distance to the obstacle's edge in 0.5 m cells up to 4 m,
 #: the heading relative to its edge in 45-degree cells, and each wall near (< 0.3 m), close
@@ -212,6 +222,50 @@ def _test_row(r: SOSResult, i: int) -> dict[str, object]:
     }
 
 
+def replay_options(skills: tuple[Skill, ...], env: gym.Env,
+                   trajectory: Trajectory) -> tuple[str, ...]:
+    """The option that commanded each control step of a greedy replay in ``env``.
+
+    A step belongs to the learned skill whose action on that step's stimuli (reordered to
+    the environment's responses and clipped to its action space, as the SOS executes a
+    skill) is the command given; where two skills give it, to the one of the step before,
+    else the first; where none does, to :data:`planner.sos.NEW_OPTION` (a new SRU's or a
+    candidate's crisp action).
+
+    Examples
+    --------
+    >>> option_runs(("hallway", "hallway", "circle", "hallway"))
+    (('hallway', 2), ('circle', 1), ('hallway', 1))
+    """
+    base = env.unwrapped
+    names = [v.name for v in base.responses]
+    low = np.asarray(env.action_space.low, dtype=np.float64)
+    high = np.asarray(env.action_space.high, dtype=np.float64)
+    index = {n: j for j, n in enumerate(trajectory.stimulus_names)}
+    X = np.asarray(trajectory.stimuli, dtype=np.float64)
+    actions = np.asarray(trajectory.actions, dtype=np.float64)
+    commands = []
+    for sk in skills:
+        cols = [index[n] for n in sk.stimulus_names]
+        order = [sk.response_names.index(n) for n in names]
+        y = np.atleast_2d(sk.act(X[: len(actions)][:, cols]))[:, order]
+        commands.append(np.clip(y, low, high).astype(env.action_space.dtype))
+    out: list[str] = []
+    for k, a in enumerate(actions):
+        match = [sk.name for sk, y in zip(skills, commands, strict=True)
+                 if np.allclose(y[k], a, rtol=1e-5, atol=1e-6)]
+        if not match:
+            out.append(NEW_OPTION)
+        else:
+            out.append(out[-1] if out and out[-1] in match else match[0])
+    return tuple(out)
+
+
+def option_runs(options: tuple[str, ...]) -> tuple[tuple[str, int], ...]:
+    """Runs of the same option: ``(name, steps)`` in order."""
+    return tuple((name, len(list(run))) for name, run in itertools.groupby(options))
+
+
 def _mean_var(values: list[float]) -> tuple[float | None, float | None]:
     if not values:
         return None, None
@@ -235,6 +289,10 @@ class Experiment3Result:
         The reported test (the first that succeeded, else 0).
     replay : PolicyRun
         The greedy replay of the reported test's policy.
+    replay_trajectory : Trajectory or None
+        Its path, stimuli and commands.
+    replay_options : tuple of str
+        The option that commanded each of its control steps (:func:`replay_options`).
     """
 
     config: Exp3Config
@@ -244,6 +302,8 @@ class Experiment3Result:
     tests: tuple[SOSResult, ...]
     reported: int
     replay: PolicyRun
+    replay_trajectory: Trajectory | None = None
+    replay_options: tuple[str, ...] = ()
 
     @property
     def reported_result(self) -> SOSResult:
@@ -303,7 +363,8 @@ class Experiment3Result:
             "policy": rep.policy(),
             "new_srus": where,
             "replay": {"outcome": self.replay.outcome, "steps": self.replay.steps,
-                       "sequence": list(self.replay.sequence)},
+                       "sequence": list(self.replay.sequence),
+                       "runs": [[n, c] for n, c in option_runs(self.replay_options)]},
             "files": {"new_srus": "new_srus.rules" if new is not None else None,
                       "graphml": "skill_graph.graphml", "node_link": "skill_graph.json",
                       "skills": ["hallway.rules", "circle.rules"]},
@@ -373,11 +434,13 @@ def run(config: Exp3Config, *, seed: int = 0, executor: cf.Executor | None = Non
     try:
         replay = run_policy(ordered[pick], env, seed=s_eval, options=dict(config.options),
                             max_steps=config.max_steps)
+        path = env.unwrapped.trajectory
+        steps = replay_options((hallway, circle), env, path)
     finally:
         env.close()
     tick("report", 1)
     return Experiment3Result(config, "learned" if skills is None else "given", hallway, circle,
-                             ordered, pick, replay)
+                             ordered, pick, replay, path, steps)
 
 
 def write(result: Experiment3Result, out: Path) -> None:

@@ -19,6 +19,7 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
+from planner.sos import NEW_OPTION
 from rulebase.files import write_text
 
 from .experiment1 import Experiment1Result, LevelTrial, OtherAngleRow, RefinementRow
@@ -682,6 +683,54 @@ def sos_table(part: Mapping[str, Any]) -> list[str]:
     ]
 
 
+def compress_runs(runs: Sequence[tuple[str, int]], *, head: int = 4, tail: int = 3) -> str:
+    """Runs of options as ``hallway x 148 -> circle x 40 -> hallway``: a run of one step
+    bare, ``x N`` for N steps; beyond ``head + tail + 1`` runs, the first ``head`` and the
+    last ``tail`` with ``... (K more switches) ...`` between them.
+
+    Examples
+    --------
+    >>> compress_runs([("hallway", 148), ("circle", 1), ("hallway", 3)])
+    'hallway x 148 -> circle -> hallway x 3'
+    >>> compress_runs([("a", 2), ("b", 1)] * 5, head=2, tail=1)
+    'a x 2 -> b -> ... (7 more switches) ... -> b'
+    """
+    parts = [name if n == 1 else f"{name} x {n}" for name, n in runs]
+    if len(parts) > head + tail + 1:
+        hidden = len(parts) - head - tail
+        parts = [*parts[:head], f"... ({hidden} more switches) ...", *parts[len(parts) - tail:]]
+    return " -> ".join(parts) or "-"
+
+
+def reported_test_lines(rep: Mapping[str, Any]) -> list[str]:
+    """Experiment 3's reported test: its first success, the switches of the trial that
+    passed, and the greedy replay of its policy, compressed (:func:`compress_runs`)."""
+    replay = rep["replay"]
+    runs = [(str(n), int(c)) for n, c in replay.get("runs") or []]
+    if not runs:  # a summary without the steps of each run: the options alone
+        runs = [(str(n), 1) for n in replay["sequence"]]
+        unit = "options in order (the steps of each are not recorded)"
+    else:
+        unit = (f"runs of one option, `x N` for N control steps (`{NEW_OPTION}`: a new SRU or "
+                "a candidate)")
+    passed = rep["first_success"]
+    last = list(rep.get("last_sequence") or [])
+    if passed is None:
+        learned = "no trial passed"
+    else:
+        learned = (f"it passed on trial {passed}, with {max(len(last) - 1, 0)} switches "
+                   f"between options ({' -> '.join(last) or '-'})" if len(last) <= 8 else
+                   f"it passed on trial {passed}, with {len(last) - 1} switches between "
+                   "options")
+    return [
+        f"Reported test {rep['test']}: {learned}. The greedy replay of its policy (no "
+        f"exploration, no learning): {replay['outcome']} after {replay['steps']} steps and "
+        f"{max(len(runs) - 1, 0)} switches; {unit}:",
+        "",
+        f"    {compress_runs(runs)}",
+    ]
+
+
 def _report_experiment3(r: Experiment3Result) -> list[str]:
     part = r.summary()
     s, rep = part["summary"], part["reported_test"]
@@ -702,13 +751,7 @@ def _report_experiment3(r: Experiment3Result) -> list[str]:
     if not s["achievement_rate"]:
         lines += ["No test of SOS passed the hallway with the obstacle: experiment 3 is not "
                   "reproduced.", ""]
-    lines += [
-        f"Reported test {rep['test']}: first success "
-        f"{rep['first_success'] if rep['first_success'] is not None else 'none'}; greedy "
-        f"replay of its policy: {rep['replay']['outcome']} after {rep['replay']['steps']} "
-        f"steps, options {' -> '.join(rep['replay']['sequence']) or '-'}.",
-        "",
-    ]
+    lines += [*reported_test_lines(rep), ""]
     for sru in rep["new_srus"]:
         stim = ", ".join(f"{k} {v:.2f}" for k, v in sru["stimuli"].items())
         resp = ", ".join(f"{k} {v:.2f}" for k, v in sru["response"].items())

@@ -6,9 +6,11 @@ from robot.experiments.experiment1 import LevelTrial, OtherAngleRow, RefinementR
 from robot.experiments.paper import PAPER
 from robot.experiments.report import (
     VERDICT_RULE,
+    compress_runs,
     first_trial_table,
     other_angles_table,
     refinement_table,
+    reported_test_lines,
     sharing_table,
     sos_table,
     threshold_table,
@@ -142,3 +144,18 @@ def test_the_verdict_rule_is_stated_once(tmp_path):
     assert "mean +- 2 standard deviations" in VERDICT_RULE
     assert PAPER.experiment1.first_trial_pass[(8, 30.0)] is False
 
+
+def test_a_long_replay_is_compressed_with_its_switches():
+    runs = [["hallway", 148], ["circle", 40]] + [["hallway", 3], ["circle", 1]] * 100
+    rep = {"test": 0, "first_success": 41, "last_sequence": ["hallway", "circle", "hallway"],
+           "replay": {"outcome": "timeout", "steps": 1500, "runs": runs,
+                      "sequence": [n for n, _ in runs]}}
+    head, _, policy = reported_test_lines(rep)
+    assert "it passed on trial 41, with 2 switches between options" in head
+    assert "timeout after 1500 steps and 201 switches" in head
+    assert policy.strip().startswith("hallway x 148 -> circle x 40 -> hallway x 3 -> circle")
+    assert "... (195 more switches) ..." in policy and len(policy) < 200
+    assert compress_runs([]) == "-"
+    # a summary without the steps of each run still gives the options, compressed
+    old = {**rep, "replay": {"outcome": "success", "steps": 10, "sequence": ["a", "b"]}}
+    assert reported_test_lines(old)[2].strip() == "a -> b"

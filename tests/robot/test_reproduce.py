@@ -55,6 +55,9 @@ def test_summary_has_the_documented_shape(tmp_path):
     assert "## Experiment 3" in report and "## Experiment 2" in report
     assert {"similarity", "common", "after_sharing"} <= set(summary["experiment2"])
     assert (tmp_path / "experiment3" / "skill_graph.graphml").exists()
+    replay = e3["reported_test"]["replay"]  # the options that commanded each step, in runs
+    assert sum(steps for _, steps in replay["runs"]) == replay["steps"]
+    assert [name for name, _ in replay["runs"]] == replay["sequence"]
 
 
 def test_an_experiment_alone_and_unknown_names(tmp_path):
