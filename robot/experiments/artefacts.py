@@ -7,8 +7,9 @@ is written as it runs, so that a killed run keeps nearly all of its messages).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -22,6 +23,35 @@ from ..simulate import run_episode
 from .stages import Demonstrations
 
 __all__ = ["Artefacts"]
+
+
+class _Logged(gym.Wrapper):
+    """``env`` with every reset and step written to an open :class:`McapLogger`; where
+    ``labels`` (one per step) changes, an event ``option: <label>``."""
+
+    def __init__(self, env: gym.Env, logger: McapLogger,
+                 labels: Sequence[str] | None = None) -> None:
+        super().__init__(env)
+        self.logger = logger
+        self.labels = labels
+        self.steps = 0
+        self.info: dict[str, Any] = {}
+
+    def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
+        obs, info = self.env.reset(**kwargs)
+        self.steps, self.info = 0, info
+        self.logger.start_episode(self.env.unwrapped, kwargs.get("options") or {})
+        return obs, info
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        labels, k = self.labels, self.steps
+        if labels is not None and k < len(labels) and (k == 0 or labels[k] != labels[k - 1]):
+            self.logger.log(f"option: {labels[k]}")  # at the time of the last state
+        out = self.env.step(action)
+        self.steps += 1
+        self.info = out[4]
+        self.logger.log_step(self.env.unwrapped, action)
+        return out
 
 #: The formats of :meth:`Artefacts.skill` (``.rules`` text, JSON, FuzzyLite, FCL, LaTeX).
 ALL_FORMATS = ("rules", "json", "fll", "fcl", "tex")
@@ -101,4 +131,21 @@ class Artefacts:
         with McapLogger(path) as logger:
             run_episode(controller, env, seed=seed, options={"start_angle_deg": start_angle_deg},
                         logger=logger, max_steps=max_steps)
+        return path
+
+    def policy_log(self, name: str, env: gym.Env, play: Callable[[gym.Env], object], *,
+                   options: Mapping[str, object] | None = None,
+                   labels: Sequence[str] | None = None) -> Path:
+        """``logs/name.mcap``: the episode ``play(env)`` runs (one reset of ``env``, any
+        controller, e.g. :func:`planner.sos.run_policy`), every step logged; ``labels`` (one
+        per step, e.g. the option in command) logged as events where they change."""
+        path = self._folder("logs") / f"{name}.mcap"
+        with McapLogger(path) as logger:
+            logged = _Logged(env, logger, labels)
+            play(logged)
+            info = logged.info
+            success = bool(info.get("success", False))
+            failure = bool(info.get("failure", False))
+            logger.end_episode(env.unwrapped, success, failure,
+                               str(info.get("reason") or "step limit"))
         return path

@@ -52,6 +52,8 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 
 from planner import InlineExecutor, test_seeds
 from planner.sos import (
@@ -293,6 +295,8 @@ class Experiment3Result:
         Its path, stimuli and commands.
     replay_options : tuple of str
         The option that commanded each of its control steps (:func:`replay_options`).
+    replay_seed : int
+        The seed of the replay's ``env.reset`` (:func:`write` replays it again to log it).
     """
 
     config: Exp3Config
@@ -304,6 +308,7 @@ class Experiment3Result:
     replay: PolicyRun
     replay_trajectory: Trajectory | None = None
     replay_options: tuple[str, ...] = ()
+    replay_seed: int = 0
 
     @property
     def reported_result(self) -> SOSResult:
@@ -440,15 +445,103 @@ def run(config: Exp3Config, *, seed: int = 0, executor: cf.Executor | None = Non
         env.close()
     tick("report", 1)
     return Experiment3Result(config, "learned" if skills is None else "given", hallway, circle,
-                             ordered, pick, replay, path, steps)
+                             ordered, pick, replay, path, steps, int(s_eval))
+
+
+#: Colours of the options in the replay's figure.
+_OPTION_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple")
+
+
+def _plot_learning(result: Experiment3Result) -> Figure:
+    """Each test's trials: the control steps each lasted, its first pass starred, and the
+    trials each test took to pass (a test that did not pass drawn apart, at the cap)."""
+    c = result.config
+    fig = Figure(figsize=(9.6, 3.8))
+    FigureCanvasAgg(fig)
+    curve, bars = fig.subplots(1, 2, gridspec_kw={"width_ratios": [3, 2]})
+    for i, r in enumerate(result.tests):
+        trials = np.arange(1, len(r.steps) + 1)
+        line, = curve.plot(trials, r.steps, lw=0.9, label=f"test {i}")
+        if r.first_success is not None:
+            curve.plot([r.first_success], [r.steps[r.first_success - 1]], "*", ms=10,
+                       color=line.get_color())
+    curve.set_xlabel("trial")
+    curve.set_ylabel("control steps of the trial")
+    curve.set_title("SOS learning: each test's trials (* its first pass)", fontsize=9)
+    if len(result.tests) <= 10:
+        curve.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    used = [r.first_success for r in result.tests]
+    xs = np.arange(len(used))
+    passed = [u is not None for u in used]
+    if any(passed):
+        bars.bar(xs[passed], [u for u in used if u is not None], color="tab:blue",
+                 label="trials to pass")
+    if not all(passed):
+        bars.bar(xs[~np.asarray(passed)], [c.max_trials] * (len(used) - sum(passed)),
+                 color="none", edgecolor="tab:red", hatch="//",
+                 label=f"no pass within {c.max_trials} trials")
+    p = PAPER.experiment3
+    bars.axhline(p.robot_trials_mean, color="0.3", ls="--", lw=0.9,
+                 label=f"paper (robot): {p.robot_trials_mean:g}")
+    bars.set_xlabel("test")
+    bars.set_xticks(xs)
+    bars.set_ylabel("trials")
+    bars.set_ylim(0, max(c.max_trials, p.robot_trials_mean) * 1.15)
+    bars.set_title("Trials to pass, per test", fontsize=9)
+    bars.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2)
+    fig.tight_layout()
+    return fig
+
+
+def _plot_replay(result: Experiment3Result, world: object) -> Figure:
+    """The greedy replay's path over the map, coloured by the option that commanded it."""
+    from ..plotting import plot_trajectories
+
+    path = result.replay_trajectory
+    if path is None:
+        raise ValueError("result: expected the replay's trajectory, but it has none")
+    rp = result.replay
+    fig = plot_trajectories(world, path, robot_every=0.0,
+                            title=f"Greedy replay of test {result.reported}'s policy: "
+                                  f"{rp.outcome} after {rp.steps} steps")
+    ax = fig.axes[0]
+    names = list(dict.fromkeys(result.replay_options))
+    colour = {n: _OPTION_COLOURS[k % len(_OPTION_COLOURS)] for k, n in enumerate(names)}
+    k = 0
+    for name, n in option_runs(result.replay_options):
+        # step j moves the robot from pose j to pose j + 1
+        ax.plot(path.x[k:k + n + 1], path.y[k:k + n + 1], color=colour[name], lw=2.2,
+                solid_capstyle="butt")
+        k += n
+    from matplotlib.lines import Line2D
+
+    ax.legend([Line2D([], [], color=colour[n], lw=2.2) for n in names], names, fontsize=8,
+              loc="upper left", bbox_to_anchor=(1.0, 1.0), title="option")
+    fig.tight_layout()
+    return fig
 
 
 def write(result: Experiment3Result, out: Path) -> None:
     """Write experiment 3's files into ``out``: the skills (``hallway.rules``,
-    ``circle.rules``), the reported test's new SRUs (``new_srus.rules``, when there are any)
-    and its skill graph."""
+    ``circle.rules``), the reported test's new SRUs (``new_srus.rules``, when there are any),
+    its skill graph, the figures (``figures/sos_learning.png``: every test's trials and the
+    trials to pass; ``figures/replay.png``: the greedy replay's path coloured by option) and
+    the MCAP log of the greedy replay (``logs/replay.mcap``, each switch an event)."""
+    c = result.config
     files = Artefacts(out)
     files.skills({"hallway": result.hallway, "circle": result.circle})
     if result.new_skill is not None:
         files.skill("new_srus", result.new_skill)
     files.graph(result.reported_result.graph)
+    files.figure("sos_learning", _plot_learning(result))
+    env = obstacle_env(**c.obstacle_env)
+    try:
+        if result.replay_trajectory is not None:
+            files.figure("replay", _plot_replay(result, env.world))
+        files.policy_log(
+            "replay", env,
+            lambda e: run_policy(result.reported_result, e, seed=result.replay_seed,
+                                 options=dict(c.options), max_steps=c.max_steps),
+            options=dict(c.options), labels=result.replay_options)
+    finally:
+        env.close()

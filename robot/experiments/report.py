@@ -760,9 +760,13 @@ def _report_experiment3(r: Experiment3Result) -> list[str]:
     lines += [
         "",
         "Files: `experiment3/` holds the skills (`hallway.rules`, `circle.rules`), the new SRUs "
-        "(`new_srus.rules`, when there are any) and the skill graph with the skill-to-skill "
-        "switches it learned (`skill_graph.graphml`; with a grid of states, the grid cells "
-        "are not graph nodes, so only the switches are edges).",
+        "(`new_srus.rules`, when there are any), the skill graph with the skill-to-skill "
+        "switches it learned (`skill_graph.graphml`, node-link `skill_graph.json`; with a grid "
+        "of states, the grid cells are not graph nodes, so only the switches are edges), "
+        "figures (`figures/sos_learning.png`: every test's trials and the trials each took to "
+        "pass; `figures/replay.png`: the greedy replay's path coloured by option) and the "
+        "greedy replay's MCAP log (`logs/replay.mcap`, each switch of option an event; open it "
+        "in Foxglove).",
         "",
     ]
     return lines

@@ -12,6 +12,7 @@ from test_experiment3 import TINY as TINY3
 from robot.experiments.experiment1 import Exp1Config
 from robot.experiments.paper import PAPER
 from robot.experiments.report import VERDICT_RULE
+from robot.mcap_log import summarise
 from robot.report import EXPERIMENTS, reproduce
 
 TINY1 = Exp1Config(demo_seconds=40.0, n_tests=2, max_trials=2, other_tests=1,
@@ -55,9 +56,17 @@ def test_summary_has_the_documented_shape(tmp_path):
     assert "## Experiment 3" in report and "## Experiment 2" in report
     assert {"similarity", "common", "after_sharing"} <= set(summary["experiment2"])
     assert (tmp_path / "experiment3" / "skill_graph.graphml").exists()
+    e3_files = {p.relative_to(tmp_path / "experiment3").as_posix()
+                for p in (tmp_path / "experiment3").rglob("*") if p.is_file()}
+    assert {"hallway.rules", "circle.rules", "skill_graph.graphml", "skill_graph.json",
+            "figures/sos_learning.png", "figures/replay.png", "logs/replay.mcap"} <= e3_files
     replay = e3["reported_test"]["replay"]  # the options that commanded each step, in runs
     assert sum(steps for _, steps in replay["runs"]) == replay["steps"]
     assert [name for name, _ in replay["runs"]] == replay["sequence"]
+    log = summarise(tmp_path / "experiment3" / "logs" / "replay.mcap")
+    assert log.channel_counts["/responses"] == replay["steps"]  # the same episode, logged
+    # its start, one event per run of an option (its switches) and its end
+    assert log.channel_counts["/events"] == len(replay["runs"]) + 2
 
 
 def test_an_experiment_alone_and_unknown_names(tmp_path):
