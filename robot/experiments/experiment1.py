@@ -101,6 +101,7 @@ __all__ = [
     "first_trials",
     "hallway_env",
     "learn",
+    "planned_stages",
     "run",
     "stage_seeds",
     "tree",
@@ -645,6 +646,22 @@ class Experiment1Result:
         return out
 
 
+def planned_stages(config: Exp1Config) -> dict[str, int]:
+    """The ``progress`` calls :func:`run` makes per stage, known from ``config`` before it
+    runs: one each for the demonstrations, the learning, the tree, the levels' first trials
+    and the activations, one per refined level and angle and one per other angle (fewer when
+    the tree has fewer levels or no 8-SRU test passed).
+
+    Examples
+    --------
+    >>> sum(planned_stages(Exp1Config()).values())
+    15
+    """
+    return {"demonstrations": 1, "learning": 1, "resolution": 1, "levels": 1,
+            "refinement": len(config.refine_levels) * len(config.angles),
+            "other angles": len(config.other_angles), "activation": 1}
+
+
 def run(config: Exp1Config, *, seed: int = 0, executor: cf.Executor | None = None,
         progress: Progress | None = None) -> Experiment1Result:
     """Run experiment 1 (no files: :func:`write` writes them).
@@ -657,7 +674,8 @@ def run(config: Exp1Config, *, seed: int = 0, executor: cf.Executor | None = Non
     executor : concurrent.futures.Executor, optional
         Where the refinement tests run (default: in this process).
     progress : callable, optional
-        ``progress(stage, n)`` after each piece of work.
+        ``progress(stage, n)`` after each piece of work (:func:`planned_stages` says how
+        many).
     """
     seed = check_run(config, Exp1Config, seed)
     tick = progress or no_progress
@@ -683,8 +701,8 @@ def run(config: Exp1Config, *, seed: int = 0, executor: cf.Executor | None = Non
         graph = resolution_provenance(SkillGraph.from_skills(initial), rbt_)
         tick("resolution", 1)
         # 4. every level once from each angle
-        profiles, level_rows, level_runs = first_trials(
-            config, levels, env, seed=seed, progress=lambda: tick("levels", 1))
+        profiles, level_rows, level_runs = first_trials(config, levels, env, seed=seed)
+        tick("levels", 1)
 
         # 5. AHC refinement of the small levels
         def tests(skill: Skill, n: int, seed: int, angle: float) -> TestStats:

@@ -90,6 +90,7 @@ __all__ = [
     "Experiment2Result",
     "default_refine_params",
     "demonstrator",
+    "planned_stages",
     "run",
     "stage_seeds",
     "write",
@@ -404,6 +405,23 @@ def _task(task: str, config: Exp2Config, s: Mapping[str, int], ex: cf.Executor,
     tuned = first.skill if first is not None and first.skill is not None else levels[used]
     return TaskResult(demos, sk, LearningFigures.of(learner), resolution, tuple(rows), wanted,
                       used, tried, replace(tuned, name=task), first is not None)
+
+
+def planned_stages(config: Exp2Config) -> dict[str, int]:
+    """The ``progress`` calls :func:`run` makes per stage, as far as ``config`` tells them
+    before it runs: per task one each for the demonstrations, the learning and the levels,
+    and one refinement of the paper's level (more when a larger level must be tried);
+    the similarity; the common SRUs' baseline and one verification per SRU of the smaller
+    level (the most pairs it can share; fewer when candidates run out); the laps.
+
+    Examples
+    --------
+    >>> planned_stages(Exp2Config())["verify"]
+    8
+    """
+    return {"demonstrations": len(TASKS), "learning": len(TASKS), "levels": len(TASKS),
+            "refinement": len(TASKS), "similarity": 1, "baseline": 1,
+            "verify": min(int(config.levels[t]) for t in TASKS), "laps": 1}
 
 
 def run(config: Exp2Config, *, seed: int = 0, executor: cf.Executor | None = None,

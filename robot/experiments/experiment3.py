@@ -84,7 +84,7 @@ from .stages import (
 )
 
 __all__ = ["STATE_GRID", "Exp3Config", "Experiment3Result", "learn_skills", "obstacle_env",
-           "option_runs", "replay_options", "run", "stage_seeds", "write"]
+           "option_runs", "planned_stages", "replay_options", "run", "stage_seeds", "write"]
 
 #: The grid of the SOS states: the distance to the obstacle's edge in 0.5 m cells up to 4 m,
 #: the heading relative to its edge in 45-degree cells, and each wall near (< 0.3 m), close
@@ -386,6 +386,18 @@ def _given(skills: object) -> tuple[Skill, Skill]:
         if not isinstance(sk, Skill):
             raise TypeError(f"skills: expected rulebase.Skill objects, but got {sk!r}")
     return hallway, circle
+
+
+def planned_stages(config: Exp3Config) -> dict[str, int]:
+    """The ``progress`` calls :func:`run` makes per stage: the skills, one per SOS test, the
+    report.
+
+    Examples
+    --------
+    >>> planned_stages(Exp3Config.quick())
+    {'skills': 1, 'tests': 3, 'report': 1}
+    """
+    return {"skills": 1, "tests": config.n_tests, "report": 1}
 
 
 def run(config: Exp3Config, *, seed: int = 0, executor: cf.Executor | None = None,

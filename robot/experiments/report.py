@@ -69,8 +69,8 @@ def _clean(obj: object) -> object:
 @dataclass(frozen=True)
 class Experiment:
     """One experiment :func:`reproduce` runs: its module holds ``config`` (a class with
-    ``quick()``), ``run(config, *, seed, executor, progress) -> result`` and
-    ``write(result, out)``."""
+    ``quick()``), ``planned_stages(config) -> {stage: progress calls}``,
+    ``run(config, *, seed, executor, progress) -> result`` and ``write(result, out)``."""
 
     module: str
     config: str
@@ -112,21 +112,55 @@ def _configs(quick: bool, config: object, experiments: Sequence[str] | None
     return out
 
 
-def _ticker(name: str, progress: bool) -> tuple[Callable[[str, int], None], Callable[[], None]]:
-    """``progress(stage, n)`` for experiment ``name`` (a tqdm bar, or nothing) and its close."""
+class StageBar:
+    """``progress(stage, n)`` of one experiment on a bar whose total, the stages planned
+    from the config (``planned_stages``), is known before the experiment runs, so the bar
+    shows an estimate of the time left.  A stage that runs more often than planned (a
+    larger level tried, more candidates verified) raises the total; at :meth:`close`, the
+    total is what ran.
+
+    Parameters
+    ----------
+    bar : tqdm-like
+        Has ``total``, ``n``, ``update``, ``set_postfix_str``, ``refresh`` and ``close``.
+    planned : mapping of str to int
+        Stage -> progress calls planned.
+    """
+
+    def __init__(self, bar: Any, planned: Mapping[str, int]) -> None:
+        self.bar = bar
+        self.planned = dict(planned)
+        self.done: dict[str, int] = {}
+
+    def __call__(self, stage: str, n: int) -> None:
+        self.done[stage] = self.done.get(stage, 0) + n
+        extra = self.done[stage] - self.planned.get(stage, 0)
+        if extra > 0:  # beyond the plan: the total grows by what is beyond it
+            self.planned[stage] = self.done[stage]
+            self.bar.total = sum(self.planned.values())
+        left = self.planned.get(stage, 0) - self.done[stage]
+        self.bar.set_postfix_str(f"{stage} {self.done[stage]}/{self.done[stage] + left}",
+                                 refresh=False)
+        self.bar.update(n)
+
+    def close(self) -> None:
+        """The total set to what ran, then the bar closed."""
+        self.bar.total = sum(self.done.values())
+        self.bar.refresh()
+        self.bar.close()
+
+
+def _ticker(name: str, progress: bool, planned: Mapping[str, int]
+            ) -> tuple[Callable[[str, int], None], Callable[[], None]]:
+    """``progress(stage, n)`` for experiment ``name`` (a tqdm bar with the ``planned``
+    stages as its total, or nothing) and its close."""
     if not progress:
         return (lambda stage, n: None), (lambda: None)
     from tqdm.auto import tqdm
 
-    # no total: the number of stages depends on what is learned (the tree's levels, the
-    # common-SRU candidates)
-    bar = tqdm(desc=name.replace("experiment", "experiment "), unit="stage")
-
-    def tick(stage: str, n: int) -> None:
-        bar.set_postfix_str(stage)
-        bar.update(n)
-
-    return tick, bar.close
+    bar = StageBar(tqdm(desc=name.replace("experiment", "experiment "), unit="stage",
+                        total=sum(planned.values())), planned)
+    return bar, bar.close
 
 
 def reproduce(
@@ -178,7 +212,7 @@ def reproduce(
     try:
         for name, cfg in configs.items():
             module = EXPERIMENTS[name].load()
-            tick, close = _ticker(name, progress)
+            tick, close = _ticker(name, progress, module.planned_stages(cfg))
             t0 = time.perf_counter()
             try:
                 results[name] = module.run(cfg, seed=seed, executor=executor, progress=tick)

@@ -6,6 +6,7 @@ from robot.experiments.experiment1 import LevelTrial, OtherAngleRow, RefinementR
 from robot.experiments.paper import PAPER
 from robot.experiments.report import (
     VERDICT_RULE,
+    StageBar,
     compress_runs,
     first_trial_table,
     other_angles_table,
@@ -159,3 +160,44 @@ def test_a_long_replay_is_compressed_with_its_switches():
     # a summary without the steps of each run still gives the options, compressed
     old = {**rep, "replay": {"outcome": "success", "steps": 10, "sequence": ["a", "b"]}}
     assert reported_test_lines(old)[2].strip() == "a -> b"
+
+
+class _Bar:
+    """What StageBar needs of a tqdm bar."""
+
+    def __init__(self, total):
+        self.total, self.n, self.postfix, self.closed = total, 0, "", False
+
+    def update(self, n):
+        self.n += n
+
+    def set_postfix_str(self, s, refresh=True):
+        self.postfix = s
+
+    def refresh(self):
+        pass
+
+    def close(self):
+        self.closed = True
+
+
+def test_progress_bars_have_a_total_before_the_run_and_grow_past_the_plan():
+    planned = {"demonstrations": 1, "refinement": 2, "verify": 3}
+    bar = _Bar(sum(planned.values()))
+    tick = StageBar(bar, planned)
+    tick("demonstrations", 1)
+    tick("refinement", 1)
+    assert (bar.n, bar.total, bar.postfix) == (2, 6, "refinement 1/2")
+    tick("refinement", 1)
+    tick("refinement", 1)  # a larger level tried: beyond the plan
+    assert (bar.n, bar.total) == (4, 7)
+    tick("verify", 1)
+    tick.close()  # two verifications fewer than planned: the total is what ran
+    assert (bar.n, bar.total, bar.closed) == (5, 5, True)
+    from robot.experiments import experiment1, experiment2, experiment3
+
+    for module, config in ((experiment1, experiment1.Exp1Config.quick()),
+                           (experiment2, experiment2.Exp2Config.quick()),
+                           (experiment3, experiment3.Exp3Config.quick())):
+        assert sum(module.planned_stages(config).values()) > 3, module.__name__
+    assert experiment3.planned_stages(experiment3.Exp3Config.quick())["tests"] == 3

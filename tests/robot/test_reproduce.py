@@ -26,8 +26,30 @@ def _figures(summary):
             if k not in ("wall_time_s", "experiment_time_s", "workers", "scheduler")}
 
 
-def test_summary_has_the_documented_shape(tmp_path):
+def test_summary_has_the_documented_shape(tmp_path, monkeypatch):
+    import robot.experiments.report as report_module
+
+    seen = {}  # experiment -> (stages planned before it ran, progress calls made)
+
+    def ticker(name, progress, planned):
+        seen[name] = (dict(planned), {})
+
+        def tick(stage, n):
+            seen[name][1][stage] = seen[name][1].get(stage, 0) + n
+
+        return tick, lambda: None
+
+    monkeypatch.setattr(report_module, "_ticker", ticker)
     summary = reproduce(tmp_path, seed=3, workers=0, progress=False, config=TINY)
+    # every experiment's bar had a total before it ran, of the stages it then ran
+    assert set(seen) == set(EXPERIMENTS)
+    for name, (planned, done) in seen.items():
+        assert set(done) <= set(planned), name
+    assert seen["experiment3"][0] == seen["experiment3"][1] == {"skills": 1, "tests": 2,
+                                                                "report": 1}
+    planned1, done1 = seen["experiment1"]
+    assert {k: v for k, v in done1.items() if k != "other angles"} == {
+        k: v for k, v in planned1.items() if k != "other angles"}
     assert set(summary["experiment_time_s"]) == set(EXPERIMENTS)
     on_disk = json.loads((tmp_path / "summary.json").read_text())
     assert on_disk == summary
