@@ -552,8 +552,9 @@ def _report_experiment1(r: Experiment1Result) -> list[str]:
         "- Quick settings use far fewer tests and trials than the paper's 100 x 100; "
         "their rates and means are noisy.",
         "",
-        "Files: `experiment1/` holds the rule files (`.rules`, and the final skill as "
-        "`.json`, `.fll`, `.fcl`, `.tex`), the skill graph (`.graphml`, node-link `.json`), "
+        "Files: `experiment1/` holds the demonstrations (`demos.csv`), the rule files "
+        "(`.rules`, and the final skill as `.json`, `.fll`, `.fcl`, `.tex`), the skill graph "
+        "(`.graphml`, node-link `.json`), "
         "figures (`figures/*.png`) and MCAP logs (`logs/*.mcap`, open them in Foxglove).",
         "",
     ]
@@ -668,9 +669,10 @@ def _report_experiment2(r: Experiment2Result) -> list[str]:
     lines += [
         "Greedy laps (Fig. 16): " + "; ".join(laps) + ".",
         "",
-        "Files: `experiment2/` holds each skill's rule files (initial, level, refined, shared), "
-        "the skill graph with the shared SRUs (`skill_graph.graphml`), figures and MCAP logs "
-        "of the shared skills.",
+        "Files: `experiment2/` holds each skill's demonstrations (`<skill>_demos.csv`) and rule "
+        "files (initial, level, refined, shared), the skill graph with the shared SRUs "
+        "(`skill_graph.graphml`, node-link `skill_graph.json`), figures (`figures/*.png`) and "
+        "MCAP logs of the shared skills (`logs/*.mcap`).",
         "",
     ]
     return lines
@@ -745,8 +747,9 @@ def reported_test_lines(rep: Mapping[str, Any]) -> list[str]:
         runs = [(str(n), 1) for n in replay["sequence"]]
         unit = "options in order (the steps of each are not recorded)"
     else:
-        unit = (f"runs of one option, `x N` for N control steps (`{NEW_OPTION}`: a new SRU or "
-                "a candidate)")
+        unit = "runs of one option, `x N` for N control steps" + (
+            f" (`{NEW_OPTION}`: a new SRU or a candidate)"
+            if any(n == NEW_OPTION for n, _ in runs) else "")
     passed = rep["first_success"]
     last = list(rep.get("last_sequence") or [])
     if passed is None:

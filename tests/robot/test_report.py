@@ -154,6 +154,7 @@ def test_a_long_replay_is_compressed_with_its_switches():
     head, _, policy = reported_test_lines(rep)
     assert "it passed on trial 41, with 2 switches between options" in head
     assert "timeout after 1500 steps and 201 switches" in head
+    assert "`new`" not in head  # said only where a new SRU acted
     assert policy.strip().startswith("hallway x 148 -> circle x 40 -> hallway x 3 -> circle")
     assert "... (195 more switches) ..." in policy and len(policy) < 200
     assert compress_runs([]) == "-"

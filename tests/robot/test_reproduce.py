@@ -87,6 +87,9 @@ def test_summary_has_the_documented_shape(tmp_path, monkeypatch):
     assert [name for name, _ in replay["runs"]] == replay["sequence"]
     log = summarise(tmp_path / "experiment3" / "logs" / "replay.mcap")
     assert log.channel_counts["/responses"] == replay["steps"]  # the same episode, logged
+    for name in ("figures/sos_learning.png", "figures/replay.png", "logs/replay.mcap",
+                 "skill_graph.json"):  # report.md's list of experiment 3's files
+        assert f"`{name}`" in report, name
     # its start, one event per run of an option (its switches) and its end
     assert log.channel_counts["/events"] == len(replay["runs"]) + 2
 
