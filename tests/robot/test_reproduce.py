@@ -190,3 +190,24 @@ def test_the_report_reads_the_zigzag_claim_off_the_levels():
     assert _zigzag_difference(bottom_fails) == []
     smaller_fail = [row(64, True, 0.3, 0.1, 0.3), row(8, False, 0, 0.2, 0)]
     assert _zigzag_difference(smaller_fail) == []
+
+
+@pytest.mark.slow
+def test_the_quick_run_writes_what_the_readme_says(tmp_path):
+    """README: each experiment folder holds rule files, the skill graph (GraphML and node-link
+    JSON), figures and MCAP logs; experiments 1 and 2 their demonstrations; report.md has a
+    verdict on every row with a paper column."""
+    reproduce(tmp_path, quick=True, seed=0, progress=False)
+    for name in EXPERIMENTS:
+        folder = tmp_path / name
+        for pattern in ("*.rules", "skill_graph.graphml", "skill_graph.json", "figures/*.png",
+                        "logs/*.mcap"):
+            assert list(folder.glob(pattern)), (name, pattern)
+    for name in ("experiment1", "experiment2"):
+        assert list((tmp_path / name).glob("*demos.csv")), name
+    assert {p.suffix for p in (tmp_path / "experiment1").glob("final_8.*")} == {
+        ".rules", ".json", ".fll", ".fcl", ".tex"}
+    report = (tmp_path / "report.md").read_text()
+    for line in report.splitlines():
+        if line.startswith("| ") and "| paper |" in line:
+            assert "| verdict |" in line, line  # a table with a paper column has verdicts
