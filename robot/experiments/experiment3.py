@@ -45,18 +45,30 @@ says what each measured):
 from __future__ import annotations
 
 import concurrent.futures as cf
+import itertools
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 
 from planner import InlineExecutor, sweep_seeds
-from planner.sos import PolicyRun, SOSParams, SOSResult, check_skills, run_policy, synthesize
+from planner.sos import (
+    NEW_OPTION,
+    PolicyRun,
+    SOSParams,
+    SOSResult,
+    check_skills,
+    run_policy,
+    synthesize,
+)
 from rulebase import Skill
 
 from ..envs import make_env
+from ..trajectory import Trajectory
 from .artefacts import Artefacts
 from .paper import PAPER
 from .stages import (
@@ -72,7 +84,7 @@ from .stages import (
 )
 
 __all__ = ["STATE_GRID", "Exp3Config", "Experiment3Result", "learn_skills", "obstacle_env",
-           "run", "stage_seeds", "write"]
+           "option_runs", "planned_stages", "replay_options", "run", "stage_seeds", "write"]
 
 #: The grid of the SOS states: the distance to the obstacle's edge in 0.5 m cells up to 4 m,
 #: the heading relative to its edge in 45-degree cells, and each wall near (< 0.3 m), close
@@ -212,6 +224,50 @@ def _test_row(r: SOSResult, i: int) -> dict[str, object]:
     }
 
 
+def replay_options(skills: tuple[Skill, ...], env: gym.Env,
+                   trajectory: Trajectory) -> tuple[str, ...]:
+    """The option that commanded each control step of a greedy replay in ``env``.
+
+    A step belongs to the learned skill whose action on that step's stimuli (reordered to
+    the environment's responses and clipped to its action space, as the SOS executes a
+    skill) is the command given; where two skills give it, to the one of the step before,
+    else the first; where none does, to :data:`planner.sos.NEW_OPTION` (a new SRU's or a
+    candidate's crisp action).
+
+    Examples
+    --------
+    >>> option_runs(("hallway", "hallway", "circle", "hallway"))
+    (('hallway', 2), ('circle', 1), ('hallway', 1))
+    """
+    base = env.unwrapped
+    names = [v.name for v in base.responses]
+    low = np.asarray(env.action_space.low, dtype=np.float64)
+    high = np.asarray(env.action_space.high, dtype=np.float64)
+    index = {n: j for j, n in enumerate(trajectory.stimulus_names)}
+    X = np.asarray(trajectory.stimuli, dtype=np.float64)
+    actions = np.asarray(trajectory.actions, dtype=np.float64)
+    commands = []
+    for sk in skills:
+        cols = [index[n] for n in sk.stimulus_names]
+        order = [sk.response_names.index(n) for n in names]
+        y = np.atleast_2d(sk.act(X[: len(actions)][:, cols]))[:, order]
+        commands.append(np.clip(y, low, high).astype(env.action_space.dtype))
+    out: list[str] = []
+    for k, a in enumerate(actions):
+        match = [sk.name for sk, y in zip(skills, commands, strict=True)
+                 if np.allclose(y[k], a, rtol=1e-5, atol=1e-6)]
+        if not match:
+            out.append(NEW_OPTION)
+        else:
+            out.append(out[-1] if out and out[-1] in match else match[0])
+    return tuple(out)
+
+
+def option_runs(options: tuple[str, ...]) -> tuple[tuple[str, int], ...]:
+    """Runs of the same option: ``(name, steps)`` in order."""
+    return tuple((name, len(list(run))) for name, run in itertools.groupby(options))
+
+
 def _mean_var(values: list[float]) -> tuple[float | None, float | None]:
     if not values:
         return None, None
@@ -235,6 +291,12 @@ class Experiment3Result:
         The reported test (the first that succeeded, else 0).
     replay : PolicyRun
         The greedy replay of the reported test's policy.
+    replay_trajectory : Trajectory or None
+        Its path, stimuli and commands.
+    replay_options : tuple of str
+        The option that commanded each of its control steps (:func:`replay_options`).
+    replay_seed : int
+        The seed of the replay's ``env.reset`` (:func:`write` replays it again to log it).
     """
 
     config: Exp3Config
@@ -244,6 +306,9 @@ class Experiment3Result:
     tests: tuple[SOSResult, ...]
     reported: int
     replay: PolicyRun
+    replay_trajectory: Trajectory | None = None
+    replay_options: tuple[str, ...] = ()
+    replay_seed: int = 0
 
     @property
     def reported_result(self) -> SOSResult:
@@ -303,7 +368,8 @@ class Experiment3Result:
             "policy": rep.policy(),
             "new_srus": where,
             "replay": {"outcome": self.replay.outcome, "steps": self.replay.steps,
-                       "sequence": list(self.replay.sequence)},
+                       "sequence": list(self.replay.sequence),
+                       "runs": [[n, c] for n, c in option_runs(self.replay_options)]},
             "files": {"new_srus": "new_srus.rules" if new is not None else None,
                       "graphml": "skill_graph.graphml", "node_link": "skill_graph.json",
                       "skills": ["hallway.rules", "circle.rules"]},
@@ -320,6 +386,18 @@ def _given(skills: object) -> tuple[Skill, Skill]:
         if not isinstance(sk, Skill):
             raise TypeError(f"skills: expected rulebase.Skill objects, but got {sk!r}")
     return hallway, circle
+
+
+def planned_stages(config: Exp3Config) -> dict[str, int]:
+    """The ``progress`` calls :func:`run` makes per stage: the skills, one per SOS test, the
+    report.
+
+    Examples
+    --------
+    >>> planned_stages(Exp3Config.quick())
+    {'skills': 1, 'tests': 3, 'report': 1}
+    """
+    return {"skills": 1, "tests": config.n_tests, "report": 1}
 
 
 def run(config: Exp3Config, *, seed: int = 0, executor: cf.Executor | None = None,
@@ -373,19 +451,109 @@ def run(config: Exp3Config, *, seed: int = 0, executor: cf.Executor | None = Non
     try:
         replay = run_policy(ordered[pick], env, seed=s_eval, options=dict(config.options),
                             max_steps=config.max_steps)
+        path = env.unwrapped.trajectory
+        steps = replay_options((hallway, circle), env, path)
     finally:
         env.close()
     tick("report", 1)
     return Experiment3Result(config, "learned" if skills is None else "given", hallway, circle,
-                             ordered, pick, replay)
+                             ordered, pick, replay, path, steps, int(s_eval))
+
+
+#: Colours of the options in the replay's figure.
+_OPTION_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple")
+
+
+def _plot_learning(result: Experiment3Result) -> Figure:
+    """Each test's trials: the control steps each lasted, its first pass starred, and the
+    trials each test took to pass (a test that did not pass drawn apart, at the cap)."""
+    c = result.config
+    fig = Figure(figsize=(9.6, 3.8))
+    FigureCanvasAgg(fig)
+    curve, bars = fig.subplots(1, 2, gridspec_kw={"width_ratios": [3, 2]})
+    for i, r in enumerate(result.tests):
+        trials = np.arange(1, len(r.steps) + 1)
+        line, = curve.plot(trials, r.steps, lw=0.9, label=f"test {i}")
+        if r.first_success is not None:
+            curve.plot([r.first_success], [r.steps[r.first_success - 1]], "*", ms=10,
+                       color=line.get_color())
+    curve.set_xlabel("trial")
+    curve.set_ylabel("control steps of the trial")
+    curve.set_title("SOS learning: each test's trials (* its first pass)", fontsize=9)
+    if len(result.tests) <= 10:
+        curve.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    used = [r.first_success for r in result.tests]
+    xs = np.arange(len(used))
+    passed = [u is not None for u in used]
+    if any(passed):
+        bars.bar(xs[passed], [u for u in used if u is not None], color="tab:blue",
+                 label="trials to pass")
+    if not all(passed):
+        bars.bar(xs[~np.asarray(passed)], [c.max_trials] * (len(used) - sum(passed)),
+                 color="none", edgecolor="tab:red", hatch="//",
+                 label=f"no pass within {c.max_trials} trials")
+    p = PAPER.experiment3
+    bars.axhline(p.robot_trials_mean, color="0.3", ls="--", lw=0.9,
+                 label=f"paper (robot): {p.robot_trials_mean:g}")
+    bars.set_xlabel("test")
+    bars.set_xticks(xs)
+    bars.set_ylabel("trials")
+    bars.set_ylim(0, max(c.max_trials, p.robot_trials_mean) * 1.15)
+    bars.set_title("Trials to pass, per test", fontsize=9)
+    bars.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2)
+    fig.tight_layout()
+    return fig
+
+
+def _plot_replay(result: Experiment3Result, world: object) -> Figure:
+    """The greedy replay's path over the map, coloured by the option that commanded it."""
+    from ..plotting import plot_trajectories
+
+    path = result.replay_trajectory
+    if path is None:
+        raise ValueError("result: expected the replay's trajectory, but it has none")
+    rp = result.replay
+    fig = plot_trajectories(world, path, robot_every=0.0,
+                            title=f"Greedy replay of test {result.reported}'s policy: "
+                                  f"{rp.outcome} after {rp.steps} steps")
+    ax = fig.axes[0]
+    names = list(dict.fromkeys(result.replay_options))
+    colour = {n: _OPTION_COLOURS[k % len(_OPTION_COLOURS)] for k, n in enumerate(names)}
+    k = 0
+    for name, n in option_runs(result.replay_options):
+        # step j moves the robot from pose j to pose j + 1
+        ax.plot(path.x[k:k + n + 1], path.y[k:k + n + 1], color=colour[name], lw=2.2,
+                solid_capstyle="butt")
+        k += n
+    from matplotlib.lines import Line2D
+
+    ax.legend([Line2D([], [], color=colour[n], lw=2.2) for n in names], names, fontsize=8,
+              loc="upper left", bbox_to_anchor=(1.0, 1.0), title="option")
+    fig.tight_layout()
+    return fig
 
 
 def write(result: Experiment3Result, out: Path) -> None:
     """Write experiment 3's files into ``out``: the skills (``hallway.rules``,
-    ``circle.rules``), the reported test's new SRUs (``new_srus.rules``, when there are any)
-    and its skill graph."""
+    ``circle.rules``), the reported test's new SRUs (``new_srus.rules``, when there are any),
+    its skill graph, the figures (``figures/sos_learning.png``: every test's trials and the
+    trials to pass; ``figures/replay.png``: the greedy replay's path coloured by option) and
+    the MCAP log of the greedy replay (``logs/replay.mcap``, each switch an event)."""
+    c = result.config
     files = Artefacts(out)
     files.skills({"hallway": result.hallway, "circle": result.circle})
     if result.new_skill is not None:
         files.skill("new_srus", result.new_skill)
     files.graph(result.reported_result.graph)
+    files.figure("sos_learning", _plot_learning(result))
+    env = obstacle_env(**c.obstacle_env)
+    try:
+        if result.replay_trajectory is not None:
+            files.figure("replay", _plot_replay(result, env.world))
+        files.policy_log(
+            "replay", env,
+            lambda e: run_policy(result.reported_result, e, seed=result.replay_seed,
+                                 options=dict(c.options), max_steps=c.max_steps),
+            options=dict(c.options), labels=result.replay_options)
+    finally:
+        env.close()

@@ -11,6 +11,8 @@ from test_experiment3 import TINY as TINY3
 
 from robot.experiments.experiment1 import Exp1Config
 from robot.experiments.paper import PAPER
+from robot.experiments.report import VERDICT_RULE
+from robot.mcap_log import summarise
 from robot.report import EXPERIMENTS, reproduce
 
 TINY1 = Exp1Config(demo_seconds=40.0, n_tests=2, max_trials=2, other_tests=1,
@@ -24,8 +26,30 @@ def _figures(summary):
             if k not in ("wall_time_s", "experiment_time_s", "workers", "scheduler")}
 
 
-def test_summary_has_the_documented_shape(tmp_path):
+def test_summary_has_the_documented_shape(tmp_path, monkeypatch):
+    import robot.experiments.report as report_module
+
+    seen = {}  # experiment -> (stages planned before it ran, progress calls made)
+
+    def ticker(name, progress, planned):
+        seen[name] = (dict(planned), {})
+
+        def tick(stage, n):
+            seen[name][1][stage] = seen[name][1].get(stage, 0) + n
+
+        return tick, lambda: None
+
+    monkeypatch.setattr(report_module, "_ticker", ticker)
     summary = reproduce(tmp_path, seed=3, workers=0, progress=False, config=TINY)
+    # every experiment's bar had a total before it ran, of the stages it then ran
+    assert set(seen) == set(EXPERIMENTS)
+    for name, (planned, done) in seen.items():
+        assert set(done) <= set(planned), name
+    assert seen["experiment3"][0] == seen["experiment3"][1] == {"skills": 1, "tests": 2,
+                                                                "report": 1}
+    planned1, done1 = seen["experiment1"]
+    assert {k: v for k, v in done1.items() if k != "other angles"} == {
+        k: v for k, v in planned1.items() if k != "other angles"}
     assert set(summary["experiment_time_s"]) == set(EXPERIMENTS)
     on_disk = json.loads((tmp_path / "summary.json").read_text())
     assert on_disk == summary
@@ -40,6 +64,11 @@ def test_summary_has_the_documented_shape(tmp_path):
     assert e["learning"]["initial_srus"] > 8
     report = (tmp_path / "report.md").read_text()
     assert f"| initial SRUs | {PAPER.experiment1.initial_srus} |" in report
+    assert report.count(VERDICT_RULE) == 1
+    assert "| paper | verdict |" in report  # the first-trial and refinement tables
+    for table in ("first trial | zig-zag", "tests x max trials | achievement rate",
+                  "threshold | candidates | paper | verdict", "| | paper | here | verdict |"):
+        assert table in report, table
     files = {p.name for p in (tmp_path / "experiment1").rglob("*")}
     assert {"initial.rules", "level_008.rules", "skill_graph.graphml", "demos.csv",
             "fig15_activation.png", "demonstrator_30deg.mcap"} <= files
@@ -49,6 +78,20 @@ def test_summary_has_the_documented_shape(tmp_path):
     assert "## Experiment 3" in report and "## Experiment 2" in report
     assert {"similarity", "common", "after_sharing"} <= set(summary["experiment2"])
     assert (tmp_path / "experiment3" / "skill_graph.graphml").exists()
+    e3_files = {p.relative_to(tmp_path / "experiment3").as_posix()
+                for p in (tmp_path / "experiment3").rglob("*") if p.is_file()}
+    assert {"hallway.rules", "circle.rules", "skill_graph.graphml", "skill_graph.json",
+            "figures/sos_learning.png", "figures/replay.png", "logs/replay.mcap"} <= e3_files
+    replay = e3["reported_test"]["replay"]  # the options that commanded each step, in runs
+    assert sum(steps for _, steps in replay["runs"]) == replay["steps"]
+    assert [name for name, _ in replay["runs"]] == replay["sequence"]
+    log = summarise(tmp_path / "experiment3" / "logs" / "replay.mcap")
+    assert log.channel_counts["/responses"] == replay["steps"]  # the same episode, logged
+    for name in ("figures/sos_learning.png", "figures/replay.png", "logs/replay.mcap",
+                 "skill_graph.json"):  # report.md's list of experiment 3's files
+        assert f"`{name}`" in report, name
+    # its start, one event per run of an option (its switches) and its end
+    assert log.channel_counts["/events"] == len(replay["runs"]) + 2
 
 
 def test_an_experiment_alone_and_unknown_names(tmp_path):
@@ -147,3 +190,24 @@ def test_the_report_reads_the_zigzag_claim_off_the_levels():
     assert _zigzag_difference(bottom_fails) == []
     smaller_fail = [row(64, True, 0.3, 0.1, 0.3), row(8, False, 0, 0.2, 0)]
     assert _zigzag_difference(smaller_fail) == []
+
+
+@pytest.mark.slow
+def test_the_quick_run_writes_what_the_readme_says(tmp_path):
+    """README: each experiment folder holds rule files, the skill graph (GraphML and node-link
+    JSON), figures and MCAP logs; experiments 1 and 2 their demonstrations; report.md has a
+    verdict on every row with a paper column."""
+    reproduce(tmp_path, quick=True, seed=0, progress=False)
+    for name in EXPERIMENTS:
+        folder = tmp_path / name
+        for pattern in ("*.rules", "skill_graph.graphml", "skill_graph.json", "figures/*.png",
+                        "logs/*.mcap"):
+            assert list(folder.glob(pattern)), (name, pattern)
+    for name in ("experiment1", "experiment2"):
+        assert list((tmp_path / name).glob("*demos.csv")), name
+    assert {p.suffix for p in (tmp_path / "experiment1").glob("final_8.*")} == {
+        ".rules", ".json", ".fll", ".fcl", ".tex"}
+    report = (tmp_path / "report.md").read_text()
+    for line in report.splitlines():
+        if line.startswith("| ") and "| paper |" in line:
+            assert "| verdict |" in line, line  # a table with a paper column has verdicts
