@@ -65,7 +65,7 @@ from rulebase.types import FloatArray
 
 from ..demonstrators import make_demonstrator
 from ..laser import hallway_stimuli
-from ..plotting import plot_trajectories
+from ..plotting import plot_refinement_trials, plot_trajectories
 from ..simulate import EpisodeResult, as_policy, run_episode
 from .artefacts import ALL_FORMATS, Artefacts
 from .stages import (
@@ -804,12 +804,12 @@ def _plot_turn_profiles(profiles: Mapping[str, TurnProfile]) -> Figure:
 
 
 def _plot_refinement(rows: tuple[RefinementRow, ...]) -> Figure:
-    fig, ax = _axes()
-    for row in rows:
-        used = [t if t is not None else math.nan for t in row.figures.trials_used]
-        ax.plot(sorted(used), ".-", label=f"{row.srus} SRUs, {row.start_angle_deg:g} deg")
-    return _finish(fig, ax, "test (sorted)", "trials to pass", "AHC refinement: trials per test",
-                   legend_size=7)
+    """Trials per test of every level and angle, failed tests drawn apart at the cap."""
+    return plot_refinement_trials([
+        {"srus": r.srus, "start_angle_deg": r.start_angle_deg, "max_trials": r.figures.max_trials,
+         "success": list(r.figures.success),
+         "trials_used": [r.figures.max_trials if t is None else t for t in r.figures.trials_used]}
+        for r in rows])
 
 
 def write(result: Experiment1Result, out: Path) -> None:

@@ -219,12 +219,13 @@ class SweepFigures:
     trials_mean: float | None
     trials_var: float | None
     trials_used: tuple[int | None, ...]
+    success: tuple[bool, ...] = ()
 
     @classmethod
     def of(cls, stats: SweepStats) -> SweepFigures:
         f = stats.figures()
         return cls(f["tests"], f["max_trials"], f["achievement_rate"], f["trials_mean"],
-                   f["trials_var"], tuple(f["trials_used"]))
+                   f["trials_var"], tuple(f["trials_used"]), tuple(f["success"]))
 
     def summary(self) -> dict[str, object]:
         return {"tests": self.tests, "max_trials": self.max_trials,

@@ -67,3 +67,20 @@ def test_turn_profile_reads_the_turn_away_from_the_nearer_wall():
             turn_profile(quiet, n_positions=bad)
     with pytest.raises(ValueError, match=r"heading .* expected a finite number"):
         turn_profile(quiet, heading_deg=float("nan"))
+
+
+def test_refinement_figure_draws_every_level_and_its_failures_apart():
+    """Fig. refinement_trials: a level whose tests all fail still shows (as x at the cap)."""
+    from robot.experiments.experiment1 import RefinementRow, _plot_refinement
+    from robot.experiments.stages import SweepFigures
+
+    rows = (RefinementRow(8, 30.0, SweepFigures(3, 40, 2 / 3, 5.0, 1.0, (4, 6, None),
+                                                (True, True, False))),
+            RefinementRow(2, 30.0, SweepFigures(3, 40, 0.0, None, None, (None, None, None),
+                                                (False, False, False))))
+    ax = _plot_refinement(rows).axes[0]
+    crosses = [(x, y) for line in ax.lines if line.get_marker() == "x"
+               for x, y in zip(line.get_xdata(), line.get_ydata(), strict=True)]
+    assert len(crosses) == 4 and all(y == 40 for _, y in crosses)
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert any(t.startswith("2 SRUs") for t in labels)
