@@ -59,6 +59,7 @@ from matplotlib.figure import Figure
 from planner import InlineExecutor, RefineParams
 from planner.sweep import SweepStats
 from rulebase import Skill, SkillGraph, SkillLearner
+from rulebase.constraints import Interval, Options, validate
 from rulebase.resolution import resolution_provenance
 from rulebase.text import reading
 from rulebase.types import FloatArray
@@ -68,6 +69,14 @@ from ..laser import hallway_stimuli
 from ..plotting import plot_trajectories
 from ..simulate import EpisodeResult, as_policy, run_episode
 from .artefacts import ALL_FORMATS, Artefacts
+from .params import (
+    HallwayDemonstratorParams,
+    HallwayWorldParams,
+    LearnerParams,
+    params_of,
+    part,
+    sequence_of,
+)
 from .stages import (
     GRADED_RULE,
     HALLWAY_WORLD,
@@ -146,8 +155,8 @@ class Exp1Config:
     n_tests, max_trials, other_tests : int
         Refinement tests per level and angle, their trials at most, and the tests per other
         angle.
-    learner : dict
-        Keyword arguments of :class:`rulebase.SkillLearner`.
+    learner : LearnerParams
+        Keyword arguments of :class:`rulebase.SkillLearner` (a dict is built into one).
     max_steps : int or None
         Cap on the control steps of a trial: 90 s at 10 Hz, about twice what a pass at the
         demonstrator's speeds takes, so a robot that has learned to stop or to spin on the
@@ -155,10 +164,10 @@ class Exp1Config:
     refine_params : RefineParams or None
         The AHC's parameters (None: :meth:`planner.RefineParams.paper`; default
         :func:`default_refine_params`).
-    demonstrator : dict
+    demonstrator : HallwayDemonstratorParams
         Parameters of :class:`robot.demonstrators.HallwayDemonstrator`: the paper's rule,
         memoryless and graded as a person steers (:data:`~robot.experiments.stages.GRADED_RULE`).
-    world : dict
+    world : HallwayWorldParams
         Overrides of :data:`HALLWAY_WORLD` (``{"turn_length": 4.0, "turn_back_deg": None}``:
         the hallway with the right turn at the end).
     rbt_ranges : {"data", "variables"}
@@ -174,11 +183,12 @@ class Exp1Config:
     n_tests: int = 100
     max_trials: int = 100
     other_tests: int = 100
-    learner: dict[str, object] = field(default_factory=dict)
+    learner: LearnerParams = field(default_factory=LearnerParams)
     max_steps: int | None = 900
     refine_params: RefineParams | None = field(default_factory=default_refine_params)
-    demonstrator: dict[str, object] = field(default_factory=lambda: dict(GRADED_RULE))
-    world: dict[str, object] = field(default_factory=dict)
+    demonstrator: HallwayDemonstratorParams = field(
+        default_factory=lambda: HallwayDemonstratorParams.of(GRADED_RULE))
+    world: HallwayWorldParams = field(default_factory=HallwayWorldParams)
     rbt_ranges: str = "data"
 
     @classmethod
@@ -187,26 +197,43 @@ class Exp1Config:
         return cls(n_tests=6, max_trials=40, other_tests=2)
 
     def __post_init__(self) -> None:
-        # to be declared in rulebase/constraints.py's table when it lands
-        if self.rbt_ranges not in ("data", "variables"):
-            raise ValueError(f"Exp1Config rbt_ranges: expected 'data' or 'variables', "
-                             f"but got {self.rbt_ranges!r}")
+        validate(self, EXP1_CONSTRAINTS, "Exp1Config")
 
     @property
     def hallway(self) -> dict[str, object]:
         """The hallway environment's arguments (:class:`robot.envs.HallwayPassEnv`)."""
-        return {**HALLWAY_WORLD, **self.world}
+        return {**HALLWAY_WORLD, **self.world.as_dict()}
 
     def make_demonstrator(self, seed: int | None, **overrides: object) -> object:
         """The experiment's demonstrator (:attr:`demonstrator`, updated by ``overrides``;
         ``noise=0.0`` gives the rule without its turn noise)."""
-        return make_demonstrator("hallway", seed=seed, **{**self.demonstrator, **overrides})
+        return make_demonstrator("hallway", seed=seed,
+                                 **{**self.demonstrator.as_dict(), **overrides})
 
     def env_factory(self) -> Callable[[], gym.Env]:
         """A picklable factory of fresh hallway environments (for the refinement tests)."""
         import functools
 
-        return functools.partial(hallway_env, **self.world)
+        return functools.partial(hallway_env, **self.world.as_dict())
+
+
+#: :class:`Exp1Config`'s declared constraints (:func:`rulebase.constraints.validate`).
+EXP1_CONSTRAINTS: Mapping[str, object] = MappingProxyType({
+    "demo_seconds": Interval(float, 0, None, closed="neither"),
+    "angles": sequence_of(Interval(float)),
+    "other_angles": sequence_of(Interval(float)),
+    "refine_levels": sequence_of(Interval(int, 1, None)),
+    "activation_levels": sequence_of(Interval(int, 1, None)),
+    "n_tests": Interval(int, 1, None),
+    "max_trials": Interval(int, 1, None),
+    "other_tests": Interval(int, 0, None),
+    "learner": part(LearnerParams),
+    "max_steps": [None, Interval(int, 1, None)],
+    "refine_params": params_of(RefineParams, optional=True),
+    "demonstrator": part(HallwayDemonstratorParams),
+    "world": part(HallwayWorldParams),
+    "rbt_ranges": Options("data", "variables"),
+})
 
 
 def stage_seeds(seed: int) -> tuple[int, int, int, int, int]:
@@ -220,16 +247,16 @@ def demonstrate(config: Exp1Config, seed: int) -> Demonstrations:
     from .stages import demonstrate as record
 
     return record("hallway", seconds=config.demo_seconds, seed=seed,
-                  demonstrator=config.demonstrator, env_kwargs=config.hallway)
+                  demonstrator=config.demonstrator.as_dict(), env_kwargs=config.hallway)
 
 
 def learn(config: Exp1Config, demos: Demonstrations, seed: int) -> SkillLearner:
     """Stage 2: the fitted :class:`rulebase.SkillLearner` on the hallway's variables."""
     from .stages import learn as fit
 
-    env = hallway_env(**config.world)
+    env = hallway_env(**config.world.as_dict())
     try:
-        return fit(demos, env, name="hallway", seed=seed, params=config.learner)
+        return fit(demos, env, name="hallway", seed=seed, params=config.learner.as_dict())
     finally:
         env.close()
 

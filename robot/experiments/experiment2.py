@@ -59,6 +59,16 @@ from planner import InlineExecutor, RefineParams, RefineResult, evaluate
 from planner.verify import CommonSRUResult, candidate_table, find_common_srus
 from rulebase import Skill, SkillGraph
 from rulebase.common import similarity_matrix
+from rulebase.constraints import (
+    Boolean,
+    Custom,
+    Interval,
+    Options,
+    ParameterError,
+    Tuple,
+    check,
+    validate,
+)
 
 from ..demonstrators import make_demonstrator
 from ..envs import make_env
@@ -66,6 +76,7 @@ from ..plotting import plot_trajectories
 from ..simulate import EpisodeResult, run_episode
 from .artefacts import Artefacts
 from .paper import PAPER
+from .params import LearnerParams, OrbitDemonstratorParams, params_of, part
 from .stages import (
     Demonstrations,
     LearningFigures,
@@ -88,6 +99,7 @@ __all__ = [
     "TASKS",
     "Exp2Config",
     "Experiment2Result",
+    "Levels",
     "default_refine_params",
     "demonstrator",
     "run",
@@ -114,6 +126,24 @@ def default_refine_params() -> RefineParams:
 
 
 @dataclass(frozen=True)
+class Levels:
+    """The wanted number of SRUs of each task's skill (``levels[task]`` reads one)."""
+
+    ellipse: int
+    circle: int
+
+    def __post_init__(self) -> None:
+        for t in TASKS:
+            object.__setattr__(self, t, check(getattr(self, t), Interval(int, 1, None),
+                                              f"Levels {t}"))
+
+    def __getitem__(self, task: str) -> int:
+        if task not in TASKS:
+            raise KeyError(task)
+        return int(getattr(self, task))
+
+
+@dataclass(frozen=True)
 class Exp2Config:
     """Settings of experiment 2 (the paper's budgets are the defaults of the full run).
 
@@ -121,8 +151,9 @@ class Exp2Config:
     ----------
     demo_seconds : float
         Demonstration time per task (s, at 10 Hz).
-    levels : dict
-        The wanted number of SRUs of each skill (the paper's: ellipse 16, circle 8).
+    levels : Levels
+        The wanted number of SRUs of each skill (the paper's: ellipse 16, circle 8; a dict
+        of both is built into one).
     n_tests, max_trials : int
         Refinement tests of each skill and of each verification, and their trial limit
         (the paper, in simulation: 100 x 100).
@@ -132,10 +163,10 @@ class Exp2Config:
         A level is used if its refinement reaches this rate (see the module's Notes).
     max_steps : int or None
         Cap on the control steps of a trial (None: the environments' 90 s per lap).
-    learner : dict
-        Parameters of :class:`rulebase.SkillLearner`.
-    demonstrator : dict
-        Parameters of :class:`robot.demonstrators.OrbitFollower`.
+    learner : LearnerParams
+        Parameters of :class:`rulebase.SkillLearner` (a dict is built into one).
+    demonstrator : OrbitDemonstratorParams
+        Parameters of :class:`robot.demonstrators.OrbitFollower` (a dict is built into one).
     refine_params : RefineParams or None
         The AHC's parameters (None: the paper's); default :func:`default_refine_params`.
     method : {"lin-lee", "exact"}
@@ -151,14 +182,14 @@ class Exp2Config:
     """
 
     demo_seconds: float = 240.0
-    levels: dict[str, int] = field(default_factory=lambda: dict(PAPER.experiment2.levels))
+    levels: Levels = field(default_factory=lambda: Levels(**PAPER.experiment2.levels))
     n_tests: int = 100
     max_trials: int = 100
     required_rate: float = 1.0
     level_rate: float = 1.0
     max_steps: int | None = None
-    learner: dict[str, object] = field(default_factory=dict)
-    demonstrator: dict[str, object] = field(default_factory=dict)
+    learner: LearnerParams = field(default_factory=LearnerParams)
+    demonstrator: OrbitDemonstratorParams = field(default_factory=OrbitDemonstratorParams)
     refine_params: RefineParams | None = field(default_factory=default_refine_params)
     method: str = "lin-lee"
     verify_thresholds: tuple[float, ...] | None = None
@@ -171,38 +202,7 @@ class Exp2Config:
         return cls(n_tests=4, max_trials=15)
 
     def __post_init__(self) -> None:
-        # to be declared in rulebase/constraints.py's table when it lands
-        if set(self.levels) != set(TASKS):
-            raise ValueError(f"Exp2Config levels: expected a level for each of {TASKS}, "
-                             f"but got {self.levels!r}")
-        for task, n in self.levels.items():
-            if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-                raise ValueError(f"Exp2Config levels[{task!r}]: expected an integer >= 1, "
-                                 f"but got {n!r}")
-        for name in ("n_tests", "max_trials"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
-                raise ValueError(f"Exp2Config {name}: expected an integer >= 1, but got {v!r}")
-        for name in ("required_rate", "level_rate"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 <= v <= 1.0:
-                raise ValueError(f"Exp2Config {name}: expected a number in [0, 1], "
-                                 f"but got {v!r}")
-        for name in ("plots", "rematch"):
-            if not isinstance(getattr(self, name), bool):
-                raise ValueError(f"Exp2Config {name}: expected a bool, "
-                                 f"but got {getattr(self, name)!r}")
-        if self.verify_thresholds is not None:
-            ts = self.verify_thresholds
-            if isinstance(ts, (str, bytes)) or not isinstance(ts, (tuple, list)) or not ts or \
-                    not all(isinstance(t, (int, float)) and not isinstance(t, bool)
-                            and 0.0 <= t <= 1.0 for t in ts):
-                raise ValueError(f"Exp2Config verify_thresholds: expected None or a tuple of "
-                                 f"numbers in [0, 1], but got {ts!r}")
-            object.__setattr__(self, "verify_thresholds", tuple(float(t) for t in ts))
-        if not (isinstance(self.demo_seconds, (int, float)) and self.demo_seconds > 0):
-            raise ValueError(f"Exp2Config demo_seconds: expected a number > 0, "
-                             f"but got {self.demo_seconds!r}")
+        validate(self, EXP2_CONSTRAINTS, "Exp2Config")
 
     def budget(self) -> dict[str, object]:
         """The tests, trials, rates and levels (``experiment2.budget`` of ``summary.json``)."""
@@ -210,6 +210,37 @@ class Exp2Config:
                 "max_trials": int(self.max_trials), "required_rate": float(self.required_rate),
                 "level_rate": float(self.level_rate), "rematch": self.rematch,
                 "levels": {t: int(self.levels[t]) for t in TASKS}}
+
+
+def _levels(value: object, label: str) -> Levels:
+    """``value`` (a :class:`Levels` or a dict of a level per task) as a :class:`Levels`."""
+    if isinstance(value, Levels):
+        return value
+    if not isinstance(value, Mapping) or set(value) != set(TASKS):
+        raise ParameterError(f"{label}: expected a level for each of {TASKS}, "
+                             f"but got {value!r}")
+    return Levels(**{t: check(value[t], Interval(int, 1, None), f"{label}[{t!r}]")
+                     for t in TASKS})
+
+
+#: :class:`Exp2Config`'s declared constraints (:func:`rulebase.constraints.validate`).
+EXP2_CONSTRAINTS: Mapping[str, object] = MappingProxyType({
+    "demo_seconds": Interval(float, 0, None, closed="neither"),
+    "levels": Custom(_levels),
+    "n_tests": Interval(int, 1, None),
+    "max_trials": Interval(int, 1, None),
+    "required_rate": Interval(float, 0, 1),
+    "level_rate": Interval(float, 0, 1),
+    "max_steps": [None, Interval(int, 1, None)],
+    "learner": part(LearnerParams),
+    "demonstrator": part(OrbitDemonstratorParams),
+    "refine_params": params_of(RefineParams, optional=True),
+    "method": Options("lin-lee", "exact"),
+    "verify_thresholds": [None, Tuple(Interval(float, 0, 1),
+                                      text="a tuple of numbers in [0, 1]")],
+    "rematch": Boolean(),
+    "plots": Boolean(),
+})
 
 
 #: The stages of each task, in :func:`stage_seeds`' order.
@@ -382,11 +413,11 @@ def _task(task: str, config: Exp2Config, s: Mapping[str, int], ex: cf.Executor,
           tick: Progress) -> TaskResult:
     """Stages 1-4 of one task."""
     demos = demonstrate(task, seconds=config.demo_seconds, seed=s["demo"],
-                        demonstrator=config.demonstrator)
+                        demonstrator=config.demonstrator.as_dict())
     tick("demonstrations", 1)
     env = make_env(task)
     try:
-        learner = learn(demos, env, name=task, seed=s["learn"], params=config.learner)
+        learner = learn(demos, env, name=task, seed=s["learn"], params=config.learner.as_dict())
         sk = learner.skill_
         tick("learning", 1)
         resolution = Resolution.of(sk, rbt(sk, demos.X, seed=s["tree"], ranges="variables"))

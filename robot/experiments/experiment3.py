@@ -48,6 +48,7 @@ import concurrent.futures as cf
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import MappingProxyType
 
 import gymnasium as gym
 import numpy as np
@@ -55,10 +56,22 @@ import numpy as np
 from planner import InlineExecutor, sweep_seeds
 from planner.sos import PolicyRun, SOSParams, SOSResult, check_skills, run_policy, synthesize
 from rulebase import Skill
+from rulebase.constraints import Interval, Tuple, validate
 
 from ..envs import make_env
 from .artefacts import Artefacts
 from .paper import PAPER
+from .params import (
+    CircleEnvParams,
+    HallwayDemonstratorParams,
+    HallwayWorldParams,
+    LearnerParams,
+    ObstacleEnvParams,
+    OrbitDemonstratorParams,
+    ResetOptions,
+    params_of,
+    part,
+)
 from .stages import (
     GRADED_RULE,
     HALLWAY_WORLD,
@@ -99,31 +112,37 @@ class Exp3Config:
     #: Seconds of hallway demonstrations.
     hallway_demo_seconds: float = 240.0
     #: Keyword arguments of the hallway skill's :class:`rulebase.SkillLearner`.
-    hallway_learner: dict[str, object] = field(default_factory=dict)
+    hallway_learner: LearnerParams = field(default_factory=LearnerParams)
     #: Parameters of :class:`robot.demonstrators.HallwayDemonstrator`: experiment 1's
     #: (:data:`~robot.experiments.stages.GRADED_RULE`, the rule graded as a person steers).
-    hallway_demonstrator: dict[str, object] = field(default_factory=lambda: dict(GRADED_RULE))
+    hallway_demonstrator: HallwayDemonstratorParams = field(
+        default_factory=lambda: HallwayDemonstratorParams.of(GRADED_RULE))
     #: The hallway of the hallway skill's demonstrations (:class:`robot.envs.HallwayPassEnv`
     #: arguments over :data:`~robot.experiments.stages.HALLWAY_WORLD`): the obstacle task's,
     #: 3 m wide with the right turn at its end, without the obstacle (change it with
     #: :attr:`obstacle_env`: they are not tied).
-    hallway_world: dict[str, object] = field(
-        default_factory=lambda: {"width": 3.0, "turn_length": 4.0, "turn_back_deg": None})
+    hallway_world: HallwayWorldParams = field(
+        default_factory=lambda: HallwayWorldParams(width=3.0, turn_length=4.0,
+                                                   turn_back_deg=None))
     #: Seconds of circle demonstrations.
     circle_demo_seconds: float = 120.0
     #: Keyword arguments of :class:`robot.envs.CircleTravelEnv` for the demonstrations.
-    circle_env: dict[str, object] = field(
-        default_factory=lambda: {"radius": 0.45, "distance": 1.0})
+    circle_env: CircleEnvParams = field(
+        default_factory=lambda: CircleEnvParams(radius=0.45, distance=1.0))
     #: Parameters of :class:`robot.demonstrators.OrbitFollower`.
-    circle_demonstrator: dict[str, object] = field(default_factory=lambda: {"distance": 0.3})
+    circle_demonstrator: OrbitDemonstratorParams = field(
+        default_factory=lambda: OrbitDemonstratorParams(distance=0.3))
     #: Start angles (degrees) of the circle demonstrations.
     circle_angles: tuple[float, ...] = (0.0, -30.0, -60.0, -90.0, 30.0)
     #: Keyword arguments of the circle skill's :class:`rulebase.SkillLearner`.
-    circle_learner: dict[str, object] = field(default_factory=lambda: {"overlap": 1.0})
+    circle_learner: LearnerParams = field(
+        default_factory=lambda: LearnerParams(overlap=1.0))
     #: Keyword arguments of :class:`robot.envs.HallwayObstacleEnv`.
-    obstacle_env: dict[str, object] = field(default_factory=lambda: {"width": 3.0})
+    obstacle_env: ObstacleEnvParams = field(
+        default_factory=lambda: ObstacleEnvParams(width=3.0))
     #: ``reset`` options of every trial.
-    options: dict[str, float] = field(default_factory=lambda: {"start_angle_deg": 0.0})
+    options: ResetOptions = field(
+        default_factory=lambda: ResetOptions(start_angle_deg=0.0))
     #: Independent SOS tests (the paper's robot: 20).
     n_tests: int = 20
     #: Trials per test at most.
@@ -139,19 +158,29 @@ class Exp3Config:
         return cls(n_tests=3, max_trials=60)
 
     def __post_init__(self) -> None:
-        # to be declared in rulebase/constraints.py's table when it lands
-        for name in ("n_tests", "max_trials"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise ValueError(f"Exp3Config {name}: expected an integer >= 1, but got {v!r}")
-        for name in ("hallway_demo_seconds", "circle_demo_seconds"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (
-                    np.isfinite(v) and v > 0):
-                raise ValueError(f"Exp3Config {name}: expected seconds > 0, but got {v!r}")
-        if not self.circle_angles:
-            raise ValueError("Exp3Config circle_angles: expected at least one angle, "
-                             "but got none")
+        validate(self, EXP3_CONSTRAINTS, "Exp3Config")
+
+
+_SECONDS = Interval(float, 0, None, closed="neither", text="seconds > 0")
+
+#: :class:`Exp3Config`'s declared constraints (:func:`rulebase.constraints.validate`).
+EXP3_CONSTRAINTS: Mapping[str, object] = MappingProxyType({
+    "hallway_demo_seconds": _SECONDS,
+    "hallway_learner": part(LearnerParams),
+    "hallway_demonstrator": part(HallwayDemonstratorParams),
+    "hallway_world": part(HallwayWorldParams),
+    "circle_demo_seconds": _SECONDS,
+    "circle_env": part(CircleEnvParams),
+    "circle_demonstrator": part(OrbitDemonstratorParams),
+    "circle_angles": Tuple(Interval(float), text="at least one angle (degrees)"),
+    "circle_learner": part(LearnerParams),
+    "obstacle_env": part(ObstacleEnvParams),
+    "options": part(ResetOptions),
+    "n_tests": Interval(int, 1, None),
+    "max_trials": Interval(int, 1, None),
+    "max_steps": [None, Interval(int, 1, None)],
+    "sos_params": params_of(SOSParams),
+})
 
 
 def stage_seeds(seed: int) -> tuple[int, int, int]:

@@ -24,6 +24,7 @@ from .experiment1 import Experiment1Result, LevelTrial
 from .experiment2 import Experiment2Result
 from .experiment3 import Experiment3Result
 from .paper import PAPER
+from .params import Part
 
 __all__ = ["EXPERIMENTS", "reproduce", "write_report"]
 
@@ -42,7 +43,10 @@ def _versions() -> dict[str, str]:
 
 
 def _plain(obj: object) -> object:
-    """Dataclasses (the configs and their parameters) as plain dicts."""
+    """Dataclasses (the configs and their parameters) as plain dicts; a config's part
+    (:class:`robot.experiments.params.Part`) as the fields it sets."""
+    if isinstance(obj, Part):
+        return _plain(obj.as_dict())
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
         return {f.name: _plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
     if isinstance(obj, Mapping):

@@ -165,9 +165,10 @@ def test_the_hallway_skill_is_demonstrated_in_the_obstacle_tasks_hallway(monkeyp
 
 def test_default_readings_fit_the_obstacle_task():
     c = Exp3Config()
-    assert c.obstacle_env == {"width": 3.0} and -90.0 in c.circle_angles
+    assert c.obstacle_env.as_dict() == {"width": 3.0} and -90.0 in c.circle_angles
     assert c.hallway_demonstrator == Exp1Config().demonstrator
-    assert Exp3Config.quick().hallway_learner == {}  # quick learns the hallway skill in full
+    # quick learns the hallway skill in full
+    assert Exp3Config.quick().hallway_learner.as_dict() == {}
     p = c.sos_params
     assert p.state_grid == tuple((e[0], e[1], *(e[2:] or (None, None))) for e in STATE_GRID)
     assert p.applicable_firing is None and p.epsilon == 0.01 and not p.give_up
