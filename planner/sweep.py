@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from rulebase.constraints import Interval, validate
+from rulebase.constraints import Interval, check, validate
 from rulebase.skill import Skill
 
 from .ahc import RefineParams, RefineResult, bind_for_refine, refine
@@ -162,9 +162,7 @@ def make_executor(workers: int | None = None, scheduler: str | None = None) -> c
     ImportError
         If a scheduler is named and dask.distributed is not installed.
     """
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
-                                or workers < 0):
-        raise ValueError(f"workers: expected None or an integer >= 0, but got {workers!r}")
+    check(workers, [None, Interval(int, 0, None)], "workers")
     if scheduler is None:
         if workers == 0:
             return InlineExecutor()

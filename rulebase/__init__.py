@@ -15,6 +15,7 @@ _LAZY = {
     "FormatError": "errors",
     "UnknownVariableError": "errors",
     "NotFittedError": "errors",
+    "ParameterError": "errors",
     "Gaussian": "sets",
     "Variable": "sets",
     "SRU": "skill",

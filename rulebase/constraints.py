@@ -11,8 +11,8 @@ and returns them converted (``int``, ``float``, ``bool``, ``tuple``)::
     kw = validate({"seed": seed}, {"seed": Interval(int, 0, None)})   # keyword arguments
 
 A list in the table accepts a value that any of its entries accepts; ``None`` in it accepts
-None.  The error is :class:`ParameterError`, a ``ValueError`` and a ``TypeError`` at once, so
-callers that catch either keep working.
+None.  The error is :class:`ParameterError` (of :mod:`rulebase.errors`, re-exported here),
+a ``ValueError`` and a ``TypeError`` at once, so callers that catch either keep working.
 """
 
 from __future__ import annotations
@@ -24,12 +24,10 @@ from typing import Any
 
 import numpy as np
 
+from .errors import ParameterError
+
 __all__ = ["Boolean", "Custom", "Interval", "Options", "ParameterError", "Tuple", "describe",
            "validate"]
-
-
-class ParameterError(ValueError, TypeError):
-    """A parameter outside its declared constraint (of the wrong type or out of range)."""
 
 
 class _Reject(Exception):
@@ -254,7 +252,7 @@ def validate(obj: Any, table: Mapping[str, Any], where: str = "") -> dict[str, A
     >>> validate({"n": 0}, {"n": Interval(int, 1, None)}, "Params")
     Traceback (most recent call last):
     ...
-    rulebase.constraints.ParameterError: Params n: expected an integer >= 1, but got 0
+    rulebase.errors.ParameterError: Params n: expected an integer >= 1, but got 0
     """
     is_map = isinstance(obj, Mapping)
     out = {}

@@ -10,9 +10,16 @@ from __future__ import annotations
 __all__ = [
     "FormatError",
     "NotFittedError",
+    "ParameterError",
     "RuleSyntaxError",
     "UnknownVariableError",
 ]
+
+
+class ParameterError(ValueError, TypeError):
+    """A parameter outside its declared constraint (of the wrong type or out of range); a
+    ``ValueError`` and a ``TypeError`` at once, so callers that catch either keep working
+    (:mod:`rulebase.constraints` raises it)."""
 
 
 class RuleSyntaxError(ValueError):

@@ -47,6 +47,7 @@ from typing import Any
 
 import numpy as np
 
+from .constraints import Interval, check
 from .errors import NotFittedError
 from .inference import AND_OPS, SkillArrays, forward
 from .network import gradients
@@ -60,6 +61,7 @@ logger = logging.getLogger(__name__)
 
 METHODS = ("backprop", "lbfgs")
 _MAX_CANDIDATES = 200_000
+_POSITIVE = Interval(float, 0, None, closed="neither", text="a finite number > 0")
 _GRID_BLOCK = 2_000_000  # entries of the (samples, candidate rules) block in phase 1
 #: Largest ``|value|`` of a demonstration.  With it, a column's span is at most 2e100, the
 #: ranges of variables named by ``fit`` stay within ``[-3e100, 3e100]``, and learned sets map
@@ -475,17 +477,10 @@ class SkillLearner:
 
     def _check_params(self) -> None:
         def integer(name: str, low: int) -> None:
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low:
-                raise ValueError(f"SkillLearner {name}: expected an integer >= {low}, "
-                                 f"but got {v!r}")
+            check(getattr(self, name), Interval(int, low, None), f"SkillLearner {name}")
 
         def positive(name: str) -> None:
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float, np.number)) or not (
-                    math.isfinite(v) and v > 0):
-                raise ValueError(f"SkillLearner {name}: expected a finite number > 0, "
-                                 f"but got {v!r}")
+            check(getattr(self, name), _POSITIVE, f"SkillLearner {name}")
 
         integer("n_stimulus_terms", 1)
         integer("n_response_terms", 1)

@@ -61,6 +61,7 @@ from typing import Any
 import networkx as nx
 import numpy as np
 
+from .constraints import Interval, check
 from .graph import SkillGraph, sru_attributes, sru_node_id
 from .similarity import merge_srus
 from .skill import SRU, Skill
@@ -224,8 +225,7 @@ def resolution_tree(
     if not isinstance(skill, Skill):
         raise TypeError(f"resolution_tree: expected a Skill, but got {type(skill).__name__}")
     for value, what in ((restarts, "restarts"), (max_iter, "max_iter")):
-        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            raise ValueError(f"resolution_tree {what}: expected an int >= 1, but got {value!r}")
+        check(value, Interval(int, 1, None, text="an int >= 1"), f"resolution_tree {what}")
     a = skill.arrays()
     low, span = _distance_scale(skill, ranges)
     X = (a.premise_mean - low) / span  # (n, p), normalised premise means
@@ -374,8 +374,7 @@ def reduce_skill(
     """
     if not isinstance(skill, Skill):
         raise TypeError(f"reduce: expected a Skill, but got {type(skill).__name__}")
-    if isinstance(n_srus, bool) or not isinstance(n_srus, (int, np.integer)):
-        raise TypeError(f"reduce n_srus: expected an int, but got {n_srus!r}")
+    check(n_srus, Interval(int, text="an int"), "reduce n_srus")
     levels = level_sizes(skill.n_srus)
     if int(n_srus) not in levels:
         raise ValueError(

@@ -59,7 +59,7 @@ from matplotlib.figure import Figure
 from planner import InlineExecutor, RefineParams
 from planner.sweep import SweepStats
 from rulebase import Skill, SkillGraph, SkillLearner
-from rulebase.constraints import Interval, Options, validate
+from rulebase.constraints import Interval, Options, check, validate
 from rulebase.resolution import resolution_provenance
 from rulebase.text import reading
 from rulebase.types import FloatArray
@@ -274,9 +274,7 @@ def _across_hallway(
     the walls) and, at each, the observations the laser gives at every heading."""
     from rulebase._validation import as_finite_float
 
-    if isinstance(n_positions, bool) or not isinstance(n_positions, (int, np.integer)) \
-            or n_positions < 2:
-        raise ValueError(f"n_positions: expected an integer >= 2, but got {n_positions!r}")
+    n_positions = check(n_positions, Interval(int, 2, None), "n_positions")
     x = as_finite_float(x, "x")
     headings_deg = tuple(as_finite_float(h, "heading (degrees)") for h in headings_deg)
     half = 0.5 * env.world.hallway.width

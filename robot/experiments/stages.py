@@ -26,6 +26,7 @@ import numpy as np
 from planner import RefineParams, run_tests
 from planner.sweep import SweepStats
 from rulebase import Skill, SkillLearner, resolution_tree
+from rulebase.constraints import Interval, check
 from rulebase.resolution import tree_levels
 from rulebase.types import FloatArray
 
@@ -267,6 +268,4 @@ def check_run(config: object, kind: type, seed: object) -> int:
     integer >= 0 (clear errors before any work)."""
     if not isinstance(config, kind):
         raise TypeError(f"config: expected an {kind.__name__}, but got {config!r}")
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed: expected an integer >= 0, but got {seed!r}")
-    return int(seed)
+    return int(check(seed, Interval(int, 0, None), "seed"))

@@ -93,3 +93,13 @@ def test_every_parameter_of_the_planner_classes_is_declared(cls, table):
     assert list(table) == [f.name for f in dataclasses.fields(cls)]
     assert list(cls.__dataclass_fields__) == list(table)  # the table is no pseudo-field
     cls()  # the defaults pass their own table
+
+
+def test_parameter_error_lives_in_rulebase_errors():
+    import rulebase
+    import rulebase.constraints
+    import rulebase.errors
+
+    assert rulebase.constraints.ParameterError is rulebase.errors.ParameterError
+    assert rulebase.ParameterError is rulebase.errors.ParameterError
+    assert issubclass(rulebase.errors.ParameterError, (ValueError, TypeError))

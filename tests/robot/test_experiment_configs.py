@@ -17,7 +17,7 @@ from robot.experiments.params import (
     Part,
 )
 from robot.experiments.report import _plain
-from rulebase.constraints import ParameterError
+from rulebase.errors import ParameterError
 
 CONFIGS = [(Exp1Config, EXP1_CONSTRAINTS), (Exp2Config, EXP2_CONSTRAINTS),
            (Exp3Config, EXP3_CONSTRAINTS)]
