@@ -7,7 +7,7 @@ Names are imported lazily (PEP 562), so ``import planner`` stays cheap.
 
 from __future__ import annotations
 
-from rulebase._lazy import lazy_exports
+from rulebase.lazy import lazy_exports
 
 # public name -> submodule that defines it
 _LAZY = {

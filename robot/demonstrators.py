@@ -76,7 +76,7 @@ class HallwayDemonstrator:
         wall is at ``near`` to ``turn_rate`` at ``close`` (and the speed falls from ``speed``
         to ``turn_speed``), minus ``align`` times the heading (a person also turns back
         toward the hallway's direction); the end-wall rule is unchanged.  Experiment 1 uses
-        it (see :mod:`robot.experiment1`).
+        it (see :mod:`robot.experiments.experiment1`).
     close : float
         The wall distance (m) at which a graded turn is at full rate.
     align : float

@@ -43,6 +43,8 @@ Examples
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
+from types import MappingProxyType
 from typing import Any, ClassVar
 
 import gymnasium
@@ -68,6 +70,7 @@ from .world import World, circle_world, ellipse_world, hallway_obstacle_world, h
 
 __all__ = [
     "ENV_IDS",
+    "HALLWAY_WORLD",
     "CircleTravelEnv",
     "EllipseTravelEnv",
     "HallwayObstacleEnv",
@@ -78,6 +81,12 @@ __all__ = [
 ]
 
 _DEG = math.pi / 180.0
+
+#: Experiment 1's hallway (:class:`HallwayPassEnv` arguments): straight, open at its far end,
+#: passed 1.5 m before it; a robot that has turned more than 90 degrees from the hallway's
+#: direction has turned back, and failed (docs/readings/experiment1.md says why).
+HALLWAY_WORLD: Mapping[str, float | None] = MappingProxyType(
+    {"turn_length": 0.0, "turn_back_deg": 90.0})
 
 
 class RobotEnv(gymnasium.Env):

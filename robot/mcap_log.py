@@ -312,10 +312,10 @@ class McapLogger:
     # ------------------------------------------------------------ content
     def log_world(self, world: Any, t: float) -> None:
         """The map as a ``foxglove.SceneUpdate`` (walls and obstacle outlines)."""
-        from .plotting import _world_polylines
+        from .plotting import world_polylines
 
         lines = []
-        for poly in _world_polylines(world):
+        for poly in world_polylines(world):
             lines.append(
                 {
                     "type": 0,

@@ -20,8 +20,8 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from rulebase._validation import as_finite_float
 from rulebase.sets import Variable
+from rulebase.validation import as_finite_float
 
 from .world import WALL_TYPE, World, build_space
 

@@ -77,10 +77,6 @@ def save_figure(fig: Any, path: str | Path, **savefig_kw: Any) -> Path:
     return target
 
 
-#: The former private name of :func:`world_polylines`, kept while ``robot.mcap_log`` imports it.
-_world_polylines = world_polylines
-
-
 def plot_trajectories(
     world: World,
     trajectories: Trajectory | Sequence[Trajectory],

@@ -28,8 +28,8 @@ from typing import Any
 
 import numpy as np
 
-from rulebase._validation import as_finite_float
 from rulebase.types import FloatArray
+from rulebase.validation import as_finite_float
 
 __all__ = [
     "DEFAULT_DOORS",

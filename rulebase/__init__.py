@@ -7,7 +7,7 @@ scipy load only when their part is used.
 
 from __future__ import annotations
 
-from ._lazy import lazy_exports
+from .lazy import lazy_exports
 
 # public name -> submodule that defines it
 _LAZY = {

@@ -27,11 +27,11 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import as_finite_float
 from .graph import SkillGraph, sru_attributes, sru_node_id
 from .similarity import METHODS, merge_srus, set_similarity_arrays
 from .skill import Skill
 from .types import FloatArray
+from .validation import as_finite_float
 
 __all__ = ["CommonPair", "common_sru_candidates", "merge_common", "similarity_matrix"]
 

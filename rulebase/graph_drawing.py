@@ -10,18 +10,28 @@ from __future__ import annotations
 
 import io
 from collections import defaultdict
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import networkx as nx
 import numpy as np
 
-if TYPE_CHECKING:
-    from .graph import SkillGraph
-
-__all__ = ["draw", "layout", "to_png"]
+__all__ = ["SkillGraphLike", "draw", "layout", "to_png"]
 
 
-def layout(graph: SkillGraph) -> dict[str, tuple[float, float]]:
+class SkillGraphLike(Protocol):
+    """What the drawing reads of a :class:`rulebase.graph.SkillGraph` (a protocol, so that
+    this module does not import the container that delegates to it)."""
+
+    graph: nx.DiGraph
+
+    def skills(self) -> tuple[str, ...]: ...
+
+    def owners(self, node: str) -> tuple[str, ...]: ...
+
+    def pool(self) -> tuple[str, ...]: ...
+
+
+def layout(graph: SkillGraphLike) -> dict[str, tuple[float, float]]:
     """Skills on top, the pool in the middle (grouped by owners), provenance below."""
     G = graph.graph
     skills = graph.skills()
@@ -69,7 +79,7 @@ def layout(graph: SkillGraph) -> dict[str, tuple[float, float]]:
     return pos
 
 
-def draw(graph: SkillGraph, ax: Any = None, labels: bool | None = None) -> Any:
+def draw(graph: SkillGraphLike, ax: Any = None, labels: bool | None = None) -> Any:
     """Draw the graph with matplotlib and return the axes.
 
     Skills are squares on top; the pool of SRUs is the middle row (common SRUs in
@@ -196,7 +206,7 @@ def _fit_limits(ax: Any, pos: dict[str, tuple[float, float]], sizes: dict[str, i
     ax.set_ylim(*_span(a[:, 1], a[:, 4], a[:, 5], box.height))
 
 
-def to_png(graph: SkillGraph) -> bytes:
+def to_png(graph: SkillGraphLike) -> bytes:
     """The graph drawn on a 9 x 4.5 inch figure, as PNG bytes at 80 dpi."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure

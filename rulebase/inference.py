@@ -48,8 +48,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from ._validation import as_real_array
 from .types import FloatArray, IntArray
+from .validation import as_real_array
 
 __all__ = ["AND_OPS", "OR_OPS", "Z_MAX", "CompiledSkill", "Forward", "SkillArrays", "forward"]
 

@@ -9,9 +9,9 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import as_finite_float, as_real_array
 from .inference import Z_MAX
 from .types import FloatArray
+from .validation import as_finite_float, as_real_array
 
 __all__ = ["MEAN_MAX", "SIGMA_MAX", "SIGMA_MIN", "Gaussian", "Variable"]
 

@@ -15,11 +15,12 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import as_matrix
 from .errors import UnknownVariableError
 from .inference import AND_OPS, OR_OPS, CompiledSkill, SkillArrays
 from .sets import Gaussian, Variable
 from .types import FloatArray
+from .validation import as_matrix
+from .wording import format_skill
 
 __all__ = ["AND_OPS", "OR_OPS", "SRU", "Skill", "SkillArrays"]
 
@@ -287,6 +288,4 @@ class Skill:
 
     # ------------------------------------------------------------------ text
     def __str__(self) -> str:
-        from .text import format_skill
-
         return format_skill(self)

@@ -47,7 +47,7 @@ def _check_out(out: Path, overwrite: bool) -> None:
 
 
 def _check_args(args: argparse.Namespace) -> None:
-    from ..report import EXPERIMENTS
+    from ..experiments.report import EXPERIMENTS
 
     for name in args.experiments or ():
         if name not in EXPERIMENTS:
@@ -80,7 +80,7 @@ def _into_place(tmp: Path, out: Path) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from .. import report
+    from ..experiments import report
 
     out = Path(os.path.abspath(args.out))
     _check_out(out, args.overwrite)

@@ -73,13 +73,13 @@ def _scale(args: argparse.Namespace) -> float:
 
 
 def _straight(args: argparse.Namespace) -> dict[str, Any]:
-    """``--straight``: experiment 1's hallway (:data:`robot.experiment1.HALLWAY_WORLD`):
+    """``--straight``: experiment 1's hallway (:data:`robot.envs.HALLWAY_WORLD`):
     without the right turn at the end, and turning back is a failure."""
     if not args.straight:
         return {}
     if args.task != "hallway":
         raise ValueError(f"--straight: expected --task hallway, but got {args.task!r}")
-    from ..experiment1 import HALLWAY_WORLD
+    from ..envs import HALLWAY_WORLD
 
     return dict(HALLWAY_WORLD)
 

@@ -272,7 +272,7 @@ def _across_hallway(
 ) -> tuple[FloatArray, list[FloatArray]]:
     """Lateral positions across ``env``'s hallway (kept 0.25 m, the robot's half width, from
     the walls) and, at each, the observations the laser gives at every heading."""
-    from rulebase._validation import as_finite_float
+    from rulebase.validation import as_finite_float
 
     n_positions = check(n_positions, Interval(int, 2, None), "n_positions")
     x = as_finite_float(x, "x")

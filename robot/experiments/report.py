@@ -268,7 +268,7 @@ def _report_experiment1(r: Experiment1Result) -> list[str]:
         "centimetres and a sweep from wall to wall can reverse as often); on the actions, the "
         "turn command's total variation per metre (`robot.simulate.command_variation`, rad/s "
         "per m). Beside them, how hard the level turns away from the nearer wall across the "
-        "hallway at heading 0 (mean, rad/s; `robot.experiment1.turn_profile`, figure "
+        "hallway at heading 0 (mean, rad/s; `robot.experiments.experiment1.turn_profile`, figure "
         "`turn_profiles.png`).",
         "",
         "| SRUs | start | first trial | zig-zag | sweep (m) | command variation | turn away "
@@ -375,8 +375,8 @@ def _report_experiment1(r: Experiment1Result) -> list[str]:
         "turned back and failed. The demonstrator reads the rule as a person steers (the "
         "nearer the wall, the harder the turn away; it zig-zags from wall to wall as the "
         "paper's does), and the resolution tree's distances are normalised over the "
-        "demonstrations' range, as the paper's Table I is (`robot.experiment1` says what was "
-        "measured with the other readings).",
+        "demonstrations' range, as the paper's Table I is (`robot.experiments.experiment1` "
+        "says what was measured with the other readings).",
         *_zigzag_difference(r.levels),
         "- The AHC runs with options beyond the paper's (`Exp1Config.refine_params`; "
         "`planner.ahc` measures each): it explores and tunes the turn rate only (the speed "
@@ -426,8 +426,8 @@ def _zigzag_difference(levels: Sequence[LevelTrial]) -> list[str]:
         + (f"here {small.srus} SRUs turn away from the walls more weakly than {bottom}. "
            if weaker else f"here {small.srus} SRUs do not turn away more weakly than "
            f"{bottom}. ")
-        + "`robot.experiment1` says what this does to the swing, with other demonstrators "
-        "(`benchmarks/refinement_hallway.py --first-trials --tests 0` measures them)."
+        + "`robot.experiments.experiment1` says what this does to the swing, with other "
+        "demonstrators (`benchmarks/refinement_hallway.py --first-trials --tests 0` measures them)."
     ]
 
 

@@ -31,7 +31,7 @@ from rulebase.resolution import tree_levels
 from rulebase.types import FloatArray
 
 from ..demonstrators import make_demonstrator, record_demonstrations
-from ..envs import make_env
+from ..envs import HALLWAY_WORLD, make_env
 from ..simulate import EpisodeResult
 
 __all__ = [
@@ -57,12 +57,6 @@ __all__ = [
 
 #: ``progress(stage, n)`` after each piece of work.
 Progress = Callable[[str, int], object]
-
-#: Experiment 1's hallway (:class:`robot.envs.HallwayPassEnv` arguments): straight, open at
-#: its far end, passed 1.5 m before it; a robot that has turned more than 90 degrees from the
-#: hallway's direction has turned back, and failed (docs/readings/experiment1.md says why).
-HALLWAY_WORLD: Mapping[str, float | None] = MappingProxyType(
-    {"turn_length": 0.0, "turn_back_deg": 90.0})
 
 #: The hallway rule as a person steers (:class:`robot.demonstrators.HallwayDemonstrator`
 #: parameters): memoryless, the turn away graded from 0 at 0.9 m from the nearer wall to

@@ -7,8 +7,9 @@ from pathlib import Path
 
 import planner
 
-#: Private modules of rulebase whose rename is pending (the lead's merge renames them).
-PENDING = {"rulebase._lazy", "rulebase._validation"}
+#: Private modules allowed across packages (none: rulebase.lazy and rulebase.validation are
+#: public).
+PENDING: set[str] = set()
 
 
 def _private_imports(path: Path) -> list[str]:
@@ -39,4 +40,4 @@ def test_planner_imports_only_public_names():
 def test_the_check_sees_a_private_import(tmp_path):
     f = tmp_path / "m.py"
     f.write_text("from .ahc import _check_max as x\nfrom rulebase._lazy import y\n")
-    assert _private_imports(f) == ["m.py: .ahc._check_max"]
+    assert _private_imports(f) == ["m.py: .ahc._check_max", "m.py: from rulebase._lazy"]

@@ -39,7 +39,7 @@ def test_refinement_hallway_rejects_a_count_of_tests_below_one(capsys):
 
 
 def test_refinement_hallway_first_trials_are_the_experiments_stage_4(capsys, tmp_path):
-    from robot.experiment1 import Exp1Config, run_experiment1
+    from robot.experiments.experiment1 import Exp1Config, run
 
     tiny = '{"demo_seconds": 40, "learner": {"epochs": 5}}'
     bench = _load("refinement_hallway")
@@ -50,7 +50,7 @@ def test_refinement_hallway_first_trials_are_the_experiments_stage_4(capsys, tmp
         r"(\S+)  turn away (\S+)$", out, re.M)}
     config = Exp1Config(demo_seconds=40.0, learner={"epochs": 5}, n_tests=1, max_trials=1,
                         other_tests=1, refine_levels=(), other_angles=())
-    e = run_experiment1(config, tmp_path, seed=0)
+    e = run(config, seed=0).summary()
     rows = {str(r["srus"]): r for r in e["levels"] if r["start_angle_deg"] == 30.0}
     assert set(printed) == set(rows)
     for n, r in rows.items():

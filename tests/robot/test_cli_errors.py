@@ -183,10 +183,10 @@ def test_a_closed_pipe_is_quiet(tmp_path):
 
 
 def test_reproduce_without_dask_says_how_to_install_it(tmp_path, capsys, monkeypatch):
-    import robot.report
+    import robot.experiments.report
 
     calls = []
-    monkeypatch.setattr(robot.report, "reproduce", lambda *a, **k: calls.append(a))
+    monkeypatch.setattr(robot.experiments.report, "reproduce", lambda *a, **k: calls.append(a))
     monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
     out = tmp_path / "run"
     assert main(["reproduce", "--scheduler", "local", "--out", str(out)]) == 2

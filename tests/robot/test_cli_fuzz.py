@@ -4,7 +4,7 @@ Whatever the argument list or the input file, :func:`robot.cli.main` returns a s
 {0, 1, 2} without an uncaught exception, never reports an internal error (a bug), and a
 command that fails (status 2) leaves the folder as it was: no new file, no changed file.
 The budget is small (tiny demonstrations, ``--epochs`` 0 or 1, runs of at most 2 s) so that
-the suite stays fast; ``reproduce`` runs a stand-in for :func:`robot.report.reproduce`.
+the suite stays fast; ``reproduce`` runs a stand-in for :func:`robot.experiments.report.reproduce`.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from pathlib import Path
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-import robot.report
+import robot.experiments.report
 from robot.cli import main
 from rulebase.io import example_path
 
@@ -157,7 +157,7 @@ def argv_lists(draw):
 @SETTINGS
 @given(argv=argv_lists())
 def test_random_argument_lists(argv, capsys, monkeypatch):
-    monkeypatch.setattr(robot.report, "reproduce", _fake_reproduce)
+    monkeypatch.setattr(robot.experiments.report, "reproduce", _fake_reproduce)
     _check(argv, capsys)
 
 

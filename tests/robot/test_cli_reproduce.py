@@ -1,7 +1,7 @@
 """``fuzzy-skills reproduce --out DIR``: a run gets a folder of its own.
 
-``robot.report.reproduce`` is replaced by a fake that writes a run's files (or fails), so
-that these tests check the command's handling of ``--out`` without running experiments.
+``robot.experiments.report.reproduce`` is replaced by a fake that writes a run's files (or
+fails), so that these tests check the command's handling of ``--out`` without running experiments.
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import json
 
 import pytest
 
-import robot.report
+import robot.experiments.report
 from robot.cli import main
 
 
@@ -52,7 +52,7 @@ def _earlier_run(folder):
 
 def test_a_new_folder_gets_the_run(tmp_path, capsys, monkeypatch):
     calls: list = []
-    monkeypatch.setattr(robot.report, "reproduce", _fake(calls))
+    monkeypatch.setattr(robot.experiments.report, "reproduce", _fake(calls))
     out = tmp_path / "run"
     assert run(["reproduce", "--out", str(out), "--seed", "3", "--no-progress"]) == 0
     assert _tree(tmp_path) == ["run", "run/experiment1", "run/experiment1/skill.rules",
@@ -66,7 +66,7 @@ def test_a_new_folder_gets_the_run(tmp_path, capsys, monkeypatch):
 
 def test_an_earlier_run_is_refused_with_how_to_overwrite(tmp_path, capsys, monkeypatch):
     calls: list = []
-    monkeypatch.setattr(robot.report, "reproduce", _fake(calls))
+    monkeypatch.setattr(robot.experiments.report, "reproduce", _fake(calls))
     out = tmp_path / "run"
     _earlier_run(out)
     before = _tree(tmp_path)
@@ -78,7 +78,7 @@ def test_an_earlier_run_is_refused_with_how_to_overwrite(tmp_path, capsys, monke
 
 def test_overwrite_replaces_an_earlier_run_whole(tmp_path, capsys, monkeypatch):
     calls: list = []
-    monkeypatch.setattr(robot.report, "reproduce", _fake(calls))
+    monkeypatch.setattr(robot.experiments.report, "reproduce", _fake(calls))
     out = tmp_path / "run"
     _earlier_run(out)
     code = run(["reproduce", "--experiments", "experiment1", "--seed", "3", "--out", str(out),
@@ -92,7 +92,7 @@ def test_overwrite_replaces_an_earlier_run_whole(tmp_path, capsys, monkeypatch):
 
 def test_overwrite_refuses_a_folder_without_an_earlier_run(tmp_path, capsys, monkeypatch):
     calls: list = []
-    monkeypatch.setattr(robot.report, "reproduce", _fake(calls))
+    monkeypatch.setattr(robot.experiments.report, "reproduce", _fake(calls))
     out = tmp_path / "home"
     out.mkdir()
     (out / "thesis.tex").write_text("precious")
@@ -107,7 +107,7 @@ def test_overwrite_refuses_a_folder_without_an_earlier_run(tmp_path, capsys, mon
 def test_a_failed_or_interrupted_run_leaves_out_as_it_was(tmp_path, capsys, monkeypatch,
                                                           error, earlier):
     calls: list = []
-    monkeypatch.setattr(robot.report, "reproduce", _fake(calls, fail=error))
+    monkeypatch.setattr(robot.experiments.report, "reproduce", _fake(calls, fail=error))
     out = tmp_path / "run"
     if earlier:
         _earlier_run(out)
@@ -135,7 +135,7 @@ def test_a_failed_or_interrupted_run_leaves_out_as_it_was(tmp_path, capsys, monk
 )
 def test_bad_arguments_are_refused_before_any_work(tmp_path, capsys, monkeypatch, argv, message):
     calls: list = []
-    monkeypatch.setattr(robot.report, "reproduce", _fake(calls))
+    monkeypatch.setattr(robot.experiments.report, "reproduce", _fake(calls))
     monkeypatch.chdir(tmp_path)
     (tmp_path / "afile").write_text("x")
     argv = [a.format(tmp=tmp_path) for a in argv]

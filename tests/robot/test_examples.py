@@ -12,7 +12,7 @@ import pytest
 
 from planner import evaluate
 from robot.cli import main
-from robot.experiment1 import hallway_env
+from robot.experiments.stages import hallway_env
 from rulebase import load_skill, parse_skill
 from rulebase.io import example_names, example_path
 

@@ -11,7 +11,7 @@ from test_experiment3 import TINY as TINY3
 
 from robot.experiments.experiment1 import Exp1Config
 from robot.experiments.paper import PAPER
-from robot.report import EXPERIMENTS, reproduce
+from robot.experiments.report import EXPERIMENTS, reproduce
 
 TINY1 = Exp1Config(demo_seconds=40.0, n_tests=2, max_trials=2, other_tests=1,
                    refine_levels=(8,), other_angles=(-30.0,), learner={"epochs": 5})
