@@ -34,6 +34,7 @@ __all__ = [
     "UNSET",
     "CircleEnvParams",
     "HallwayDemonstratorParams",
+    "HallwayParams",
     "HallwayWorldParams",
     "LearnerParams",
     "ObstacleEnvParams",
@@ -217,33 +218,34 @@ class OrbitDemonstratorParams(Part):
 
 
 @dataclass(frozen=True, repr=False)
-class HallwayWorldParams(Part):
-    """Arguments of :class:`robot.envs.HallwayPassEnv` and its world
-    (:func:`robot.world.hallway_world`)."""
+class HallwayParams(Part):
+    """The arguments every hallway environment takes: its corridor
+    (:func:`robot.world.hallway_world`), time limit and heading noise."""
 
     length: float | Unset = UNSET
     width: float | Unset = UNSET
     turn_length: float | Unset = UNSET
     finish_depth: float | Unset = UNSET
-    turn_back_deg: float | Unset | None = UNSET
     time_limit: float | Unset = UNSET
     heading_noise: float | Unset = UNSET
 
 
 @dataclass(frozen=True, repr=False)
-class ObstacleEnvParams(Part):
-    """Arguments of :class:`robot.envs.HallwayObstacleEnv` and its world
-    (:func:`robot.world.hallway_obstacle_world`)."""
+class HallwayWorldParams(HallwayParams):
+    """Arguments of :class:`robot.envs.HallwayPassEnv`: the hallway's, and when it has turned
+    back."""
+
+    turn_back_deg: float | Unset | None = UNSET
+
+
+@dataclass(frozen=True, repr=False)
+class ObstacleEnvParams(HallwayParams):
+    """Arguments of :class:`robot.envs.HallwayObstacleEnv`: the hallway's, the obstacle
+    (:func:`robot.world.hallway_obstacle_world`) and the direction round it."""
 
     obstacle_x: float | Unset = UNSET
     obstacle_y: float | Unset = UNSET
     obstacle_radius: float | Unset = UNSET
-    length: float | Unset = UNSET
-    width: float | Unset = UNSET
-    turn_length: float | Unset = UNSET
-    finish_depth: float | Unset = UNSET
-    time_limit: float | Unset = UNSET
-    heading_noise: float | Unset = UNSET
     clockwise: bool | Unset = UNSET
 
 
@@ -270,6 +272,11 @@ class ResetOptions(Part):
     start_y: float | Unset = UNSET
 
 
+_HALLWAY: Mapping[str, Any] = {
+    "length": _POSITIVE, "width": _POSITIVE, "turn_length": _NONNEG, "finish_depth": _NONNEG,
+    "time_limit": _POSITIVE, "heading_noise": _NONNEG,
+}
+
 #: Each part's declared constraints (of the fields set).
 TABLES: Mapping[type[Part], Mapping[str, Any]] = {
     LearnerParams: {
@@ -293,17 +300,10 @@ TABLES: Mapping[type[Part], Mapping[str, Any]] = {
         "distance": _NONNEG, "speed": _NUMBER, "k_distance": _NUMBER, "k_heading": _NUMBER,
         "noise": _NONNEG, "tau": _POSITIVE, "dt": _POSITIVE, "max_turn": _POSITIVE,
     },
-    HallwayWorldParams: {
-        "length": _POSITIVE, "width": _POSITIVE, "turn_length": _NONNEG,
-        "finish_depth": _NONNEG, "turn_back_deg": [None, Interval(float, 0, 180, "right")],
-        "time_limit": _POSITIVE, "heading_noise": _NONNEG,
-    },
-    ObstacleEnvParams: {
-        "obstacle_x": _NUMBER, "obstacle_y": _NUMBER, "obstacle_radius": _POSITIVE,
-        "length": _POSITIVE, "width": _POSITIVE, "turn_length": _NONNEG,
-        "finish_depth": _NONNEG, "time_limit": _POSITIVE, "heading_noise": _NONNEG,
-        "clockwise": Boolean(),
-    },
+    HallwayParams: _HALLWAY,
+    HallwayWorldParams: {**_HALLWAY, "turn_back_deg": [None, Interval(float, 0, 180, "right")]},
+    ObstacleEnvParams: {**_HALLWAY, "obstacle_x": _NUMBER, "obstacle_y": _NUMBER,
+                        "obstacle_radius": _POSITIVE, "clockwise": Boolean()},
     CircleEnvParams: {
         "radius": _POSITIVE, "scale": _POSITIVE, "laps": _POSITIVE, "band": _POSITIVE,
         "distance": _NONNEG, "time_limit": [None, _POSITIVE], "heading_noise": _NONNEG,
