@@ -7,7 +7,7 @@ scipy load only when their part is used.
 
 from __future__ import annotations
 
-from ._lazy import lazy_exports
+from .lazy import lazy_exports
 
 # public name -> submodule that defines it
 _LAZY = {
@@ -15,6 +15,7 @@ _LAZY = {
     "FormatError": "errors",
     "UnknownVariableError": "errors",
     "NotFittedError": "errors",
+    "ParameterError": "errors",
     "Gaussian": "sets",
     "Variable": "sets",
     "SRU": "skill",

@@ -26,6 +26,7 @@ from .experiment1 import Experiment1Result, LevelTrial, OtherAngleRow, Refinemen
 from .experiment2 import Experiment2Result
 from .experiment3 import Experiment3Result
 from .paper import PAPER
+from .params import Part
 from .stages import SweepFigures
 
 __all__ = ["EXPERIMENTS", "reproduce", "write_report"]
@@ -45,7 +46,10 @@ def _versions() -> dict[str, str]:
 
 
 def _plain(obj: object) -> object:
-    """Dataclasses (the configs and their parameters) as plain dicts."""
+    """Dataclasses (the configs and their parameters) as plain dicts; a config's part
+    (:class:`robot.experiments.params.Part`) as the fields it sets."""
+    if isinstance(obj, Part):
+        return _plain(obj.as_dict())
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
         return {f.name: _plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
     if isinstance(obj, Mapping):
@@ -459,8 +463,8 @@ def _report_experiment1(r: Experiment1Result) -> list[str]:
         "centimetres and a sweep from wall to wall can reverse as often); on the actions, the "
         "turn command's total variation per metre (`robot.simulate.command_variation`, rad/s "
         "per m). Beside them, how hard the level turns away from the nearer wall across the "
-        "hallway at heading 0 (mean, rad/s; `robot.experiment1.turn_profile`, figure "
-        "`turn_profiles.png`). The path's figures are given for runs that pass; a run that "
+        "hallway at heading 0 (mean, rad/s; `robot.experiments.experiment1.turn_profile`, "
+        "figure `turn_profiles.png`). The path's figures are given for runs that pass; a run that "
         "crashed or turned back ended early, and its figures (\"-\") would say nothing "
         "about how it passes. The paper's column is Fig. 12's levels (128 to 8 SRUs).",
         "",
@@ -536,8 +540,8 @@ def _report_experiment1(r: Experiment1Result) -> list[str]:
         "turned back and failed. The demonstrator reads the rule as a person steers (the "
         "nearer the wall, the harder the turn away; it zig-zags from wall to wall as the "
         "paper's does), and the resolution tree's distances are normalised over the "
-        "demonstrations' range, as the paper's Table I is (`robot.experiment1` says what was "
-        "measured with the other readings).",
+        "demonstrations' range, as the paper's Table I is (`robot.experiments.experiment1` "
+        "says what was measured with the other readings).",
         *_zigzag_difference(r.levels),
         "- The AHC runs with options beyond the paper's (`Exp1Config.refine_params`; "
         "`planner.ahc` measures each): it explores and tunes the turn rate only (the speed "
@@ -588,8 +592,8 @@ def _zigzag_difference(levels: Sequence[LevelTrial]) -> list[str]:
         + (f"here {small.srus} SRUs turn away from the walls more weakly than {bottom}. "
            if weaker else f"here {small.srus} SRUs do not turn away more weakly than "
            f"{bottom}. ")
-        + "`robot.experiment1` says what this does to the swing, with other demonstrators "
-        "(`benchmarks/refinement_hallway.py --first-trials --tests 0` measures them)."
+        + "`robot.experiments.experiment1` says what this does to the swing, with other "
+        "demonstrators (`benchmarks/refinement_hallway.py --first-trials --tests 0` measures them)."
     ]
 
 

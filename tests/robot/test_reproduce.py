@@ -11,9 +11,8 @@ from test_experiment3 import TINY as TINY3
 
 from robot.experiments.experiment1 import Exp1Config
 from robot.experiments.paper import PAPER
-from robot.experiments.report import VERDICT_RULE
+from robot.experiments.report import EXPERIMENTS, VERDICT_RULE, reproduce
 from robot.mcap_log import summarise
-from robot.report import EXPERIMENTS, reproduce
 
 TINY1 = Exp1Config(demo_seconds=40.0, n_tests=2, max_trials=2, other_tests=1,
                    refine_levels=(8,), other_angles=(-30.0,), learner={"epochs": 5})
