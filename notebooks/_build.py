@@ -49,8 +49,14 @@ import matplotlib.pyplot as plt
 
 import planner
 import robot  # noqa: F401  (registers the Gymnasium environments)
-from robot.experiments.experiment1 import (Exp1Config, demonstrate, hallway_env, learn, tree,
-                                          turn_profile)
+from robot.experiments.experiment1 import (
+    Exp1Config,
+    demonstrate,
+    hallway_env,
+    learn,
+    tree,
+    turn_profile,
+)
 from robot.plotting import plot_trajectories
 from robot.simulate import run_episode
 from rulebase import SkillGraph
@@ -171,9 +177,9 @@ budgets.""",
 import matplotlib.pyplot as plt
 
 import planner
-from robot.experiments import experiment2, experiment3  # registers the environments
 from robot.demonstrators import make_demonstrator, record_demonstrations
 from robot.envs import make_env
+from robot.experiments import experiment2, experiment3  # registers the environments
 from robot.experiments.stages import task_env
 from robot.plotting import plot_trajectories
 from robot.simulate import run_episode
