@@ -780,7 +780,8 @@ def _report_experiment3(r: Experiment3Result) -> list[str]:
         "",
         "The learned hallway and circle skills are sequenced by the self-organizing-skill "
         "algorithm (`planner.synthesize`, nested Q-learning), which creates new SRUs in "
-        "singular states; readings in the docstrings of `planner.sos` and `robot.experiment3` "
+        "singular states; readings in `docs/readings/synthesis.md` and "
+        "`docs/readings/experiment3.md` "
         "(among them: the obstacle hallway is 3 m wide, since in a 2 m one the robot cannot "
         "pass beside the obstacle even under the demonstrator, the hallway skill is learned "
         "from experiment 1's demonstrator in that hallway without the obstacle, and the "
