@@ -25,7 +25,7 @@ from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import IO, Any
 
-__all__ = ["atomic_path", "atomic_write", "check_output", "write_text"]
+__all__ = ["atomic_path", "atomic_write", "check_output", "check_parent", "write_text"]
 
 
 def _umask_mode() -> int:
@@ -68,6 +68,23 @@ def check_output(
             )
     if p.is_dir():
         raise ValueError(f"{what}: expected a file name, but {str(p)!r} is a folder")
+    check_parent(p, what)
+    if p.exists() and not os.access(p, os.W_OK):
+        raise PermissionError(f"{what}: expected a writable file, but {str(p)!r} is read-only")
+    return p
+
+
+def check_parent(path: str | os.PathLike[str], what: str = "output") -> Path:
+    """Check that the folder ``path`` would be created in exists and is writable; return it.
+
+    Raises
+    ------
+    FileNotFoundError
+        The folder does not exist.
+    PermissionError
+        The folder is not writable.
+    """
+    p = Path(os.fspath(path))
     folder = p.parent if str(p.parent) else Path(".")
     if not folder.is_dir():
         raise FileNotFoundError(
@@ -76,9 +93,7 @@ def check_output(
         )
     if not os.access(folder, os.W_OK | os.X_OK):
         raise PermissionError(f"{what}: expected a writable folder, but {str(folder)!r} is not")
-    if p.exists() and not os.access(p, os.W_OK):
-        raise PermissionError(f"{what}: expected a writable file, but {str(p)!r} is read-only")
-    return p
+    return folder
 
 
 @contextlib.contextmanager

@@ -16,6 +16,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from rulebase.files import check_parent
+
 from ._args import seed, workers
 
 __all__ = ["register"]
@@ -36,14 +38,7 @@ def _check_out(out: Path, overwrite: bool) -> None:
                 f"--overwrite: expected {str(out)!r} to hold an earlier run (summary.json), but "
                 "it does not; it is left as it is"
             )
-    parent = out.parent if str(out.parent) else Path(".")
-    if not parent.is_dir():
-        raise FileNotFoundError(
-            f"--out: expected an existing folder for {str(out)!r}, but {str(parent)!r} "
-            "does not exist"
-        )
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise PermissionError(f"--out: expected a writable folder, but {str(parent)!r} is not")
+    check_parent(out, "--out")
 
 
 def _check_args(args: argparse.Namespace) -> None:

@@ -19,3 +19,17 @@ module                             load / save   what
 The ``loads`` of an export-only format raises ``ValueError``.  :mod:`rulebase.io` maps file
 suffixes to these modules (``load_skill``/``save_skill``).
 """
+
+from __future__ import annotations
+
+from typing import NoReturn
+
+__all__ = ["refuse_export_only"]
+
+
+def refuse_export_only(suffix: str) -> NoReturn:
+    """Raise the ``ValueError`` of an export-only format's ``loads`` (``".fcl"``, ``".tex"``)."""
+    raise ValueError(
+        "load_skill: expected a file to read back (.rules, .json, .fll), but "
+        f"{suffix} is an export-only format"
+    )

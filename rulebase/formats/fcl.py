@@ -8,6 +8,7 @@ defuzzified by COGS, rule ``k`` weighted ``WITH w_k`` as in :mod:`rulebase.forma
 from __future__ import annotations
 
 from ..skill import Skill
+from . import refuse_export_only
 from .fll import SQRT2, term_names
 
 __all__ = ["dumps", "loads"]
@@ -80,7 +81,4 @@ def loads(text: str) -> Skill:
     ValueError
         Always (the message names the formats that can be read).
     """
-    raise ValueError(
-        "load_skill: expected a file to read back (.rules, .json, .fll), but "
-        ".fcl is an export-only format"
-    )
+    refuse_export_only(".fcl")

@@ -9,6 +9,7 @@ from __future__ import annotations
 from typing import Any
 
 from ..skill import Skill
+from . import refuse_export_only
 
 __all__ = ["dumps", "loads", "skill_expressions"]
 
@@ -119,7 +120,4 @@ def loads(text: str) -> Skill:
     ValueError
         Always (the message names the formats that can be read).
     """
-    raise ValueError(
-        "load_skill: expected a file to read back (.rules, .json, .fll), but "
-        ".tex is an export-only format"
-    )
+    refuse_export_only(".tex")
