@@ -75,6 +75,7 @@ from rulebase.network import Forward, forward, gradients
 from rulebase.skill import Skill, SkillArrays
 
 from .binding import OUTCOMES, SkillBinding, check_count, episode_outcome, seed_sequence
+from .features import TileCoder
 
 __all__ = ["OUTCOMES", "FuzzyAHC", "RefineParams", "RefineResult", "bind_for_refine", "evaluate",
            "exploration_sigma", "refine"]
@@ -96,6 +97,8 @@ _REFINE_CONSTRAINTS: dict[str, Any] = {
     "premise_step": Options("plain", "natural"),
     "actor_trace": Interval(float, 0, 1),
     "critic_terms": Interval(int, 0, None),
+    "critic_tiles": Interval(int, 0, None),
+    "critic_tilings": Interval(int, 1, None),
     "clipped_reference": Boolean(),
     "noise_correlation": Interval(float, 0, 1, closed="left"),
     "punish_timeout": Boolean(),
@@ -152,6 +155,16 @@ class RefineParams:
         state apart from how the SRUs carve it: with few, broad SRUs their firing hardly
         changes over the states that decide a failure, and the internal reinforcement
         carries no information about the action taken.
+    critic_tiles : int
+        0 (the paper's reading): no tile coding.  ``n > 0``: the critic is linear in a tile
+        coding of the normalised stimuli (:class:`planner.features.TileCoder` with ``n``
+        cells per stimulus and ``critic_tilings`` grids) instead of the SRUs' firing
+        strengths: it sees the state at a resolution of ``1 / (n * critic_tilings)`` of
+        each stimulus' range, as the ACE's fine partition of the state did.  The features
+        sum to 1, so ``beta`` means the same for any ``n``, number of tilings or stimuli.
+        Cannot be combined with ``critic_terms``.
+    critic_tilings : int
+        Number of displaced grids of the tile coding (``critic_tiles > 0``).
     noise_correlation : float
         ``rho`` in ``[0, 1)``: the exploration's standard normal draws follow
         ``u(t) = rho u(t-1) + sqrt(1 - rho^2) eps(t)`` (restarted at every trial), so each
@@ -196,6 +209,8 @@ class RefineParams:
     premise_step: str = "plain"
     actor_trace: float = 0.0
     critic_terms: int = 0
+    critic_tiles: int = 0
+    critic_tilings: int = 8
     clipped_reference: bool = False
     noise_correlation: float = 0.0
     punish_timeout: bool = True
@@ -208,11 +223,15 @@ class RefineParams:
         return cls(rate_response_mean=0.3, rate_response_sigma=0.3, rate_stimulus_mean=0.3,
                    rate_stimulus_sigma=0.3, exploration=0.1, gamma=0.95, beta=0.1, lam=0.1,
                    max_step=math.inf, premise_step="plain", actor_trace=0.0, critic_terms=0,
-                   clipped_reference=False, noise_correlation=0.0)
-
+                   critic_tiles=0, clipped_reference=False, noise_correlation=0.0,
+                   punish_timeout=True, response_exploration=None)
 
     def __post_init__(self) -> None:
         validate(self, _REFINE_CONSTRAINTS, "RefineParams")
+        if self.critic_tiles and self.critic_terms:
+            raise ValueError(f"RefineParams critic_tiles, critic_terms: expected at most one "
+                             f"of them > 0 (tiles replace the critic's features), but got "
+                             f"{self.critic_tiles} and {self.critic_terms}")
 
 
 @dataclass(frozen=True, slots=True)
@@ -237,7 +256,8 @@ class RefineResult:
         The seed of the test (the entropy drawn when ``refine`` was given ``seed=None``);
         ``refine(skill, env, seed=result.seed, ...)`` repeats it.
     critic : tuple of float
-        The critic weights ``v_k`` at the end, one per SRU.
+        The critic weights at the end, one per feature (per SRU, then per stimulus term
+        with ``critic_terms``; per tile with ``critic_tiles``).
     """
 
     skill: Skill | None
@@ -315,8 +335,8 @@ class FuzzyAHC:
         Critic eligibility traces.
     """
 
-    __slots__ = ("and_op", "arrays", "centres", "etrace", "floor", "params", "rates", "v",
-                 "width", "xbar")
+    __slots__ = ("and_op", "arrays", "centres", "coder", "etrace", "floor", "params", "rates",
+                 "v", "width", "xbar")
 
     def __init__(self, arrays: Any, and_op: str, params: RefineParams) -> None:
         self.arrays = [np.array(a, dtype=np.float64) for a in arrays]
@@ -330,6 +350,10 @@ class FuzzyAHC:
         self.centres = np.linspace(0.0, 1.0, n) if n > 1 else np.full(n, 0.5)
         self.width = 1.0 / (n - 1) if n > 1 else 1.0
         k += n_stim * n
+        self.coder = None
+        if params.critic_tiles:
+            self.coder = TileCoder(n_stim, params.critic_tiles, params.critic_tilings)
+            k = self.coder.size
         self.v = np.zeros(k)
         self.xbar = np.zeros(k)
         self.etrace = [np.zeros_like(a) for a in self.arrays]
@@ -339,10 +363,14 @@ class FuzzyAHC:
 
         Returns the activations, the critic's features (the normalised firing strengths
         ``phibar`` of shape (K,), followed by the stimulus terms if
-        ``params.critic_terms > 0``; they sum to 1) and the critic prediction
+        ``params.critic_terms > 0``; the tile coding of ``x`` instead if
+        ``params.critic_tiles > 0``; they sum to 1) and the critic prediction
         ``p = v . features``.
         """
         f = forward(SkillArrays(*self.arrays), x, self.and_op)
+        if self.coder is not None:
+            phi = self.coder.features(x[0])
+            return f, phi, float(self.v @ phi)
         w = f.weights[0]
         phibar = w / w.sum()
         if self.centres.size:

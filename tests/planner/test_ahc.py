@@ -442,3 +442,38 @@ def test_correlated_exploration_is_still_unit_per_step_and_checked():
     assert abs(out[0.0][1]) < 0.1 and out[0.95][1] > 0.85
     with pytest.raises(ValueError, match="noise_correlation"):
         RefineParams(noise_correlation=1.0)
+
+
+def test_critic_tiles_see_the_state_through_a_tile_coding():
+    from planner.features import TileCoder
+
+    ahc = _one_rule_ahc(RefineParams(critic_tiles=4, critic_tilings=8))
+    coder = TileCoder(1, 4, 8)
+    assert ahc.v.shape == ahc.xbar.shape == (coder.size,)
+    _, feats, p = ahc.forward(np.array([[0.3]]))
+    np.testing.assert_array_equal(feats, coder.features(np.array([0.3])))
+    assert p == 0.0
+    ahc.v[:] = np.arange(coder.size, dtype=float)
+    assert ahc.forward(np.array([[0.3]]))[2] == pytest.approx(float(ahc.v @ feats))
+    # a failure after the state 0.3 lowers the prediction there, much less far away
+    ahc.v[:] = 0.0
+    ahc.trace(feats)
+    ahc.critic(-1.0, 0.0, 0.0)
+    here = ahc.forward(np.array([[0.3]]))[2]
+    near, far = ahc.forward(np.array([[0.32]]))[2], ahc.forward(np.array([[0.9]]))[2]
+    assert here < near < 0.5 * here < 0.0 and far == 0.0
+    with pytest.raises(ValueError, match="at most one"):
+        RefineParams(critic_tiles=4, critic_terms=3)
+    with pytest.raises(ValueError, match="critic_tilings"):
+        RefineParams(critic_tiles=4, critic_tilings=0)
+    assert RefineParams.paper().critic_tiles == 0
+
+
+def test_refine_with_a_tile_critic_learns_and_repeats():
+    skill = drifting_skill(1)
+    params = RefineParams(critic_tiles=8, actor_trace=0.5)
+    a = refine(skill, BandEnv(1), max_trials=60, seed=2, params=params)
+    b = refine(skill, BandEnv(1), max_trials=60, seed=2, params=params)
+    assert a == b and a.success
+    assert len(a.critic) == 8 * 9  # one weight per tile
+    assert min(a.critic) < 0.0  # the critic learned to predict failure somewhere
