@@ -62,6 +62,9 @@ class SweepStats:
     max_trials : int
     seed : int
         The sweep's seed.
+    skills : tuple of (Skill or None), optional
+        With ``run_tests(..., keep_skills=True)``: every test's tuned skill, in test order,
+        None for a test that failed; None otherwise.
     """
 
     results: tuple[RefineResult, ...]
@@ -71,6 +74,7 @@ class SweepStats:
     n_tests: int
     max_trials: int
     seed: int
+    skills: tuple[Skill | None, ...] | None = None
 
     @property
     def trials_std(self) -> float:
@@ -237,7 +241,8 @@ def run_tests(skill: Skill, env_factory: Callable[[], Any], *, n_tests: int, see
               params: RefineParams | None = None, max_steps: int | None = None,
               executor: cf.Executor | None = None, workers: int | None = None,
               chunk_size: int | None = None,
-              progress: Callable[[int], Any] | None = None) -> SweepStats:
+              progress: Callable[[int], Any] | None = None,
+              keep_skills: bool = False) -> SweepStats:
     """Run ``n_tests`` independent seeded tests of :func:`~planner.ahc.refine`.
 
     Parameters
@@ -262,6 +267,9 @@ def run_tests(skill: Skill, env_factory: Callable[[], Any], *, n_tests: int, see
         Tests per task (default: about 16 tasks per worker); does not change the results.
     progress : callable, optional
         Called as ``progress(k)`` when a chunk of ``k`` tests has finished.
+    keep_skills : bool
+        Also return every test's tuned skill as :attr:`SweepStats.skills` (None for a test
+        that failed), so that any of them can be replayed.
 
     Returns
     -------
@@ -270,6 +278,8 @@ def run_tests(skill: Skill, env_factory: Callable[[], Any], *, n_tests: int, see
     checked = validate({"n_tests": n_tests, "max_trials": max_trials, "seed": seed},
                        _RUN_TESTS_CONSTRAINTS)
     n_tests, max_trials, seed = checked["n_tests"], checked["max_trials"], checked["seed"]
+    if not isinstance(keep_skills, bool):
+        raise TypeError(f"keep_skills: expected a bool, but got {keep_skills!r}")
     if not callable(env_factory):
         raise TypeError(f"env_factory: expected a callable that builds an environment, "
                         f"but got {env_factory!r}")
@@ -308,4 +318,6 @@ def run_tests(skill: Skill, env_factory: Callable[[], Any], *, n_tests: int, see
     rate = used.size / len(ordered)
     mean = float(used.mean()) if used.size else math.nan
     var = float(used.var(ddof=0)) if used.size else math.nan
-    return SweepStats(ordered, rate, mean, var, int(n_tests), int(max_trials), int(seed))
+    skills = tuple(r.skill if r.success else None for r in ordered) if keep_skills else None
+    return SweepStats(ordered, rate, mean, var, int(n_tests), int(max_trials), int(seed),
+                      skills)

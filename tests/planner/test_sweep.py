@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from toyenv import BAND_ID, BandEnv, drifting_skill, make_band, make_band_2d
 
-from planner import InlineExecutor, make_executor, refine, run_tests, sweep_seeds
+from planner import InlineExecutor, RefineParams, make_executor, refine, run_tests, sweep_seeds
 
 SKILL = drifting_skill(1)
 KW = {"n_tests": 12, "seed": 5, "max_trials": 30}
@@ -143,3 +143,28 @@ def test_two_responses_are_learned_in_most_tests():
                       workers=2)
     assert stats.achievement_rate >= 0.5
     assert stats.trials_mean > 1.0
+
+
+def test_keep_skills_returns_every_tests_tuned_skill(serial):
+    kept = run_tests(SKILL, make_band, workers=0, keep_skills=True, **KW)
+    assert serial.skills is None  # the default keeps the results as they were
+    assert _key(kept) == _key(serial)
+    assert len(kept.skills) == 12
+    seeds = sweep_seeds(5, 12)
+    for i, (r, sk) in enumerate(zip(kept.results, kept.skills, strict=True)):
+        assert (sk is None) == (not r.success)
+        if i in (0, 1, 5) and sk is not None:
+            assert sk == refine(SKILL, BandEnv(1), max_trials=30, seed=seeds[i]).skill
+    assert any(sk is not None for sk in kept.skills[1:])
+    two = run_tests(SKILL, make_band, workers=2, keep_skills=True, **KW)
+    assert two.skills == kept.skills
+    with pytest.raises(TypeError, match="keep_skills"):
+        run_tests(SKILL, make_band, workers=0, keep_skills="yes", **KW)
+
+
+def test_a_tile_critic_gives_the_same_figures_with_one_and_two_workers():
+    params = RefineParams(critic_tiles=6, actor_trace=0.5)
+    kw = {**KW, "n_tests": 6}
+    one = run_tests(SKILL, make_band, workers=1, params=params, **kw)
+    two = run_tests(SKILL, make_band, workers=2, params=params, **kw)
+    assert _key(one) == _key(two)
