@@ -54,7 +54,7 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from itertools import product
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -80,6 +80,9 @@ from .binding import (
     episode_outcome,
     seed_sequence,
 )
+
+if TYPE_CHECKING:
+    from .composite import CompositeSkill
 
 __all__ = ["NEW_OPTION", "PolicyRun", "SOSParams", "SOSResult", "candidate_actions",
            "check_skills", "run_policy", "synthesize"]
@@ -405,6 +408,34 @@ class SOSResult:
     responses: tuple[Variable, ...]
     params: SOSParams
     graph: SkillGraph
+
+    def composite(self, name: str = "composite") -> CompositeSkill:
+        """The synthesized skill (S12): the learned skills, the new SRUs and the policy.
+
+        The policy holds ``Q(s, m)`` of every option taken in each visited state, and of
+        the new SRU's option in the states with a new SRU (a singular state still without
+        one is left to the learned skills).
+        """
+        from .composite import CompositeSkill
+
+        opts = [o for o in self.options if o != NEW_OPTION]
+        new = self.new_skill
+        names = [*opts] if new is None else [*opts, new.name]
+        n_opt = len(self.options)
+        policy: dict[str, dict[str, float]] = {}
+        for s, node in enumerate(self.states):
+            row = {names[o]: float(self.q[s, o]) for o in range(len(opts))
+                   if self.visits[s, o] > 0}
+            if new is not None and s in self.new_states:
+                row[new.name] = float(self.q[s, n_opt - 1])
+            if row:
+                policy[node] = row
+        new_states = {} if new is None else {
+            sru.name: self.states[s] for sru, s in zip(new.srus, self.new_states, strict=True)}
+        p = self.params
+        return CompositeSkill(name, self.skills, new, new_states, policy, p.state_grid,
+                              p.applicable_firing, p.min_segment_steps, p.max_segment_steps,
+                              p.q_init)
 
     @property
     def trials(self) -> int:

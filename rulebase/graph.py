@@ -40,6 +40,9 @@ Edges:
   ``rbt_level`` (int; resolution control, the level of the merged SRU) or ``threshold``
   and ``similarity`` (floats; common SRUs, the S_rule threshold of the search and the
   pair's S_rule).
+State nodes (a state of the SOS planner that is not an SRU, e.g. a grid cell), id = the
+state's id: ``kind="state"``, ``name`` (str, the id).
+
 - ``kind="transition"``, any node -> any node, ``q`` (float) and optional scalar
   attributes: the Q-values that the SOS planner learns (e.g. state SRU -> skill).
 
@@ -74,7 +77,7 @@ from .skill import SRU, Skill
 
 __all__ = ["EDGE_KINDS", "NODE_KINDS", "SkillGraph", "sru_node_id"]
 
-NODE_KINDS = ("skill", "sru")
+NODE_KINDS = ("skill", "sru", "state")
 EDGE_KINDS = ("has", "merged_from", "transition")
 
 
@@ -135,6 +138,8 @@ def _check_node(n: Any, d: Mapping[str, Any]) -> None:
         )
     if kind == "skill":
         need = {"name": str, "stimuli": tuple, "responses": tuple, "and_op": str, "or_op": str}
+    elif kind == "state":
+        need = {"name": str}
     else:
         need = {"name": str, "origin": str, "sru": SRU}
     wrong = [k for k, t in need.items() if not isinstance(d.get(k), t)]

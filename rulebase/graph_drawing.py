@@ -66,6 +66,9 @@ def layout(graph: SkillGraph) -> dict[str, tuple[float, float]]:
         for x, (_, n) in zip(np.linspace(lo, hi, len(keyed)), keyed, strict=True):
             pos[n] = (float(x), -0.8 - 0.4 * row)
         row += 1
+    states = [n for n, d in G.nodes(data=True) if d["kind"] == "state"]
+    for i, n in enumerate(states):  # the planner's states: a row under everything else
+        pos[n] = (i / max(len(states) - 1, 1), -0.8 - 0.4 * row)
     return pos
 
 

@@ -92,7 +92,7 @@ def _node_from_scalars(n: Any, d: Mapping[str, Any]) -> dict[str, Any]:
         return {k: _variables(v, f"skill {n!r} {k}") if k in ("stimuli", "responses") else v
                 for k, v in d.items()}
     if kind != "sru":
-        return dict(d)  # SkillGraph refuses the kind
+        return dict(d)  # a state node's attributes are scalars; SkillGraph refuses other kinds
     _missing(n, d, ("name", "origin", "premise", "consequent"))
     premise = _sets(d["premise"], f"SRU node {n!r} premise")
     consequent = _sets(d["consequent"], f"SRU node {n!r} consequent")
