@@ -70,6 +70,7 @@ TOPICS: dict[str, str] = {
     "/stimuli": "fuzzy_skills.Stimuli",
     "/responses": "fuzzy_skills.Responses",
     "/sru_firing": "fuzzy_skills.SruFiring",
+    "/active_skill": "fuzzy_skills.ActiveSkill",
     "/events": "foxglove.Log",
 }
 SCHEMA_NAMES = tuple(sorted(set(TOPICS.values())))
@@ -357,9 +358,14 @@ class McapLogger:
         self.log(f"episode start: task {env.task}, options {opts}", t=self._offset)
         self._log_state(env, None, None, None)
 
-    def log_step(self, env: Any, action: Any, firing: Any = None, skill: Any = None) -> None:
-        """Log the state after a step: tf, pose, scan, stimuli, the command and SRU firing."""
+    def log_step(self, env: Any, action: Any, firing: Any = None, skill: Any = None,
+                 active: str | None = None) -> None:
+        """Log the state after a step: tf, pose, scan, stimuli, the command, SRU firing and
+        (``active``, the name of the skill that gave the command) the active skill."""
         self._log_state(env, action, firing, skill)
+        if active is not None:
+            self.write("/active_skill", {"timestamp": _stamp(self._offset + env.sim.time),
+                                         "skill": str(active)}, self._offset + env.sim.time)
         self._steps += 1
         if self._flush_steps is not None and self._steps % self._flush_steps == 0:
             self._writer.flush()

@@ -128,7 +128,11 @@ def run_episode(
     if hasattr(controller, "reset") and callable(controller.reset) and skill is None:
         controller.reset(seed)
     record = RecordTrajectory(time_limited(env))
-    recorder = None if logger is None else McapRecorder(record, logger, skill, cols)
+    # a controller that names its active skill (planner.composite.CompositePolicy) logs it
+    active = ((lambda: controller.active_skill)
+              if isinstance(getattr(type(controller), "active_skill", None), property) else None)
+    recorder = None if logger is None else McapRecorder(record, logger, skill, cols,
+                                                        active=active)
     episode: Any = record if recorder is None else recorder
     obs, info = episode.reset(seed=seed, options=options)
     total = 0.0

@@ -119,6 +119,8 @@ class McapRecorder(gymnasium.Wrapper):
         The controller, for ``/sru_firing``.
     columns : array of int, optional
         The observation's columns of the skill's stimuli (required with ``skill``).
+    active : callable, optional
+        ``active() -> str or None``: the skill that gave the action, for ``/active_skill``.
     """
 
     def __init__(
@@ -127,6 +129,7 @@ class McapRecorder(gymnasium.Wrapper):
         logger: Any,
         skill: Any = None,
         columns: Any = None,
+        active: Any = None,
     ) -> None:
         super().__init__(env)
         if skill is not None and columns is None:
@@ -135,6 +138,7 @@ class McapRecorder(gymnasium.Wrapper):
         self.logger = logger
         self.skill = skill
         self.columns = columns
+        self.active = active
         self._obs: FloatArray | None = None
         self._open = False
 
@@ -153,10 +157,11 @@ class McapRecorder(gymnasium.Wrapper):
             if self.skill is not None
             else None
         )
+        active = None if self.active is None else self.active()
         obs, reward, terminated, truncated, info = self.env.step(action)
         self._obs = obs
         self.logger.log_step(self.env.unwrapped, np.asarray(action, dtype=np.float64),
-                             firing=firing, skill=self.skill)
+                             firing=firing, skill=self.skill, active=active)
         if terminated or truncated:
             self.end_episode(info, info["reason"] or "")
         return obs, reward, terminated, truncated, info

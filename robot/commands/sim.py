@@ -93,7 +93,15 @@ def _simulate(args: argparse.Namespace) -> int:
     mcap, png = check_outputs(
         (args.mcap, (".mcap",), "--mcap"), (args.png, (".png",), "--png")
     )
-    skill = load_skill(args.skill)
+    from planner.composite import is_composite_path, load_composite
+
+    if is_composite_path(args.skill):  # a synthesized skill, run greedily
+        from ._args import reading
+
+        with reading(args.skill):
+            skill = load_composite(args.skill)
+    else:
+        skill = load_skill(args.skill)
     kwargs: dict[str, Any] = {}
     if args.scale is not None:
         kwargs["scale"] = _scale(args)
@@ -101,15 +109,18 @@ def _simulate(args: argparse.Namespace) -> int:
         kwargs["time_limit"] = args.seconds
     kwargs.update(_straight(args))
     env = make_env(args.task, **kwargs)
-    as_policy(skill, env)  # the task observes the skill's stimuli and takes its responses
+    # the task observes the skill's stimuli and takes its responses
+    controller = skill.policy_for(env) if hasattr(skill, "policy_for") else skill
+    as_policy(controller, env)
     options = {"start_angle_deg": args.start_angle}
     created = mcap is not None and not mcap.exists()
     try:
         if mcap is not None:
             with McapLogger(mcap) as log:
-                result = run_episode(skill, env, seed=args.seed, options=options, logger=log)
+                result = run_episode(controller, env, seed=args.seed, options=options,
+                                     logger=log)
         else:
-            result = run_episode(skill, env, seed=args.seed, options=options)
+            result = run_episode(controller, env, seed=args.seed, options=options)
         if png is not None:
             from rulebase.files import atomic_path
 
@@ -219,7 +230,8 @@ def register(subparsers: Any) -> None:
     p.set_defaults(func=_demo)
 
     p = subparsers.add_parser("simulate", help="run a skill as the controller of a task")
-    p.add_argument("skill", help="a skill file (.rules, .json, .fll)")
+    p.add_argument("skill", help="a skill file (.rules, .json, .fll) or a synthesized skill "
+                   "(.composite, .composite.json), run greedily")
     p.add_argument("--task", choices=TASK_CHOICES, default="hallway")
     p.add_argument(
         "--start-angle",

@@ -145,3 +145,55 @@ def test_simulate_straight_runs_experiment1s_hallway(tmp_path, capsys):
     assert main(["simulate", str(example_path("hallway_refined_8")), "--straight",
                  "--task", "circle"]) == 2
     assert "--straight: expected --task hallway" in capsys.readouterr().err
+
+
+def _turning_skill() -> Skill:
+    """Turn left in place, over the orbit's stimuli (a second option for the composite)."""
+    from robot.envs import make_env
+
+    env = make_env("obstacle")
+    names = [v.name for v in env.stimuli]
+    dist, head = (env.stimuli[names.index(n)] for n in ("obstacle_distance", "obstacle_heading"))
+    turn, speed = responses_for(PioneerSpec())
+    sru = SRU((Gaussian(1.0, 1.0), Gaussian(0.0, 1.0)), (Gaussian(0.5, 0.1), Gaussian(0.1, 0.1)),
+              "left")
+    return Skill("turner", (dist, head), (turn, speed), (sru,))
+
+
+@pytest.mark.parametrize("suffix", [".composite", ".composite.json"])
+def test_simulate_runs_a_composite_skill_with_the_active_skill_channel(tmp_path, capsys,
+                                                                       suffix):
+    from planner.composite import CompositeSkill, load_composite
+
+    grid = (("obstacle_distance", 2, 0.0, 8.0),)
+    # far from the obstacle (cell 1) the hallway skill, near it (cell 0) the turner
+    comp = CompositeSkill("hall_turn", (_hallway_skill(), _turning_skill()), None, {},
+                          {"grid/0": {"hand_made": -5.0, "turner": 0.5},
+                           "grid/1": {"hand_made": 0.5, "turner": -1.0}},
+                          state_grid=grid, applicable_firing=None)
+    path = comp.save(tmp_path / f"c{suffix}")
+    assert load_composite(path) == comp
+    mcap = tmp_path / "run.mcap"
+    code = main(["simulate", str(path), "--task", "obstacle", "--seconds", "20", "--mcap",
+                 str(mcap), "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert out["skill"] == "hall_turn" and code in (0, 1)
+    s = summarise(mcap)
+    assert s.schemas["/active_skill"] == "fuzzy_skills.ActiveSkill"
+    assert s.channel_counts["/active_skill"] == out["steps"] == s.channel_counts["/responses"]
+    validate_file(mcap)
+    from mcap.reader import make_reader
+
+    with mcap.open("rb") as f:
+        active = [json.loads(m.data)["skill"] for _, ch, m in make_reader(f).iter_messages()
+                  if ch.topic == "/active_skill"]
+    assert active[0] == "hand_made" and "turner" in active  # it switches near the obstacle
+
+
+def test_simulate_bad_composite_file_names_the_line(tmp_path, capsys):
+    bad = tmp_path / "bad.composite"
+    bad.write_text("composite x\nstates grid\napplicable all\nsegment 1 50\noptions a\n"
+                   "new_skill none\n")
+    assert main(["simulate", str(bad), "--task", "obstacle"]) == 2
+    err = capsys.readouterr().err
+    assert "bad.composite" in err and "line 2" in err and "'states sru' or 'states grid" in err

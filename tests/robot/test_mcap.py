@@ -74,7 +74,8 @@ def test_every_message_validates_and_crcs_check(tmp_path):
             seen[channel.topic] = seen.get(channel.topic, 0) + 1
             assert message.log_time >= last
             last = message.log_time
-    assert set(seen) == set(TOPICS)  # all eight topics, the SRU firing from the skill run
+    # all topics but /active_skill (a composite's: test_cli_sim), the SRU firing from the skill run
+    assert set(seen) == set(TOPICS) - {"/active_skill"}
     assert seen["/scan"] == 41 + 31 and seen["/sru_firing"] == 30 and seen["/world"] == 2
     assert validate_file(path) == sum(seen.values())
     s = summarise(path)
