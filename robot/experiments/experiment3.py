@@ -53,6 +53,7 @@ import gymnasium as gym
 import numpy as np
 
 from planner import InlineExecutor, sweep_seeds
+from planner.composite import CompositeSkill, compress_decisions, count_switches
 from planner.sos import PolicyRun, SOSParams, SOSResult, check_skills, run_policy, synthesize
 from rulebase import Skill
 
@@ -199,6 +200,20 @@ def _sos_test(skills: tuple[Skill, ...], env_kwargs: Mapping[str, object], seed:
         env.close()
 
 
+def _composite_run(r: SOSResult, env_kwargs: Mapping[str, object], seed: int,
+                   options: Mapping[str, object], max_steps: int | None) -> dict[str, object]:
+    """A test's synthesized skill through its text file form, run greedily once."""
+    composite = CompositeSkill.from_text(r.composite("obstacle_pass").to_text())
+    env = obstacle_env(**env_kwargs)
+    try:
+        outcome, steps, decisions = composite.run(env, seed=seed, options=dict(options),
+                                                  max_steps=max_steps)
+    finally:
+        env.close()
+    return {"outcome": outcome, "steps": steps, "decisions": len(decisions),
+            "switches": count_switches(decisions), "sequence": compress_decisions(decisions)}
+
+
 def _test_row(r: SOSResult, i: int) -> dict[str, object]:
     f = r.figures()
     return {
@@ -235,6 +250,10 @@ class Experiment3Result:
         The reported test (the first that succeeded, else 0).
     replay : PolicyRun
         The greedy replay of the reported test's policy.
+    composite_runs : tuple of (int, dict)
+        Per test that succeeded, ``(test, run)``: its synthesized skill
+        (:meth:`planner.sos.SOSResult.composite`) read back from its text form and run
+        greedily once: outcome, steps, decisions, switches and the compressed sequence.
     """
 
     config: Exp3Config
@@ -244,6 +263,7 @@ class Experiment3Result:
     tests: tuple[SOSResult, ...]
     reported: int
     replay: PolicyRun
+    composite_runs: tuple[tuple[int, dict[str, object]], ...] = ()
 
     @property
     def reported_result(self) -> SOSResult:
@@ -283,6 +303,11 @@ class Experiment3Result:
                        for f, v in ((f, getattr(p, f)) for f in p.__dataclass_fields__)},
             "options": dict(c.options),
             "reported_test": self._reported_summary(),
+            "composite_runs": {
+                "passes": sum(run["outcome"] == "success" for _, run in self.composite_runs),
+                "of": len(self.composite_runs),
+                "runs": [{"test": i, **run} for i, run in self.composite_runs],
+            },
         }
 
     def _reported_summary(self) -> dict[str, object]:
@@ -375,9 +400,13 @@ def run(config: Exp3Config, *, seed: int = 0, executor: cf.Executor | None = Non
                             max_steps=config.max_steps)
     finally:
         env.close()
+    # 4. each passing test's synthesized skill, through its file form, run greedily
+    composite_runs = tuple(
+        (i, _composite_run(r, config.obstacle_env, s_eval, config.options, config.max_steps))
+        for i, r in enumerate(ordered) if r.success)
     tick("report", 1)
     return Experiment3Result(config, "learned" if skills is None else "given", hallway, circle,
-                             ordered, pick, replay)
+                             ordered, pick, replay, composite_runs)
 
 
 def write(result: Experiment3Result, out: Path) -> None:

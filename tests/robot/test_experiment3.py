@@ -187,3 +187,16 @@ def test_quick_config_runs(tmp_path):
     result = run_experiment3(Exp3Config.quick(), tmp_path, seed=0)
     assert result.summary()["summary"]["tests"] == 3
     json.dumps(_public(result))
+
+
+def test_each_passing_tests_composite_is_run_from_its_text(tiny):
+    result, _, _ = tiny
+    d = result.summary()["composite_runs"]
+    passed = [i for i, r in enumerate(result.tests) if r.success]
+    assert [run["test"] for run in d["runs"]] == passed and d["of"] == len(passed)
+    assert d["passes"] == sum(run["outcome"] == "success" for run in d["runs"])
+    for run in d["runs"]:
+        assert run["outcome"] in ("success", "failure", "timeout")
+        assert run["switches"] < run["decisions"] <= run["steps"]
+        names = {p.split(" x ")[0] for p in run["sequence"].split(" -> ")}
+        assert names <= {"hallway", "circle", "new_srus"}
