@@ -168,6 +168,7 @@ _SOS_CONSTRAINTS: dict[str, Any] = {
     "charge_steps": Interval(int, 0, None),
     "direct_fail": Boolean(),
     "give_up": Boolean(),
+    "record_on_escape": Boolean(),
 }
 
 
@@ -240,6 +241,14 @@ class SOSParams:
         trials and no candidate ever left it without a failure.  False: that state is
         abandoned instead (listed in :attr:`SOSResult.abandoned_states`, handed back to the
         learned skills, never singular again) and the trials go on.
+    record_on_escape : bool
+        False: ``n_new(s)`` counts the trials in which the inner loop acted in ``s``, and at
+        ``n_accept_new`` the new SRU is recorded from the best candidate that ever left
+        ``s`` safely.  True (S10 as written): the new SRU of ``s`` is recorded as soon as a
+        candidate takes the robot from ``s`` into another state without a failure (the
+        action that took it from ``s_new`` back to where the learned skills act), and
+        ``n_new(s)`` counts the inner loop's failures in ``s``: at ``n_accept_new`` of them
+        without an escape, S11 (``give_up``).
     """
 
     alpha: float = 0.5
@@ -264,6 +273,7 @@ class SOSParams:
     charge_steps: int = 0
     direct_fail: bool = False
     give_up: bool = True
+    record_on_escape: bool = False
 
 
     def __post_init__(self) -> None:
@@ -663,6 +673,9 @@ class _State:
         self.q_new = np.full((S, A), params.q_new_init)
         self.failures = np.zeros(S, dtype=np.intp)
         self.inner_trials = np.zeros(S, dtype=np.intp)
+        self.inner_failures = np.zeros(S, dtype=np.intp)  # n_new(s) with record_on_escape
+        self.trial = 0
+        self.escaped: dict[int, int] = {}  # this trial's last escaping candidate per state
         self.visits = np.zeros((S, M + 1 + A), dtype=np.intp)
         self.escapes = np.zeros((S, A), dtype=np.intp)
         self.charged = np.zeros((S, M + 1 + A), dtype=np.intp)  # failures per (s, option)
@@ -675,6 +688,16 @@ class _State:
         self.new_srus: dict[int, int] = {}  # state -> candidate
         self.new_order: list[tuple[int, int, int]] = []  # (state, candidate, trial)
         self.switches: dict[tuple[int, int], list[float]] = {}
+
+
+def _record(mach: _Machine, st: _State, s: int, a: int) -> None:
+    """S10: the new SRU of state ``s`` takes candidate ``a``."""
+    st.pending.discard(s)
+    st.new_srus[s] = a
+    st.new_order.append((s, a, st.trial))
+    st.q[s, mach.new] = st.q_new[s, a]
+    log.info("SOS trial %d: new SRU in state %s, action %s", st.trial, mach.states[s],
+             mach.centres[a].tolist())
 
 
 def _value(mach: _Machine, st: _State, s: int, best: FloatArray) -> float:
@@ -763,6 +786,8 @@ def _episode(mach: _Machine, st: _State | None, env: Any, reset_seed: int | None
                 st.q_new[s, a] += p.beta * (target - st.q_new[s, a])
                 if not failed and (s2 != s or outcome == "success"):
                     st.escapes[s, a] += 1
+                    if p.record_on_escape:  # S10: kept if the trial does not fail
+                        st.escaped[s] = a
             else:
                 target = r if done else r + p.gamma * _value(mach, st, s2, best)
                 st.q[s, option] += p.alpha * (target - st.q[s, option])
@@ -937,6 +962,8 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
     terminated, term_state = False, None
     for trial in range(1, max_trials + 1):
         reset_seed = int(env_rng.integers(2**31 - 1))
+        st.trial = trial
+        st.escaped = {}
         before = st.failures.copy()
         outcome, n, seq, _dec, inner_here = _episode(mach, st, env, reset_seed, options,
                                                      max_steps, rng, True)
@@ -961,6 +988,23 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
         # S10: inner trials counted; at n_accept_new, record the new SRU or give up (S11)
         for s in sorted(inner_here):
             st.inner_trials[s] += 1
+            if params.record_on_escape:  # n_new(s): the failed trials of the inner loop in s
+                safe = outcome == "success" or (outcome == "timeout" and
+                                                not params.punish_timeout)
+                if s in st.pending and s in st.escaped and safe:
+                    _record(mach, st, s, st.escaped[s])
+                    continue
+                if not safe:
+                    st.inner_failures[s] += 1
+                if s in st.pending and st.inner_failures[s] >= params.n_accept_new:
+                    log.info("SOS trial %d: no candidate left state %s safely", trial,
+                             mach.states[s])
+                    if params.give_up:  # S11
+                        terminated, term_state = True, s
+                    else:
+                        st.pending.discard(s)
+                        st.abandoned.append(s)
+                continue
             if st.inner_trials[s] < params.n_accept_new:
                 continue
             tried = np.flatnonzero(st.tried[s])
@@ -975,12 +1019,7 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
                     st.abandoned.append(s)
                 continue
             a = int(max(safe, key=lambda j: (st.q_new[s, j], st.escapes[s, j], -j)))
-            st.pending.discard(s)
-            st.new_srus[s] = a
-            st.new_order.append((s, a, trial))
-            st.q[s, mach.new] = st.q_new[s, a]
-            log.info("SOS trial %d: new SRU in state %s, action %s", trial, mach.states[s],
-                     mach.centres[a].tolist())
+            _record(mach, st, s, a)
         log.debug("SOS trial %d: %s after %d steps, %s", trial, outcome, n, seq)
         if callback is not None:
             callback(trial, outcome, n)

@@ -387,3 +387,31 @@ def test_bad_new_params(kwargs, error, match):
 def test_grid_stimuli_must_be_the_environments():
     with pytest.raises(ValueError, match=r"state_grid: expected stimuli.*\['z'\] are missing"):
         synthesize([EAST, NORTH], TrackEnv(), params=SOSParams(state_grid=(("z", 2),)), **KW)
+
+
+def test_record_on_escape_records_the_new_sru_when_the_robot_gets_away():
+    p = SOSParams(record_on_escape=True)
+    r = synthesize([EAST, NORTH], TrackEnv(), max_trials=90, seed=1, stop_at_success=False,
+                   params=p, **KW)
+    n2 = r.states.index("north/n2")
+    assert r.singular_states == (n2,) and r.new_states == (n2,)
+    # recorded in the trial of the first escape, before n_accept_new inner trials
+    assert r.new_sru_trials[0] < r.singular_trials[0] + p.n_accept_new - 1
+    assert r.inner_trials[n2] < p.n_accept_new
+    vx, vy = r.candidates[r.new_actions[0]]
+    assert vx > 0 and vy > 0  # north-east, along the diagonal
+    assert r.first_success == r.new_sru_trials[0]  # recorded at the end of a passing trial
+    assert r.outcomes[-30:].count("success") >= 20
+    assert run_policy(r, TrackEnv(), seed=3, **KW).outcome == "success"
+
+
+def test_record_on_escape_gives_up_after_n_accept_new_failed_trials():
+    # the east skill alone, the diagonal far from its SRUs: candidates are tried there, and
+    # with so few allowed failures the synthesis ends at S11 unless one passes first
+    p = SOSParams(record_on_escape=True, n_accept=2, n_accept_new=2, epsilon_new=0.0,
+                  applicable_firing=None)
+    r = synthesize([EAST], TrackEnv(width=0.1), max_trials=60, seed=0, params=p, **KW)
+    (s,) = r.singular_states
+    assert r.terminated and r.terminated_state == s and r.new_states == ()
+    assert r.inner_trials[s] == p.n_accept_new and r.trials == r.singular_trials[0] + 2
+    assert set(r.outcomes) == {"failure"}
