@@ -251,11 +251,107 @@ if result.new_skill is not None:
     ),
 ]
 
+SOS = [
+    (
+        "md",
+        """# Skill synthesis by SOS, step by step (the paper's experiment 3)
+
+Two learned skills, hallway passing and circle traveling, are sequenced by the SOS algorithm
+(Lin & Lee, section 4.2, steps S1-S12) to pass a hallway with a round obstacle: an outer
+Q-learning loop picks a skill in each state, and where every skill keeps failing (a *singular*
+state) an inner loop learns new SRUs from 16 candidate actions.  The result is a
+`CompositeSkill`: the skills, the new SRUs and the learned switching policy, which can be read,
+saved, loaded, drawn and run.
+
+The hallway skill here is experiment 1's refined 8-SRU skill (the shipped example
+`hallway_refined_8`), learned in a straight hallway: it has never seen the obstacle.
+`SMALL = True` keeps every step short (the tests run this notebook).""",
+    ),
+    (
+        "code",
+        """import os
+import tempfile
+from dataclasses import replace
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+
+import robot  # noqa: F401  (registers the Gymnasium environments)
+from planner.composite import CompositeSkill, load_composite
+from planner.sos import synthesize
+from robot.experiments import experiment3
+from robot.experiments.stages import demonstrate, learn
+from robot.envs import make_env
+from robot.plotting import plot_trajectories
+from rulebase import load_skill
+from rulebase.io import example_path
+
+SMALL = os.environ.get("FUZZY_SKILLS_SMALL", "1") == "1"
+SEED = 0
+c3 = experiment3.Exp3Config()""",
+    ),
+    ("md", "## 1. The learned skills: hallway passing (8 SRUs) and circle traveling"),
+    (
+        "code",
+        """hallway = load_skill(example_path("hallway_refined_8"))
+hallway = type(hallway)("hallway", hallway.stimuli, hallway.responses, hallway.srus)
+demos = demonstrate("circle", seconds=40.0 if SMALL else c3.circle_demo_seconds, seed=SEED,
+                    demonstrator=c3.circle_demonstrator, env_kwargs=c3.circle_env,
+                    start_angles=c3.circle_angles)
+cenv = make_env("circle", **c3.circle_env)
+circle = learn(demos, cenv, name="circle", seed=SEED, params=c3.circle_learner).skill_
+print(hallway.name, hallway.n_srus, "SRUs over", hallway.stimulus_names)
+print(circle.name, circle.n_srus, "SRUs over", circle.stimulus_names)""",
+    ),
+    ("md", "## 2. SOS: the outer loop sequences the skills, the inner loop makes new SRUs (S1-S12)"),
+    (
+        "code",
+        """env = experiment3.obstacle_env(**c3.obstacle_env)
+# SMALL: a state is singular after 3 failures, its new SRU recorded after 3 inner trials
+params = replace(c3.sos_params, n_accept=3, n_accept_new=3) if SMALL else c3.sos_params
+result = synthesize([hallway, circle], env, max_trials=15 if SMALL else c3.max_trials,
+                    params=params, seed=SEED, options=dict(c3.options),
+                    max_steps=300 if SMALL else c3.max_steps)
+print("trials:", result.trials, "| outcomes:", " ".join(o[0] for o in result.outcomes))
+print("singular states:", [result.states[s] for s in result.singular_states])
+print("new SRUs:", [result.states[s] for s in result.new_states], "at trials",
+      result.new_sru_trials)
+plt.plot(range(1, result.trials + 1), result.steps, ".-")
+plt.xlabel("trial")
+plt.ylabel("control steps");""",
+    ),
+    ("md", "## 3. The synthesized skill: its text, a file, and a greedy run"),
+    (
+        "code",
+        """composite = result.composite("obstacle_pass")
+text = composite.to_text()
+print("\\n".join(line for line in text.split("\\n") if line.startswith(("IN ", "new ")))[:1500])
+folder = Path(tempfile.mkdtemp())
+for name in ("obstacle_pass.composite", "obstacle_pass.composite.json"):
+    assert load_composite(composite.save(folder / name)) == composite
+outcome, steps, decisions = composite.run(env, seed=SEED, options=dict(c3.options),
+                                          max_steps=300 if SMALL else c3.max_steps)
+from planner.composite import compress_decisions, count_switches
+
+print(outcome, "after", steps, "steps,", count_switches(decisions), "switches:",
+      compress_decisions(decisions))
+plot_trajectories(env.world, env.trajectory, title="the synthesized skill, greedy");""",
+    ),
+    ("md", "## 4. The skill graph: skills, SRUs, the visited states and the learned values"),
+    (
+        "code",
+        """g = composite.graph()
+print(len(g.skills()), "skills,", len(g.transitions()), "transitions")
+g.draw(labels=False);""",
+    ),
+]
+
 import robot.experiments.experiment1  # noqa: E402,F401  (checked importable when building)
 
 if __name__ == "__main__":
     for name, cells in (("01_skill_decomposition", DECOMPOSITION),
-                        ("02_skill_synthesis", SYNTHESIS)):
+                        ("02_skill_synthesis", SYNTHESIS),
+                       ("03_skill_synthesis_sos", SOS)):
         path = HERE / f"{name}.ipynb"
         nbformat.write(notebook(cells), path)
         print("wrote", path)
