@@ -303,7 +303,7 @@ circle = learn(demos, cenv, name="circle", seed=SEED, params=c3.circle_learner).
 print(hallway.name, hallway.n_srus, "SRUs over", hallway.stimulus_names)
 print(circle.name, circle.n_srus, "SRUs over", circle.stimulus_names)""",
     ),
-    ("md", "## 2. SOS: the outer loop sequences the skills, the inner loop makes new SRUs (S1-S12)"),
+    ("md", "## 2. SOS: the outer loop sequences the skills, the inner loop makes new SRUs"),
     (
         "code",
         """env = experiment3.obstacle_env(**c3.obstacle_env)
