@@ -110,6 +110,8 @@ class CompositeSkill:
         As :class:`planner.sos.SOSParams`.
     q_init : float
         ``Q`` of an option never taken in a state.
+    keep_option : bool
+        As :class:`planner.sos.SOSParams`: on ties the running learned skill keeps control.
     """
 
     name: str
@@ -122,6 +124,7 @@ class CompositeSkill:
     min_segment_steps: int = 1
     max_segment_steps: int = 50
     q_init: float = 0.01
+    keep_option: bool = False
     _cache: dict[str, Any] = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
@@ -150,6 +153,9 @@ class CompositeSkill:
             raise ValueError(f"CompositeSkill q_init: expected a finite number, "
                              f"but got {self.q_init!r}")
         object.__setattr__(self, "q_init", float(self.q_init))
+        if not isinstance(self.keep_option, bool):
+            raise TypeError(f"CompositeSkill keep_option: expected a bool, but got "
+                            f"{self.keep_option!r}")
         states = set(self.state_ids())
         policy: dict[str, dict[str, float]] = {}
         for s, row in dict(self.policy).items():
@@ -277,6 +283,8 @@ class CompositeSkill:
                                       else "owner" if af is None else repr(af)))
         lines.append(f"segment {self.min_segment_steps} {self.max_segment_steps}")
         lines.append(f"q_init {self.q_init!r}")
+        if self.keep_option:
+            lines.append("keep_option yes")
         lines.append("options " + " ".join(sk.name for sk in self.skills))
         lines.append("new_skill " + ("none" if self.new_skill is None else self.new_skill.name))
         for sk in (*self.skills, *(() if self.new_skill is None else (self.new_skill,))):
@@ -311,6 +319,7 @@ class CompositeSkill:
             "min_segment_steps": self.min_segment_steps,
             "max_segment_steps": self.max_segment_steps,
             "q_init": self.q_init,
+            "keep_option": self.keep_option,
             "policy": {s: dict(row) for s, row in self.policy.items()},
         }
 
@@ -354,7 +363,8 @@ class CompositeSkill:
             return cls(obj["name"], tuple(skills), new_skill, obj["new_states"],
                        obj["policy"], None if grid is None else tuple(tuple(e) for e in grid),
                        obj.get("applicable_firing"), obj["min_segment_steps"],
-                       obj["max_segment_steps"], obj["q_init"])
+                       obj["max_segment_steps"], obj["q_init"],
+                       obj.get("keep_option", False))
         except (ValueError, TypeError) as exc:
             raise FormatError(f"invalid composite skill: {exc}") from None
 
@@ -487,7 +497,7 @@ def _parse_text(text: str) -> CompositeSkill:
                 raise RuleSyntaxError(exc.msg, exc.line + start, exc.column, exc.text) from None
             i += 1
         elif word in ("composite", "states", "applicable", "segment", "q_init", "options",
-                      "new_skill"):
+                      "new_skill", "keep_option"):
             if word in head:
                 raise RuleSyntaxError(f"expected one {word!r} line, but got another", ln, 1, raw)
             if not rest:
@@ -571,6 +581,13 @@ def _parse_text(text: str) -> CompositeSkill:
     q_init = 0.01
     if "q_init" in head:
         q_init = _num(head["q_init"][0], head["q_init"][1], head["q_init"][2], "q_init")
+    keep = False
+    if "keep_option" in head:
+        kv, kln, kraw = head["keep_option"]
+        if kv not in ("yes", "no"):
+            raise RuleSyntaxError(f"expected 'keep_option yes' or 'keep_option no', but got "
+                                  f"{kv!r}", kln, 1, kraw)
+        keep = kv == "yes"
     opts, ln, raw = head["options"]
     options = opts.split()
     new_name, nln, nraw = head["new_skill"]
@@ -582,7 +599,7 @@ def _parse_text(text: str) -> CompositeSkill:
     new_skill = None if new_name == "none" else skills.pop()
     try:
         return CompositeSkill(name, tuple(skills), new_skill, new_states, policy, grid, firing,
-                              seg_min, seg_max, q_init)
+                              seg_min, seg_max, q_init, keep)
     except (ValueError, TypeError) as exc:
         raise RuleSyntaxError(f"expected a valid composite skill, but {exc}", 1, 1) from None
 
@@ -659,7 +676,12 @@ class CompositePolicy:
             if not allowed:
                 allowed = list(range(m.n_skills))
             v = self.q[s, allowed]
-            self.option = int(allowed[int(np.argmax(v))])
+            keep = self.option if (self.composite.keep_option and self.option is not None
+                                   and self.option < m.n_skills) else None
+            if keep is not None and keep in allowed and self.q[s, keep] >= v.max():
+                self.option = keep
+            else:
+                self.option = int(allowed[int(np.argmax(v))])
             self.state = s
             self.k = 0
             self.decisions.append(self.composite.options[self.option])

@@ -169,6 +169,7 @@ _SOS_CONSTRAINTS: dict[str, Any] = {
     "direct_fail": Boolean(),
     "give_up": Boolean(),
     "record_on_escape": Boolean(),
+    "keep_option": Boolean(),
 }
 
 
@@ -244,11 +245,16 @@ class SOSParams:
     record_on_escape : bool
         False: ``n_new(s)`` counts the trials in which the inner loop acted in ``s``, and at
         ``n_accept_new`` the new SRU is recorded from the best candidate that ever left
-        ``s`` safely.  True (S10 as written): the new SRU of ``s`` is recorded as soon as a
-        candidate takes the robot from ``s`` into another state without a failure (the
-        action that took it from ``s_new`` back to where the learned skills act), and
-        ``n_new(s)`` counts the inner loop's failures in ``s``: at ``n_accept_new`` of them
-        without an escape, S11 (``give_up``).
+        ``s`` safely.  True (S10 as written): the new SRU of ``s`` is recorded at the end
+        of the first trial in which a candidate took the robot from ``s`` into another state
+        and the trial then did not fail (the action that took it from ``s_new`` back to
+        safety); ``n_new(s)`` counts the trials in which the inner loop acted in ``s`` and
+        that failed: at ``n_accept_new`` of them, S11 (``give_up``).
+    keep_option : bool
+        True: at a decision the running learned skill keeps control unless another
+        applicable option has a strictly larger ``Q(s, m)`` (ties, such as in a state never
+        visited, go to the running skill), outside exploration.  False: ties go to a random
+        option (in greedy runs the first).
     """
 
     alpha: float = 0.5
@@ -274,6 +280,7 @@ class SOSParams:
     direct_fail: bool = False
     give_up: bool = True
     record_on_escape: bool = False
+    keep_option: bool = False
 
 
     def __post_init__(self) -> None:
@@ -445,7 +452,7 @@ class SOSResult:
         p = self.params
         return CompositeSkill(name, self.skills, new, new_states, policy, p.state_grid,
                               p.applicable_firing, p.min_segment_steps, p.max_segment_steps,
-                              p.q_init)
+                              p.q_init, p.keep_option)
 
     @property
     def trials(self) -> int:
@@ -646,14 +653,16 @@ class _Machine:
 
 
 def _choose(values: FloatArray, allowed: Sequence[int], epsilon: float,
-            rng: np.random.Generator | None) -> int:
-    """Epsilon-greedy over ``allowed`` with random ties (greedy, first on ties, if no rng)."""
-    if rng is None:
-        v = values[list(allowed)]
-        return int(allowed[int(np.argmax(v))])
-    if epsilon > 0.0 and rng.random() < epsilon:
+            rng: np.random.Generator | None, keep: int | None = None) -> int:
+    """Epsilon-greedy over ``allowed`` with random ties (greedy, first on ties, if no rng);
+    ``keep`` (an option in ``allowed``) wins the greedy choice on ties."""
+    if rng is not None and epsilon > 0.0 and rng.random() < epsilon:
         return int(allowed[int(rng.integers(len(allowed)))])
     v = values[list(allowed)]
+    if keep is not None and keep in allowed and values[keep] >= v.max():
+        return int(keep)
+    if rng is None:
+        return int(allowed[int(np.argmax(v))])
     top = np.flatnonzero(v >= v.max())
     return int(allowed[int(top[rng.integers(top.size)])]) if top.size > 1 \
         else int(allowed[int(top[0])])
@@ -749,7 +758,8 @@ def _episode(mach: _Machine, st: _State | None, env: Any, reset_seed: int | None
             allowed = mach.applicable(s, best)
             if s in news:
                 allowed = [*allowed, mach.new]
-            m = _choose(qt[s], allowed, p.epsilon if learn else 0.0, rng)
+            m = _choose(qt[s], allowed, p.epsilon if learn else 0.0, rng,
+                        last_option if p.keep_option else None)
             option, name = m, mach.option_names[m]
             if st is not None and last_option is not None and last_option < mach.new \
                     and m != last_option and m < mach.new:

@@ -9,6 +9,7 @@ import pytest
 from test_sos import EAST, GRID, KW, NORTH, TrackEnv
 
 from planner.composite import (
+    CompositeSkill,
     compress_decisions,
     count_switches,
     load_composite,
@@ -180,3 +181,33 @@ def test_policy_reports_the_active_skill(composite):
     b = SkillBinding(EAST, env, stimuli=pol.mach.stimuli, responses=pol.mach.responses,
                      all_responses=True)
     assert np.allclose(a, b.clip(b.policy(np.asarray(obs, dtype=np.float64))))
+
+
+def test_keep_option_keeps_the_running_skill_on_ties(tmp_path):
+    r = synthesize([EAST, NORTH], TrackEnv(), max_trials=60, seed=1, stop_at_success=False,
+                   params=SOSParams(state_grid=GRID, applicable_firing=None, keep_option=True),
+                   **KW)
+    c = r.composite()
+    assert c.keep_option and "keep_option yes" in c.to_text()
+    for suffix in (".composite", ".composite.json"):
+        assert load_composite(c.save(tmp_path / f"k{suffix}")).keep_option
+    # the same policy without keep_option switches at least as often
+    loose = CompositeSkill(c.name, c.skills, c.new_skill, c.new_states, c.policy, c.state_grid,
+                           c.applicable_firing, c.min_segment_steps, c.max_segment_steps,
+                           c.q_init, False)
+    kept = [count_switches(c.run(TrackEnv(), seed=k, **KW)[2]) for k in range(4)]
+    free = [count_switches(loose.run(TrackEnv(), seed=k, **KW)[2]) for k in range(4)]
+    assert sum(kept) <= sum(free)
+
+
+@pytest.mark.parametrize(("keep", "second"), [(True, "north"), (False, "east")])
+def test_an_unvisited_state_keeps_or_takes_the_first_option(keep, second):
+    # north is best in the start cell; the cell beyond is unvisited (both at q_init)
+    c = CompositeSkill("hand", (EAST, NORTH), None, {}, {"grid/0,0": {"east": 0.0, "north": 1.0}},
+                       state_grid=GRID, applicable_firing=None, keep_option=keep)
+    env = TrackEnv(noise=0.0)
+    pol = c.policy_for(env, KW["stimulus_names"])
+    obs, _ = env.reset(seed=0)
+    for _ in range(12):  # north for 0.5 m: into cell grid/0,1
+        obs, *_ = env.step(pol(obs))
+    assert pol.decisions[:2] == ["north", second]
