@@ -4,7 +4,7 @@ A composite skill holds what :func:`planner.sos.synthesize` learned and what it 
 run it: the learned skills it sequences (:class:`rulebase.Skill`), the new SRUs (one skill
 over the environment's stimuli, or None), the states the policy is defined over (a uniform
 grid of cells, or the skills' SRUs), and the switching policy: per state visited, the
-learned ``Q(s, m)`` of each option.  Running it greedily (:meth:`CompositeSkill.policy`,
+learned ``Q(s, m)`` of each option.  Running it greedily (:meth:`CompositeSkill.policy_for`,
 :meth:`CompositeSkill.run`) executes in each decision state the applicable option of
 largest ``Q`` (first on ties; states never visited and options never taken there have
 :attr:`CompositeSkill.q_init`), the new SRU of a state where one was recorded being an
@@ -21,8 +21,10 @@ Text (``.composite``): a header, the skills as ``.rules`` blocks (``begin skill`
     applicable all
     segment 1 50
     q_init 0.01
-    options hallway circle new_srus
-    begin skill hallway
+    options hallway circle
+    new_skill new_srus
+    begin skill
+    skill hallway (and=min, or=sum)
     ...
     end skill
     new new1 IN grid/3,4
@@ -30,7 +32,9 @@ Text (``.composite``): a header, the skills as ``.rules`` blocks (``begin skill`
 
 ``states sru`` takes the skills' SRUs as states; ``applicable all`` makes every skill
 applicable everywhere, ``applicable owner`` only where it owns the state's SRU, and
-``applicable 0.5`` also where its strongest SRU fires at least 0.5.  Numbers are written
+``applicable 0.5`` also where its strongest SRU fires at least 0.5; ``keep_option yes``
+(optional) keeps the running skill on ties.  The skill blocks are the options, then the new
+skill (``new_skill none``: no new SRUs).  Numbers are written
 with ``repr``, so a file read back gives an equal value.  JSON (``.composite.json``): the
 same content in one object with ``"format": "fuzzy-skills-composite"``.
 """
@@ -41,7 +45,7 @@ import json
 import math
 import re
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from itertools import pairwise, product
 from pathlib import Path
 from typing import Any
@@ -57,7 +61,7 @@ from rulebase.skill import Skill
 from rulebase.types import FloatArray
 
 __all__ = ["FORMAT", "VERSION", "CompositePolicy", "CompositeSkill", "compress_decisions",
-           "count_switches", "load_composite", "save_composite"]
+           "count_switches", "is_composite_path", "load_composite", "save_composite"]
 
 FORMAT = "fuzzy-skills-composite"
 VERSION = 1
@@ -125,7 +129,6 @@ class CompositeSkill:
     max_segment_steps: int = 50
     q_init: float = 0.01
     keep_option: bool = False
-    _cache: dict[str, Any] = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
         from .sos import SOSParams  # the parameters' checks (grid, firing, segments)
