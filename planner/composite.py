@@ -621,14 +621,14 @@ class CompositePolicy:
 
     def __init__(self, composite: CompositeSkill, env: Any,
                  stimulus_names: Sequence[str] | None = None) -> None:
-        from .sos import SOSParams, _Machine
+        from .sos import SOSMachine, SOSParams
 
         self.composite = composite
         params = SOSParams(state_grid=composite.state_grid,
                            applicable_firing=composite.applicable_firing,
                            min_segment_steps=composite.min_segment_steps,
                            max_segment_steps=composite.max_segment_steps)
-        self.mach = _Machine(SkillGraph.from_skills(*composite.skills), env, stimulus_names,
+        self.mach = SOSMachine(SkillGraph.from_skills(*composite.skills), env, stimulus_names,
                              params)
         states = list(self.mach.states)
         index = {s: j for j, s in enumerate(states)}

@@ -84,8 +84,8 @@ from .binding import (
 if TYPE_CHECKING:
     from .composite import CompositeSkill
 
-__all__ = ["NEW_OPTION", "PolicyRun", "SOSParams", "SOSResult", "candidate_actions",
-           "check_skills", "run_policy", "synthesize"]
+__all__ = ["NEW_OPTION", "PolicyRun", "SOSMachine", "SOSParams", "SOSResult",
+           "candidate_actions", "check_skills", "run_policy", "synthesize"]
 
 log = logging.getLogger(__name__)
 
@@ -557,8 +557,9 @@ def _as_graph(skills: Any) -> SkillGraph:
     return SkillGraph.from_skills(*items)
 
 
-class _Machine:
-    """Everything fixed during a synthesis: columns, states, options, candidates."""
+class SOSMachine:
+    """Everything fixed during a synthesis: columns, states, options, candidates (also the
+    state space of a :class:`planner.composite.CompositeSkill`'s greedy runs)."""
 
     def __init__(self, graph: SkillGraph, env: Any, stimulus_names: Any,
                  params: SOSParams) -> None:
@@ -676,7 +677,7 @@ def _merge(seq: list[str], name: str) -> None:
 class _State:
     """The mutable learning state of one synthesis."""
 
-    def __init__(self, mach: _Machine, params: SOSParams) -> None:
+    def __init__(self, mach: SOSMachine, params: SOSParams) -> None:
         S, M, A = mach.n_states, mach.n_skills, mach.centres.shape[0]
         self.q = np.full((S, M + 1), params.q_init)
         self.q_new = np.full((S, A), params.q_new_init)
@@ -699,7 +700,7 @@ class _State:
         self.switches: dict[tuple[int, int], list[float]] = {}
 
 
-def _record(mach: _Machine, st: _State, s: int, a: int) -> None:
+def _record(mach: SOSMachine, st: _State, s: int, a: int) -> None:
     """S10: the new SRU of state ``s`` takes candidate ``a``."""
     st.pending.discard(s)
     st.new_srus[s] = a
@@ -709,7 +710,7 @@ def _record(mach: _Machine, st: _State, s: int, a: int) -> None:
              mach.centres[a].tolist())
 
 
-def _value(mach: _Machine, st: _State, s: int, best: FloatArray) -> float:
+def _value(mach: SOSMachine, st: _State, s: int, best: FloatArray) -> float:
     """``V(s)``: the best value among the options available in ``s`` at this observation."""
     if s in st.pending:
         return float(st.q_new[s].max())
@@ -719,7 +720,7 @@ def _value(mach: _Machine, st: _State, s: int, best: FloatArray) -> float:
     return float(st.q[s, allowed].max())
 
 
-def _episode(mach: _Machine, st: _State | None, env: Any, reset_seed: int | None,
+def _episode(mach: SOSMachine, st: _State | None, env: Any, reset_seed: int | None,
              options: dict[str, Any] | None, max_steps: int | None,
              rng: np.random.Generator | None, learn: bool, q: FloatArray | None = None,
              new_srus: dict[int, int] | None = None, pending: set[int] | None = None,
@@ -819,7 +820,7 @@ def _episode(mach: _Machine, st: _State | None, env: Any, reset_seed: int | None
         s = s2
 
 
-def _new_skill(mach: _Machine, st: _State, name: str) -> Skill | None:
+def _new_skill(mach: SOSMachine, st: _State, name: str) -> Skill | None:
     """The new SRUs recorded so far as a skill over the environment's stimuli."""
     if not st.new_order:
         return None
@@ -842,7 +843,7 @@ def _new_skill(mach: _Machine, st: _State, name: str) -> Skill | None:
     return Skill(name, mach.stimuli, mach.responses, tuple(srus))
 
 
-def _graph(mach: _Machine, st: _State, new_skill: Skill | None) -> SkillGraph:
+def _graph(mach: SOSMachine, st: _State, new_skill: Skill | None) -> SkillGraph:
     g = mach.graph
     if new_skill is not None:
         g = g.add_skill(new_skill)
@@ -883,7 +884,7 @@ def check_skills(skills: Sequence[Skill] | SkillGraph, env: Any, *,
     params = SOSParams() if params is None else params
     if not isinstance(params, SOSParams):
         raise TypeError(f"params: expected SOSParams, but got {params!r}")
-    return tuple(_Machine(_as_graph(skills), env, stimulus_names, params).states)
+    return tuple(SOSMachine(_as_graph(skills), env, stimulus_names, params).states)
 
 
 def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: int = 100,
@@ -960,7 +961,7 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
     if new_skill_name in graph.skills():
         raise ValueError(f"new_skill_name: expected a name other than the skills', "
                          f"but got {new_skill_name!r}")
-    mach = _Machine(graph, env, stimulus_names, params)
+    mach = SOSMachine(graph, env, stimulus_names, params)
     ss, seed_value = seed_sequence(seed)
     outer_ss, env_ss = ss.spawn(2)
     rng = np.random.default_rng(outer_ss)
@@ -1100,7 +1101,7 @@ def run_policy(result: SOSResult, env: Any, *, seed: Any = None,
     if seed is not None:
         seed = seed_sequence(seed)[1]
     graph = _pool_graph(result)
-    mach = _Machine(graph, env, stimulus_names, result.params)
+    mach = SOSMachine(graph, env, stimulus_names, result.params)
     if tuple(mach.states) != result.states:
         raise ValueError("result: its states do not match the skills' SRUs")
     news = dict(zip(result.new_states, result.new_actions, strict=True))
