@@ -319,9 +319,9 @@ def test_grid_states_are_cells_where_every_skill_applies():
 
 def test_grid_cell_of_values_outside_the_range_is_an_end_cell():
     p = SOSParams(state_grid=(("x", 2), ("y", 2, 0.0, 1.0)), applicable_firing=None)
-    from planner.sos import _as_graph, _Machine
+    from planner.sos import SOSMachine, _as_graph
 
-    m = _Machine(_as_graph([EAST, NORTH]), TrackEnv(), NAMES, p)
+    m = SOSMachine(_as_graph([EAST, NORTH]), TrackEnv(), NAMES, p)
     assert m.states == ("grid/0,0", "grid/0,1", "grid/1,0", "grid/1,1")
     assert m.cell(np.array([-5.0, 9.0])) == 1 and m.cell(np.array([6.9, 0.2])) == 2
     assert m.cell(np.array([3.0, 0.5])) == 3  # x's own range [-1, 7]: 3 is in the upper half
