@@ -81,8 +81,8 @@ from .binding import (
     seed_sequence,
 )
 
-__all__ = ["NEW_OPTION", "PolicyRun", "SOSParams", "SOSResult", "candidate_actions",
-           "check_skills", "run_policy", "synthesize"]
+__all__ = ["NEW_OPTION", "PolicyRun", "SOSMachine", "SOSParams", "SOSResult",
+           "candidate_actions", "check_skills", "run_policy", "synthesize"]
 
 log = logging.getLogger(__name__)
 
@@ -165,6 +165,8 @@ _SOS_CONSTRAINTS: dict[str, Any] = {
     "charge_steps": Interval(int, 0, None),
     "direct_fail": Boolean(),
     "give_up": Boolean(),
+    "record_on_escape": Boolean(),
+    "keep_option": Boolean(),
 }
 
 
@@ -237,6 +239,19 @@ class SOSParams:
         trials and no candidate ever left it without a failure.  False: that state is
         abandoned instead (listed in :attr:`SOSResult.abandoned_states`, handed back to the
         learned skills, never singular again) and the trials go on.
+    record_on_escape : bool
+        False: ``n_new(s)`` counts the trials in which the inner loop acted in ``s``, and at
+        ``n_accept_new`` the new SRU is recorded from the best candidate that ever left
+        ``s`` safely.  True (S10 as written): the new SRU of ``s`` is recorded at the end
+        of the first trial in which a candidate took the robot from ``s`` into another state
+        and the trial then did not fail (the action that took it from ``s_new`` back to
+        safety); ``n_new(s)`` counts the trials in which the inner loop acted in ``s`` and
+        that failed: at ``n_accept_new`` of them, S11 (``give_up``).
+    keep_option : bool
+        True: at a decision the running learned skill keeps control unless another
+        applicable option has a strictly larger ``Q(s, m)`` (ties, such as in a state never
+        visited, go to the running skill), outside exploration.  False: ties go to a random
+        option (in greedy runs the first).
     """
 
     alpha: float = 0.5
@@ -261,6 +276,8 @@ class SOSParams:
     charge_steps: int = 0
     direct_fail: bool = False
     give_up: bool = True
+    record_on_escape: bool = False
+    keep_option: bool = False
 
 
     def __post_init__(self) -> None:
@@ -509,8 +526,9 @@ def _as_graph(skills: Any) -> SkillGraph:
     return SkillGraph.from_skills(*items)
 
 
-class _Machine:
-    """Everything fixed during a synthesis: columns, states, options, candidates."""
+class SOSMachine:
+    """Everything fixed during a synthesis: columns, states, options, candidates (also the
+    state space of a :class:`planner.composite.CompositeSkill`'s greedy runs)."""
 
     def __init__(self, graph: SkillGraph, env: Any, stimulus_names: Any,
                  params: SOSParams) -> None:
@@ -605,14 +623,16 @@ class _Machine:
 
 
 def _choose(values: FloatArray, allowed: Sequence[int], epsilon: float,
-            rng: np.random.Generator | None) -> int:
-    """Epsilon-greedy over ``allowed`` with random ties (greedy, first on ties, if no rng)."""
-    if rng is None:
-        v = values[list(allowed)]
-        return int(allowed[int(np.argmax(v))])
-    if epsilon > 0.0 and rng.random() < epsilon:
+            rng: np.random.Generator | None, keep: int | None = None) -> int:
+    """Epsilon-greedy over ``allowed`` with random ties (greedy, first on ties, if no rng);
+    ``keep`` (an option in ``allowed``) wins the greedy choice on ties."""
+    if rng is not None and epsilon > 0.0 and rng.random() < epsilon:
         return int(allowed[int(rng.integers(len(allowed)))])
     v = values[list(allowed)]
+    if keep is not None and keep in allowed and values[keep] >= v.max():
+        return int(keep)
+    if rng is None:
+        return int(allowed[int(np.argmax(v))])
     top = np.flatnonzero(v >= v.max())
     return int(allowed[int(top[rng.integers(top.size)])]) if top.size > 1 \
         else int(allowed[int(top[0])])
@@ -626,12 +646,15 @@ def _merge(seq: list[str], name: str) -> None:
 class _State:
     """The mutable learning state of one synthesis."""
 
-    def __init__(self, mach: _Machine, params: SOSParams) -> None:
+    def __init__(self, mach: SOSMachine, params: SOSParams) -> None:
         S, M, A = mach.n_states, mach.n_skills, mach.centres.shape[0]
         self.q = np.full((S, M + 1), params.q_init)
         self.q_new = np.full((S, A), params.q_new_init)
         self.failures = np.zeros(S, dtype=np.intp)
         self.inner_trials = np.zeros(S, dtype=np.intp)
+        self.inner_failures = np.zeros(S, dtype=np.intp)  # n_new(s) with record_on_escape
+        self.trial = 0
+        self.escaped: dict[int, int] = {}  # this trial's last escaping candidate per state
         self.visits = np.zeros((S, M + 1 + A), dtype=np.intp)
         self.escapes = np.zeros((S, A), dtype=np.intp)
         self.charged = np.zeros((S, M + 1 + A), dtype=np.intp)  # failures per (s, option)
@@ -646,7 +669,17 @@ class _State:
         self.switches: dict[tuple[int, int], list[float]] = {}
 
 
-def _value(mach: _Machine, st: _State, s: int, best: FloatArray) -> float:
+def _record(mach: SOSMachine, st: _State, s: int, a: int) -> None:
+    """S10: the new SRU of state ``s`` takes candidate ``a``."""
+    st.pending.discard(s)
+    st.new_srus[s] = a
+    st.new_order.append((s, a, st.trial))
+    st.q[s, mach.new] = st.q_new[s, a]
+    log.info("SOS trial %d: new SRU in state %s, action %s", st.trial, mach.states[s],
+             mach.centres[a].tolist())
+
+
+def _value(mach: SOSMachine, st: _State, s: int, best: FloatArray) -> float:
     """``V(s)``: the best value among the options available in ``s`` at this observation."""
     if s in st.pending:
         return float(st.q_new[s].max())
@@ -656,7 +689,7 @@ def _value(mach: _Machine, st: _State, s: int, best: FloatArray) -> float:
     return float(st.q[s, allowed].max())
 
 
-def _episode(mach: _Machine, st: _State | None, env: Any, reset_seed: int | None,
+def _episode(mach: SOSMachine, st: _State | None, env: Any, reset_seed: int | None,
              options: dict[str, Any] | None, max_steps: int | None,
              rng: np.random.Generator | None, learn: bool, q: FloatArray | None = None,
              new_srus: dict[int, int] | None = None, pending: set[int] | None = None,
@@ -695,7 +728,8 @@ def _episode(mach: _Machine, st: _State | None, env: Any, reset_seed: int | None
             allowed = mach.applicable(s, best)
             if s in news:
                 allowed = [*allowed, mach.new]
-            m = _choose(qt[s], allowed, p.epsilon if learn else 0.0, rng)
+            m = _choose(qt[s], allowed, p.epsilon if learn else 0.0, rng,
+                        last_option if p.keep_option else None)
             option, name = m, mach.option_names[m]
             if st is not None and last_option is not None and last_option < mach.new \
                     and m != last_option and m < mach.new:
@@ -732,6 +766,8 @@ def _episode(mach: _Machine, st: _State | None, env: Any, reset_seed: int | None
                 st.q_new[s, a] += p.beta * (target - st.q_new[s, a])
                 if not failed and (s2 != s or outcome == "success"):
                     st.escapes[s, a] += 1
+                    if p.record_on_escape:  # S10: kept if the trial does not fail
+                        st.escaped[s] = a
             else:
                 target = r if done else r + p.gamma * _value(mach, st, s2, best)
                 st.q[s, option] += p.alpha * (target - st.q[s, option])
@@ -753,7 +789,7 @@ def _episode(mach: _Machine, st: _State | None, env: Any, reset_seed: int | None
         s = s2
 
 
-def _new_skill(mach: _Machine, st: _State, name: str) -> Skill | None:
+def _new_skill(mach: SOSMachine, st: _State, name: str) -> Skill | None:
     """The new SRUs recorded so far as a skill over the environment's stimuli."""
     if not st.new_order:
         return None
@@ -776,7 +812,7 @@ def _new_skill(mach: _Machine, st: _State, name: str) -> Skill | None:
     return Skill(name, mach.stimuli, mach.responses, tuple(srus))
 
 
-def _graph(mach: _Machine, st: _State, new_skill: Skill | None) -> SkillGraph:
+def _graph(mach: SOSMachine, st: _State, new_skill: Skill | None) -> SkillGraph:
     g = mach.graph
     if new_skill is not None:
         g = g.add_skill(new_skill)
@@ -817,7 +853,7 @@ def check_skills(skills: Sequence[Skill] | SkillGraph, env: Any, *,
     params = SOSParams() if params is None else params
     if not isinstance(params, SOSParams):
         raise TypeError(f"params: expected SOSParams, but got {params!r}")
-    return tuple(_Machine(_as_graph(skills), env, stimulus_names, params).states)
+    return tuple(SOSMachine(_as_graph(skills), env, stimulus_names, params).states)
 
 
 def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: int = 100,
@@ -894,7 +930,7 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
     if new_skill_name in graph.skills():
         raise ValueError(f"new_skill_name: expected a name other than the skills', "
                          f"but got {new_skill_name!r}")
-    mach = _Machine(graph, env, stimulus_names, params)
+    mach = SOSMachine(graph, env, stimulus_names, params)
     ss, seed_value = seed_sequence(seed)
     outer_ss, env_ss = ss.spawn(2)
     rng = np.random.default_rng(outer_ss)
@@ -906,6 +942,8 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
     terminated, term_state = False, None
     for trial in range(1, max_trials + 1):
         reset_seed = int(env_rng.integers(2**31 - 1))
+        st.trial = trial
+        st.escaped = {}
         before = st.failures.copy()
         outcome, n, seq, _dec, inner_here = _episode(mach, st, env, reset_seed, options,
                                                      max_steps, rng, True)
@@ -930,6 +968,23 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
         # S10: inner trials counted; at n_accept_new, record the new SRU or give up (S11)
         for s in sorted(inner_here):
             st.inner_trials[s] += 1
+            if params.record_on_escape:  # n_new(s): the failed trials of the inner loop in s
+                safe = outcome == "success" or (outcome == "timeout" and
+                                                not params.punish_timeout)
+                if s in st.pending and s in st.escaped and safe:
+                    _record(mach, st, s, st.escaped[s])
+                    continue
+                if not safe:
+                    st.inner_failures[s] += 1
+                if s in st.pending and st.inner_failures[s] >= params.n_accept_new:
+                    log.info("SOS trial %d: no candidate left state %s safely", trial,
+                             mach.states[s])
+                    if params.give_up:  # S11
+                        terminated, term_state = True, s
+                    else:
+                        st.pending.discard(s)
+                        st.abandoned.append(s)
+                continue
             if st.inner_trials[s] < params.n_accept_new:
                 continue
             tried = np.flatnonzero(st.tried[s])
@@ -944,12 +999,7 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
                     st.abandoned.append(s)
                 continue
             a = int(max(safe, key=lambda j: (st.q_new[s, j], st.escapes[s, j], -j)))
-            st.pending.discard(s)
-            st.new_srus[s] = a
-            st.new_order.append((s, a, trial))
-            st.q[s, mach.new] = st.q_new[s, a]
-            log.info("SOS trial %d: new SRU in state %s, action %s", trial, mach.states[s],
-                     mach.centres[a].tolist())
+            _record(mach, st, s, a)
         log.debug("SOS trial %d: %s after %d steps, %s", trial, outcome, n, seq)
         if callback is not None:
             callback(trial, outcome, n)
@@ -1020,7 +1070,7 @@ def run_policy(result: SOSResult, env: Any, *, seed: Any = None,
     if seed is not None:
         seed = seed_sequence(seed)[1]
     graph = _pool_graph(result)
-    mach = _Machine(graph, env, stimulus_names, result.params)
+    mach = SOSMachine(graph, env, stimulus_names, result.params)
     if tuple(mach.states) != result.states:
         raise ValueError("result: its states do not match the skills' SRUs")
     news = dict(zip(result.new_states, result.new_actions, strict=True))

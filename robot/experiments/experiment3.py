@@ -57,6 +57,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from planner import InlineExecutor, sweep_seeds
+from planner.composite import CompositeSkill, compress_decisions, count_switches
 from planner.sos import (
     NEW_OPTION,
     PolicyRun,
@@ -240,6 +241,20 @@ def _sos_test(skills: tuple[Skill, ...], env_kwargs: Mapping[str, object], seed:
         env.close()
 
 
+def _composite_run(r: SOSResult, env_kwargs: Mapping[str, object], seed: int,
+                   options: Mapping[str, object], max_steps: int | None) -> dict[str, object]:
+    """A test's synthesized skill through its text file form, run greedily once."""
+    composite = CompositeSkill.from_text(CompositeSkill.from_result(r, "obstacle_pass").to_text())
+    env = obstacle_env(**env_kwargs)
+    try:
+        outcome, steps, decisions = composite.run(env, seed=seed, options=dict(options),
+                                                  max_steps=max_steps)
+    finally:
+        env.close()
+    return {"outcome": outcome, "steps": steps, "decisions": len(decisions),
+            "switches": count_switches(decisions), "sequence": compress_decisions(decisions)}
+
+
 def _test_row(r: SOSResult, i: int) -> dict[str, object]:
     f = r.figures()
     return {
@@ -326,6 +341,10 @@ class Experiment3Result:
         The option that commanded each of its control steps (:func:`replay_options`).
     replay_seed : int
         The seed of the replay's ``env.reset`` (:func:`write` replays it again to log it).
+    composite_runs : tuple of (int, dict)
+        Per test that succeeded, ``(test, run)``: its synthesized skill
+        (:meth:`planner.sos.SOSResult.composite`) read back from its text form and run
+        greedily once: outcome, steps, decisions, switches and the compressed sequence.
     """
 
     config: Exp3Config
@@ -338,6 +357,7 @@ class Experiment3Result:
     replay_trajectory: Trajectory | None = None
     replay_options: tuple[str, ...] = ()
     replay_seed: int = 0
+    composite_runs: tuple[tuple[int, dict[str, object]], ...] = ()
 
     @property
     def reported_result(self) -> SOSResult:
@@ -377,6 +397,11 @@ class Experiment3Result:
                        for f, v in ((f, getattr(p, f)) for f in p.__dataclass_fields__)},
             "options": dict(c.options),
             "reported_test": self._reported_summary(),
+            "composite_runs": {
+                "passes": sum(run["outcome"] == "success" for _, run in self.composite_runs),
+                "of": len(self.composite_runs),
+                "runs": [{"test": i, **run} for i, run in self.composite_runs],
+            },
         }
 
     def _reported_summary(self) -> dict[str, object]:
@@ -484,9 +509,14 @@ def run(config: Exp3Config, *, seed: int = 0, executor: cf.Executor | None = Non
         steps = replay_options((hallway, circle), env, path)
     finally:
         env.close()
+    # 4. each passing test's synthesized skill, through its file form, run greedily
+    composite_runs = tuple(
+        (i, _composite_run(r, config.obstacle_env, s_eval, config.options, config.max_steps))
+        for i, r in enumerate(ordered) if r.success)
     tick("report", 1)
     return Experiment3Result(config, "learned" if skills is None else "given", hallway, circle,
-                             ordered, pick, replay, path, steps, int(s_eval))
+                             ordered, pick, replay, path, steps, int(s_eval),
+                             composite_runs)
 
 
 #: Colours of the options in the replay's figure.
