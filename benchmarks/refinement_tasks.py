@@ -78,6 +78,13 @@ class _Task(gym.Env):
         lo, hi = self.observation_space.low, self.observation_space.high
         return np.clip(np.asarray(s, dtype=np.float64), lo, hi)
 
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        """The inner task's own start, seeded; the step count from 0."""
+        super().reset(seed=seed)
+        obs, _ = self.inner.reset(seed=seed)
+        self._t = 0
+        return self._obs(obs), {}
+
     def demonstrator(self, obs: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
         raise NotImplementedError
 
@@ -91,12 +98,6 @@ class MountainCarTask(_Task):
         self.responses = (Variable("force", -1.0, 1.0),)
         self.horizon = horizon
         self._spaces()
-
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        super().reset(seed=seed)
-        obs, _ = self.inner.reset(seed=seed)
-        self._t = 0
-        return self._obs(obs), {}
 
     def step(self, action: Any):
         obs, _, reached, _, _ = self.inner.step(np.asarray(action, dtype=np.float32))
@@ -157,12 +158,6 @@ class CartPoleTask(_Task):
         self.responses = (Variable("force", -10.0, 10.0),)
         self.horizon = horizon
         self._spaces()
-
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        super().reset(seed=seed)
-        obs, _ = self.inner.reset(seed=seed)
-        self._t = 0
-        return self._obs(obs), {}
 
     def step(self, action: Any):
         f = float(np.clip(np.asarray(action, dtype=np.float64).reshape(-1)[0], -10.0, 10.0))

@@ -669,6 +669,17 @@ class _State:
         self.switches: dict[tuple[int, int], list[float]] = {}
 
 
+def _no_escape(mach: SOSMachine, st: _State, s: int, trial: int, params: SOSParams) -> bool:
+    """No candidate left state ``s`` safely: with ``give_up``, whether the run ends (S11);
+    otherwise the state is abandoned and handed back to the learned skills (False)."""
+    log.info("SOS trial %d: no candidate left state %s safely", trial, mach.states[s])
+    if params.give_up:  # S11
+        return True
+    st.pending.discard(s)
+    st.abandoned.append(s)
+    return False
+
+
 def _record(mach: SOSMachine, st: _State, s: int, a: int) -> None:
     """S10: the new SRU of state ``s`` takes candidate ``a``."""
     st.pending.discard(s)
@@ -976,27 +987,17 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
                     continue
                 if not safe:
                     st.inner_failures[s] += 1
-                if s in st.pending and st.inner_failures[s] >= params.n_accept_new:
-                    log.info("SOS trial %d: no candidate left state %s safely", trial,
-                             mach.states[s])
-                    if params.give_up:  # S11
-                        terminated, term_state = True, s
-                    else:
-                        st.pending.discard(s)
-                        st.abandoned.append(s)
+                if (s in st.pending and st.inner_failures[s] >= params.n_accept_new
+                        and _no_escape(mach, st, s, trial, params)):
+                    terminated, term_state = True, s
                 continue
             if st.inner_trials[s] < params.n_accept_new:
                 continue
             tried = np.flatnonzero(st.tried[s])
             safe = tried[st.escapes[s, tried] > 0]
             if safe.size == 0:
-                log.info("SOS trial %d: no candidate left state %s safely", trial,
-                         mach.states[s])
-                if params.give_up:  # S11
+                if _no_escape(mach, st, s, trial, params):
                     terminated, term_state = True, s
-                else:
-                    st.pending.discard(s)
-                    st.abandoned.append(s)
                 continue
             a = int(max(safe, key=lambda j: (st.q_new[s, j], st.escapes[s, j], -j)))
             _record(mach, st, s, a)
