@@ -94,6 +94,13 @@ class Artefacts:
             save_skill(skill, paths[-1])
         return paths
 
+    def composite(self, stem: str, composite: Any) -> list[Path]:
+        """A synthesized skill (:class:`planner.composite.CompositeSkill`) as
+        ``stem.composite`` (text) and ``stem.composite.json``; ``fuzzy-skills simulate`` runs
+        either."""
+        return [composite.save(self.out / f"{stem}{suffix}")
+                for suffix in (".composite", ".composite.json")]
+
     def skills(self, skills: Mapping[str, Skill]) -> None:
         """Each skill as ``<name>.rules``."""
         for stem, sk in skills.items():

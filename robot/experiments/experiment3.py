@@ -595,14 +595,18 @@ def _plot_replay(result: Experiment3Result, world: object) -> Figure:
 def write(result: Experiment3Result, out: Path) -> None:
     """Write experiment 3's files into ``out``: the skills (``hallway.rules``,
     ``circle.rules``), the reported test's new SRUs (``new_srus.rules``, when there are any),
-    its skill graph, the figures (``figures/sos_learning.png``: every test's trials and the
-    trials to pass; ``figures/replay.png``: the greedy replay's path coloured by option) and
-    the MCAP log of the greedy replay (``logs/replay.mcap``, each switch an event)."""
+    its synthesized skill (``obstacle_pass.composite`` and ``.composite.json``, which
+    ``fuzzy-skills simulate FILE --task obstacle`` runs greedily), its skill graph, the
+    figures (``figures/sos_learning.png``: every test's trials and the trials to pass;
+    ``figures/replay.png``: the greedy replay's path coloured by option) and the MCAP log of
+    the greedy replay (``logs/replay.mcap``, each switch an event)."""
     c = result.config
     files = Artefacts(out)
     files.skills({"hallway": result.hallway, "circle": result.circle})
     if result.new_skill is not None:
         files.skill("new_srus", result.new_skill)
+    files.composite("obstacle_pass", CompositeSkill.from_result(result.reported_result,
+                                                                "obstacle_pass"))
     files.graph(result.reported_result.graph)
     files.figure("sos_learning", _plot_learning(result))
     env = obstacle_env(**c.obstacle_env)

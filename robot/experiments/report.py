@@ -802,7 +802,10 @@ def _report_experiment3(r: Experiment3Result) -> list[str]:
     lines += [
         "",
         "Files: `experiment3/` holds the skills (`hallway.rules`, `circle.rules`), the new SRUs "
-        "(`new_srus.rules`, when there are any), the skill graph with the skill-to-skill "
+        "(`new_srus.rules`, when there are any), the reported test's synthesized skill "
+        "(`obstacle_pass.composite`, `obstacle_pass.composite.json`: `fuzzy-skills simulate "
+        "experiment3/obstacle_pass.composite --task obstacle` runs it greedily), the skill "
+        "graph with the skill-to-skill "
         "switches it learned (`skill_graph.graphml`, node-link `skill_graph.json`; with a grid "
         "of states, the grid cells are not graph nodes, so only the switches are edges), "
         "figures (`figures/sos_learning.png`: every test's trials and the trials each took to "

@@ -201,3 +201,13 @@ def test_each_passing_tests_composite_is_run_from_its_text(tiny):
         assert run["switches"] < run["decisions"] <= run["steps"]
         names = {p.split(" x ")[0] for p in run["sequence"].split(" -> ")}
         assert names <= {"hallway", "circle", "new_srus"}
+
+
+def test_the_reported_tests_synthesized_skill_is_saved_and_loads_back(tiny):
+    """experiment3/obstacle_pass.composite(.json): the reported test's CompositeSkill, whole."""
+    from planner.composite import CompositeSkill, load_composite
+
+    result, out, _ = tiny
+    expected = CompositeSkill.from_result(result.reported_result, "obstacle_pass")
+    for name in ("obstacle_pass.composite", "obstacle_pass.composite.json"):
+        assert load_composite(out / name) == expected

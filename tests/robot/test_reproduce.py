@@ -204,6 +204,8 @@ def test_the_quick_run_writes_what_the_readme_says(tmp_path):
             assert list(folder.glob(pattern)), (name, pattern)
     for name in ("experiment1", "experiment2"):
         assert list((tmp_path / name).glob("*demos.csv")), name
+    assert {p.name for p in (tmp_path / "experiment3").glob("obstacle_pass.*")} == {
+        "obstacle_pass.composite", "obstacle_pass.composite.json"}
     assert {p.suffix for p in (tmp_path / "experiment1").glob("final_8.*")} == {
         ".rules", ".json", ".fll", ".fcl", ".tex"}
     report = (tmp_path / "report.md").read_text()
