@@ -379,8 +379,12 @@ class RosbagLogger:
         self._static_done = self._static_done and self.message_count > 0
         self._log_state(env)
 
-    def log_step(self, env: Any, action: Any, firing: Any = None, skill: Any = None) -> None:
-        """The command (stamped at the state it answered) and the state after the step."""
+    def log_step(self, env: Any, action: Any, firing: Any = None, skill: Any = None,
+                 active: str | None = None) -> None:
+        """The command (stamped at the state it answered) and the state after the step.
+
+        ``firing``, ``skill`` and ``active`` (the skill that gave the command) are the MCAP
+        logger's extras; a bag of the standard message types carries none of them."""
         a = np.asarray(action, dtype=np.float64).reshape(-1)
         space = env.action_space
         a = np.minimum(np.maximum(a, np.asarray(space.low, np.float64)),
