@@ -128,7 +128,7 @@ class PendulumTask(_Task):
         return np.array([(th + math.pi) % (2 * math.pi) - math.pi, thdot])
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        super().reset(seed=seed)
+        gym.Env.reset(self, seed=seed)  # its own start, not _Task's (the inner one's)
         self.inner.reset(seed=seed)
         self.inner.state = np.array([self.np_random.uniform(-0.3, 0.3),
                                      self.np_random.uniform(-0.5, 0.5)])
