@@ -76,7 +76,7 @@ def test_demo_and_demo_from_bag_cli_write_the_same_csv(tmp_path, capsys):
 def test_simulate_writes_the_run_as_a_bag(tmp_path):
     bag = tmp_path / "sim"
     rules = Path(__file__).resolve().parents[2] / "rulebase" / "examples" / "hallway_example.rules"
-    main(["simulate", str(rules), "--seconds", "3", "--rosbag", str(bag)])
+    assert main(["simulate", str(rules), "--seconds", "3", "--rosbag", str(bag)]) in (0, 1)
     rec = read_recording(bag)
     assert rec.stamps["scan"].size == 31 and rec.stamps["cmd"].size == 30
     assert rec.scan.shape == (31, 181)
