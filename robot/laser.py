@@ -24,7 +24,8 @@ All stimuli are clipped to their variable's range.
 Every function has a batch form over many robots (``cast_many``, ``scan_many``,
 ``hallway_stimuli_many``, ``orbit_stimuli_many``) whose row ``i`` equals the single-robot
 result for robot ``i`` bit for bit (the vector environment, :mod:`robot.vector_env`, relies
-on it).
+on it).  The batch cast tests each segment only against the beams that pass between its
+end points (about one segment per beam instead of every segment in view).
 """
 
 from __future__ import annotations
@@ -55,6 +56,11 @@ __all__ = [
 _PI = math.pi
 #: Elements (segments x beams x robots) of one chunk of the batch ray cast.
 _CHUNK_ELEMENTS = 16384
+#: Beam spacings within which a segment's end point makes the angular test of
+#: ``RayCaster._segments_by_angle`` unsure (rounding moves the angles by ~1e-13 of one).
+_ANGLE_MARGIN = 1e-6
+#: Distances (m) below which an end point or a segment's line counts as at the laser.
+_NEAR = 1e-6
 
 HALLWAY_STIMULI: tuple[Variable, ...] = (
     Variable(
@@ -215,6 +221,19 @@ class RayCaster:
         self._cos = np.cos(self._rel)
         self._sin = np.sin(self._rel)
         self._cull_behind = 0.5 * self.spec.fov <= 0.5 * _PI + 1e-12
+        # the distinct normals (bit for bit) for the batch cast's products
+        nrm = np.ascontiguousarray(np.column_stack([self._nx, self._ny]).reshape(-1, 2))
+        self._normals_all = nrm
+        if nrm.shape[0]:
+            keys, inverse = np.unique(nrm.view(np.uint64), axis=0, return_inverse=True)
+            normals = np.ascontiguousarray(keys).view(np.float64)
+            if normals.shape[0] == 1:  # a product of one row would go through gemv
+                normals = np.vstack([normals, normals])
+            self._normals = normals
+            self._normal_id = inverse.reshape(-1)
+        else:
+            self._normals = np.empty((0, 2))
+            self._normal_id = np.empty(0, dtype=np.int64)
 
     @property
     def n_beams(self) -> int:
@@ -300,9 +319,11 @@ class RayCaster:
     def cast_many(self, x: FloatArray, y: FloatArray, theta: FloatArray) -> FloatArray:
         """Noise-free scans of many robots at once, shape (n_robots, n_beams).
 
-        Row ``i`` equals ``cast(x[i], y[i], theta[i])`` bit for bit: the arithmetic is the
-        same, element by element, with every robot's segments in view padded to the largest
-        count (the padding is masked out).
+        Row ``i`` equals ``cast(x[i], y[i], theta[i])`` bit for bit.  The segments in view
+        are the same; each is tested only against the beams that pass between its end
+        points (:meth:`_segments_by_angle`), with the same arithmetic for those; a robot
+        for which that angular test is unsure is cast against every segment in view
+        (:meth:`_segments_padded`).
 
         Parameters
         ----------
@@ -330,24 +351,23 @@ class RayCaster:
         R = self.spec.max_range
         N, B = ox.shape[0], self._rel.shape[0]
         # beam directions by rotating the precomputed relative ones
-        D = np.empty((N, 2, B))
-        np.multiply(self._cos, hx[:, None], out=D[:, 0])
-        D[:, 0] -= self._sin * hy[:, None]
-        np.multiply(self._sin, hx[:, None], out=D[:, 1])
-        D[:, 1] += self._cos * hy[:, None]
+        D = np.empty((2, N, B))  # x, y by robot by beam
+        np.multiply(self._cos, hx[:, None], out=D[0])
+        D[0] -= self._sin * hy[:, None]
+        np.multiply(self._sin, hx[:, None], out=D[1])
+        D[1] += self._cos * hy[:, None]
         # Chipmunk queries from a to b = a + R u; keep its delta exactly
         D *= R
-        D[:, 0] += ox[:, None]
-        D[:, 0] -= ox[:, None]
-        D[:, 1] += oy[:, None]
-        D[:, 1] -= oy[:, None]
-        best = np.ones((N, B))
+        D[0] += ox[:, None]
+        D[0] -= ox[:, None]
+        D[1] += oy[:, None]
+        D[1] -= oy[:, None]
         S = self._seg.shape[0]
-        o = np.empty((N, 1, 1, 2))
-        o[:, 0, 0, 0] = ox
-        o[:, 0, 0, 1] = oy
-        rel = (self._seg2 - o).reshape(N, S, 4)  # a - o, b - o
         if S:
+            o = np.empty((N, 1, 1, 2))
+            o[:, 0, 0, 0] = ox
+            o[:, 0, 0, 1] = oy
+            rel = (self._seg2 - o).reshape(N, S, 4)  # a - o, b - o
             H = np.empty((N, 2, 2))
             H[:, 0, 0] = hx
             H[:, 1, 1] = hx
@@ -364,51 +384,15 @@ class RayCaster:
             if self._cull_behind:
                 drop |= (fa < -1e-9) & (fb < -1e-9)
             drop |= self._is_face & (d >= 0.0)  # polygon faces turned away
-            counts = S - drop.sum(axis=1)
-            n = int(counts.max())
+            best, unsure = self._segments_by_angle(D, fl, d, drop)
+            if unsure.any():
+                k = np.flatnonzero(unsure)
+                Dk = np.ascontiguousarray(D[:, k].transpose(1, 0, 2))
+                best[k] = self._segments_padded(Dk, rel[k], d[k], drop[k])
         else:
-            n = 0
-        if n:
-            # each robot's segments in view first, in index order, then padding
-            if N == 1:
-                order = np.flatnonzero(~drop[0])[None, :]
-                rows: FloatArray | int = 0
-            else:
-                order = np.argsort(drop, axis=1, kind="stable")[:, :n]
-                rows = np.arange(N)[:, None]
-            r = rel[rows, order]
-            # a matrix of one row would go through another BLAS kernel (gemv): keep >= 3
-            M = np.empty((N, 3 * n, 2))
-            M[:, :n, 0] = self._nx[order]
-            M[:, :n, 1] = self._ny[order]
-            M[:, n : 2 * n, 0] = r[:, :, 1]
-            M[:, n : 2 * n, 1] = -r[:, :, 0]
-            M[:, 2 * n :, 0] = r[:, :, 3]
-            M[:, 2 * n :, 1] = -r[:, :, 2]
-            # rows: delta.n, cross(delta, a-o), cross(delta, b-o); one gemm per robot, as
-            # the single-robot path (the same kernel gives the same rounding)
-            dk = d[rows, order][:, :, None]
-            if n > int(counts.min()):  # padding: a numerator that never gives 0 < t < 1
-                dk[np.arange(n)[None, :] >= counts[:, None]] = np.nan
-            # robots in chunks whose temporaries stay in cache; the arithmetic per element
-            # is the same whatever the chunk
-            step = max(1, _CHUNK_ELEMENTS // (n * B))
-            for c in range(0, N, step):
-                sl = slice(c, c + step)
-                P = M[sl] @ D[sl]  # one gemm per robot, as the single-robot path
-                side = P[:, n : 2 * n]
-                side *= P[:, 2 * n :]
-                t = P[:, :n]
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    np.divide(dk[sl], t, out=t)
-                bad = side > 0.0
-                bad |= t <= 0.0
-                bad |= t >= 1.0
-                bad |= np.isnan(t)
-                np.copyto(t, 1.0, where=bad)
-                np.minimum(best[sl], t.min(axis=1), out=best[sl])
+            best = np.ones((N, B))
         if self._circles.shape[0]:
-            dxr, dyr = D[:, 0], D[:, 1]
+            dxr, dyr = D[0], D[1]
             qa = dxr * dxr + dyr * dyr  # = |da|^2 - 2 da.db + |db|^2 up to rounding
             for cx, cy, rad in self._circles:
                 dax, day = ox - cx, oy - cy
@@ -425,6 +409,144 @@ class RayCaster:
                 ok &= near[:, None]
                 np.minimum(best, np.where(ok, t, 1.0), out=best)
         best *= R
+        return best
+
+    def _segments_by_angle(
+        self, D: FloatArray, fl: FloatArray, d: FloatArray, drop: np.ndarray
+    ) -> tuple[FloatArray, np.ndarray]:
+        """The segments' nearest hits (as fractions of the range), beam by beam, over only
+        the beams that pass between each segment's end points; and the robots left unsure.
+
+        ``D``: the beams' deltas (2, n, n_beams); ``fl``: the end points' forward and
+        lateral offsets (n, 2 n_segments, 2); ``d``: the laser's offset along each
+        segment's normal (n, n_segments); ``drop``: the segments culled (n, n_segments).
+
+        :meth:`cast_from` tests every segment in view against every beam: ``t = d / dn``
+        (``dn``, the beam's delta along the normal, from a BLAS product) must lie in
+        (0, 1), and the end points must lie on opposite sides of the beam (their cross
+        products with it, from the same product).  A beam that passes between the end
+        points, seen from the laser, at least ``_ANGLE_MARGIN`` beam spacings from either
+        of them has cross products of opposite signs whatever their rounding; a beam
+        farther than that outside misses.  So the same hits are found from the end points'
+        angles, and ``t`` is computed only for the beams between them, with ``dn`` taken
+        from one BLAS product of the world's distinct normals by the beams (the same kernel
+        as :meth:`cast_from`'s, so the same bits).  A robot with a beam within the margin
+        of an end point, an end point or a segment's line very near the laser, or a
+        segment that spans nearly the half-plane is returned as unsure (its row is then
+        computed as in :meth:`cast_from` by :meth:`_segments_padded`).
+        """
+        N, S = d.shape
+        B = self._rel.shape[0]
+        fov = self.spec.fov
+        if fov > _PI + 1e-12:  # beams behind the laser: the wedges may wrap round
+            return np.ones((N, B)), np.ones(N, dtype=bool)
+        spacing = fov / (B - 1)
+        m = _ANGLE_MARGIN
+        pa = np.arctan2(fl[:, 0::2, 1], fl[:, 0::2, 0])
+        pb = np.arctan2(fl[:, 1::2, 1], fl[:, 1::2, 0])
+        diff = (pb - pa + _PI) % (2.0 * _PI) - _PI  # from a to b the short way
+        half = 0.5 * np.abs(diff)
+        mid = (pa + 0.5 * diff + _PI) % (2.0 * _PI) - _PI
+        base = 0.5 * fov
+        u_lo = (mid - half + base) / spacing  # in beam indices
+        u_hi = (mid + half + base) / spacing
+        keep = ~drop
+        near_end = (np.abs(u_lo - np.rint(u_lo)) < m) & (u_lo > -1.0) & (u_lo < B)
+        near_end |= (np.abs(u_hi - np.rint(u_hi)) < m) & (u_hi > -1.0) & (u_hi < B)
+        ra = np.hypot(fl[:, 0::2, 0], fl[:, 0::2, 1])
+        rb = np.hypot(fl[:, 1::2, 0], fl[:, 1::2, 1])
+        near_end |= (ra < _NEAR) | (rb < _NEAR) | (np.abs(d) < _NEAR)
+        near_end |= half > 0.5 * _PI - 1e-6
+        near_end &= keep
+        unsure = near_end.any(axis=1)
+        lo = np.maximum(np.ceil(u_lo), 0.0).astype(np.int64)
+        hi = np.minimum(np.floor(u_hi), B - 1.0).astype(np.int64)
+        counts = hi - lo + 1
+        counts[~keep | (counts < 0)] = 0
+        counts[unsure] = 0
+        best = np.ones(N * B)
+        flat = counts.reshape(-1)
+        total = int(flat.sum())
+        if total:
+            # pair k of group g (robot r, segment s) is beam lo[g] + k - start[g]
+            start = np.cumsum(flat) - flat
+            group = np.arange(N)[:, None] * B + lo - start.reshape(N, S)  # col - pair index
+            ar = np.arange(total)
+            col = ar + np.repeat(group.reshape(-1), flat)  # robot * n_beams + beam
+            n = max(int(keep.sum(axis=1).max()), 2)
+            if self._normals.shape[0] <= n:
+                # one product of the world's distinct normals by every robot's beams
+                G = self._normals @ D.reshape(2, N * B)
+                into = group + self._normal_id * (N * B)
+            else:
+                # one product per robot of its normals in view (first, in index order)
+                order = np.argsort(drop, axis=1, kind="stable")[:, :n]
+                G = self._normals_all[order] @ D.transpose(1, 0, 2)  # (N, n, n_beams)
+                pos = np.cumsum(keep, axis=1) - 1
+                into = group + (np.arange(N)[:, None] * (n - 1) + pos) * B
+            dn = G.reshape(-1).take(ar + np.repeat(into.reshape(-1), flat))
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = np.repeat(d.reshape(-1), flat) / dn
+            ok = t > 0.0
+            ok &= t < 1.0
+            np.minimum.at(best, col[ok], t[ok])
+        return best.reshape(N, B), unsure
+
+    def _segments_padded(
+        self, D: FloatArray, rel: FloatArray, d: FloatArray, drop: np.ndarray
+    ) -> FloatArray:
+        """The segments' nearest hits of robots (n, n_beams) as :meth:`cast_from` finds them:
+        every segment in view against every beam, one BLAS product per robot.
+
+        ``D``: the beams' deltas (n, 2, n_beams), robot by robot; ``rel``: the end points
+        relative to the laser (n, n_segments, 4); see :meth:`_segments_by_angle` for the
+        other arguments.
+        """
+        N, S = d.shape
+        B = D.shape[2]
+        best = np.ones((N, B))
+        counts = S - drop.sum(axis=1)
+        n = int(counts.max())
+        if not n:
+            return best
+        # each robot's segments in view first, in index order, then padding
+        if N == 1:
+            order = np.flatnonzero(~drop[0])[None, :]
+            rows: FloatArray | int = 0
+        else:
+            order = np.argsort(drop, axis=1, kind="stable")[:, :n]
+            rows = np.arange(N)[:, None]
+        r = rel[rows, order]
+        # a matrix of one row would go through another BLAS kernel (gemv): keep >= 3
+        M = np.empty((N, 3 * n, 2))
+        M[:, :n, 0] = self._nx[order]
+        M[:, :n, 1] = self._ny[order]
+        M[:, n : 2 * n, 0] = r[:, :, 1]
+        M[:, n : 2 * n, 1] = -r[:, :, 0]
+        M[:, 2 * n :, 0] = r[:, :, 3]
+        M[:, 2 * n :, 1] = -r[:, :, 2]
+        # rows: delta.n, cross(delta, a-o), cross(delta, b-o); one gemm per robot, as
+        # the single-robot path (the same kernel gives the same rounding)
+        dk = d[rows, order][:, :, None]
+        if n > int(counts.min()):  # padding: a numerator that never gives 0 < t < 1
+            dk[np.arange(n)[None, :] >= counts[:, None]] = np.nan
+        # robots in chunks whose temporaries stay in cache; the arithmetic per element
+        # is the same whatever the chunk
+        step = max(1, _CHUNK_ELEMENTS // (n * B))
+        for c in range(0, N, step):
+            sl = slice(c, c + step)
+            P = M[sl] @ D[sl]  # one gemm per robot, as the single-robot path
+            side = P[:, n : 2 * n]
+            side *= P[:, 2 * n :]
+            t = P[:, :n]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                np.divide(dk[sl], t, out=t)
+            bad = side > 0.0
+            bad |= t <= 0.0
+            bad |= t >= 1.0
+            bad |= np.isnan(t)
+            np.copyto(t, 1.0, where=bad)
+            np.minimum(best[sl], t.min(axis=1), out=best[sl])
         return best
 
     def scan(self, x: float, y: float, theta: float, rng: np.random.Generator) -> FloatArray:

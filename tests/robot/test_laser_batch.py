@@ -1,0 +1,101 @@
+"""The batch ray cast: the angular culling finds the single cast's ranges bit for bit."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from robot.laser import LaserSpec, RayCaster
+from robot.world import circle_world, ellipse_world, hallway_obstacle_world, hallway_world
+
+WORLDS = {
+    "hallway": hallway_world,
+    "circle": circle_world,
+    "ellipse": ellipse_world,
+    "hallway_obstacle": hallway_obstacle_world,
+}
+
+
+def _batch_parts(caster: RayCaster, poses: np.ndarray) -> tuple:
+    """The angular and the padded (unculled) segment minima of the poses, and the unsure."""
+    x, y, th = poses[:, 0], poses[:, 1], poses[:, 2]
+    hx = np.array([math.cos(t) for t in th])
+    hy = np.array([math.sin(t) for t in th])
+    m = caster.spec.mount_x
+    ox, oy = x + m * hx, y + m * hy
+    N, B, S = len(x), caster.n_beams, caster._seg.shape[0]
+    D = np.empty((2, N, B))
+    D[0] = caster._cos * hx[:, None] - caster._sin * hy[:, None]
+    D[1] = caster._sin * hx[:, None] + caster._cos * hy[:, None]
+    D *= caster.spec.max_range
+    rel = caster._seg[None, :, :] - np.stack([ox, oy, ox, oy], axis=1)[:, None, :]
+    H = np.empty((N, 2, 2))
+    H[:, 0, 0], H[:, 0, 1], H[:, 1, 0], H[:, 1, 1] = hx, -hy, hy, hx
+    fl = rel.reshape(N, 2 * S, 2) @ H
+    d = rel[:, :, 0] * caster._nx + rel[:, :, 1] * caster._ny
+    drop = caster._is_face & (d >= 0.0)  # only the faces turned away: most segments in view
+    by_angle, unsure = caster._segments_by_angle(D, fl, d, drop)
+    padded = caster._segments_padded(
+        np.ascontiguousarray(D.transpose(1, 0, 2)), rel, d, drop
+    )
+    return by_angle, padded, unsure
+
+
+@pytest.mark.parametrize("name", sorted(WORLDS))
+def test_angular_culling_equals_the_unculled_cast_on_random_poses(name: str) -> None:
+    world = WORLDS[name]()
+    caster = RayCaster(world)
+    rng = np.random.default_rng(5)
+    poses = world.sample_free_poses(400, rng)
+    by_angle, padded, unsure = _batch_parts(caster, poses)
+    assert unsure.mean() < 0.05  # the angular path is the one taken
+    sure = ~unsure
+    assert np.array_equal(by_angle[sure], padded[sure])
+    assert (padded[sure] < 1.0).mean() > 0.3  # hits, not only misses
+    # and the whole batch cast equals the single cast, row by row
+    many = caster.cast_many(poses[:, 0], poses[:, 1], poses[:, 2])
+    for i, (x, y, th) in enumerate(poses):
+        assert np.array_equal(many[i], caster.cast(x, y, th)), (name, i)
+
+
+def test_a_beam_through_an_end_point_takes_the_unculled_cast() -> None:
+    world = hallway_world()
+    caster = RayCaster(world)
+    seg = caster._seg
+    # robots whose centre beam (or one 7 beams to its left) points at a wall's end point
+    poses = []
+    for k, (ax, ay) in enumerate(seg[:, :2][:8]):
+        ox, oy = 1.5 + 0.5 * k, 0.3 * ((k % 3) - 1)
+        rel = 0.0 if k % 2 else 7.0 * math.pi / 180.0
+        th = math.atan2(ay - oy, ax - ox) - rel
+        m = caster.spec.mount_x
+        poses.append((ox - m * math.cos(th), oy - m * math.sin(th), th))
+    poses = np.array(poses)
+    free = np.array([world.is_free(x, y) for x, y, _ in poses])
+    poses = poses[free]
+    by_angle, padded, unsure = _batch_parts(caster, poses)
+    assert unsure.sum() >= 4
+    assert np.array_equal(by_angle[~unsure], padded[~unsure])
+    many = caster.cast_many(poses[:, 0], poses[:, 1], poses[:, 2])
+    for i, (x, y, th) in enumerate(poses):
+        assert np.array_equal(many[i], caster.cast(x, y, th)), i
+
+
+def test_a_laser_wider_than_a_half_plane_is_cast_unculled() -> None:
+    world = hallway_obstacle_world()
+    caster = RayCaster(world, LaserSpec(n_beams=241, fov=1.5 * math.pi))
+    poses = world.sample_free_poses(40, np.random.default_rng(2))
+    *_, unsure = _batch_parts(caster, poses)
+    assert unsure.all()
+    many = caster.cast_many(poses[:, 0], poses[:, 1], poses[:, 2])
+    for i, (x, y, th) in enumerate(poses):
+        assert np.array_equal(many[i], caster.cast(x, y, th)), i
+
+
+def test_the_two_products_of_normals_are_both_taken() -> None:
+    # the hallway's walls share four normals (one product for all robots); the ellipse's
+    # polygon has many (one product per robot of its normals in view)
+    assert RayCaster(hallway_world())._normals.shape[0] <= 4
+    assert RayCaster(ellipse_world())._normals.shape[0] > 20
