@@ -108,6 +108,31 @@ def responses_for(spec: PioneerSpec) -> tuple[Variable, Variable]:
     return turn, speed
 
 
+@dataclass(frozen=True, slots=True)
+class _Chipmunk:
+    """Chipmunk's C functions and the simulator's space and body as pymunk holds them."""
+
+    lib: Any
+    space: Any
+    body: Any
+    info: Any
+
+
+def _chipmunk(space: Any, body: Any) -> _Chipmunk | None:
+    """The C handles behind a pymunk space and body, or None if this pymunk hides them.
+
+    The simulator's hot paths (the velocity function called on every physics step, the
+    pose, the clearance test and the step itself) call the same Chipmunk functions as
+    pymunk's properties and methods, without their Python layers.
+    """
+    try:
+        from pymunk._chipmunk import ffi, lib
+
+        return _Chipmunk(lib, space._space, body._body, ffi.new("cpPointQueryInfo *"))
+    except (ImportError, AttributeError):
+        return None
+
+
 class Simulator:
     """The world, the robot body and its drive: the stateful part of a simulation.
 
@@ -144,6 +169,7 @@ class Simulator:
                 f"Simulator: expected dt > 0 and max_substep_travel > 0, but got {dt!r} and "
                 f"{max_substep_travel!r}"
             )
+        self._half_diagonal = self.spec.half_diagonal
         self._build()
         self.v = 0.0
         self.omega = 0.0
@@ -170,12 +196,21 @@ class Simulator:
         self._contacts = 0
         self._n_last = 1
         self._filter = pymunk.ShapeFilter(mask=pymunk.ShapeFilter.ALL_MASKS() ^ 0b10)
+        self._cp = _chipmunk(self.space, self.body)
 
     # -------------------------------------------------------------- callbacks
     def _velocity_func(self, body: Any, gravity: Any, damping: float, dt: float) -> None:
-        a = body.angle
-        body.velocity = (self.v * math.cos(a), self.v * math.sin(a))
-        body.angular_velocity = self.omega
+        cp = self._cp
+        if cp is None:
+            a = body.angle
+            body.velocity = (self.v * math.cos(a), self.v * math.sin(a))
+            body.angular_velocity = self.omega
+            return
+        # the calls pymunk's properties make, without their Python layers
+        lib, b = cp.lib, cp.body
+        a = lib.cpBodyGetAngle(b)
+        lib.cpBodySetVelocity(b, (self.v * math.cos(a), self.v * math.sin(a)))
+        lib.cpBodySetAngularVelocity(b, self.omega)
 
     def _on_begin(self, arbiter: Any, space: Any, data: Any) -> None:
         self.collided = True
@@ -188,8 +223,12 @@ class Simulator:
     @property
     def pose(self) -> tuple[float, float, float]:
         """``(x, y, theta)`` of the body's centre, theta in rad (not wrapped)."""
-        p = self.body.position
-        return float(p.x), float(p.y), float(self.body.angle)
+        cp = self._cp
+        if cp is None:
+            p = self.body.position
+            return float(p.x), float(p.y), float(self.body.angle)
+        p = cp.lib.cpBodyGetPosition(cp.body)
+        return float(p.x), float(p.y), float(cp.lib.cpBodyGetAngle(cp.body))
 
     def reset(self, x: float, y: float, theta: float, v: float = 0.0, omega: float = 0.0) -> None:
         """Place the robot at rest (or at the given velocity) at ``(x, y, theta)``."""
@@ -227,6 +266,24 @@ class Simulator:
         q = self.space.point_query_nearest(self.body.position, limit, self._filter)
         return None if q is None else float(q.distance)
 
+    def _near(self, limit: float) -> bool:
+        """True if some geometry is within ``limit`` of the centre (``clearance`` not None)."""
+        cp = self._cp
+        if cp is None:
+            return self.clearance(limit) is not None
+        lib = cp.lib
+        pos = lib.cpBodyGetPosition(cp.body)
+        return bool(lib.cpSpacePointQueryNearest(cp.space, pos, limit, self._filter, cp.info))
+
+    def _space_step(self, h: float) -> None:
+        """``space.step(h)``: the same Chipmunk step, without pymunk's bookkeeping of
+        additions and removals during a step (the simulator makes none)."""
+        cp = self._cp
+        if cp is None:
+            self.space.step(h)
+        else:
+            cp.lib.cpSpaceStep(cp.space, h)
+
     # ------------------------------------------------------------------- step
     def limit(self, turn_rate: float, speed: float) -> tuple[float, float]:
         """The command after the speed, turn-rate and acceleration limits."""
@@ -245,8 +302,9 @@ class Simulator:
         collision the robot is stopped (``v = omega = 0``).
         """
         self.omega, self.v = self.limit(float(turn_rate), float(speed))
-        travel = (abs(self.v) + abs(self.omega) * self.spec.half_diagonal) * self.dt
-        reach = self.spec.half_diagonal + travel + 0.01
+        half = self._half_diagonal
+        travel = (abs(self.v) + abs(self.omega) * half) * self.dt
+        reach = half + travel + 0.01
         hit_before = self.collided
         self.collided = False
         if not self._contacts:
@@ -254,8 +312,8 @@ class Simulator:
             # the body now, so that it acts in this step, not the next one (in contact, the
             # solved velocity is kept so nothing is pushed into the wall)
             self._velocity_func(self.body, None, 1.0, self.dt)
-        if not self._contacts and self.clearance(reach) is None:
-            self.space.step(self.dt)
+        if not self._contacts and not self._near(reach):
+            self._space_step(self.dt)
             self._n_last = 1
         else:
             n = max(1, math.ceil(travel / self.max_substep_travel))
@@ -266,7 +324,7 @@ class Simulator:
             self._n_last = n
             h = self.dt / n
             for _ in range(n):
-                self.space.step(h)
+                self._space_step(h)
                 if self.collided:
                     break
         self.time += self.dt

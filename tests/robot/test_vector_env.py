@@ -9,6 +9,7 @@ from gymnasium.vector import AutoresetMode
 
 import robot  # noqa: F401  (registers the ids)
 from robot.envs import make_env
+from robot.pioneer import Simulator
 from robot.vector_env import HallwayPassVectorEnv, RobotVectorEnv
 
 IDS = [
@@ -137,3 +138,36 @@ def test_batch_scan_rows_equal_single_scans_in_every_world() -> None:
         many = caster.cast_many(poses[:, 0], poses[:, 1], poses[:, 2])
         for i, (x, y, th) in enumerate(poses):
             assert np.array_equal(many[i], caster.cast(x, y, th)), (task, i)
+
+
+class _PublicApiSimulator(Simulator):
+    """The simulator through pymunk's public properties and methods only."""
+
+    def _build(self) -> None:
+        super()._build()
+        self._cp = None
+
+
+@pytest.mark.parametrize("task", ["hallway", "ellipse"])
+def test_the_simulators_c_calls_move_the_robot_as_pymunks_api(task: str) -> None:
+    world = make_env(task).world
+    fast, ref = Simulator(world), _PublicApiSimulator(world)
+    assert fast._cp is not None and ref._cp is None
+    rng = np.random.default_rng(3)
+    poses = world.sample_free_poses(12, rng)
+    hits = substeps = 0
+    for x, y, th in poses:
+        try:
+            fast.reset(x, y, th)
+        except ValueError:  # the body overlaps a wall there
+            continue
+        ref.reset(x, y, th)
+        for _ in range(80):  # long enough to reach a wall, touch it and turn away
+            w, v = rng.normal(0.0, 1.0), rng.uniform(0.3, 1.2)
+            hit = fast.step(w, v)
+            assert hit == ref.step(w, v)
+            assert fast.pose == ref.pose and (fast.v, fast.omega) == (ref.v, ref.omega)
+            assert fast._n_last == ref._n_last and fast._contacts == ref._contacts
+            hits += hit
+            substeps += fast._n_last > 1
+    assert hits >= 2 and substeps >= 20  # contacts and substeps near walls were exercised
