@@ -582,10 +582,12 @@ class RayCaster:
             )
         sigma = self.spec.noise_sigma
         if sigma > 0.0:
-            B = r.shape[1]
+            # rng.normal(0, sigma, n) draws the same standard normals and returns
+            # 0 + sigma z: added to a range > 0, the same sum as sigma z's
             noise = np.empty_like(r)
             for i, rng in enumerate(rngs):
-                noise[i] = rng.normal(0.0, sigma, B)
+                rng.standard_normal(out=noise[i])
+            noise *= sigma
             hit = r < self.spec.max_range
             r = np.where(hit, np.clip(r + noise, 0.0, self.spec.max_range), r)
         return r

@@ -201,23 +201,32 @@ class RobotVectorEnv(VectorEnv):
             resetting = np.zeros(n, dtype=bool)
         active = np.flatnonzero(~resetting).tolist()
         if active:
-            envs = [self.envs[i] for i in active]
-            hits = [e.sim.step(a[i, 0], a[i, 1]) for e, i in zip(envs, active, strict=True)]
-            poses = [e.sim.pose for e in envs]
+            envs = self.envs if len(active) == n else [self.envs[i] for i in active]
+            acts = a[active].tolist()  # floats, as the single env's sim.step takes them
+            hits, poses = [], []
+            for e, (w, v) in zip(envs, acts, strict=True):
+                sim = e.sim
+                hits.append(sim.step(w, v))
+                poses.append(sim.pose)
             pose = np.array(poses)
             rngs = [e.np_random for e in envs]
             ranges = self._proto.caster.scan_many(pose[:, 0], pose[:, 1], pose[:, 2], rngs)
             raw = self._proto._stimuli_many(pose, ranges, rngs)
             obs = self._proto._clip_observation(raw)
-            for j, i in enumerate(active):
-                e = envs[j]
+            out_r, out_te, out_tr = [], [], []
+            for j, e in enumerate(envs):
                 e.ranges = ranges[j]
-                o, r, te, tr, info = e._conclude(a[i], hits[j], poses[j], obs[j])
-                self._steps[i] += 1
-                if self.max_episode_steps is not None and self._steps[i] >= self.max_episode_steps:
-                    tr = True
-                self._obs[i] = o
-                rewards[i], terminated[i], truncated[i], infos[i] = r, te, tr, info
+                _o, r, te, tr, infos[active[j]] = e._conclude(acts[j], hits[j], poses[j], obs[j])
+                out_r.append(r)
+                out_te.append(te)
+                out_tr.append(tr)
+            self._obs[active] = obs
+            rewards[active] = out_r
+            terminated[active] = out_te
+            truncated[active] = out_tr
+            self._steps[active] += 1
+            if self.max_episode_steps is not None:
+                truncated[active] |= self._steps[active] >= self.max_episode_steps
         done = terminated | truncated
         out: dict[str, Any] = {}
         if self.autoreset_mode is AutoresetMode.SAME_STEP and done.any():
