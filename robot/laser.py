@@ -220,20 +220,37 @@ class RayCaster:
         self._circles = c
         self._cos = np.cos(self._rel)
         self._sin = np.sin(self._rel)
+        self._cs = np.stack([self._cos, self._sin])  # the batch cast's rotation
+        self._sc = np.stack([self._sin, -self._cos])
         self._cull_behind = 0.5 * self.spec.fov <= 0.5 * _PI + 1e-12
         # the distinct normals (bit for bit) for the batch cast's products
         nrm = np.ascontiguousarray(np.column_stack([self._nx, self._ny]).reshape(-1, 2))
         self._normals_all = nrm
+        # a normal along an axis, (+-1, +-0) or (+-0, +-1), gives the beam's delta along it
+        # as +-dx or +-dy exactly (one product is +-0, the other exact); the others come
+        # from a BLAS product: row ``_seg_row`` of the table [dx; dy; products], times
+        # ``_seg_sign``
+        self._seg_row = np.zeros(nrm.shape[0], dtype=np.int64)
+        self._seg_sign = np.ones(nrm.shape[0])
+        self._other_normals = np.empty((0, 2))
+        self._n_normals = 0  # distinct normals
         if nrm.shape[0]:
             keys, inverse = np.unique(nrm.view(np.uint64), axis=0, return_inverse=True)
             normals = np.ascontiguousarray(keys).view(np.float64)
-            if normals.shape[0] == 1:  # a product of one row would go through gemv
-                normals = np.vstack([normals, normals])
-            self._normals = normals
-            self._normal_id = inverse.reshape(-1)
-        else:
-            self._normals = np.empty((0, 2))
-            self._normal_id = np.empty(0, dtype=np.int64)
+            inverse = inverse.reshape(-1)
+            a = np.abs(normals)
+            along_x = (a[:, 0] == 1.0) & (a[:, 1] == 0.0)
+            along_y = (a[:, 1] == 1.0) & (a[:, 0] == 0.0)
+            other = ~(along_x | along_y)
+            row = np.where(along_x, 0, np.where(along_y, 1, 1 + np.cumsum(other)))
+            sign = np.where(along_x, normals[:, 0], np.where(along_y, normals[:, 1], 1.0))
+            self._seg_row = row[inverse]
+            self._seg_sign = sign[inverse]
+            others = normals[other]
+            if others.shape[0] == 1:  # a product of one row would go through gemv
+                others = np.vstack([others, others])
+            self._other_normals = others
+            self._n_normals = normals.shape[0]
 
     @property
     def n_beams(self) -> int:
@@ -351,17 +368,17 @@ class RayCaster:
         R = self.spec.max_range
         N, B = ox.shape[0], self._rel.shape[0]
         # beam directions by rotating the precomputed relative ones
-        D = np.empty((2, N, B))  # x, y by robot by beam
-        np.multiply(self._cos, hx[:, None], out=D[0])
-        D[0] -= self._sin * hy[:, None]
-        np.multiply(self._sin, hx[:, None], out=D[1])
-        D[1] += self._cos * hy[:, None]
+        # x, y by robot by beam: (cos hx - sin hy, sin hx - (-cos) hy), the single cast's
+        # products and sums (negation is exact)
+        D = self._cs[:, None, :] * hx[:, None]
+        D -= self._sc[:, None, :] * hy[:, None]
         # Chipmunk queries from a to b = a + R u; keep its delta exactly
         D *= R
-        D[0] += ox[:, None]
-        D[0] -= ox[:, None]
-        D[1] += oy[:, None]
-        D[1] -= oy[:, None]
+        org = np.empty((2, N, 1))
+        org[0, :, 0] = ox
+        org[1, :, 0] = oy
+        D += org
+        D -= org
         S = self._seg.shape[0]
         if S:
             o = np.empty((N, 1, 1, 2))
@@ -442,27 +459,43 @@ class RayCaster:
             return np.ones((N, B)), np.ones(N, dtype=bool)
         spacing = fov / (B - 1)
         m = _ANGLE_MARGIN
-        pa = np.arctan2(fl[:, 0::2, 1], fl[:, 0::2, 0])
-        pb = np.arctan2(fl[:, 1::2, 1], fl[:, 1::2, 0])
-        diff = (pb - pa + _PI) % (2.0 * _PI) - _PI  # from a to b the short way
-        half = 0.5 * np.abs(diff)
-        mid = (pa + 0.5 * diff + _PI) % (2.0 * _PI) - _PI
-        base = 0.5 * fov
-        u_lo = (mid - half + base) / spacing  # in beam indices
-        u_hi = (mid + half + base) / spacing
+        ang = np.arctan2(fl[:, :, 1], fl[:, :, 0])  # (N, 2 S): a, b of each segment
+        pa, pb = ang[:, 0::2], ang[:, 1::2]
+        diff = pb - pa  # from a to b the short way
+        diff += _PI
+        diff %= 2.0 * _PI
+        diff -= _PI
+        half = np.abs(diff)
+        half *= 0.5
+        mid = diff * 0.5
+        mid += pa
+        mid += _PI
+        mid %= 2.0 * _PI
+        mid -= _PI
+        U = np.empty((N, S, 2))  # the wedge's ends in beam indices
+        np.subtract(mid, half, out=U[:, :, 0])
+        np.add(mid, half, out=U[:, :, 1])
+        U += 0.5 * fov
+        U /= spacing
         keep = ~drop
-        near_end = (np.abs(u_lo - np.rint(u_lo)) < m) & (u_lo > -1.0) & (u_lo < B)
-        near_end |= (np.abs(u_hi - np.rint(u_hi)) < m) & (u_hi > -1.0) & (u_hi < B)
-        ra = np.hypot(fl[:, 0::2, 0], fl[:, 0::2, 1])
-        rb = np.hypot(fl[:, 1::2, 0], fl[:, 1::2, 1])
-        near_end |= (ra < _NEAR) | (rb < _NEAR) | (np.abs(d) < _NEAR)
+        # (an end point outside the fan may also make a robot unsure: rare, and harmless)
+        off = U - np.rint(U)
+        np.abs(off, out=off)
+        near = off < m
+        near_end = near[:, :, 0] | near[:, :, 1]
+        # |d| <= an end point's distance: this also catches end points at the laser
+        near_end |= np.abs(d) < _NEAR
         near_end |= half > 0.5 * _PI - 1e-6
         near_end &= keep
         unsure = near_end.any(axis=1)
-        lo = np.maximum(np.ceil(u_lo), 0.0).astype(np.int64)
-        hi = np.minimum(np.floor(u_hi), B - 1.0).astype(np.int64)
-        counts = hi - lo + 1
-        counts[~keep | (counts < 0)] = 0
+        lo = np.ceil(U[:, :, 0]).astype(np.int64)
+        np.maximum(lo, 0, out=lo)
+        hi = np.floor(U[:, :, 1]).astype(np.int64)
+        np.minimum(hi, B - 1, out=hi)
+        counts = hi - lo
+        counts += 1
+        np.maximum(counts, 0, out=counts)
+        counts *= keep
         counts[unsure] = 0
         best = np.ones(N * B)
         flat = counts.reshape(-1)
@@ -474,10 +507,14 @@ class RayCaster:
             ar = np.arange(total)
             col = ar + np.repeat(group.reshape(-1), flat)  # robot * n_beams + beam
             n = max(int(keep.sum(axis=1).max()), 2)
-            if self._normals.shape[0] <= n:
-                # one product of the world's distinct normals by every robot's beams
-                G = self._normals @ D.reshape(2, N * B)
-                into = group + self._normal_id * (N * B)
+            d_pair = d
+            if self._other_normals.shape[0] <= n:
+                # the table [dx; dy; the other distinct normals by every robot's beams]
+                G = D.reshape(2, N * B)
+                if self._other_normals.shape[0]:
+                    G = np.concatenate([G, self._other_normals @ G])
+                into = group + self._seg_row * (N * B)
+                d_pair = d * self._seg_sign  # d / (-x) is (-d) / x
             else:
                 # one product per robot of its normals in view (first, in index order)
                 order = np.argsort(drop, axis=1, kind="stable")[:, :n]
@@ -486,10 +523,10 @@ class RayCaster:
                 into = group + (np.arange(N)[:, None] * (n - 1) + pos) * B
             dn = G.reshape(-1).take(ar + np.repeat(into.reshape(-1), flat))
             with np.errstate(divide="ignore", invalid="ignore"):
-                t = np.repeat(d.reshape(-1), flat) / dn
+                t = np.repeat(d_pair.reshape(-1), flat) / dn
             ok = t > 0.0
             ok &= t < 1.0
-            np.minimum.at(best, col[ok], t[ok])
+            np.minimum.at(best, col, np.where(ok, t, 1.0))  # (best starts at 1)
         return best.reshape(N, B), unsure
 
     def _segments_padded(

@@ -97,5 +97,5 @@ def test_a_laser_wider_than_a_half_plane_is_cast_unculled() -> None:
 def test_the_two_products_of_normals_are_both_taken() -> None:
     # the hallway's walls share four normals (one product for all robots); the ellipse's
     # polygon has many (one product per robot of its normals in view)
-    assert RayCaster(hallway_world())._normals.shape[0] <= 4
-    assert RayCaster(ellipse_world())._normals.shape[0] > 20
+    assert RayCaster(hallway_world())._other_normals.shape[0] == 0
+    assert RayCaster(ellipse_world())._other_normals.shape[0] > 20
