@@ -264,14 +264,25 @@ class RobotEnv(gymnasium.Env):
         return self._conclude(a, hit, pose, self._observe(pose))
 
     def _conclude(
-        self, a: FloatArray, hit: bool, pose: tuple[float, float, float], obs: np.ndarray
+        self,
+        a: Sequence[float],
+        hit: bool,
+        pose: tuple[float, float, float],
+        obs: np.ndarray,
+        obs64: np.ndarray | None = None,
     ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """The rest of a step once the command ``a`` has moved the robot to ``pose`` and
-        ``obs`` is observed there: the record, the judgement, the step's return value."""
+        ``obs`` is observed there: the record, the judgement, the step's return value.
+
+        ``obs64``: ``obs`` as float64 if the caller has it (the vector environment converts
+        all robots' at once)."""
         x, y, th = pose
         self._obs = obs
         self._recorder.add(
-            (float(a[0]), float(a[1])), self.sim.time, (x, y, th), obs.astype(np.float64)
+            (float(a[0]), float(a[1])),
+            self.sim.time,
+            (x, y, th),
+            obs.astype(np.float64) if obs64 is None else obs64,
         )
         if hit:
             success, failure, reason = False, True, "collision"
@@ -286,7 +297,7 @@ class RobotEnv(gymnasium.Env):
             (-1.0 if failure else 0.0),
             terminated,
             truncated,
-            self._info(success, failure, reason),
+            self._info(success, failure, reason, pose),
         )
 
     def _observe(self, pose: tuple[float, float, float] | None = None) -> np.ndarray:
@@ -300,13 +311,20 @@ class RobotEnv(gymnasium.Env):
         """Raw stimuli as float32 observations clipped to the observation space."""
         return as_observation(raw, self.observation_space.low, self.observation_space.high)
 
-    def _info(self, success: bool, failure: bool, reason: str) -> dict[str, Any]:
+    def _info(
+        self,
+        success: bool,
+        failure: bool,
+        reason: str,
+        pose: tuple[float, float, float] | None = None,
+    ) -> dict[str, Any]:
+        """The step's info; ``pose``: the robot's pose if the caller has read it."""
         return {
             "success": bool(success),
             "failure": bool(failure),
             "reason": reason,
             "time": self.sim.time,
-            "pose": self.sim.pose,
+            "pose": self.sim.pose if pose is None else pose,
             "progress": self._progress,
         }
 

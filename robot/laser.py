@@ -625,8 +625,12 @@ class RayCaster:
             for i, rng in enumerate(rngs):
                 rng.standard_normal(out=noise[i])
             noise *= sigma
-            hit = r < self.spec.max_range
-            r = np.where(hit, np.clip(r + noise, 0.0, self.spec.max_range), r)
+            R = self.spec.max_range
+            hit = r < R
+            noise += r  # clipped to [0, R] as np.clip does
+            np.maximum(noise, 0.0, out=noise)
+            np.minimum(noise, R, out=noise)
+            r = np.where(hit, noise, r)
         return r
 
     def hit_points(self, x: float, y: float, theta: float, ranges: FloatArray) -> FloatArray:

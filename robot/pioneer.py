@@ -307,13 +307,24 @@ class Simulator:
         reach = half + travel + 0.01
         hit_before = self.collided
         self.collided = False
+        cp = self._cp
+        near = True  # in contact: substeps, whatever the clearance
         if not self._contacts:
             # pymunk integrates positions before it calls velocity_func: give the command to
             # the body now, so that it acts in this step, not the next one (in contact, the
             # solved velocity is kept so nothing is pushed into the wall)
             self._velocity_func(self.body, None, 1.0, self.dt)
-        if not self._contacts and not self._near(reach):
-            self._space_step(self.dt)
+            if cp is not None:  # _near and _space_step, inline
+                lib = cp.lib
+                pos = lib.cpBodyGetPosition(cp.body)
+                near = lib.cpSpacePointQueryNearest(cp.space, pos, reach, self._filter, cp.info)
+            else:
+                near = self._near(reach)
+        if not near:
+            if cp is not None:
+                cp.lib.cpSpaceStep(cp.space, self.dt)
+            else:
+                self.space.step(self.dt)
             self._n_last = 1
         else:
             n = max(1, math.ceil(travel / self.max_substep_travel))

@@ -213,20 +213,24 @@ class RobotVectorEnv(VectorEnv):
             ranges = self._proto.caster.scan_many(pose[:, 0], pose[:, 1], pose[:, 2], rngs)
             raw = self._proto._stimuli_many(pose, ranges, rngs)
             obs = self._proto._clip_observation(raw)
+            obs64 = obs.astype(np.float64)
             out_r, out_te, out_tr = [], [], []
             for j, e in enumerate(envs):
                 e.ranges = ranges[j]
-                _o, r, te, tr, infos[active[j]] = e._conclude(acts[j], hits[j], poses[j], obs[j])
+                _o, r, te, tr, infos[active[j]] = e._conclude(
+                    acts[j], hits[j], poses[j], obs[j], obs64[j]
+                )
                 out_r.append(r)
                 out_te.append(te)
                 out_tr.append(tr)
-            self._obs[active] = obs
-            rewards[active] = out_r
-            terminated[active] = out_te
-            truncated[active] = out_tr
-            self._steps[active] += 1
+            rows: slice | list[int] = slice(None) if len(active) == n else active
+            self._obs[rows] = obs
+            rewards[rows] = out_r
+            terminated[rows] = out_te
+            truncated[rows] = out_tr
+            self._steps[rows] += 1
             if self.max_episode_steps is not None:
-                truncated[active] |= self._steps[active] >= self.max_episode_steps
+                truncated[rows] |= self._steps[rows] >= self.max_episode_steps
         done = terminated | truncated
         out: dict[str, Any] = {}
         if self.autoreset_mode is AutoresetMode.SAME_STEP and done.any():
@@ -252,16 +256,20 @@ class RobotVectorEnv(VectorEnv):
         """The robots' info dicts as arrays with ``_key`` masks (None: no info)."""
         n = self.num_envs
         has = np.array([i is not None for i in infos], dtype=bool)
-        full = [i if i is not None else {} for i in infos]
+        empty = {"success": False, "failure": False, "reason": None, "time": 0.0,
+                 "pose": (0.0, 0.0, 0.0), "progress": 0.0}
+        cols: dict[str, list[Any]] = {key: [] for key in _INFO_KEYS}
+        for i in infos:
+            got = empty if i is None else i
+            for key in _INFO_KEYS:
+                cols[key].append(got.get(key, empty[key]))
         out: dict[str, Any] = {
-            "success": np.array([i.get("success", False) for i in full], dtype=bool),
-            "failure": np.array([i.get("failure", False) for i in full], dtype=bool),
-            "reason": np.array([i.get("reason") for i in full], dtype=object),
-            "time": np.array([i.get("time", 0.0) for i in full], dtype=np.float64),
-            "pose": np.array(
-                [i.get("pose", (0.0, 0.0, 0.0)) for i in full], dtype=np.float64
-            ).reshape(n, 3),
-            "progress": np.array([i.get("progress", 0.0) for i in full], dtype=np.float64),
+            "success": np.array(cols["success"], dtype=bool),
+            "failure": np.array(cols["failure"], dtype=bool),
+            "reason": np.array(cols["reason"], dtype=object),
+            "time": np.array(cols["time"], dtype=np.float64),
+            "pose": np.array(cols["pose"], dtype=np.float64).reshape(n, 3),
+            "progress": np.array(cols["progress"], dtype=np.float64),
         }
         for key in _INFO_KEYS:
             out["_" + key] = has.copy()
