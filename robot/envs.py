@@ -226,6 +226,12 @@ class RobotEnv(gymnasium.Env):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        self._reset_state(seed, options)
+        obs = self._observe()
+        return obs, self._reset_info(obs)
+
+    def _reset_state(self, seed: int | None, options: dict[str, Any] | None) -> None:
+        """:meth:`reset` up to the first observation: the seed, the start pose, the task."""
         super().reset(seed=seed)
         opts = dict(options or {})
         unknown = sorted(set(opts) - self._option_keys)
@@ -245,9 +251,12 @@ class RobotEnv(gymnasium.Env):
             x, y, th = self._start_pose(opts)
         self.sim.reset(x, y, th)
         self._reset_task(x, y, th)
-        obs = self._observe()
-        self._recorder.start(0.0, self.sim.pose, obs.astype(np.float64))
-        return obs, self._info(False, False, "")
+
+    def _reset_info(self, obs: np.ndarray, obs64: np.ndarray | None = None) -> dict[str, Any]:
+        """:meth:`reset` after the first observation ``obs`` (``obs64``: as float64 if the
+        caller has it): the trajectory's start and the reset's info."""
+        self._recorder.start(0.0, self.sim.pose, obs.astype(np.float64) if obs64 is None else obs64)
+        return self._info(False, False, "")
 
     def _reset_task(self, x: float, y: float, theta: float) -> None:
         self._progress = 0.0

@@ -158,15 +158,59 @@ class RobotVectorEnv(VectorEnv):
                 f"env_options: expected {n} dicts (or None), but got {len(per_env)}"
             )
         infos: list[dict[str, Any] | None] = [None] * n
-        for i in np.flatnonzero(mask).tolist():
+        rows = np.flatnonzero(mask).tolist()
+        robot_options: list[dict[str, Any] | None] = []
+        for i in rows:
             o = dict(opts)
             if per_env is not None and per_env[i] is not None:
                 o.update(per_env[i])
-            self._obs[i], infos[i] = self.envs[i].reset(seed=seeds[i], options=o or None)
-            self._steps[i] = 0
-            self._done[i] = False
-            self._started[i] = True
+            robot_options.append(o or None)
+        self._reset_robots(rows, [seeds[i] for i in rows], robot_options, infos)
+        self._done[rows] = False
+        self._started[rows] = True
         return self._obs.copy(), self._batch_infos(infos)
+
+    def _reset_robots(
+        self,
+        rows: list[int],
+        seeds: Sequence[int | None],
+        options: Sequence[dict[str, Any] | None],
+        infos: list[dict[str, Any] | None],
+    ) -> None:
+        """Reset the robots ``rows`` (a seed and options each) and fill their observations
+        and ``infos``: each robot's :meth:`RobotEnv.reset`, with the first observations of
+        all of them cast together (bit-identical to the robots' own)."""
+        envs = [self.envs[i] for i in rows]
+        if type(self._proto).reset is not RobotEnv.reset:  # a reset of its own: one by one
+            for i, e, sd, o in zip(rows, envs, seeds, options, strict=True):
+                self._obs[i], infos[i] = e.reset(seed=sd, options=o)
+                self._steps[i] = 0
+            return
+        done = 0
+        try:
+            for e, sd, o in zip(envs, seeds, options, strict=True):
+                e._reset_state(sd, o)
+                done += 1
+        finally:  # (a refused start still leaves the robots before it reset)
+            if done:
+                self._observe_reset(rows[:done], envs[:done], infos)
+
+    def _observe_reset(
+        self, rows: list[int], envs: list[RobotEnv], infos: list[dict[str, Any] | None]
+    ) -> None:
+        """The first observations of robots just placed by ``_reset_state``, cast together."""
+        poses = [e.sim.pose for e in envs]
+        pose = np.array(poses)
+        rngs = [e.np_random for e in envs]
+        ranges = self._proto.caster.scan_many(pose[:, 0], pose[:, 1], pose[:, 2], rngs)
+        obs = self._proto._clip_observation(self._proto._stimuli_many(pose, ranges, rngs))
+        obs64 = obs.astype(np.float64)
+        for j, (i, e) in enumerate(zip(rows, envs, strict=True)):
+            e.ranges = ranges[j]
+            e._obs = obs[j]
+            infos[i] = e._reset_info(obs[j], obs64[j])
+        self._obs[rows] = obs
+        self._steps[rows] = 0
 
     # ------------------------------------------------------------------- step
     def step(
@@ -188,9 +232,9 @@ class RobotVectorEnv(VectorEnv):
         infos: list[dict[str, Any] | None] = [None] * n
         if self.autoreset_mode is AutoresetMode.NEXT_STEP:
             resetting = self._done.copy()
-            for i in np.flatnonzero(resetting).tolist():
-                self._obs[i], infos[i] = self.envs[i].reset()
-                self._steps[i] = 0
+            rows = np.flatnonzero(resetting).tolist()
+            if rows:
+                self._reset_robots(rows, [None] * len(rows), [None] * len(rows), infos)
         else:
             if self._done.any():
                 raise ValueError(
@@ -236,11 +280,11 @@ class RobotVectorEnv(VectorEnv):
         if self.autoreset_mode is AutoresetMode.SAME_STEP and done.any():
             final_obs = np.full(n, None, dtype=object)
             final_infos: list[dict[str, Any] | None] = [None] * n
-            for i in np.flatnonzero(done).tolist():
+            rows = np.flatnonzero(done).tolist()
+            for i in rows:
                 final_obs[i] = self._obs[i].copy()
                 final_infos[i] = infos[i]
-                self._obs[i], infos[i] = self.envs[i].reset()
-                self._steps[i] = 0
+            self._reset_robots(rows, [None] * len(rows), [None] * len(rows), infos)
             out["final_obs"] = final_obs
             out["_final_obs"] = done.copy()
             out["final_info"] = self._batch_infos(final_infos)
