@@ -506,9 +506,10 @@ class RayCaster:
             group = np.arange(N)[:, None] * B + lo - start.reshape(N, S)  # col - pair index
             ar = np.arange(total)
             col = ar + np.repeat(group.reshape(-1), flat)  # robot * n_beams + beam
-            n = max(int(keep.sum(axis=1).max()), 2)
+            n_other = self._other_normals.shape[0]
+            n = max(int(keep.sum(axis=1).max()), 2) if n_other else 2
             d_pair = d
-            if self._other_normals.shape[0] <= n:
+            if n_other <= n:
                 # the table [dx; dy; the other distinct normals by every robot's beams]
                 G = D.reshape(2, N * B)
                 if self._other_normals.shape[0]:

@@ -28,6 +28,7 @@ give them; ``info["pose"]`` is an array of shape (N, 3).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from operator import itemgetter
 from typing import Any, ClassVar
 
 import numpy as np
@@ -51,6 +52,16 @@ __all__ = [
 ]
 
 _INFO_KEYS = ("success", "failure", "reason", "time", "pose", "progress")
+_INFO_ITEMS = itemgetter(*_INFO_KEYS)
+#: The info of a robot that gave none this step (its ``_key`` masks are False).
+_EMPTY_INFO: dict[str, Any] = {
+    "success": False,
+    "failure": False,
+    "reason": None,
+    "time": 0.0,
+    "pose": (0.0, 0.0, 0.0),
+    "progress": 0.0,
+}
 
 
 class RobotVectorEnv(VectorEnv):
@@ -300,13 +311,11 @@ class RobotVectorEnv(VectorEnv):
         """The robots' info dicts as arrays with ``_key`` masks (None: no info)."""
         n = self.num_envs
         has = np.array([i is not None for i in infos], dtype=bool)
-        empty = {"success": False, "failure": False, "reason": None, "time": 0.0,
-                 "pose": (0.0, 0.0, 0.0), "progress": 0.0}
-        cols: dict[str, list[Any]] = {key: [] for key in _INFO_KEYS}
-        for i in infos:
-            got = empty if i is None else i
-            for key in _INFO_KEYS:
-                cols[key].append(got.get(key, empty[key]))
+        full = [_EMPTY_INFO if i is None else i for i in infos]
+        try:  # every info with every key (the robots' own): the columns in one pass
+            cols = dict(zip(_INFO_KEYS, zip(*map(_INFO_ITEMS, full), strict=True), strict=True))
+        except KeyError:
+            cols = {k: [i.get(k, _EMPTY_INFO[k]) for i in full] for k in _INFO_KEYS}
         out: dict[str, Any] = {
             "success": np.array(cols["success"], dtype=bool),
             "failure": np.array(cols["failure"], dtype=bool),
