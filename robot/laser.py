@@ -400,7 +400,8 @@ class RayCaster:
             drop |= (la < -far) & (lb < -far)
             if self._cull_behind:
                 drop |= (fa < -1e-9) & (fb < -1e-9)
-            drop |= self._is_face & (d >= 0.0)  # polygon faces turned away
+            if self._n_walls < S:
+                drop |= self._is_face & (d >= 0.0)  # polygon faces turned away
             best, unsure = self._segments_by_angle(D, fl, d, drop)
             if unsure.any():
                 k = np.flatnonzero(unsure)

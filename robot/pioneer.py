@@ -288,11 +288,29 @@ class Simulator:
     def limit(self, turn_rate: float, speed: float) -> tuple[float, float]:
         """The command after the speed, turn-rate and acceleration limits."""
         s, dt = self.spec, self.dt
-        v = min(max(speed, s.min_speed), s.max_speed)
-        w = min(max(turn_rate, -s.max_turn_rate), s.max_turn_rate)
+        # min(max(x, lo), hi) written out: max(x, lo) is lo if lo > x else x, min(x, hi)
+        # is hi if hi < x else x (the builtins' choices, signed zeros and NaN included)
+        v = speed
+        if s.min_speed > v:
+            v = s.min_speed
+        if s.max_speed < v:
+            v = s.max_speed
+        w = turn_rate
+        if -s.max_turn_rate > w:
+            w = -s.max_turn_rate
+        if s.max_turn_rate < w:
+            w = s.max_turn_rate
         dv, dw = s.max_accel * dt, s.max_turn_accel * dt
-        v = min(max(v, self.v - dv), self.v + dv)
-        w = min(max(w, self.omega - dw), self.omega + dw)
+        lo, hi = self.v - dv, self.v + dv
+        if lo > v:
+            v = lo
+        if hi < v:
+            v = hi
+        lo, hi = self.omega - dw, self.omega + dw
+        if lo > w:
+            w = lo
+        if hi < w:
+            w = hi
         return w, v
 
     def step(self, turn_rate: float, speed: float) -> bool:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import gymnasium
 import numpy as np
 import pytest
@@ -171,3 +173,21 @@ def test_the_simulators_c_calls_move_the_robot_as_pymunks_api(task: str) -> None
             hits += hit
             substeps += fast._n_last > 1
     assert hits >= 2 and substeps >= 20  # contacts and substeps near walls were exercised
+
+
+def test_the_simulators_limit_chooses_as_min_and_max() -> None:
+    sim = Simulator(make_env("hallway").world)
+    s, dt = sim.spec, sim.dt
+    values = [0.0, -0.0, 1.5, -1.5, 1.2, -1.2, 0.15, -0.6, 0.6, 2.0, -3.0, 1e-300]
+    for held_v, held_w in [(0.0, 0.0), (-0.0, -0.0), (1.2, -1.5), (0.1, 0.6), (0.5, -0.2)]:
+        sim.v, sim.omega = held_v, held_w
+        for turn in values:
+            for speed in values:
+                v = min(max(speed, s.min_speed), s.max_speed)
+                w = min(max(turn, -s.max_turn_rate), s.max_turn_rate)
+                v = min(max(v, held_v - s.max_accel * dt), held_v + s.max_accel * dt)
+                w = min(max(w, held_w - s.max_turn_accel * dt), held_w + s.max_turn_accel * dt)
+                got = sim.limit(turn, speed)
+                assert got == (w, v)
+                assert [math.copysign(1.0, g) for g in got] == [
+                    math.copysign(1.0, w), math.copysign(1.0, v)]
