@@ -714,14 +714,11 @@ def orbit_stimuli_many(
 ) -> FloatArray:
     """The orbit stimuli of many poses, shape (n_robots, 2); see :func:`orbit_stimuli`.
 
-    The distance and tangent come from :meth:`robot.world.World.target_distance` pose by
-    pose (its scalar ``math`` functions); the rest is array arithmetic.
+    The distance and tangent come from :meth:`robot.world.World.target_distance_many`
+    (each pose's value that of :meth:`robot.world.World.target_distance`); the rest is
+    array arithmetic.
     """
-    dist = np.empty(len(x))
-    tangent = np.empty(len(x))
-    xs, ys = np.asarray(x).tolist(), np.asarray(y).tolist()
-    for i, (xi, yi) in enumerate(zip(xs, ys, strict=True)):
-        dist[i], tangent[i] = world.target_distance(xi, yi)
+    dist, tangent = world.target_distance_many(x, y)
     if clockwise:
         tangent += _PI
     out = np.empty((dist.shape[0], 2))

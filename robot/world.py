@@ -211,6 +211,47 @@ class World:
             tangent = math.atan2(y - float(py[k]), x - float(px[k])) + 0.5 * math.pi
         return dist, tangent
 
+    def target_distance_many(self, x: FloatArray, y: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """:meth:`target_distance` of many points, two arrays of shape (n,).
+
+        Element ``i`` equals ``target_distance(x[i], y[i])`` bit for bit: a polygon's edge
+        arithmetic is the same element by element, done for all points at once, and the
+        square roots and angles are the same scalar ``math`` calls.
+        """
+        xs = np.asarray(x, dtype=np.float64).reshape(-1)
+        ys = np.asarray(y, dtype=np.float64).reshape(-1)
+        kind, i = self._target()
+        n = xs.shape[0]
+        dist, tangent = np.empty(n), np.empty(n)
+        if kind == "circle" or n == 0:
+            for j, (xj, yj) in enumerate(zip(xs.tolist(), ys.tolist(), strict=True)):
+                dist[j], tangent[j] = self.target_distance(xj, yj)
+            return dist, tangent
+        e = self.polygon_edges(i)
+        ax, ay, bx, by = e[:, 0], e[:, 1], e[:, 2], e[:, 3]
+        ex, ey = bx - ax, by - ay
+        X, Y = xs[:, None], ys[:, None]
+        t = np.clip(((X - ax) * ex + (Y - ay) * ey) / (ex * ex + ey * ey), 0.0, 1.0)
+        px, py = ax + t * ex, ay + t * ey
+        d2 = (X - px) ** 2 + (Y - py) ** 2
+        k = np.argmin(d2, axis=1)
+        rows = np.arange(n)
+        cross = ex * (Y - ay) - ey * (X - ax)
+        inside = np.all(cross >= 0.0, axis=1).tolist()
+        d2k, tk = d2[rows, k].tolist(), t[rows, k].tolist()
+        pxk, pyk = px[rows, k].tolist(), py[rows, k].tolist()
+        exk, eyk = ex[k].tolist(), ey[k].tolist()
+        for j, (xj, yj) in enumerate(zip(xs.tolist(), ys.tolist(), strict=True)):
+            dj = math.sqrt(d2k[j])
+            if inside[j]:
+                dj = -dj
+            dist[j] = dj
+            if 0.0 < tk[j] < 1.0 or dj <= 0.0:
+                tangent[j] = math.atan2(eyk[j], exk[j])
+            else:
+                tangent[j] = math.atan2(yj - pyk[j], xj - pxk[j]) + 0.5 * math.pi
+        return dist, tangent
+
     # ------------------------------------------------------------------ sampling
     def is_free(self, x: float, y: float) -> bool:
         """True if the point lies in free space (inside the walls, outside obstacles)."""

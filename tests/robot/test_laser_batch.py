@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from robot.laser import LaserSpec, RayCaster
+from robot.laser import LaserSpec, RayCaster, orbit_stimuli, orbit_stimuli_many
 from robot.world import circle_world, ellipse_world, hallway_obstacle_world, hallway_world
 
 WORLDS = {
@@ -99,3 +99,20 @@ def test_the_two_products_of_normals_are_both_taken() -> None:
     # polygon has many (one product per robot of its normals in view)
     assert RayCaster(hallway_world())._other_normals.shape[0] == 0
     assert RayCaster(ellipse_world())._other_normals.shape[0] > 20
+
+
+@pytest.mark.parametrize("name", ["circle", "ellipse", "hallway_obstacle"])
+def test_orbit_stimuli_of_many_poses_equal_pose_by_pose(name: str) -> None:
+    world = WORLDS[name]()
+    rng = np.random.default_rng(9)
+    # free poses, and points inside the obstacle (negative distances) and far from it
+    cx, cy = world.target_centre()
+    around = rng.uniform(-4.0, 4.0, (200, 3)) + (cx, cy, 0.0)
+    pts = np.vstack([world.sample_free_poses(300, rng), around])
+    x, y, th = pts[:, 0], pts[:, 1], pts[:, 2]
+    dist, tangent = world.target_distance_many(x, y)
+    many = orbit_stimuli_many(world, x, y, th, clockwise=True)
+    assert (dist < 0.0).any() and (dist > 1.0).any()
+    for i, (xi, yi, ti) in enumerate(pts):
+        assert (dist[i], tangent[i]) == world.target_distance(float(xi), float(yi)), i
+        assert np.array_equal(many[i], orbit_stimuli(world, xi, yi, ti, clockwise=True)), i
