@@ -316,6 +316,10 @@ class RobotEnv(gymnasium.Env):
         self._obs = self._clip_observation(raw)[0]
         return self._obs
 
+    def _prepare_judgements(self, envs: Sequence[RobotEnv], pose: FloatArray) -> None:
+        """Work that ``envs[i]._judge`` will need at ``pose[i]``, done for all at once (a
+        vector environment's step calls it on one of them; nothing here)."""
+
     def _clip_observation(self, raw: FloatArray) -> np.ndarray:
         """Raw stimuli as float32 observations clipped to the observation space."""
         return as_observation(raw, self.observation_space.low, self.observation_space.high)
@@ -545,6 +549,9 @@ class _OrbitBase(RobotEnv):
         )
         self._centre = world.target_centre()
         self._polar = 0.0
+        #: ``(x, y, world.target_distance(x, y)[0])`` when a vector environment has
+        #: computed it for all its robots at once; ``_judge`` at ``(x, y)`` uses it once
+        self._judged_distance: tuple[float, float, float] | None = None
 
     def _stimulus_variables(self) -> tuple[Variable, ...]:
         return ORBIT_STIMULI
@@ -581,13 +588,26 @@ class _OrbitBase(RobotEnv):
     def _reset_task(self, x: float, y: float, theta: float) -> None:
         self._progress = 0.0
         self._polar = math.atan2(y - self._centre[1], x - self._centre[0])
+        self._judged_distance = None
+
+    def _prepare_judgements(self, envs: Sequence[RobotEnv], pose: FloatArray) -> None:
+        """Each robot's distance to the target at its pose (``_judge`` uses it once)."""
+        dist, _ = self.world.target_distance_many(pose[:, 0], pose[:, 1])
+        for e, x, y, d in zip(envs, pose[:, 0].tolist(), pose[:, 1].tolist(), dist.tolist(),
+                              strict=True):
+            e._judged_distance = (x, y, d)  # type: ignore[attr-defined]
 
     def _judge(self, x: float, y: float, theta: float) -> tuple[bool, bool, str]:
         polar = math.atan2(y - self._centre[1], x - self._centre[0])
         d = (polar - self._polar + math.pi) % (2.0 * math.pi) - math.pi
         self._polar = polar
         self._progress += (-d if self.clockwise else d) / (2.0 * math.pi)
-        dist, _ = self.world.target_distance(x, y)
+        known = self._judged_distance
+        if known is not None and known[0] == x and known[1] == y:
+            dist = known[2]
+        else:
+            dist, _ = self.world.target_distance(x, y)
+        self._judged_distance = None
         if dist > self.band:
             return False, True, "left the band"
         if self._progress >= self.laps:

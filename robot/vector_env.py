@@ -269,6 +269,7 @@ class RobotVectorEnv(VectorEnv):
             raw = self._proto._stimuli_many(pose, ranges, rngs)
             obs = self._proto._clip_observation(raw)
             obs64 = obs.astype(np.float64)
+            self._proto._prepare_judgements(envs, pose)
             out_r, out_te, out_tr = [], [], []
             for j, e in enumerate(envs):
                 e.ranges = ranges[j]
