@@ -410,24 +410,72 @@ class RayCaster:
         else:
             best = np.ones((N, B))
         if self._circles.shape[0]:
-            dxr, dyr = D[0], D[1]
-            qa = dxr * dxr + dyr * dyr  # = |da|^2 - 2 da.db + |db|^2 up to rounding
+            flat_best = best.reshape(-1)
             for cx, cy, rad in self._circles:
                 dax, day = ox - cx, oy - cy
                 aa = dax * dax + day * day
                 near = np.sqrt(aa) - rad < R
                 if not near.any():
                     continue
-                qb = dax[:, None] * dxr + day[:, None] * dyr  # = da.db - |da|^2
-                det = qb * qb - qa * (aa - rad * rad)[:, None]
+                col, r = self._circle_beams(dax, day, aa, rad, hx, hy, near)
+                if not col.size:
+                    continue
+                # cast_from's arithmetic, element by element, on those beams
+                dxr, dyr = D[0].reshape(-1)[col], D[1].reshape(-1)[col]
+                qa = dxr * dxr + dyr * dyr  # = |da|^2 - 2 da.db + |db|^2 up to rounding
+                qb = dax[r] * dxr + day[r] * dyr  # = da.db - |da|^2
+                det = qb * qb - qa * (aa - rad * rad)[r]
                 t = (-qb - np.sqrt(np.maximum(det, 0.0))) / qa
                 ok = det >= 0.0
                 ok &= t >= 0.0
                 ok &= t <= 1.0
-                ok &= near[:, None]
-                np.minimum(best, np.where(ok, t, 1.0), out=best)
+                flat_best[col] = np.minimum(flat_best[col], np.where(ok, t, 1.0))
         best *= R
         return best
+
+    def _circle_beams(
+        self,
+        dax: FloatArray,
+        day: FloatArray,
+        aa: FloatArray,
+        rad: float,
+        hx: FloatArray,
+        hy: FloatArray,
+        near: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The beams (robot * n_beams + beam, and the robot) that can reach a circle of
+        radius ``rad`` at ``(laser - centre) = (dax, day)``, ``aa = |dax, day|^2``: those
+        within one beam spacing of the circle's angular extent seen from the laser.
+
+        A beam farther out than that passes the circle by a margin far above rounding
+        (its ``det`` in :meth:`cast_from` is negative), or points away from it (``t <
+        0``), so it misses there too.  Robots out of range (``~near``) have none; robots
+        at the circle's edge (or a fan wider than a half-plane) have every beam.
+        """
+        N, B = dax.shape[0], self._rel.shape[0]
+        fov = self.spec.fov
+        spacing = fov / (B - 1)
+        dist = np.sqrt(aa)
+        # the centre seen from the laser, in the robot's frame
+        psi = np.arctan2(-day * hx + dax * hy, -dax * hx - day * hy)
+        ratio = rad / dist
+        every = ~(ratio < 0.999)
+        if fov > _PI + 1e-12:
+            every[:] = True
+        w = np.arcsin(np.minimum(ratio, 1.0))
+        lo = np.ceil((psi - w + 0.5 * fov) / spacing - 1.0)
+        hi = np.floor((psi + w + 0.5 * fov) / spacing + 1.0)
+        lo[every] = 0.0
+        hi[every] = B - 1.0
+        lo = np.maximum(lo, 0.0).astype(np.int64)
+        hi = np.minimum(hi, B - 1.0).astype(np.int64)
+        counts = np.maximum(hi - lo + 1, 0)
+        counts[~near] = 0
+        total = int(counts.sum())
+        start = np.cumsum(counts) - counts
+        r = np.repeat(np.arange(N), counts)
+        col = np.arange(total) + np.repeat(np.arange(N) * B + lo - start, counts)
+        return col, r
 
     def _segments_by_angle(
         self, D: FloatArray, fl: FloatArray, d: FloatArray, drop: np.ndarray

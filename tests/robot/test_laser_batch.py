@@ -107,7 +107,7 @@ def test_orbit_stimuli_of_many_poses_equal_pose_by_pose(name: str) -> None:
     rng = np.random.default_rng(9)
     # free poses, and points inside the obstacle (negative distances) and far from it
     cx, cy = world.target_centre()
-    around = rng.uniform(-4.0, 4.0, (200, 3)) + (cx, cy, 0.0)
+    around = rng.uniform(-4.0, 4.0, (200, 3)) + np.array([cx, cy, 0.0])
     pts = np.vstack([world.sample_free_poses(300, rng), around])
     x, y, th = pts[:, 0], pts[:, 1], pts[:, 2]
     dist, tangent = world.target_distance_many(x, y)
@@ -116,3 +116,27 @@ def test_orbit_stimuli_of_many_poses_equal_pose_by_pose(name: str) -> None:
     for i, (xi, yi, ti) in enumerate(pts):
         assert (dist[i], tangent[i]) == world.target_distance(float(xi), float(yi)), i
         assert np.array_equal(many[i], orbit_stimuli(world, xi, yi, ti, clockwise=True)), i
+
+
+def test_circle_beams_near_tangents_and_at_the_edge_equal_the_single_cast() -> None:
+    world = hallway_obstacle_world()
+    caster = RayCaster(world, LaserSpec(mount_x=0.0))
+    (cx, cy, r), = world.circles
+    rel = caster.spec.beam_angles()
+    poses = []
+    for k, rho in enumerate([r * 1.0002, r * 1.01, r * 1.3, r * 3.0, r + 7.9, r + 8.1]):
+        for side in (-1.0, 1.0):
+            phi = 0.7 * k + 0.3 * side  # where the laser is, around the circle
+            x, y = cx + rho * math.cos(phi), cy + rho * math.sin(phi)
+            psi = math.atan2(cy - y, cx - x)  # towards the centre
+            tangent = psi + side * math.asin(min(1.0, r / rho))
+            for j in (3, 90, 177):  # beam j along the tangent
+                poses.append((x, y, tangent - rel[j]))
+    poses = np.array(poses)
+    many = caster.cast_many(poses[:, 0], poses[:, 1], poses[:, 2])
+    hits = 0
+    for i, (x, y, th) in enumerate(poses):
+        one = caster.cast(x, y, th)
+        assert np.array_equal(many[i], one), i
+        hits += int((one < 8.0).sum())
+    assert hits > 1000
