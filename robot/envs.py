@@ -226,6 +226,12 @@ class RobotEnv(gymnasium.Env):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        self._reset_state(seed, options)
+        obs = self._observe()
+        return obs, self._reset_info(obs)
+
+    def _reset_state(self, seed: int | None, options: dict[str, Any] | None) -> None:
+        """:meth:`reset` up to the first observation: the seed, the start pose, the task."""
         super().reset(seed=seed)
         opts = dict(options or {})
         unknown = sorted(set(opts) - self._option_keys)
@@ -245,9 +251,12 @@ class RobotEnv(gymnasium.Env):
             x, y, th = self._start_pose(opts)
         self.sim.reset(x, y, th)
         self._reset_task(x, y, th)
-        obs = self._observe()
-        self._recorder.start(0.0, self.sim.pose, obs.astype(np.float64))
-        return obs, self._info(False, False, "")
+
+    def _reset_info(self, obs: np.ndarray, obs64: np.ndarray | None = None) -> dict[str, Any]:
+        """:meth:`reset` after the first observation ``obs`` (``obs64``: as float64 if the
+        caller has it): the trajectory's start and the reset's info."""
+        self._recorder.start(0.0, self.sim.pose, obs.astype(np.float64) if obs64 is None else obs64)
+        return self._info(False, False, "")
 
     def _reset_task(self, x: float, y: float, theta: float) -> None:
         self._progress = 0.0
@@ -264,14 +273,25 @@ class RobotEnv(gymnasium.Env):
         return self._conclude(a, hit, pose, self._observe(pose))
 
     def _conclude(
-        self, a: FloatArray, hit: bool, pose: tuple[float, float, float], obs: np.ndarray
+        self,
+        a: Sequence[float],
+        hit: bool,
+        pose: tuple[float, float, float],
+        obs: np.ndarray,
+        obs64: np.ndarray | None = None,
     ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """The rest of a step once the command ``a`` has moved the robot to ``pose`` and
-        ``obs`` is observed there: the record, the judgement, the step's return value."""
+        ``obs`` is observed there: the record, the judgement, the step's return value.
+
+        ``obs64``: ``obs`` as float64 if the caller has it (the vector environment converts
+        all robots' at once)."""
         x, y, th = pose
         self._obs = obs
         self._recorder.add(
-            (float(a[0]), float(a[1])), self.sim.time, (x, y, th), obs.astype(np.float64)
+            (float(a[0]), float(a[1])),
+            self.sim.time,
+            (x, y, th),
+            obs.astype(np.float64) if obs64 is None else obs64,
         )
         if hit:
             success, failure, reason = False, True, "collision"
@@ -286,7 +306,7 @@ class RobotEnv(gymnasium.Env):
             (-1.0 if failure else 0.0),
             terminated,
             truncated,
-            self._info(success, failure, reason),
+            self._info(success, failure, reason, pose),
         )
 
     def _observe(self, pose: tuple[float, float, float] | None = None) -> np.ndarray:
@@ -296,17 +316,28 @@ class RobotEnv(gymnasium.Env):
         self._obs = self._clip_observation(raw)[0]
         return self._obs
 
+    def _prepare_judgements(self, envs: Sequence[RobotEnv], pose: FloatArray) -> None:
+        """Work that ``envs[i]._judge`` will need at ``pose[i]``, done for all at once (a
+        vector environment's step calls it on one of them; nothing here)."""
+
     def _clip_observation(self, raw: FloatArray) -> np.ndarray:
         """Raw stimuli as float32 observations clipped to the observation space."""
         return as_observation(raw, self.observation_space.low, self.observation_space.high)
 
-    def _info(self, success: bool, failure: bool, reason: str) -> dict[str, Any]:
+    def _info(
+        self,
+        success: bool,
+        failure: bool,
+        reason: str,
+        pose: tuple[float, float, float] | None = None,
+    ) -> dict[str, Any]:
+        """The step's info; ``pose``: the robot's pose if the caller has read it."""
         return {
             "success": bool(success),
             "failure": bool(failure),
             "reason": reason,
             "time": self.sim.time,
-            "pose": self.sim.pose,
+            "pose": self.sim.pose if pose is None else pose,
             "progress": self._progress,
         }
 
@@ -518,6 +549,9 @@ class _OrbitBase(RobotEnv):
         )
         self._centre = world.target_centre()
         self._polar = 0.0
+        #: ``(x, y, world.target_distance(x, y)[0])`` when a vector environment has
+        #: computed it for all its robots at once; ``_judge`` at ``(x, y)`` uses it once
+        self._judged_distance: tuple[float, float, float] | None = None
 
     def _stimulus_variables(self) -> tuple[Variable, ...]:
         return ORBIT_STIMULI
@@ -554,13 +588,26 @@ class _OrbitBase(RobotEnv):
     def _reset_task(self, x: float, y: float, theta: float) -> None:
         self._progress = 0.0
         self._polar = math.atan2(y - self._centre[1], x - self._centre[0])
+        self._judged_distance = None
+
+    def _prepare_judgements(self, envs: Sequence[RobotEnv], pose: FloatArray) -> None:
+        """Each robot's distance to the target at its pose (``_judge`` uses it once)."""
+        dist, _ = self.world.target_distance_many(pose[:, 0], pose[:, 1])
+        for e, x, y, d in zip(envs, pose[:, 0].tolist(), pose[:, 1].tolist(), dist.tolist(),
+                              strict=True):
+            e._judged_distance = (x, y, d)  # type: ignore[attr-defined]
 
     def _judge(self, x: float, y: float, theta: float) -> tuple[bool, bool, str]:
         polar = math.atan2(y - self._centre[1], x - self._centre[0])
         d = (polar - self._polar + math.pi) % (2.0 * math.pi) - math.pi
         self._polar = polar
         self._progress += (-d if self.clockwise else d) / (2.0 * math.pi)
-        dist, _ = self.world.target_distance(x, y)
+        known = self._judged_distance
+        if known is not None and known[0] == x and known[1] == y:
+            dist = known[2]
+        else:
+            dist, _ = self.world.target_distance(x, y)
+        self._judged_distance = None
         if dist > self.band:
             return False, True, "left the band"
         if self._progress >= self.laps:

@@ -24,7 +24,8 @@ All stimuli are clipped to their variable's range.
 Every function has a batch form over many robots (``cast_many``, ``scan_many``,
 ``hallway_stimuli_many``, ``orbit_stimuli_many``) whose row ``i`` equals the single-robot
 result for robot ``i`` bit for bit (the vector environment, :mod:`robot.vector_env`, relies
-on it).
+on it).  The batch cast tests each segment only against the beams that pass between its
+end points (about one segment per beam instead of every segment in view).
 """
 
 from __future__ import annotations
@@ -55,6 +56,11 @@ __all__ = [
 _PI = math.pi
 #: Elements (segments x beams x robots) of one chunk of the batch ray cast.
 _CHUNK_ELEMENTS = 16384
+#: Beam spacings within which a segment's end point makes the angular test of
+#: ``RayCaster._segments_by_angle`` unsure (rounding moves the angles by ~1e-13 of one).
+_ANGLE_MARGIN = 1e-6
+#: Distances (m) below which an end point or a segment's line counts as at the laser.
+_NEAR = 1e-6
 
 HALLWAY_STIMULI: tuple[Variable, ...] = (
     Variable(
@@ -214,7 +220,37 @@ class RayCaster:
         self._circles = c
         self._cos = np.cos(self._rel)
         self._sin = np.sin(self._rel)
+        self._cs = np.stack([self._cos, self._sin])  # the batch cast's rotation
+        self._sc = np.stack([self._sin, -self._cos])
         self._cull_behind = 0.5 * self.spec.fov <= 0.5 * _PI + 1e-12
+        # the distinct normals (bit for bit) for the batch cast's products
+        nrm = np.ascontiguousarray(np.column_stack([self._nx, self._ny]).reshape(-1, 2))
+        self._normals_all = nrm
+        # a normal along an axis, (+-1, +-0) or (+-0, +-1), gives the beam's delta along it
+        # as +-dx or +-dy exactly (one product is +-0, the other exact); the others come
+        # from a BLAS product: row ``_seg_row`` of the table [dx; dy; products], times
+        # ``_seg_sign``
+        self._seg_row = np.zeros(nrm.shape[0], dtype=np.int64)
+        self._seg_sign = np.ones(nrm.shape[0])
+        self._other_normals = np.empty((0, 2))
+        self._n_normals = 0  # distinct normals
+        if nrm.shape[0]:
+            keys, inverse = np.unique(nrm.view(np.uint64), axis=0, return_inverse=True)
+            normals = np.ascontiguousarray(keys).view(np.float64)
+            inverse = inverse.reshape(-1)
+            a = np.abs(normals)
+            along_x = (a[:, 0] == 1.0) & (a[:, 1] == 0.0)
+            along_y = (a[:, 1] == 1.0) & (a[:, 0] == 0.0)
+            other = ~(along_x | along_y)
+            row = np.where(along_x, 0, np.where(along_y, 1, 1 + np.cumsum(other)))
+            sign = np.where(along_x, normals[:, 0], np.where(along_y, normals[:, 1], 1.0))
+            self._seg_row = row[inverse]
+            self._seg_sign = sign[inverse]
+            others = normals[other]
+            if others.shape[0] == 1:  # a product of one row would go through gemv
+                others = np.vstack([others, others])
+            self._other_normals = others
+            self._n_normals = normals.shape[0]
 
     @property
     def n_beams(self) -> int:
@@ -300,9 +336,11 @@ class RayCaster:
     def cast_many(self, x: FloatArray, y: FloatArray, theta: FloatArray) -> FloatArray:
         """Noise-free scans of many robots at once, shape (n_robots, n_beams).
 
-        Row ``i`` equals ``cast(x[i], y[i], theta[i])`` bit for bit: the arithmetic is the
-        same, element by element, with every robot's segments in view padded to the largest
-        count (the padding is masked out).
+        Row ``i`` equals ``cast(x[i], y[i], theta[i])`` bit for bit.  The segments in view
+        are the same; each is tested only against the beams that pass between its end
+        points (:meth:`_segments_by_angle`), with the same arithmetic for those; a robot
+        for which that angular test is unsure is cast against every segment in view
+        (:meth:`_segments_padded`).
 
         Parameters
         ----------
@@ -330,24 +368,23 @@ class RayCaster:
         R = self.spec.max_range
         N, B = ox.shape[0], self._rel.shape[0]
         # beam directions by rotating the precomputed relative ones
-        D = np.empty((N, 2, B))
-        np.multiply(self._cos, hx[:, None], out=D[:, 0])
-        D[:, 0] -= self._sin * hy[:, None]
-        np.multiply(self._sin, hx[:, None], out=D[:, 1])
-        D[:, 1] += self._cos * hy[:, None]
+        # x, y by robot by beam: (cos hx - sin hy, sin hx - (-cos) hy), the single cast's
+        # products and sums (negation is exact)
+        D = self._cs[:, None, :] * hx[:, None]
+        D -= self._sc[:, None, :] * hy[:, None]
         # Chipmunk queries from a to b = a + R u; keep its delta exactly
         D *= R
-        D[:, 0] += ox[:, None]
-        D[:, 0] -= ox[:, None]
-        D[:, 1] += oy[:, None]
-        D[:, 1] -= oy[:, None]
-        best = np.ones((N, B))
+        org = np.empty((2, N, 1))
+        org[0, :, 0] = ox
+        org[1, :, 0] = oy
+        D += org
+        D -= org
         S = self._seg.shape[0]
-        o = np.empty((N, 1, 1, 2))
-        o[:, 0, 0, 0] = ox
-        o[:, 0, 0, 1] = oy
-        rel = (self._seg2 - o).reshape(N, S, 4)  # a - o, b - o
         if S:
+            o = np.empty((N, 1, 1, 2))
+            o[:, 0, 0, 0] = ox
+            o[:, 0, 0, 1] = oy
+            rel = (self._seg2 - o).reshape(N, S, 4)  # a - o, b - o
             H = np.empty((N, 2, 2))
             H[:, 0, 0] = hx
             H[:, 1, 1] = hx
@@ -363,68 +400,240 @@ class RayCaster:
             drop |= (la < -far) & (lb < -far)
             if self._cull_behind:
                 drop |= (fa < -1e-9) & (fb < -1e-9)
-            drop |= self._is_face & (d >= 0.0)  # polygon faces turned away
-            counts = S - drop.sum(axis=1)
-            n = int(counts.max())
+            if self._n_walls < S:
+                drop |= self._is_face & (d >= 0.0)  # polygon faces turned away
+            best, unsure = self._segments_by_angle(D, fl, d, drop)
+            if unsure.any():
+                k = np.flatnonzero(unsure)
+                Dk = np.ascontiguousarray(D[:, k].transpose(1, 0, 2))
+                best[k] = self._segments_padded(Dk, rel[k], d[k], drop[k])
         else:
-            n = 0
-        if n:
-            # each robot's segments in view first, in index order, then padding
-            if N == 1:
-                order = np.flatnonzero(~drop[0])[None, :]
-                rows: FloatArray | int = 0
-            else:
-                order = np.argsort(drop, axis=1, kind="stable")[:, :n]
-                rows = np.arange(N)[:, None]
-            r = rel[rows, order]
-            # a matrix of one row would go through another BLAS kernel (gemv): keep >= 3
-            M = np.empty((N, 3 * n, 2))
-            M[:, :n, 0] = self._nx[order]
-            M[:, :n, 1] = self._ny[order]
-            M[:, n : 2 * n, 0] = r[:, :, 1]
-            M[:, n : 2 * n, 1] = -r[:, :, 0]
-            M[:, 2 * n :, 0] = r[:, :, 3]
-            M[:, 2 * n :, 1] = -r[:, :, 2]
-            # rows: delta.n, cross(delta, a-o), cross(delta, b-o); one gemm per robot, as
-            # the single-robot path (the same kernel gives the same rounding)
-            dk = d[rows, order][:, :, None]
-            if n > int(counts.min()):  # padding: a numerator that never gives 0 < t < 1
-                dk[np.arange(n)[None, :] >= counts[:, None]] = np.nan
-            # robots in chunks whose temporaries stay in cache; the arithmetic per element
-            # is the same whatever the chunk
-            step = max(1, _CHUNK_ELEMENTS // (n * B))
-            for c in range(0, N, step):
-                sl = slice(c, c + step)
-                P = M[sl] @ D[sl]  # one gemm per robot, as the single-robot path
-                side = P[:, n : 2 * n]
-                side *= P[:, 2 * n :]
-                t = P[:, :n]
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    np.divide(dk[sl], t, out=t)
-                bad = side > 0.0
-                bad |= t <= 0.0
-                bad |= t >= 1.0
-                bad |= np.isnan(t)
-                np.copyto(t, 1.0, where=bad)
-                np.minimum(best[sl], t.min(axis=1), out=best[sl])
+            best = np.ones((N, B))
         if self._circles.shape[0]:
-            dxr, dyr = D[:, 0], D[:, 1]
-            qa = dxr * dxr + dyr * dyr  # = |da|^2 - 2 da.db + |db|^2 up to rounding
+            flat_best = best.reshape(-1)
             for cx, cy, rad in self._circles:
                 dax, day = ox - cx, oy - cy
                 aa = dax * dax + day * day
                 near = np.sqrt(aa) - rad < R
                 if not near.any():
                     continue
-                qb = dax[:, None] * dxr + day[:, None] * dyr  # = da.db - |da|^2
-                det = qb * qb - qa * (aa - rad * rad)[:, None]
+                col, r = self._circle_beams(dax, day, aa, rad, hx, hy, near)
+                if not col.size:
+                    continue
+                # cast_from's arithmetic, element by element, on those beams
+                dxr, dyr = D[0].reshape(-1)[col], D[1].reshape(-1)[col]
+                qa = dxr * dxr + dyr * dyr  # = |da|^2 - 2 da.db + |db|^2 up to rounding
+                qb = dax[r] * dxr + day[r] * dyr  # = da.db - |da|^2
+                det = qb * qb - qa * (aa - rad * rad)[r]
                 t = (-qb - np.sqrt(np.maximum(det, 0.0))) / qa
                 ok = det >= 0.0
                 ok &= t >= 0.0
                 ok &= t <= 1.0
-                ok &= near[:, None]
-                np.minimum(best, np.where(ok, t, 1.0), out=best)
+                flat_best[col] = np.minimum(flat_best[col], np.where(ok, t, 1.0))
         best *= R
+        return best
+
+    def _circle_beams(
+        self,
+        dax: FloatArray,
+        day: FloatArray,
+        aa: FloatArray,
+        rad: float,
+        hx: FloatArray,
+        hy: FloatArray,
+        near: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The beams (robot * n_beams + beam, and the robot) that can reach a circle of
+        radius ``rad`` at ``(laser - centre) = (dax, day)``, ``aa = |dax, day|^2``: those
+        within one beam spacing of the circle's angular extent seen from the laser.
+
+        A beam farther out than that passes the circle by a margin far above rounding
+        (its ``det`` in :meth:`cast_from` is negative), or points away from it (``t <
+        0``), so it misses there too.  Robots out of range (``~near``) have none; robots
+        at the circle's edge (or a fan wider than a half-plane) have every beam.
+        """
+        N, B = dax.shape[0], self._rel.shape[0]
+        fov = self.spec.fov
+        spacing = fov / (B - 1)
+        dist = np.sqrt(aa)
+        # the centre seen from the laser, in the robot's frame
+        psi = np.arctan2(-day * hx + dax * hy, -dax * hx - day * hy)
+        ratio = rad / dist
+        every = ~(ratio < 0.999)
+        if fov > _PI + 1e-12:
+            every[:] = True
+        w = np.arcsin(np.minimum(ratio, 1.0))
+        lo = np.ceil((psi - w + 0.5 * fov) / spacing - 1.0)
+        hi = np.floor((psi + w + 0.5 * fov) / spacing + 1.0)
+        lo[every] = 0.0
+        hi[every] = B - 1.0
+        lo = np.maximum(lo, 0.0).astype(np.int64)
+        hi = np.minimum(hi, B - 1.0).astype(np.int64)
+        counts = np.maximum(hi - lo + 1, 0)
+        counts[~near] = 0
+        total = int(counts.sum())
+        start = np.cumsum(counts) - counts
+        r = np.repeat(np.arange(N), counts)
+        col = np.arange(total) + np.repeat(np.arange(N) * B + lo - start, counts)
+        return col, r
+
+    def _segments_by_angle(
+        self, D: FloatArray, fl: FloatArray, d: FloatArray, drop: np.ndarray
+    ) -> tuple[FloatArray, np.ndarray]:
+        """The segments' nearest hits (as fractions of the range), beam by beam, over only
+        the beams that pass between each segment's end points; and the robots left unsure.
+
+        ``D``: the beams' deltas (2, n, n_beams); ``fl``: the end points' forward and
+        lateral offsets (n, 2 n_segments, 2); ``d``: the laser's offset along each
+        segment's normal (n, n_segments); ``drop``: the segments culled (n, n_segments).
+
+        :meth:`cast_from` tests every segment in view against every beam: ``t = d / dn``
+        (``dn``, the beam's delta along the normal, from a BLAS product) must lie in
+        (0, 1), and the end points must lie on opposite sides of the beam (their cross
+        products with it, from the same product).  A beam that passes between the end
+        points, seen from the laser, at least ``_ANGLE_MARGIN`` beam spacings from either
+        of them has cross products of opposite signs whatever their rounding; a beam
+        farther than that outside misses.  So the same hits are found from the end points'
+        angles, and ``t`` is computed only for the beams between them, with ``dn`` taken
+        from one BLAS product of the world's distinct normals by the beams (the same kernel
+        as :meth:`cast_from`'s, so the same bits).  A robot with a beam within the margin
+        of an end point, an end point or a segment's line very near the laser, or a
+        segment that spans nearly the half-plane is returned as unsure (its row is then
+        computed as in :meth:`cast_from` by :meth:`_segments_padded`).
+        """
+        N, S = d.shape
+        B = self._rel.shape[0]
+        fov = self.spec.fov
+        if fov > _PI + 1e-12:  # beams behind the laser: the wedges may wrap round
+            return np.ones((N, B)), np.ones(N, dtype=bool)
+        spacing = fov / (B - 1)
+        m = _ANGLE_MARGIN
+        ang = np.arctan2(fl[:, :, 1], fl[:, :, 0])  # (N, 2 S): a, b of each segment
+        pa, pb = ang[:, 0::2], ang[:, 1::2]
+        diff = pb - pa  # from a to b the short way
+        diff += _PI
+        diff %= 2.0 * _PI
+        diff -= _PI
+        half = np.abs(diff)
+        half *= 0.5
+        mid = diff * 0.5
+        mid += pa
+        mid += _PI
+        mid %= 2.0 * _PI
+        mid -= _PI
+        U = np.empty((N, S, 2))  # the wedge's ends in beam indices
+        np.subtract(mid, half, out=U[:, :, 0])
+        np.add(mid, half, out=U[:, :, 1])
+        U += 0.5 * fov
+        U /= spacing
+        keep = ~drop
+        # (an end point outside the fan may also make a robot unsure: rare, and harmless)
+        off = U - np.rint(U)
+        np.abs(off, out=off)
+        near = off < m
+        near_end = near[:, :, 0] | near[:, :, 1]
+        # |d| <= an end point's distance: this also catches end points at the laser
+        near_end |= np.abs(d) < _NEAR
+        near_end |= half > 0.5 * _PI - 1e-6
+        near_end &= keep
+        unsure = near_end.any(axis=1)
+        lo = np.ceil(U[:, :, 0]).astype(np.int64)
+        np.maximum(lo, 0, out=lo)
+        hi = np.floor(U[:, :, 1]).astype(np.int64)
+        np.minimum(hi, B - 1, out=hi)
+        counts = hi - lo
+        counts += 1
+        np.maximum(counts, 0, out=counts)
+        counts *= keep
+        counts[unsure] = 0
+        best = np.ones(N * B)
+        flat = counts.reshape(-1)
+        total = int(flat.sum())
+        if total:
+            # pair k of group g (robot r, segment s) is beam lo[g] + k - start[g]
+            start = np.cumsum(flat) - flat
+            group = np.arange(N)[:, None] * B + lo - start.reshape(N, S)  # col - pair index
+            ar = np.arange(total)
+            col = ar + np.repeat(group.reshape(-1), flat)  # robot * n_beams + beam
+            n_other = self._other_normals.shape[0]
+            n = max(int(keep.sum(axis=1).max()), 2) if n_other else 2
+            d_pair = d
+            if n_other <= n:
+                # the table [dx; dy; the other distinct normals by every robot's beams]
+                G = D.reshape(2, N * B)
+                if self._other_normals.shape[0]:
+                    G = np.concatenate([G, self._other_normals @ G])
+                into = group + self._seg_row * (N * B)
+                d_pair = d * self._seg_sign  # d / (-x) is (-d) / x
+            else:
+                # one product per robot of its normals in view (first, in index order)
+                order = np.argsort(drop, axis=1, kind="stable")[:, :n]
+                G = self._normals_all[order] @ D.transpose(1, 0, 2)  # (N, n, n_beams)
+                pos = np.cumsum(keep, axis=1) - 1
+                into = group + (np.arange(N)[:, None] * (n - 1) + pos) * B
+            dn = G.reshape(-1).take(ar + np.repeat(into.reshape(-1), flat))
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = np.repeat(d_pair.reshape(-1), flat) / dn
+            ok = t > 0.0
+            ok &= t < 1.0
+            np.minimum.at(best, col, np.where(ok, t, 1.0))  # (best starts at 1)
+        return best.reshape(N, B), unsure
+
+    def _segments_padded(
+        self, D: FloatArray, rel: FloatArray, d: FloatArray, drop: np.ndarray
+    ) -> FloatArray:
+        """The segments' nearest hits of robots (n, n_beams) as :meth:`cast_from` finds them:
+        every segment in view against every beam, one BLAS product per robot.
+
+        ``D``: the beams' deltas (n, 2, n_beams), robot by robot; ``rel``: the end points
+        relative to the laser (n, n_segments, 4); see :meth:`_segments_by_angle` for the
+        other arguments.
+        """
+        N, S = d.shape
+        B = D.shape[2]
+        best = np.ones((N, B))
+        counts = S - drop.sum(axis=1)
+        n = int(counts.max())
+        if not n:
+            return best
+        # each robot's segments in view first, in index order, then padding
+        if N == 1:
+            order = np.flatnonzero(~drop[0])[None, :]
+            rows: FloatArray | int = 0
+        else:
+            order = np.argsort(drop, axis=1, kind="stable")[:, :n]
+            rows = np.arange(N)[:, None]
+        r = rel[rows, order]
+        # a matrix of one row would go through another BLAS kernel (gemv): keep >= 3
+        M = np.empty((N, 3 * n, 2))
+        M[:, :n, 0] = self._nx[order]
+        M[:, :n, 1] = self._ny[order]
+        M[:, n : 2 * n, 0] = r[:, :, 1]
+        M[:, n : 2 * n, 1] = -r[:, :, 0]
+        M[:, 2 * n :, 0] = r[:, :, 3]
+        M[:, 2 * n :, 1] = -r[:, :, 2]
+        # rows: delta.n, cross(delta, a-o), cross(delta, b-o); one gemm per robot, as
+        # the single-robot path (the same kernel gives the same rounding)
+        dk = d[rows, order][:, :, None]
+        if n > int(counts.min()):  # padding: a numerator that never gives 0 < t < 1
+            dk[np.arange(n)[None, :] >= counts[:, None]] = np.nan
+        # robots in chunks whose temporaries stay in cache; the arithmetic per element
+        # is the same whatever the chunk
+        step = max(1, _CHUNK_ELEMENTS // (n * B))
+        for c in range(0, N, step):
+            sl = slice(c, c + step)
+            P = M[sl] @ D[sl]  # one gemm per robot, as the single-robot path
+            side = P[:, n : 2 * n]
+            side *= P[:, 2 * n :]
+            t = P[:, :n]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                np.divide(dk[sl], t, out=t)
+            bad = side > 0.0
+            bad |= t <= 0.0
+            bad |= t >= 1.0
+            bad |= np.isnan(t)
+            np.copyto(t, 1.0, where=bad)
+            np.minimum(best[sl], t.min(axis=1), out=best[sl])
         return best
 
     def scan(self, x: float, y: float, theta: float, rng: np.random.Generator) -> FloatArray:
@@ -460,12 +669,18 @@ class RayCaster:
             )
         sigma = self.spec.noise_sigma
         if sigma > 0.0:
-            B = r.shape[1]
+            # rng.normal(0, sigma, n) draws the same standard normals and returns
+            # 0 + sigma z: added to a range > 0, the same sum as sigma z's
             noise = np.empty_like(r)
             for i, rng in enumerate(rngs):
-                noise[i] = rng.normal(0.0, sigma, B)
-            hit = r < self.spec.max_range
-            r = np.where(hit, np.clip(r + noise, 0.0, self.spec.max_range), r)
+                rng.standard_normal(out=noise[i])
+            noise *= sigma
+            R = self.spec.max_range
+            hit = r < R
+            noise += r  # clipped to [0, R] as np.clip does
+            np.maximum(noise, 0.0, out=noise)
+            np.minimum(noise, R, out=noise)
+            r = np.where(hit, noise, r)
         return r
 
     def hit_points(self, x: float, y: float, theta: float, ranges: FloatArray) -> FloatArray:
@@ -547,14 +762,11 @@ def orbit_stimuli_many(
 ) -> FloatArray:
     """The orbit stimuli of many poses, shape (n_robots, 2); see :func:`orbit_stimuli`.
 
-    The distance and tangent come from :meth:`robot.world.World.target_distance` pose by
-    pose (its scalar ``math`` functions); the rest is array arithmetic.
+    The distance and tangent come from :meth:`robot.world.World.target_distance_many`
+    (each pose's value that of :meth:`robot.world.World.target_distance`); the rest is
+    array arithmetic.
     """
-    dist = np.empty(len(x))
-    tangent = np.empty(len(x))
-    xs, ys = np.asarray(x).tolist(), np.asarray(y).tolist()
-    for i, (xi, yi) in enumerate(zip(xs, ys, strict=True)):
-        dist[i], tangent[i] = world.target_distance(xi, yi)
+    dist, tangent = world.target_distance_many(x, y)
     if clockwise:
         tangent += _PI
     out = np.empty((dist.shape[0], 2))

@@ -28,6 +28,7 @@ give them; ``info["pose"]`` is an array of shape (N, 3).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from operator import itemgetter
 from typing import Any, ClassVar
 
 import numpy as np
@@ -51,6 +52,16 @@ __all__ = [
 ]
 
 _INFO_KEYS = ("success", "failure", "reason", "time", "pose", "progress")
+_INFO_ITEMS = itemgetter(*_INFO_KEYS)
+#: The info of a robot that gave none this step (its ``_key`` masks are False).
+_EMPTY_INFO: dict[str, Any] = {
+    "success": False,
+    "failure": False,
+    "reason": None,
+    "time": 0.0,
+    "pose": (0.0, 0.0, 0.0),
+    "progress": 0.0,
+}
 
 
 class RobotVectorEnv(VectorEnv):
@@ -158,15 +169,59 @@ class RobotVectorEnv(VectorEnv):
                 f"env_options: expected {n} dicts (or None), but got {len(per_env)}"
             )
         infos: list[dict[str, Any] | None] = [None] * n
-        for i in np.flatnonzero(mask).tolist():
+        rows = np.flatnonzero(mask).tolist()
+        robot_options: list[dict[str, Any] | None] = []
+        for i in rows:
             o = dict(opts)
             if per_env is not None and per_env[i] is not None:
                 o.update(per_env[i])
-            self._obs[i], infos[i] = self.envs[i].reset(seed=seeds[i], options=o or None)
-            self._steps[i] = 0
-            self._done[i] = False
-            self._started[i] = True
+            robot_options.append(o or None)
+        self._reset_robots(rows, [seeds[i] for i in rows], robot_options, infos)
+        self._done[rows] = False
+        self._started[rows] = True
         return self._obs.copy(), self._batch_infos(infos)
+
+    def _reset_robots(
+        self,
+        rows: list[int],
+        seeds: Sequence[int | None],
+        options: Sequence[dict[str, Any] | None],
+        infos: list[dict[str, Any] | None],
+    ) -> None:
+        """Reset the robots ``rows`` (a seed and options each) and fill their observations
+        and ``infos``: each robot's :meth:`RobotEnv.reset`, with the first observations of
+        all of them cast together (bit-identical to the robots' own)."""
+        envs = [self.envs[i] for i in rows]
+        if type(self._proto).reset is not RobotEnv.reset:  # a reset of its own: one by one
+            for i, e, sd, o in zip(rows, envs, seeds, options, strict=True):
+                self._obs[i], infos[i] = e.reset(seed=sd, options=o)
+                self._steps[i] = 0
+            return
+        done = 0
+        try:
+            for e, sd, o in zip(envs, seeds, options, strict=True):
+                e._reset_state(sd, o)
+                done += 1
+        finally:  # (a refused start still leaves the robots before it reset)
+            if done:
+                self._observe_reset(rows[:done], envs[:done], infos)
+
+    def _observe_reset(
+        self, rows: list[int], envs: list[RobotEnv], infos: list[dict[str, Any] | None]
+    ) -> None:
+        """The first observations of robots just placed by ``_reset_state``, cast together."""
+        poses = [e.sim.pose for e in envs]
+        pose = np.array(poses)
+        rngs = [e.np_random for e in envs]
+        ranges = self._proto.caster.scan_many(pose[:, 0], pose[:, 1], pose[:, 2], rngs)
+        obs = self._proto._clip_observation(self._proto._stimuli_many(pose, ranges, rngs))
+        obs64 = obs.astype(np.float64)
+        for j, (i, e) in enumerate(zip(rows, envs, strict=True)):
+            e.ranges = ranges[j]
+            e._obs = obs[j]
+            infos[i] = e._reset_info(obs[j], obs64[j])
+        self._obs[rows] = obs
+        self._steps[rows] = 0
 
     # ------------------------------------------------------------------- step
     def step(
@@ -188,9 +243,9 @@ class RobotVectorEnv(VectorEnv):
         infos: list[dict[str, Any] | None] = [None] * n
         if self.autoreset_mode is AutoresetMode.NEXT_STEP:
             resetting = self._done.copy()
-            for i in np.flatnonzero(resetting).tolist():
-                self._obs[i], infos[i] = self.envs[i].reset()
-                self._steps[i] = 0
+            rows = np.flatnonzero(resetting).tolist()
+            if rows:
+                self._reset_robots(rows, [None] * len(rows), [None] * len(rows), infos)
         else:
             if self._done.any():
                 raise ValueError(
@@ -201,33 +256,47 @@ class RobotVectorEnv(VectorEnv):
             resetting = np.zeros(n, dtype=bool)
         active = np.flatnonzero(~resetting).tolist()
         if active:
-            envs = [self.envs[i] for i in active]
-            hits = [e.sim.step(a[i, 0], a[i, 1]) for e, i in zip(envs, active, strict=True)]
-            poses = [e.sim.pose for e in envs]
+            envs = self.envs if len(active) == n else [self.envs[i] for i in active]
+            acts = a[active].tolist()  # floats, as the single env's sim.step takes them
+            hits, poses = [], []
+            for e, (w, v) in zip(envs, acts, strict=True):
+                sim = e.sim
+                hits.append(sim.step(w, v))
+                poses.append(sim.pose)
             pose = np.array(poses)
             rngs = [e.np_random for e in envs]
             ranges = self._proto.caster.scan_many(pose[:, 0], pose[:, 1], pose[:, 2], rngs)
             raw = self._proto._stimuli_many(pose, ranges, rngs)
             obs = self._proto._clip_observation(raw)
-            for j, i in enumerate(active):
-                e = envs[j]
+            obs64 = obs.astype(np.float64)
+            self._proto._prepare_judgements(envs, pose)
+            out_r, out_te, out_tr = [], [], []
+            for j, e in enumerate(envs):
                 e.ranges = ranges[j]
-                o, r, te, tr, info = e._conclude(a[i], hits[j], poses[j], obs[j])
-                self._steps[i] += 1
-                if self.max_episode_steps is not None and self._steps[i] >= self.max_episode_steps:
-                    tr = True
-                self._obs[i] = o
-                rewards[i], terminated[i], truncated[i], infos[i] = r, te, tr, info
+                _o, r, te, tr, infos[active[j]] = e._conclude(
+                    acts[j], hits[j], poses[j], obs[j], obs64[j]
+                )
+                out_r.append(r)
+                out_te.append(te)
+                out_tr.append(tr)
+            rows: slice | list[int] = slice(None) if len(active) == n else active
+            self._obs[rows] = obs
+            rewards[rows] = out_r
+            terminated[rows] = out_te
+            truncated[rows] = out_tr
+            self._steps[rows] += 1
+            if self.max_episode_steps is not None:
+                truncated[rows] |= self._steps[rows] >= self.max_episode_steps
         done = terminated | truncated
         out: dict[str, Any] = {}
         if self.autoreset_mode is AutoresetMode.SAME_STEP and done.any():
             final_obs = np.full(n, None, dtype=object)
             final_infos: list[dict[str, Any] | None] = [None] * n
-            for i in np.flatnonzero(done).tolist():
+            rows = np.flatnonzero(done).tolist()
+            for i in rows:
                 final_obs[i] = self._obs[i].copy()
                 final_infos[i] = infos[i]
-                self._obs[i], infos[i] = self.envs[i].reset()
-                self._steps[i] = 0
+            self._reset_robots(rows, [None] * len(rows), [None] * len(rows), infos)
             out["final_obs"] = final_obs
             out["_final_obs"] = done.copy()
             out["final_info"] = self._batch_infos(final_infos)
@@ -243,16 +312,18 @@ class RobotVectorEnv(VectorEnv):
         """The robots' info dicts as arrays with ``_key`` masks (None: no info)."""
         n = self.num_envs
         has = np.array([i is not None for i in infos], dtype=bool)
-        full = [i if i is not None else {} for i in infos]
+        full = [_EMPTY_INFO if i is None else i for i in infos]
+        try:  # every info with every key (the robots' own): the columns in one pass
+            cols = dict(zip(_INFO_KEYS, zip(*map(_INFO_ITEMS, full), strict=True), strict=True))
+        except KeyError:
+            cols = {k: [i.get(k, _EMPTY_INFO[k]) for i in full] for k in _INFO_KEYS}
         out: dict[str, Any] = {
-            "success": np.array([i.get("success", False) for i in full], dtype=bool),
-            "failure": np.array([i.get("failure", False) for i in full], dtype=bool),
-            "reason": np.array([i.get("reason") for i in full], dtype=object),
-            "time": np.array([i.get("time", 0.0) for i in full], dtype=np.float64),
-            "pose": np.array(
-                [i.get("pose", (0.0, 0.0, 0.0)) for i in full], dtype=np.float64
-            ).reshape(n, 3),
-            "progress": np.array([i.get("progress", 0.0) for i in full], dtype=np.float64),
+            "success": np.array(cols["success"], dtype=bool),
+            "failure": np.array(cols["failure"], dtype=bool),
+            "reason": np.array(cols["reason"], dtype=object),
+            "time": np.array(cols["time"], dtype=np.float64),
+            "pose": np.array(cols["pose"], dtype=np.float64).reshape(n, 3),
+            "progress": np.array(cols["progress"], dtype=np.float64),
         }
         for key in _INFO_KEYS:
             out["_" + key] = has.copy()

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import gymnasium
 import numpy as np
 import pytest
@@ -9,6 +11,7 @@ from gymnasium.vector import AutoresetMode
 
 import robot  # noqa: F401  (registers the ids)
 from robot.envs import make_env
+from robot.pioneer import Simulator
 from robot.vector_env import HallwayPassVectorEnv, RobotVectorEnv
 
 IDS = [
@@ -137,3 +140,54 @@ def test_batch_scan_rows_equal_single_scans_in_every_world() -> None:
         many = caster.cast_many(poses[:, 0], poses[:, 1], poses[:, 2])
         for i, (x, y, th) in enumerate(poses):
             assert np.array_equal(many[i], caster.cast(x, y, th)), (task, i)
+
+
+class _PublicApiSimulator(Simulator):
+    """The simulator through pymunk's public properties and methods only."""
+
+    def _build(self) -> None:
+        super()._build()
+        self._cp = None
+
+
+@pytest.mark.parametrize("task", ["hallway", "ellipse"])
+def test_the_simulators_c_calls_move_the_robot_as_pymunks_api(task: str) -> None:
+    world = make_env(task).world
+    fast, ref = Simulator(world), _PublicApiSimulator(world)
+    assert fast._cp is not None and ref._cp is None
+    rng = np.random.default_rng(3)
+    poses = world.sample_free_poses(12, rng)
+    hits = substeps = 0
+    for x, y, th in poses:
+        try:
+            fast.reset(x, y, th)
+        except ValueError:  # the body overlaps a wall there
+            continue
+        ref.reset(x, y, th)
+        for _ in range(80):  # long enough to reach a wall, touch it and turn away
+            w, v = rng.normal(0.0, 1.0), rng.uniform(0.3, 1.2)
+            hit = fast.step(w, v)
+            assert hit == ref.step(w, v)
+            assert fast.pose == ref.pose and (fast.v, fast.omega) == (ref.v, ref.omega)
+            assert fast._n_last == ref._n_last and fast._contacts == ref._contacts
+            hits += hit
+            substeps += fast._n_last > 1
+    assert hits >= 2 and substeps >= 20  # contacts and substeps near walls were exercised
+
+
+def test_the_simulators_limit_chooses_as_min_and_max() -> None:
+    sim = Simulator(make_env("hallway").world)
+    s, dt = sim.spec, sim.dt
+    values = [0.0, -0.0, 1.5, -1.5, 1.2, -1.2, 0.15, -0.6, 0.6, 2.0, -3.0, 1e-300]
+    for held_v, held_w in [(0.0, 0.0), (-0.0, -0.0), (1.2, -1.5), (0.1, 0.6), (0.5, -0.2)]:
+        sim.v, sim.omega = held_v, held_w
+        for turn in values:
+            for speed in values:
+                v = min(max(speed, s.min_speed), s.max_speed)
+                w = min(max(turn, -s.max_turn_rate), s.max_turn_rate)
+                v = min(max(v, held_v - s.max_accel * dt), held_v + s.max_accel * dt)
+                w = min(max(w, held_w - s.max_turn_accel * dt), held_w + s.max_turn_accel * dt)
+                got = sim.limit(turn, speed)
+                assert got == (w, v)
+                assert [math.copysign(1.0, g) for g in got] == [
+                    math.copysign(1.0, w), math.copysign(1.0, v)]
