@@ -117,6 +117,16 @@ def _straight(args: argparse.Namespace) -> dict[str, Any]:
     return dict(HALLWAY_WORLD)
 
 
+def _width(args: argparse.Namespace) -> dict[str, Any]:
+    """``--width``: the hallway's width (m) of a hallway task (experiment 3's is 3 m)."""
+    if args.width is None:
+        return {}
+    if args.task not in ("hallway", "hallway-obstacle", "obstacle"):
+        raise ValueError(f"--width: expected --task hallway, hallway-obstacle or obstacle, "
+                         f"but got {args.task!r}")
+    return {"width": float(args.width)}
+
+
 def _simulate(args: argparse.Namespace) -> int:
 
     from ..envs import make_env
@@ -142,6 +152,7 @@ def _simulate(args: argparse.Namespace) -> int:
     if args.seconds is not None:
         kwargs["time_limit"] = args.seconds
     kwargs.update(_straight(args))
+    kwargs.update(_width(args))
     env = make_env(args.task, **kwargs)
     # the task observes the skill's stimuli and takes its responses
     controller = skill.policy_for(env) if hasattr(skill, "policy_for") else skill
@@ -307,6 +318,9 @@ def register(subparsers: Any) -> None:
     p.add_argument("--seconds", type=positive_float, default=None, help="time limit (s)")
     p.add_argument("--straight", action="store_true",
                    help="experiment 1's hallway: no right turn at the end, turning back fails")
+    p.add_argument("--width", type=positive_float, default=None,
+                   help="the hallway's width in metres (hallway tasks; default 2, "
+                        "experiment 3's obstacle hallway is 3)")
     p.add_argument("--mcap", default=None, help="write the run to this MCAP file")
     p.add_argument("--png", default=None, help="draw the trajectory over the map")
     p.add_argument("--rosbag", metavar="DIR", default=None,

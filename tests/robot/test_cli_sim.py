@@ -197,3 +197,21 @@ def test_simulate_bad_composite_file_names_the_line(tmp_path, capsys):
     assert main(["simulate", str(bad), "--task", "obstacle"]) == 2
     err = capsys.readouterr().err
     assert "bad.composite" in err and "line 2" in err and "'states sru' or 'states grid" in err
+
+
+def test_simulate_width_sets_the_hallways_width(capsys):
+    """``--width`` builds the hallway at that width: a 1 m hallway is too narrow to turn in."""
+    from rulebase.io import example_path
+
+    runs = {}
+    for width, code in ((None, 0), ("3", 0), ("1", 1)):
+        extra = [] if width is None else ["--width", width]
+        assert main(["simulate", str(example_path("hallway_refined_8")), "--json", *extra]) == code
+        runs[width] = json.loads(capsys.readouterr().out)
+    assert runs[None]["success"] and runs["3"]["success"]
+    assert runs[None]["zigzag"] != runs["3"]["zigzag"]
+    assert runs["1"]["reason"] == "collision"
+    assert main(["simulate", str(example_path("hallway_refined_8")), "--width", "3",
+                 "--task", "circle"]) == 2
+    assert "--width: expected --task hallway, hallway-obstacle or obstacle" in \
+        capsys.readouterr().err
