@@ -333,10 +333,18 @@ class FuzzyAHC:
         Critic weights, starting at 0.
     xbar : ndarray of shape (K,)
         Critic eligibility traces.
+
+    Notes
+    -----
+    With ``params.critic_tiles`` the critic's features are sparse (``critic_tilings``
+    nonzero of ``K``): :meth:`forward` returns them as ``(index, value)``, and the trace and
+    weight updates touch only the tiles active since the traces were last zeroed.  Every
+    other trace is exactly 0 (it was zeroed and never fed), where the dense update would
+    leave it and its weight unchanged, so the sparse update computes the same floats.
     """
 
-    __slots__ = ("and_op", "arrays", "centres", "coder", "etrace", "floor", "params", "rates",
-                 "v", "width", "xbar")
+    __slots__ = ("and_op", "arrays", "centres", "coder", "etrace", "floor", "params", "phi",
+                 "rates", "seen", "touched", "v", "width", "xbar")
 
     def __init__(self, arrays: Any, and_op: str, params: RefineParams) -> None:
         self.arrays = [np.array(a, dtype=np.float64) for a in arrays]
@@ -356,21 +364,27 @@ class FuzzyAHC:
             k = self.coder.size
         self.v = np.zeros(k)
         self.xbar = np.zeros(k)
+        self.phi = np.zeros(k)  # work buffer of the tile features (zero between calls)
+        self.seen = np.zeros(k, dtype=bool)  # tiles fed to the trace since the last reset
+        self.touched = np.zeros(0, dtype=np.int64)  # their indices
         self.etrace = [np.zeros_like(a) for a in self.arrays]
 
-    def forward(self, x: np.ndarray) -> tuple[Forward, np.ndarray, float]:
+    def forward(self, x: np.ndarray) -> tuple[Forward, Any, float]:
         """Forward pass on one sample ``x`` of shape (1, p).
 
-        Returns the activations, the critic's features (the normalised firing strengths
-        ``phibar`` of shape (K,), followed by the stimulus terms if
-        ``params.critic_terms > 0``; the tile coding of ``x`` instead if
-        ``params.critic_tiles > 0``; they sum to 1) and the critic prediction
-        ``p = v . features``.
+        Returns the activations, the critic's features and the critic prediction
+        ``p = v . features``.  The features are the normalised firing strengths ``phibar``
+        of shape (K,), followed by the stimulus terms if ``params.critic_terms > 0``; with
+        ``params.critic_tiles > 0`` they are the tile coding of ``x`` instead, given sparse
+        as ``(index, value)`` (:meth:`planner.features.TileCoder.sparse`).  They sum to 1.
         """
         f = forward(SkillArrays(*self.arrays), x, self.and_op)
         if self.coder is not None:
-            phi = self.coder.features(x[0])
-            return f, phi, float(self.v @ phi)
+            index, value = self.coder.sparse(x[0])
+            self.phi[index] = value
+            p = float(self.v @ self.phi)
+            self.phi[index] = 0.0
+            return f, (index, value), p
         w = f.weights[0]
         phibar = w / w.sum()
         if self.centres.size:
@@ -383,14 +397,28 @@ class FuzzyAHC:
     def reset_traces(self) -> None:
         """Zero the critic's (and actor's) traces (start of a trial)."""
         self.xbar[:] = 0.0
+        self.seen[self.touched] = False
+        self.touched = self.touched[:0]
         for e in self.etrace:
             e[:] = 0.0
 
-    def trace(self, phibar: np.ndarray) -> None:
-        """Add the state of the step being taken: ``xbar <- lambda xbar + (1 - lambda) phibar``."""
+    def trace(self, phibar: Any) -> None:
+        """Add the state of the step being taken: ``xbar <- lambda xbar + (1 - lambda) phibar``.
+
+        ``phibar`` is the features as :meth:`forward` returns them (sparse with tiles).
+        """
         lam = self.params.lam
-        self.xbar *= lam
-        self.xbar += (1.0 - lam) * phibar
+        if self.coder is None:
+            self.xbar *= lam
+            self.xbar += (1.0 - lam) * phibar
+            return
+        index, value = phibar
+        new = index[~self.seen[index]]
+        if new.size:
+            self.seen[new] = True
+            self.touched = np.concatenate([self.touched, new])
+        self.xbar[self.touched] *= lam
+        self.xbar[index] += (1.0 - lam) * value
 
     def critic(self, r: float, p_new: float, p_old: float) -> float:
         """Internal reinforcement ``rhat = r + gamma p_new - p_old``; ``v += beta rhat xbar``.
@@ -398,7 +426,11 @@ class FuzzyAHC:
         Pass ``p_new = 0`` at the end of a terminated episode.
         """
         rhat = r + self.params.gamma * p_new - p_old
-        self.v += self.params.beta * rhat * self.xbar
+        if self.coder is None:
+            self.v += self.params.beta * rhat * self.xbar
+        else:  # the other traces are 0
+            t = self.touched
+            self.v[t] += self.params.beta * rhat * self.xbar[t]
         return rhat
 
     def actor(self, x: np.ndarray, fwd: Forward, yhat: np.ndarray, y: np.ndarray, sigma: float,

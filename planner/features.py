@@ -92,3 +92,21 @@ class TileCoder:
         f = np.zeros(self.size)
         np.add.at(f, self.active(x), 1.0 / self.tilings)
         return f
+
+    def sparse(self, x: FloatArray) -> tuple[IntArray, FloatArray]:
+        """The nonzero entries of :meth:`features`: their indices (distinct, ascending) and
+        values, each value the same float as ``features(x)`` holds there.
+
+        Examples
+        --------
+        >>> idx, val = TileCoder(1, tiles=2, tilings=2).sparse(np.array([0.3]))
+        >>> idx.tolist(), val.tolist()
+        ([0, 4], [0.5, 0.5])
+        """
+        active = self.active(x)
+        if not self.hashed:  # one cell per tiling, each in its own block: no collision
+            return np.sort(active), np.full(self.tilings, 1.0 / self.tilings)
+        index, inverse = np.unique(active, return_inverse=True)
+        value = np.zeros(index.size)
+        np.add.at(value, inverse, 1.0 / self.tilings)  # the same sums as features()
+        return index, value

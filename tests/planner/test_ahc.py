@@ -451,10 +451,12 @@ def test_critic_tiles_see_the_state_through_a_tile_coding():
     coder = TileCoder(1, 4, 8)
     assert ahc.v.shape == ahc.xbar.shape == (coder.size,)
     _, feats, p = ahc.forward(np.array([[0.3]]))
-    np.testing.assert_array_equal(feats, coder.features(np.array([0.3])))
+    dense = np.zeros(coder.size)
+    dense[feats[0]] = feats[1]
+    np.testing.assert_array_equal(dense, coder.features(np.array([0.3])))
     assert p == 0.0
     ahc.v[:] = np.arange(coder.size, dtype=float)
-    assert ahc.forward(np.array([[0.3]]))[2] == pytest.approx(float(ahc.v @ feats))
+    assert ahc.forward(np.array([[0.3]]))[2] == pytest.approx(float(ahc.v @ dense))
     # a failure after the state 0.3 lowers the prediction there, much less far away
     ahc.v[:] = 0.0
     ahc.trace(feats)
@@ -467,6 +469,38 @@ def test_critic_tiles_see_the_state_through_a_tile_coding():
     with pytest.raises(ValueError, match="critic_tilings"):
         RefineParams(critic_tiles=4, critic_tilings=0)
     assert RefineParams.paper().critic_tiles == 0
+
+
+@pytest.mark.parametrize("max_size", [2**16, 16])  # the plain grids, and hashed ones
+def test_tile_critic_sparse_updates_equal_the_dense_ace(max_size):
+    from planner.features import TileCoder
+
+    params = RefineParams(critic_tiles=5, critic_tilings=4, lam=0.7, beta=0.3, gamma=0.9)
+    ahc = FuzzyAHC(_one_rule_ahc(params).arrays, "min", params)
+    ahc.coder = TileCoder(1, 5, 4, max_size=max_size)
+    for name in ("v", "xbar", "phi", "seen"):
+        setattr(ahc, name, np.zeros(ahc.coder.size, dtype=getattr(ahc, name).dtype))
+    v, xbar = np.zeros(ahc.coder.size), np.zeros(ahc.coder.size)
+    rng = np.random.default_rng(3)
+    p_old = 0.0
+    for step in range(60):
+        if step % 20 == 0:
+            ahc.reset_traces()
+            xbar[:] = 0.0
+        x = np.array([[rng.random()]])
+        dense = ahc.coder.features(x[0])
+        _, feats, p = ahc.forward(x)
+        assert p == float(v @ dense)
+        ahc.trace(feats)
+        xbar *= 0.7
+        xbar += (1.0 - 0.7) * dense
+        r = -1.0 if step % 7 == 6 else 0.0
+        rhat = ahc.critic(r, p, p_old)
+        v += 0.3 * rhat * xbar
+        np.testing.assert_array_equal(ahc.xbar, xbar)
+        np.testing.assert_array_equal(ahc.v, v)
+        p_old = p
+    assert v.any()
 
 
 def test_refine_with_a_tile_critic_learns_and_repeats():
