@@ -337,14 +337,15 @@ class FuzzyAHC:
     Notes
     -----
     With ``params.critic_tiles`` the critic's features are sparse (``critic_tilings``
-    nonzero of ``K``): :meth:`forward` returns them as ``(index, value)``, and the trace and
-    weight updates touch only the tiles active since the traces were last zeroed.  Every
-    other trace is exactly 0 (it was zeroed and never fed), where the dense update would
-    leave it and its weight unchanged, so the sparse update computes the same floats.
+    nonzero of ``K``): :meth:`forward` returns them as ``(index, value)`` and sums the
+    prediction over the active tiles only, and the trace and weight updates touch only the
+    tiles active since the traces were last zeroed.  Every other trace is exactly 0 (it was
+    zeroed and never fed), where the dense update would leave it and its weight unchanged,
+    so the sparse updates compute the same floats as the dense ones.
     """
 
-    __slots__ = ("and_op", "arrays", "centres", "coder", "etrace", "floor", "params", "phi",
-                 "rates", "seen", "touched", "v", "width", "xbar")
+    __slots__ = ("and_op", "arrays", "centres", "coder", "etrace", "floor", "params", "rates",
+                 "seen", "touched", "v", "width", "xbar")
 
     def __init__(self, arrays: Any, and_op: str, params: RefineParams) -> None:
         self.arrays = [np.array(a, dtype=np.float64) for a in arrays]
@@ -364,7 +365,6 @@ class FuzzyAHC:
             k = self.coder.size
         self.v = np.zeros(k)
         self.xbar = np.zeros(k)
-        self.phi = np.zeros(k)  # work buffer of the tile features (zero between calls)
         self.seen = np.zeros(k, dtype=bool)  # tiles fed to the trace since the last reset
         self.touched = np.zeros(0, dtype=np.int64)  # their indices
         self.etrace = [np.zeros_like(a) for a in self.arrays]
@@ -381,10 +381,7 @@ class FuzzyAHC:
         f = forward(SkillArrays(*self.arrays), x, self.and_op)
         if self.coder is not None:
             index, value = self.coder.sparse(x[0])
-            self.phi[index] = value
-            p = float(self.v @ self.phi)
-            self.phi[index] = 0.0
-            return f, (index, value), p
+            return f, (index, value), float(self.v[index] @ value)
         w = f.weights[0]
         phibar = w / w.sum()
         if self.centres.size:

@@ -478,7 +478,7 @@ def test_tile_critic_sparse_updates_equal_the_dense_ace(max_size):
     params = RefineParams(critic_tiles=5, critic_tilings=4, lam=0.7, beta=0.3, gamma=0.9)
     ahc = FuzzyAHC(_one_rule_ahc(params).arrays, "min", params)
     ahc.coder = TileCoder(1, 5, 4, max_size=max_size)
-    for name in ("v", "xbar", "phi", "seen"):
+    for name in ("v", "xbar", "seen"):
         setattr(ahc, name, np.zeros(ahc.coder.size, dtype=getattr(ahc, name).dtype))
     v, xbar = np.zeros(ahc.coder.size), np.zeros(ahc.coder.size)
     rng = np.random.default_rng(3)
@@ -490,7 +490,7 @@ def test_tile_critic_sparse_updates_equal_the_dense_ace(max_size):
         x = np.array([[rng.random()]])
         dense = ahc.coder.features(x[0])
         _, feats, p = ahc.forward(x)
-        assert p == float(v @ dense)
+        assert p == pytest.approx(float(v @ dense), rel=1e-12, abs=1e-15)
         ahc.trace(feats)
         xbar *= 0.7
         xbar += (1.0 - 0.7) * dense
