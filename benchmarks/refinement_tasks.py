@@ -58,12 +58,14 @@ __all__ = ["TASKS", "CartPoleTask", "MountainCarTask", "PendulumTask", "TaskSpec
 
 
 class _Task(gym.Env):
-    """Common machinery: declared Variables, Box spaces from them, a step limit."""
+    """Common machinery: declared Variables, Box spaces from them, a step limit, the control
+    period ``dt`` in seconds (what ``RefineParams(time_step=...)`` scales by)."""
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
     stimuli: tuple[Variable, ...]
     responses: tuple[Variable, ...]
     horizon: int
+    dt: float
 
     def _spaces(self) -> None:
         self.observation_space = spaces.Box(
@@ -121,6 +123,7 @@ class PendulumTask(_Task):
         self.stimuli = (Variable("angle", -limit, limit), Variable("rate", -4.0, 4.0))
         self.responses = (Variable("torque", -2.0, 2.0),)
         self.horizon = horizon
+        self.dt = float(self.inner.dt)  # 0.05 s
         self._spaces()
 
     def _state(self) -> np.ndarray:
@@ -157,6 +160,7 @@ class CartPoleTask(_Task):
                         Variable("theta", -0.21, 0.21), Variable("theta_dot", -3.5, 3.5))
         self.responses = (Variable("force", -10.0, 10.0),)
         self.horizon = horizon
+        self.dt = float(self.inner.tau)  # 0.02 s
         self._spaces()
 
     def step(self, action: Any):

@@ -65,7 +65,7 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -102,6 +102,7 @@ _REFINE_CONSTRAINTS: dict[str, Any] = {
     "clipped_reference": Boolean(),
     "noise_correlation": Interval(float, 0, 1, closed="left"),
     "punish_timeout": Boolean(),
+    "time_step": [None, Interval(float, 0, None, closed="neither")],
     "response_exploration": [None, Tuple(Interval(float, 0, None),
                                          text="a non-empty sequence of finite numbers >= 0")],
 }
@@ -186,6 +187,14 @@ class RefineParams:
         Without it a binary critic is content with any behaviour that never fails, e.g. a
         robot that stops in the hallway.  False bootstraps ``p`` at a timeout instead.  The
         trial's outcome is ``"timeout"`` either way.
+    time_step : float, optional
+        None (the paper): ``gamma``, ``lam`` and ``actor_trace`` are per control step, so
+        their horizons (``1 / (1 - gamma)`` steps, ...) are as long in seconds as the
+        environment's control period makes them.  A period in seconds: the three are given
+        per ``time_step`` seconds, and on an environment whose control period is ``dt``
+        (``env.unwrapped.dt``) each is taken to the power ``dt / time_step`` per step, so
+        that the critic looks as far ahead, and the traces fade as fast, in seconds at any
+        control rate.  On an environment of period ``time_step`` the values hold unchanged.
     response_exploration : tuple of float, optional
         A factor on the exploration of each response, in the skill's order (None: 1 for
         every response).  0 holds a response: it is never perturbed, so its pseudo-error
@@ -214,6 +223,7 @@ class RefineParams:
     clipped_reference: bool = False
     noise_correlation: float = 0.0
     punish_timeout: bool = True
+    time_step: float | None = None
     response_exploration: tuple[float, ...] | None = None
 
     @classmethod
@@ -224,7 +234,34 @@ class RefineParams:
                    rate_stimulus_sigma=0.3, exploration=0.1, gamma=0.95, beta=0.1, lam=0.1,
                    max_step=math.inf, premise_step="plain", actor_trace=0.0, critic_terms=0,
                    critic_tiles=0, clipped_reference=False, noise_correlation=0.0,
-                   punish_timeout=True, response_exploration=None)
+                   punish_timeout=True, time_step=None, response_exploration=None)
+
+    def per_step(self, dt: float | None) -> RefineParams:
+        """These parameters with ``gamma``, ``lam`` and ``actor_trace`` per control step of
+        ``dt`` seconds (``time_step``), and ``time_step`` None; themselves without
+        ``time_step``.
+
+        Raises
+        ------
+        ValueError
+            If ``time_step`` is set and ``dt`` is not a number > 0.
+
+        Examples
+        --------
+        >>> p = RefineParams(gamma=0.9, lam=0.8, actor_trace=0.0, time_step=0.1).per_step(0.05)
+        >>> round(p.gamma, 6), round(p.lam, 6), p.actor_trace, p.time_step
+        (0.948683, 0.894427, 0.0, None)
+        """
+        if self.time_step is None:
+            return self
+        if (isinstance(dt, bool) or not isinstance(dt, (int, float)) or not math.isfinite(dt)
+                or dt <= 0):
+            raise ValueError(f"RefineParams time_step: expected the environment's control "
+                             f"period (env.unwrapped.dt, a number > 0 in seconds), but got "
+                             f"{dt!r}")
+        e = float(dt) / self.time_step
+        return replace(self, gamma=self.gamma ** e, lam=self.lam ** e,
+                       actor_trace=self.actor_trace ** e, time_step=None)
 
     def __post_init__(self) -> None:
         validate(self, _REFINE_CONSTRAINTS, "RefineParams")
@@ -485,7 +522,8 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
     max_trials : int
         Upper limit of trials (the paper: 100).
     params : RefineParams, optional
-        The AHC's rates; default the paper's.
+        The AHC's rates; default ``RefineParams()``.  With ``params.time_step`` the
+        environment must declare its control period as ``env.unwrapped.dt`` (seconds).
     seed : int, optional
         Seed of the test (an integer >= 0): ``SeedSequence(seed)`` spawns one stream for the
         exploration noise and one that draws the reset seed of every trial.  None draws
@@ -514,6 +552,8 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
     max_trials = check_count(max_trials, "max_trials", False)  # type: ignore[assignment]
     max_steps = check_count(max_steps, "max_steps", True)
     binding = bind_for_refine(skill, env)
+    if params.time_step is not None:
+        params = params.per_step(getattr(env.unwrapped, "dt", None))
     ss, seed_value = seed_sequence(seed)
     noise_ss, env_ss = ss.spawn(2)
     rng = np.random.default_rng(noise_ss)

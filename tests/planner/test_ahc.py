@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -511,3 +512,40 @@ def test_refine_with_a_tile_critic_learns_and_repeats():
     assert a == b and a.success
     assert len(a.critic) == 8 * 9  # one weight per tile
     assert min(a.critic) < 0.0  # the critic learned to predict failure somewhere
+
+
+def test_time_step_scales_gamma_and_the_traces_to_the_control_period():
+    base = RefineParams(gamma=0.95, lam=0.8, actor_trace=0.9)
+    timed = replace(base, time_step=0.1)
+    assert timed.per_step(0.1) == base  # at the reference period the values hold
+    half = timed.per_step(0.05)
+    assert half.time_step is None
+    # the same horizon in seconds: two steps of 0.05 s discount as one of 0.1 s
+    assert half.gamma ** 2 == pytest.approx(0.95) and half.gamma > 0.95
+    assert half.lam ** 2 == pytest.approx(0.8) and half.actor_trace ** 2 == pytest.approx(0.9)
+    assert half.beta == base.beta and half.exploration == base.exploration
+    assert base.per_step(None) is base
+    with pytest.raises(ValueError, match=r"time_step: expected the environment's control"):
+        timed.per_step(None)
+    with pytest.raises(ValueError, match="time_step"):
+        RefineParams(time_step=0.0)
+    assert RefineParams.paper().time_step is None
+
+
+def test_refine_takes_the_period_from_the_env():
+    skill = drifting_skill(1)
+    base = RefineParams(gamma=0.9, lam=0.6, actor_trace=0.5, beta=0.3)
+    env_dt = BandEnv(1).dt  # 0.1 s
+    same = refine(skill, BandEnv(1), max_trials=5, seed=4, params=replace(base, time_step=env_dt))
+    assert same == refine(skill, BandEnv(1), max_trials=5, seed=4, params=base)
+    scaled = refine(skill, BandEnv(1), max_trials=5, seed=4,
+                    params=replace(base, time_step=0.5 * env_dt))
+    assert scaled == refine(skill, BandEnv(1), max_trials=5, seed=4,
+                            params=replace(base, gamma=0.9 ** 2, lam=0.6 ** 2,
+                                                   actor_trace=0.5 ** 2))
+    assert scaled != same
+
+    no_period = BandEnv(1)
+    no_period.dt = None  # type: ignore[assignment]
+    with pytest.raises(ValueError, match=r"env.unwrapped.dt"):
+        refine(skill, no_period, max_trials=1, params=replace(base, time_step=0.1))
