@@ -99,6 +99,8 @@ class MountainCarTask(_Task):
         self.stimuli = (Variable("position", -1.2, 0.6), Variable("velocity", -0.07, 0.07))
         self.responses = (Variable("force", -1.0, 1.0),)
         self.horizon = horizon
+        # its dynamics have no time unit; Gymnasium shows one step per frame at render_fps
+        self.dt = 1.0 / float(self.inner.metadata["render_fps"])  # 1/30 s
         self._spaces()
 
     def step(self, action: Any):
