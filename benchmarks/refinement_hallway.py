@@ -22,7 +22,8 @@ metre), sweep (m), command variation (rad/s per m) and turn away from the walls 
         "close": 0.45, "front": 1.3, "align": 0.5}}'
 
 ``--params`` is a JSON object of :class:`planner.RefineParams` fields (default: experiment
-1's; ``'{}'``: the paper's values); ``--max-steps`` caps a trial's control steps (default:
+1's; ``'{}'``: ``RefineParams()``), or ``paper`` for :meth:`planner.RefineParams.paper`;
+``--max-steps`` caps a trial's control steps (default:
 experiment 1's).
 """
 
@@ -90,8 +91,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--params", default=None,
-                    help="JSON object of RefineParams fields ('{}': the paper's values); "
-                         "default: experiment 1's parameters (Exp1Config().refine_params)")
+                    help="JSON object of RefineParams fields ('{}': RefineParams()), or "
+                         "'paper' (RefineParams.paper()); default: experiment 1's parameters "
+                         "(Exp1Config().refine_params)")
     ap.add_argument("--max-steps", type=int, default=None,
                     help="cap on a trial's control steps (default: the config's)")
     ap.add_argument("--rules-dir", type=Path, default=None,
@@ -108,8 +110,16 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--tests: expected an integer >= 1 (0 with --first-trials), but got "
                  f"{args.tests}")
     config = replace(Exp1Config(), **json.loads(args.config))
-    params = (config.refine_params if args.params is None
-              else RefineParams(**json.loads(args.params)))
+    if args.params is None:
+        params = config.refine_params
+    elif args.params == "paper":
+        params = RefineParams.paper()
+    else:
+        fields = json.loads(args.params)
+        if not isinstance(fields, dict):
+            ap.error(f"--params: expected a JSON object of RefineParams fields or 'paper', "
+                     f"but got {args.params!r}")
+        params = RefineParams(**fields)
     if args.rules_dir is not None:
         levels = {n: load_skill(args.rules_dir / f"level_{n:03d}.rules") for n in args.levels}
     else:

@@ -52,11 +52,15 @@ Readings of the paper taken here (each a decision record in ``docs/readings/refi
   otherwise never be corrected.
 - Outcome of an episode: :func:`planner.binding.episode_outcome`.
 
-Options beyond the paper, all off by default (:meth:`RefineParams.paper` names the paper's
-values): ``clipped_reference`` (the pseudo-error measured from the clipped output, against the
-runaway of the literal reading at a bound), ``premise_step="natural"`` (steps a fraction of a
-set's width), ``critic_terms`` (the critic also sees the stimuli), ``actor_trace`` (the ASE's
-eligibility trace) and ``noise_correlation`` (temporally correlated exploration).  What each
+Options beyond the paper (:meth:`RefineParams.paper` names the paper's values):
+``clipped_reference`` (the pseudo-error measured from the clipped output, against the runaway
+of the literal reading at a bound), ``premise_step="natural"`` (steps a fraction of a set's
+width), ``critic_terms`` (the critic also sees the stimuli), ``critic_tiles`` (the critic
+linear in a tile coding of the stimuli), ``actor_trace`` (the ASE's eligibility trace),
+``noise_correlation`` (temporally correlated exploration), ``max_step`` (a cap on each update)
+and ``time_step`` (gamma and the traces per second).  The default :class:`RefineParams` takes
+several of them (the tile critic, the actor trace, the clipped reference, natural premise
+steps, correlated exploration of 0.3, steps capped) with the paper's rates; what each
 measured, and with which command, is in ``docs/readings/refinement.md``.
 """
 
@@ -110,7 +114,15 @@ _REFINE_CONSTRAINTS: dict[str, Any] = {
 
 @dataclass(frozen=True, slots=True)
 class RefineParams:
-    """Parameters of the fuzzy AHC; the defaults are the paper's (falcon.md section 3.2).
+    """Parameters of the fuzzy AHC.
+
+    The defaults are one set for every task (``docs/readings/refinement.md`` section 12):
+    the paper's learning rates (0.3) and discount (0.95) with a critic linear in a tile
+    coding of the stimuli (``critic_tiles=6``, ``beta=0.5``, ``lam=0.8``), the ASE's actor
+    trace (``actor_trace=0.9``), the clipped reference, natural premise steps, an
+    exploration of 0.3 correlated at 0.5 from step to step, and each update capped at
+    0.1.  :meth:`paper` gives the paper's values (falcon.md section 3.2); each field below
+    names the paper's value where it differs.
 
     Parameters
     ----------
@@ -121,31 +133,34 @@ class RefineParams:
         ``alpha_m^s``, ``alpha_sigma^s``: rates of the premise (stimulus) sets.  Paper: 0.3.
     exploration : float
         ``omega``, read as the exploration scale ``k`` of ``sigma_e = k / (1 + exp(2 p))``
-        in normalised response units.  Paper: 0.1.
+        in normalised response units.  Paper: 0.1; default 0.3.
     gamma : float
         Discount of the internal reinforcement.  Paper: 0.95.
     beta : float
-        Critic learning rate.  Paper: 0.1.
+        Critic learning rate.  Paper: 0.1; default 0.5.
     lam : float
-        Critic trace decay ``lambda``.  Paper: 0.1 (the OCR also shows BSA's 0.8).
+        Critic trace decay ``lambda``.  Paper: 0.1 (the OCR also shows BSA's 0.8); default
+        0.8.
     min_sigma : float
         Floor of every set's width after an update, in normalised units.
     max_step : float
         Largest change of any one parameter in one update, in normalised units (the update
-        is clipped elementwise).  Default ``inf``: no clipping, the plain gradient step.
-        The premise gradients grow as ``1 / sigma`` and with the paper's rates of 0.3 a
-        narrow set can jump far in one step; a cap such as 0.05 keeps updates local.
+        is clipped elementwise).  ``inf`` (the paper): no clipping, the plain gradient
+        step; default 0.1.  The premise gradients grow as ``1 / sigma`` and with the
+        paper's rates of 0.3 a narrow set can jump far in one step; a cap keeps updates
+        local.
     premise_step : {"plain", "natural"}
         ``"plain"`` (the paper): ``m <- m - alpha dE/dm``, ``sigma <- sigma - alpha dE/dsigma``.
         ``"natural"``: the steps are preconditioned by the inverse Fisher information of a
         Gaussian set, ``m <- m - alpha sigma^2 dE/dm`` and
         ``sigma <- sigma - alpha (sigma^2 / 2) dE/dsigma``: a step is then a fraction of
         the set's own width, whatever the width (the plain step grows as ``1 / sigma``).
+        Default ``"natural"``.
     actor_trace : float
         ``delta`` of an eligibility trace of the actor in the manner of Barto, Sutton and
         Anderson's ASE: ``E <- delta E + (1 - delta) g(t-1)`` with ``g`` the gradient of
-        ``-(yhat - y) / sigma_e . y`` and ``theta <- theta - alpha rhat(t) E``.  Default 0
-        (the paper: only the step before is credited).
+        ``-(yhat - y) / sigma_e . y`` and ``theta <- theta - alpha rhat(t) E``.  0 (the
+        paper): only the step before is credited; default 0.9.
     critic_terms : int
         0 (the paper's reading, falcon.md 3.2): the critic's features are the SRUs'
         normalised firing strengths only.  ``n > 0`` adds, for every stimulus, ``n``
@@ -157,20 +172,22 @@ class RefineParams:
         changes over the states that decide a failure, and the internal reinforcement
         carries no information about the action taken.
     critic_tiles : int
-        0 (the paper's reading): no tile coding.  ``n > 0``: the critic is linear in a tile
-        coding of the normalised stimuli (:class:`planner.features.TileCoder` with ``n``
-        cells per stimulus and ``critic_tilings`` grids) instead of the SRUs' firing
-        strengths: it sees the state at a resolution of ``1 / (n * critic_tilings)`` of
-        each stimulus' range, as the ACE's fine partition of the state did.  The features
-        sum to 1, so ``beta`` means the same for any ``n``, number of tilings or stimuli.
-        Cannot be combined with ``critic_terms``.
+        0 (the paper's reading): no tile coding; default 6.  ``n > 0``: the critic is
+        linear in a tile coding of the normalised stimuli
+        (:class:`planner.features.TileCoder` with ``n`` cells per stimulus and
+        ``critic_tilings`` grids) instead of the SRUs' firing strengths: it sees the state
+        at a resolution of ``1 / (n * critic_tilings)`` of each stimulus' range, as the
+        ACE's fine partition of the state did.  The features sum to 1, so ``beta`` means
+        the same for any ``n``, number of tilings or stimuli.  Unused when
+        ``critic_terms > 0``: that critic (over the SRUs and stimulus terms) is then the
+        one.
     critic_tilings : int
         Number of displaced grids of the tile coding (``critic_tiles > 0``).
     noise_correlation : float
         ``rho`` in ``[0, 1)``: the exploration's standard normal draws follow
         ``u(t) = rho u(t-1) + sqrt(1 - rho^2) eps(t)`` (restarted at every trial), so each
         step's noise is still ``N(0, sigma_e^2)`` but consecutive steps agree.  0 (the
-        paper): white noise.  At 10 Hz a white perturbation of a turn rate averages out
+        paper): white noise; default 0.5.  At 10 Hz a white perturbation of a turn rate averages out
         before it changes the robot's path, and the critic cannot tell which action was
         better.
     clipped_reference : bool
@@ -180,7 +197,7 @@ class RefineParams:
         the noise, and a failure (``rhat < 0``) pushes ``y`` further out: the output runs
         away and stays saturated.  True measures the perturbation from the clipped output,
         ``yhat - clip(y)``, so noise that the bound swallowed credits nothing, and keeps
-        every consequent mean inside its response's range.
+        every consequent mean inside its response's range.  Default True (the paper: False).
     punish_timeout : bool
         Whether the critic treats a timeout (the episode truncated, or ``max_steps``
         reached, without ``info["success"]``) like a failure: ``r = -1`` and ``p = 0``.
@@ -209,19 +226,19 @@ class RefineParams:
     rate_response_sigma: float = 0.3
     rate_stimulus_mean: float = 0.3
     rate_stimulus_sigma: float = 0.3
-    exploration: float = 0.1
+    exploration: float = 0.3
     gamma: float = 0.95
-    beta: float = 0.1
-    lam: float = 0.1
+    beta: float = 0.5
+    lam: float = 0.8
     min_sigma: float = 1e-3
-    max_step: float = math.inf
-    premise_step: str = "plain"
-    actor_trace: float = 0.0
+    max_step: float = 0.1
+    premise_step: str = "natural"
+    actor_trace: float = 0.9
     critic_terms: int = 0
-    critic_tiles: int = 0
+    critic_tiles: int = 6
     critic_tilings: int = 8
-    clipped_reference: bool = False
-    noise_correlation: float = 0.0
+    clipped_reference: bool = True
+    noise_correlation: float = 0.5
     punish_timeout: bool = True
     time_step: float | None = None
     response_exploration: tuple[float, ...] | None = None
@@ -233,7 +250,8 @@ class RefineParams:
         return cls(rate_response_mean=0.3, rate_response_sigma=0.3, rate_stimulus_mean=0.3,
                    rate_stimulus_sigma=0.3, exploration=0.1, gamma=0.95, beta=0.1, lam=0.1,
                    max_step=math.inf, premise_step="plain", actor_trace=0.0, critic_terms=0,
-                   critic_tiles=0, clipped_reference=False, noise_correlation=0.0,
+                   critic_tiles=0, critic_tilings=8, clipped_reference=False,
+                   noise_correlation=0.0,
                    punish_timeout=True, time_step=None, response_exploration=None)
 
     def per_step(self, dt: float | None) -> RefineParams:
@@ -265,10 +283,6 @@ class RefineParams:
 
     def __post_init__(self) -> None:
         validate(self, _REFINE_CONSTRAINTS, "RefineParams")
-        if self.critic_tiles and self.critic_terms:
-            raise ValueError(f"RefineParams critic_tiles, critic_terms: expected at most one "
-                             f"of them > 0 (tiles replace the critic's features), but got "
-                             f"{self.critic_tiles} and {self.critic_terms}")
 
 
 @dataclass(frozen=True, slots=True)
@@ -373,7 +387,7 @@ class FuzzyAHC:
 
     Notes
     -----
-    With ``params.critic_tiles`` the critic's features are sparse (``critic_tilings``
+    With the tile critic the critic's features are sparse (``critic_tilings``
     nonzero of ``K``): :meth:`forward` returns them as ``(index, value)`` and sums the
     prediction over the active tiles only, and the trace and weight updates touch only the
     tiles active since the traces were last zeroed.  Every other trace is exactly 0 (it was
@@ -397,7 +411,7 @@ class FuzzyAHC:
         self.width = 1.0 / (n - 1) if n > 1 else 1.0
         k += n_stim * n
         self.coder = None
-        if params.critic_tiles:
+        if params.critic_tiles and not n:  # critic_terms > 0 selects the terms' critic
             self.coder = TileCoder(n_stim, params.critic_tiles, params.critic_tilings)
             k = self.coder.size
         self.v = np.zeros(k)
@@ -411,8 +425,8 @@ class FuzzyAHC:
 
         Returns the activations, the critic's features and the critic prediction
         ``p = v . features``.  The features are the normalised firing strengths ``phibar``
-        of shape (K,), followed by the stimulus terms if ``params.critic_terms > 0``; with
-        ``params.critic_tiles > 0`` they are the tile coding of ``x`` instead, given sparse
+        of shape (K,), followed by the stimulus terms if ``params.critic_terms > 0``; otherwise
+        with ``params.critic_tiles > 0`` they are the tile coding of ``x`` instead, given sparse
         as ``(index, value)`` (:meth:`planner.features.TileCoder.sparse`).  They sum to 1.
         """
         f = forward(SkillArrays(*self.arrays), x, self.and_op)

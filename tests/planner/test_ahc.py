@@ -32,11 +32,21 @@ def test_exploration_sigma_follows_the_formula():
     assert exploration_sigma(1e6, k) == 0.0
 
 
-def test_params_default_to_the_papers():
+def _paper(**fields: Any) -> RefineParams:
+    """The paper's values with ``fields`` changed."""
+    return replace(RefineParams.paper(), **fields)
+
+
+def test_params_default_to_the_one_set_of_the_readings():
     p = RefineParams()
     assert (p.rate_response_mean, p.rate_response_sigma) == (0.3, 0.3)
     assert (p.rate_stimulus_mean, p.rate_stimulus_sigma) == (0.3, 0.3)
-    assert (p.exploration, p.gamma, p.beta, p.lam) == (0.1, 0.95, 0.1, 0.1)
+    assert (p.exploration, p.gamma, p.beta, p.lam) == (0.3, 0.95, 0.5, 0.8)
+    assert (p.critic_tiles, p.critic_tilings, p.actor_trace) == (6, 8, 0.9)
+    assert (p.clipped_reference, p.premise_step, p.noise_correlation, p.max_step) == (
+        True, "natural", 0.5, 0.1)
+    assert (p.critic_terms, p.time_step, p.response_exploration) == (0, None, None)
+    assert p.punish_timeout
 
 
 @pytest.mark.parametrize("kw", [{"gamma": 1.5}, {"beta": -0.1}, {"lam": float("nan")},
@@ -58,7 +68,7 @@ def _one_rule_ahc(params: RefineParams, k: int = 3) -> FuzzyAHC:
 
 
 def test_critic_traces_and_weights_follow_ace():
-    params = RefineParams(beta=0.5, lam=0.8, gamma=0.9)
+    params = _paper(beta=0.5, lam=0.8, gamma=0.9)
     ahc = _one_rule_ahc(params)
     phi1 = np.array([1.0, 0.0, 0.0])
     phi2 = np.array([0.0, 0.5, 0.5])
@@ -80,7 +90,7 @@ def test_critic_traces_and_weights_follow_ace():
 
 
 def test_critic_prediction_uses_normalised_firing():
-    ahc = _one_rule_ahc(RefineParams())
+    ahc = _one_rule_ahc(RefineParams.paper())
     ahc.v[:] = [-1.0, 0.0, 1.0]
     x = np.array([[0.1]])
     f, phibar, p = ahc.forward(x)
@@ -121,8 +131,8 @@ def _actor_moves(net, rhat, x0=0.3):
 
 def test_max_step_caps_every_change():
     cap = 1e-4
-    ahc = _one_rule_ahc(RefineParams(max_step=cap))
-    free = _one_rule_ahc(RefineParams())
+    ahc = _one_rule_ahc(_paper(max_step=cap))
+    free = _one_rule_ahc(RefineParams.paper())
     change = {net: max(float(np.abs(m).max()) for m in _actor_moves(net, rhat=1.0))
               for net in (ahc, free)}
     assert change[ahc] == pytest.approx(cap)
@@ -131,13 +141,18 @@ def test_max_step_caps_every_change():
 
 def test_paper_params_are_the_papers():
     p = RefineParams.paper()
-    assert p == RefineParams()
+    assert (p.rate_response_mean, p.rate_response_sigma) == (0.3, 0.3)
+    assert (p.rate_stimulus_mean, p.rate_stimulus_sigma) == (0.3, 0.3)
+    assert (p.exploration, p.gamma, p.beta, p.lam) == (0.1, 0.95, 0.1, 0.1)
     assert (p.premise_step, p.actor_trace, p.max_step) == ("plain", 0.0, math.inf)
+    assert (p.critic_terms, p.critic_tiles, p.noise_correlation) == (0, 0, 0.0)
+    assert not p.clipped_reference and p.time_step is None
+    assert p != RefineParams()
 
 
 def test_natural_premise_step_is_the_plain_one_times_the_inverse_fisher():
-    plain = _one_rule_ahc(RefineParams())
-    natural = _one_rule_ahc(RefineParams(premise_step="natural"))
+    plain = _one_rule_ahc(RefineParams.paper())
+    natural = _one_rule_ahc(_paper(premise_step="natural"))
     moves = {net: _actor_moves(net, rhat=0.5) for net in (plain, natural)}
     s2 = 0.4**2  # every premise width of _one_rule_ahc
     np.testing.assert_allclose(moves[natural][0], s2 * moves[plain][0], atol=1e-15)
@@ -148,7 +163,7 @@ def test_natural_premise_step_is_the_plain_one_times_the_inverse_fisher():
 
 def test_actor_trace_credits_earlier_steps():
     delta = 0.9
-    traced = _one_rule_ahc(RefineParams(actor_trace=delta))
+    traced = _one_rule_ahc(_paper(actor_trace=delta))
     x = np.array([[0.3]])
     f, _, _ = traced.forward(x)
     y = f.y[0].copy()
@@ -158,7 +173,7 @@ def test_actor_trace_credits_earlier_steps():
     for a, b in zip(traced.arrays, before, strict=True):
         np.testing.assert_array_equal(a, b)
     # the next step with the same activations: the trace is delta*(1-delta) g + (1-delta) g
-    plain = _one_rule_ahc(RefineParams())
+    plain = _one_rule_ahc(RefineParams.paper())
     plain.actor(x, f, y + 0.1, y, 0.05, 0.1)  # small enough that no width is floored
     traced.actor(x, f, y + 0.1, y, 0.05, 0.1)
     scale = (1.0 - delta) * (1.0 + delta)
@@ -258,11 +273,12 @@ def test_timeouts_from_the_env_and_from_max_steps():
 def test_timeouts_are_punished_unless_told_otherwise():
     skill = drifting_skill(1, push=-0.4)
     env = BandEnv(1, horizon=10**6)
-    punished = refine(skill, env, max_trials=3, seed=0, max_steps=20)
+    punished = refine(skill, env, max_trials=3, seed=0, max_steps=20,
+                      params=RefineParams.paper())
     assert punished.outcomes == ("timeout",) * 3
     assert min(punished.critic) < 0  # the critic learned to predict the -1
     lenient = refine(skill, env, max_trials=3, seed=0, max_steps=20,
-                     params=RefineParams(punish_timeout=False))
+                     params=_paper(punish_timeout=False))
     assert lenient.outcomes == ("timeout",) * 3
     assert lenient.critic == (0.0, 0.0)  # r = 0 everywhere and p bootstrapped: nothing to learn
     assert lenient.skill == skill  # rhat = 0: the sets do not move either
@@ -376,23 +392,27 @@ def test_bad_arguments():
 
 
 def test_two_stimuli_two_responses_run():
-    result = refine(drifting_skill(2), BandEnv(2), max_trials=5, seed=0)
+    result = refine(drifting_skill(2), BandEnv(2), max_trials=5, seed=0,
+                    params=RefineParams.paper())
     assert result.trials_used == len(result.steps) <= 5
     assert result.skill.arrays().premise_mean.shape == (4, 2)
-    assert len(result.critic) == 4
+    assert len(result.critic) == 4  # one weight per SRU
+    tiled = refine(drifting_skill(2), BandEnv(2), max_trials=5, seed=0)  # the default
+    assert len(tiled.critic) == 8 * 7**2  # one weight per tile
 
 
 def test_trials_do_not_depend_on_max_trials():
     skill = drifting_skill(1)
-    short = refine(skill, BandEnv(1), max_trials=3, seed=0)
-    long = refine(skill, BandEnv(1), max_trials=100, seed=0)
+    paper = RefineParams.paper()  # it takes more than 3 trials here
+    short = refine(skill, BandEnv(1), max_trials=3, seed=0, params=paper)
+    long = refine(skill, BandEnv(1), max_trials=100, seed=0, params=paper)
     assert short.trials_used == 3 and long.trials_used > 3
     assert long.steps[:3] == short.steps[:3]
     assert long.outcomes[:3] == short.outcomes[:3]
 
 
 def test_critic_terms_add_stimulus_features_that_sum_to_one():
-    ahc = _one_rule_ahc(RefineParams(critic_terms=5))
+    ahc = _one_rule_ahc(_paper(critic_terms=5))
     assert ahc.v.shape == (3 + 5,) and ahc.xbar.shape == (8,)
     _, feats, _ = ahc.forward(np.array([[0.3]]))
     assert feats.shape == (8,)
@@ -465,8 +485,9 @@ def test_critic_tiles_see_the_state_through_a_tile_coding():
     here = ahc.forward(np.array([[0.3]]))[2]
     near, far = ahc.forward(np.array([[0.32]]))[2], ahc.forward(np.array([[0.9]]))[2]
     assert here < near < 0.5 * here < 0.0 and far == 0.0
-    with pytest.raises(ValueError, match="at most one"):
-        RefineParams(critic_tiles=4, critic_terms=3)
+    # stimulus terms select the critic over the SRUs and the terms instead of the tiles
+    assert _one_rule_ahc(RefineParams(critic_tiles=4, critic_terms=3)).coder is None
+    assert _one_rule_ahc(RefineParams(critic_tiles=4, critic_terms=3)).v.shape == (3 + 3,)
     with pytest.raises(ValueError, match="critic_tilings"):
         RefineParams(critic_tiles=4, critic_tilings=0)
     assert RefineParams.paper().critic_tiles == 0
