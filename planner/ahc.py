@@ -52,11 +52,15 @@ Readings of the paper taken here (each a decision record in ``docs/readings/refi
   otherwise never be corrected.
 - Outcome of an episode: :func:`planner.binding.episode_outcome`.
 
-Options beyond the paper, all off by default (:meth:`RefineParams.paper` names the paper's
-values): ``clipped_reference`` (the pseudo-error measured from the clipped output, against the
-runaway of the literal reading at a bound), ``premise_step="natural"`` (steps a fraction of a
-set's width), ``critic_terms`` (the critic also sees the stimuli), ``actor_trace`` (the ASE's
-eligibility trace) and ``noise_correlation`` (temporally correlated exploration).  What each
+Options beyond the paper (:meth:`RefineParams.paper` names the paper's values):
+``clipped_reference`` (the pseudo-error measured from the clipped output, against the runaway
+of the literal reading at a bound), ``premise_step="natural"`` (steps a fraction of a set's
+width), ``critic_terms`` (the critic also sees the stimuli), ``critic_tiles`` (the critic
+linear in a tile coding of the stimuli), ``actor_trace`` (the ASE's eligibility trace),
+``noise_correlation`` (temporally correlated exploration), ``max_step`` (a cap on each update)
+and ``time_step`` (gamma and the traces per second).  The default :class:`RefineParams` takes
+several of them (the tile critic, the actor trace, the clipped reference, natural premise
+steps, correlated exploration of 0.3, steps capped) with the paper's rates; what each
 measured, and with which command, is in ``docs/readings/refinement.md``.
 """
 
@@ -65,7 +69,7 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -102,6 +106,7 @@ _REFINE_CONSTRAINTS: dict[str, Any] = {
     "clipped_reference": Boolean(),
     "noise_correlation": Interval(float, 0, 1, closed="left"),
     "punish_timeout": Boolean(),
+    "time_step": [None, Interval(float, 0, None, closed="neither")],
     "response_exploration": [None, Tuple(Interval(float, 0, None),
                                          text="a non-empty sequence of finite numbers >= 0")],
 }
@@ -109,7 +114,15 @@ _REFINE_CONSTRAINTS: dict[str, Any] = {
 
 @dataclass(frozen=True, slots=True)
 class RefineParams:
-    """Parameters of the fuzzy AHC; the defaults are the paper's (falcon.md section 3.2).
+    """Parameters of the fuzzy AHC.
+
+    The defaults are one set for every task (``docs/readings/refinement.md`` section 12):
+    the paper's learning rates (0.3) and discount (0.95) with a critic linear in a tile
+    coding of the stimuli (``critic_tiles=6``, ``beta=0.5``, ``lam=0.8``), the ASE's actor
+    trace (``actor_trace=0.9``), the clipped reference, natural premise steps, an
+    exploration of 0.3 correlated at 0.5 from step to step, and each update capped at
+    0.1.  :meth:`paper` gives the paper's values (falcon.md section 3.2); each field below
+    names the paper's value where it differs.
 
     Parameters
     ----------
@@ -120,31 +133,34 @@ class RefineParams:
         ``alpha_m^s``, ``alpha_sigma^s``: rates of the premise (stimulus) sets.  Paper: 0.3.
     exploration : float
         ``omega``, read as the exploration scale ``k`` of ``sigma_e = k / (1 + exp(2 p))``
-        in normalised response units.  Paper: 0.1.
+        in normalised response units.  Paper: 0.1; default 0.3.
     gamma : float
         Discount of the internal reinforcement.  Paper: 0.95.
     beta : float
-        Critic learning rate.  Paper: 0.1.
+        Critic learning rate.  Paper: 0.1; default 0.5.
     lam : float
-        Critic trace decay ``lambda``.  Paper: 0.1 (the OCR also shows BSA's 0.8).
+        Critic trace decay ``lambda``.  Paper: 0.1 (the OCR also shows BSA's 0.8); default
+        0.8.
     min_sigma : float
         Floor of every set's width after an update, in normalised units.
     max_step : float
         Largest change of any one parameter in one update, in normalised units (the update
-        is clipped elementwise).  Default ``inf``: no clipping, the plain gradient step.
-        The premise gradients grow as ``1 / sigma`` and with the paper's rates of 0.3 a
-        narrow set can jump far in one step; a cap such as 0.05 keeps updates local.
+        is clipped elementwise).  ``inf`` (the paper): no clipping, the plain gradient
+        step; default 0.1.  The premise gradients grow as ``1 / sigma`` and with the
+        paper's rates of 0.3 a narrow set can jump far in one step; a cap keeps updates
+        local.
     premise_step : {"plain", "natural"}
         ``"plain"`` (the paper): ``m <- m - alpha dE/dm``, ``sigma <- sigma - alpha dE/dsigma``.
         ``"natural"``: the steps are preconditioned by the inverse Fisher information of a
         Gaussian set, ``m <- m - alpha sigma^2 dE/dm`` and
         ``sigma <- sigma - alpha (sigma^2 / 2) dE/dsigma``: a step is then a fraction of
         the set's own width, whatever the width (the plain step grows as ``1 / sigma``).
+        Default ``"natural"``.
     actor_trace : float
         ``delta`` of an eligibility trace of the actor in the manner of Barto, Sutton and
         Anderson's ASE: ``E <- delta E + (1 - delta) g(t-1)`` with ``g`` the gradient of
-        ``-(yhat - y) / sigma_e . y`` and ``theta <- theta - alpha rhat(t) E``.  Default 0
-        (the paper: only the step before is credited).
+        ``-(yhat - y) / sigma_e . y`` and ``theta <- theta - alpha rhat(t) E``.  0 (the
+        paper): only the step before is credited; default 0.9.
     critic_terms : int
         0 (the paper's reading, falcon.md 3.2): the critic's features are the SRUs'
         normalised firing strengths only.  ``n > 0`` adds, for every stimulus, ``n``
@@ -156,20 +172,22 @@ class RefineParams:
         changes over the states that decide a failure, and the internal reinforcement
         carries no information about the action taken.
     critic_tiles : int
-        0 (the paper's reading): no tile coding.  ``n > 0``: the critic is linear in a tile
-        coding of the normalised stimuli (:class:`planner.features.TileCoder` with ``n``
-        cells per stimulus and ``critic_tilings`` grids) instead of the SRUs' firing
-        strengths: it sees the state at a resolution of ``1 / (n * critic_tilings)`` of
-        each stimulus' range, as the ACE's fine partition of the state did.  The features
-        sum to 1, so ``beta`` means the same for any ``n``, number of tilings or stimuli.
-        Cannot be combined with ``critic_terms``.
+        0 (the paper's reading): no tile coding; default 6.  ``n > 0``: the critic is
+        linear in a tile coding of the normalised stimuli
+        (:class:`planner.features.TileCoder` with ``n`` cells per stimulus and
+        ``critic_tilings`` grids) instead of the SRUs' firing strengths: it sees the state
+        at a resolution of ``1 / (n * critic_tilings)`` of each stimulus' range, as the
+        ACE's fine partition of the state did.  The features sum to 1, so ``beta`` means
+        the same for any ``n``, number of tilings or stimuli.  Unused when
+        ``critic_terms > 0``: that critic (over the SRUs and stimulus terms) is then the
+        one.
     critic_tilings : int
         Number of displaced grids of the tile coding (``critic_tiles > 0``).
     noise_correlation : float
         ``rho`` in ``[0, 1)``: the exploration's standard normal draws follow
         ``u(t) = rho u(t-1) + sqrt(1 - rho^2) eps(t)`` (restarted at every trial), so each
         step's noise is still ``N(0, sigma_e^2)`` but consecutive steps agree.  0 (the
-        paper): white noise.  At 10 Hz a white perturbation of a turn rate averages out
+        paper): white noise; default 0.5.  At 10 Hz a white perturbation of a turn rate averages out
         before it changes the robot's path, and the critic cannot tell which action was
         better.
     clipped_reference : bool
@@ -179,13 +197,21 @@ class RefineParams:
         the noise, and a failure (``rhat < 0``) pushes ``y`` further out: the output runs
         away and stays saturated.  True measures the perturbation from the clipped output,
         ``yhat - clip(y)``, so noise that the bound swallowed credits nothing, and keeps
-        every consequent mean inside its response's range.
+        every consequent mean inside its response's range.  Default True (the paper: False).
     punish_timeout : bool
         Whether the critic treats a timeout (the episode truncated, or ``max_steps``
         reached, without ``info["success"]``) like a failure: ``r = -1`` and ``p = 0``.
         Without it a binary critic is content with any behaviour that never fails, e.g. a
         robot that stops in the hallway.  False bootstraps ``p`` at a timeout instead.  The
         trial's outcome is ``"timeout"`` either way.
+    time_step : float, optional
+        None (the paper): ``gamma``, ``lam`` and ``actor_trace`` are per control step, so
+        their horizons (``1 / (1 - gamma)`` steps, ...) are as long in seconds as the
+        environment's control period makes them.  A period in seconds: the three are given
+        per ``time_step`` seconds, and on an environment whose control period is ``dt``
+        (``env.unwrapped.dt``) each is taken to the power ``dt / time_step`` per step, so
+        that the critic looks as far ahead, and the traces fade as fast, in seconds at any
+        control rate.  On an environment of period ``time_step`` the values hold unchanged.
     response_exploration : tuple of float, optional
         A factor on the exploration of each response, in the skill's order (None: 1 for
         every response).  0 holds a response: it is never perturbed, so its pseudo-error
@@ -200,20 +226,21 @@ class RefineParams:
     rate_response_sigma: float = 0.3
     rate_stimulus_mean: float = 0.3
     rate_stimulus_sigma: float = 0.3
-    exploration: float = 0.1
+    exploration: float = 0.3
     gamma: float = 0.95
-    beta: float = 0.1
-    lam: float = 0.1
+    beta: float = 0.5
+    lam: float = 0.8
     min_sigma: float = 1e-3
-    max_step: float = math.inf
-    premise_step: str = "plain"
-    actor_trace: float = 0.0
+    max_step: float = 0.1
+    premise_step: str = "natural"
+    actor_trace: float = 0.9
     critic_terms: int = 0
-    critic_tiles: int = 0
+    critic_tiles: int = 6
     critic_tilings: int = 8
-    clipped_reference: bool = False
-    noise_correlation: float = 0.0
+    clipped_reference: bool = True
+    noise_correlation: float = 0.5
     punish_timeout: bool = True
+    time_step: float | None = None
     response_exploration: tuple[float, ...] | None = None
 
     @classmethod
@@ -223,15 +250,39 @@ class RefineParams:
         return cls(rate_response_mean=0.3, rate_response_sigma=0.3, rate_stimulus_mean=0.3,
                    rate_stimulus_sigma=0.3, exploration=0.1, gamma=0.95, beta=0.1, lam=0.1,
                    max_step=math.inf, premise_step="plain", actor_trace=0.0, critic_terms=0,
-                   critic_tiles=0, clipped_reference=False, noise_correlation=0.0,
-                   punish_timeout=True, response_exploration=None)
+                   critic_tiles=0, critic_tilings=8, clipped_reference=False,
+                   noise_correlation=0.0,
+                   punish_timeout=True, time_step=None, response_exploration=None)
+
+    def per_step(self, dt: float | None) -> RefineParams:
+        """These parameters with ``gamma``, ``lam`` and ``actor_trace`` per control step of
+        ``dt`` seconds (``time_step``), and ``time_step`` None; themselves without
+        ``time_step``.
+
+        Raises
+        ------
+        ValueError
+            If ``time_step`` is set and ``dt`` is not a number > 0.
+
+        Examples
+        --------
+        >>> p = RefineParams(gamma=0.9, lam=0.8, actor_trace=0.0, time_step=0.1).per_step(0.05)
+        >>> round(p.gamma, 6), round(p.lam, 6), p.actor_trace, p.time_step
+        (0.948683, 0.894427, 0.0, None)
+        """
+        if self.time_step is None:
+            return self
+        if (isinstance(dt, bool) or not isinstance(dt, (int, float)) or not math.isfinite(dt)
+                or dt <= 0):
+            raise ValueError(f"RefineParams time_step: expected the environment's control "
+                             f"period (env.unwrapped.dt, a number > 0 in seconds), but got "
+                             f"{dt!r}")
+        e = float(dt) / self.time_step
+        return replace(self, gamma=self.gamma ** e, lam=self.lam ** e,
+                       actor_trace=self.actor_trace ** e, time_step=None)
 
     def __post_init__(self) -> None:
         validate(self, _REFINE_CONSTRAINTS, "RefineParams")
-        if self.critic_tiles and self.critic_terms:
-            raise ValueError(f"RefineParams critic_tiles, critic_terms: expected at most one "
-                             f"of them > 0 (tiles replace the critic's features), but got "
-                             f"{self.critic_tiles} and {self.critic_terms}")
 
 
 @dataclass(frozen=True, slots=True)
@@ -333,10 +384,19 @@ class FuzzyAHC:
         Critic weights, starting at 0.
     xbar : ndarray of shape (K,)
         Critic eligibility traces.
+
+    Notes
+    -----
+    With the tile critic the critic's features are sparse (``critic_tilings``
+    nonzero of ``K``): :meth:`forward` returns them as ``(index, value)`` and sums the
+    prediction over the active tiles only, and the trace and weight updates touch only the
+    tiles active since the traces were last zeroed.  Every other trace is exactly 0 (it was
+    zeroed and never fed), where the dense update would leave it and its weight unchanged,
+    so the sparse updates compute the same floats as the dense ones.
     """
 
     __slots__ = ("and_op", "arrays", "centres", "coder", "etrace", "floor", "params", "rates",
-                 "v", "width", "xbar")
+                 "seen", "touched", "v", "width", "xbar")
 
     def __init__(self, arrays: Any, and_op: str, params: RefineParams) -> None:
         self.arrays = [np.array(a, dtype=np.float64) for a in arrays]
@@ -351,26 +411,28 @@ class FuzzyAHC:
         self.width = 1.0 / (n - 1) if n > 1 else 1.0
         k += n_stim * n
         self.coder = None
-        if params.critic_tiles:
+        if params.critic_tiles and not n:  # critic_terms > 0 selects the terms' critic
             self.coder = TileCoder(n_stim, params.critic_tiles, params.critic_tilings)
             k = self.coder.size
         self.v = np.zeros(k)
         self.xbar = np.zeros(k)
+        self.seen = np.zeros(k, dtype=bool)  # tiles fed to the trace since the last reset
+        self.touched = np.zeros(0, dtype=np.int64)  # their indices
         self.etrace = [np.zeros_like(a) for a in self.arrays]
 
-    def forward(self, x: np.ndarray) -> tuple[Forward, np.ndarray, float]:
+    def forward(self, x: np.ndarray) -> tuple[Forward, Any, float]:
         """Forward pass on one sample ``x`` of shape (1, p).
 
-        Returns the activations, the critic's features (the normalised firing strengths
-        ``phibar`` of shape (K,), followed by the stimulus terms if
-        ``params.critic_terms > 0``; the tile coding of ``x`` instead if
-        ``params.critic_tiles > 0``; they sum to 1) and the critic prediction
-        ``p = v . features``.
+        Returns the activations, the critic's features and the critic prediction
+        ``p = v . features``.  The features are the normalised firing strengths ``phibar``
+        of shape (K,), followed by the stimulus terms if ``params.critic_terms > 0``; otherwise
+        with ``params.critic_tiles > 0`` they are the tile coding of ``x`` instead, given sparse
+        as ``(index, value)`` (:meth:`planner.features.TileCoder.sparse`).  They sum to 1.
         """
         f = forward(SkillArrays(*self.arrays), x, self.and_op)
         if self.coder is not None:
-            phi = self.coder.features(x[0])
-            return f, phi, float(self.v @ phi)
+            index, value = self.coder.sparse(x[0])
+            return f, (index, value), float(self.v[index] @ value)
         w = f.weights[0]
         phibar = w / w.sum()
         if self.centres.size:
@@ -383,14 +445,28 @@ class FuzzyAHC:
     def reset_traces(self) -> None:
         """Zero the critic's (and actor's) traces (start of a trial)."""
         self.xbar[:] = 0.0
+        self.seen[self.touched] = False
+        self.touched = self.touched[:0]
         for e in self.etrace:
             e[:] = 0.0
 
-    def trace(self, phibar: np.ndarray) -> None:
-        """Add the state of the step being taken: ``xbar <- lambda xbar + (1 - lambda) phibar``."""
+    def trace(self, phibar: Any) -> None:
+        """Add the state of the step being taken: ``xbar <- lambda xbar + (1 - lambda) phibar``.
+
+        ``phibar`` is the features as :meth:`forward` returns them (sparse with tiles).
+        """
         lam = self.params.lam
-        self.xbar *= lam
-        self.xbar += (1.0 - lam) * phibar
+        if self.coder is None:
+            self.xbar *= lam
+            self.xbar += (1.0 - lam) * phibar
+            return
+        index, value = phibar
+        new = index[~self.seen[index]]
+        if new.size:
+            self.seen[new] = True
+            self.touched = np.concatenate([self.touched, new])
+        self.xbar[self.touched] *= lam
+        self.xbar[index] += (1.0 - lam) * value
 
     def critic(self, r: float, p_new: float, p_old: float) -> float:
         """Internal reinforcement ``rhat = r + gamma p_new - p_old``; ``v += beta rhat xbar``.
@@ -398,7 +474,11 @@ class FuzzyAHC:
         Pass ``p_new = 0`` at the end of a terminated episode.
         """
         rhat = r + self.params.gamma * p_new - p_old
-        self.v += self.params.beta * rhat * self.xbar
+        if self.coder is None:
+            self.v += self.params.beta * rhat * self.xbar
+        else:  # the other traces are 0
+            t = self.touched
+            self.v[t] += self.params.beta * rhat * self.xbar[t]
         return rhat
 
     def actor(self, x: np.ndarray, fwd: Forward, yhat: np.ndarray, y: np.ndarray, sigma: float,
@@ -456,7 +536,8 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
     max_trials : int
         Upper limit of trials (the paper: 100).
     params : RefineParams, optional
-        The AHC's rates; default the paper's.
+        The AHC's rates; default ``RefineParams()``.  With ``params.time_step`` the
+        environment must declare its control period as ``env.unwrapped.dt`` (seconds).
     seed : int, optional
         Seed of the test (an integer >= 0): ``SeedSequence(seed)`` spawns one stream for the
         exploration noise and one that draws the reset seed of every trial.  None draws
@@ -485,6 +566,8 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
     max_trials = check_count(max_trials, "max_trials", False)  # type: ignore[assignment]
     max_steps = check_count(max_steps, "max_steps", True)
     binding = bind_for_refine(skill, env)
+    if params.time_step is not None:
+        params = params.per_step(getattr(env.unwrapped, "dt", None))
     ss, seed_value = seed_sequence(seed)
     noise_ss, env_ss = ss.spawn(2)
     rng = np.random.default_rng(noise_ss)
