@@ -167,6 +167,15 @@ def _ticker(name: str, progress: bool, planned: Mapping[str, int]
     return bar, bar.close
 
 
+def _with_hook(tick: Callable[[str, int], object], hook: Callable[[str, str, int], object],
+               name: str) -> Callable[[str, int], None]:
+    """``progress(stage, n)`` that calls ``tick(stage, n)``, then ``hook(name, stage, n)``."""
+    def both(stage: str, n: int) -> None:
+        tick(stage, n)
+        hook(name, stage, n)
+    return both
+
+
 def reproduce(
     out: Path,
     *,
@@ -177,6 +186,7 @@ def reproduce(
     progress: bool = True,
     config: object = None,
     experiments: Sequence[str] | None = None,
+    stage_hook: Callable[[str, str, int], object] | None = None,
 ) -> dict[str, object]:
     """Run every experiment the project has (:data:`EXPERIMENTS`) and write their files.
 
@@ -198,6 +208,12 @@ def reproduce(
         or a dict from experiment name to its config.
     experiments : sequence of str, optional
         The experiments to run (default all, in order).
+    stage_hook : callable, optional
+        ``stage_hook(experiment, stage, n)`` after each piece of work, with the experiment's
+        own ``progress(stage, n)`` (beside the bar); then ``(experiment, "end of run", 1)``
+        when its ``run`` returns, ``(experiment, "files", 1)`` once its files are written
+        and ``("reproduce", "summary and report", 1)`` once ``summary.json`` and
+        ``report.md`` are (``benchmarks/stages.py`` times the stages from these calls).
 
     Returns
     -------
@@ -217,13 +233,19 @@ def reproduce(
         for name, cfg in configs.items():
             module = EXPERIMENTS[name].load()
             tick, close = _ticker(name, progress, module.planned_stages(cfg))
+            if stage_hook is not None:
+                tick = _with_hook(tick, stage_hook, name)
             t0 = time.perf_counter()
             try:
                 results[name] = module.run(cfg, seed=seed, executor=executor, progress=tick)
             finally:
                 close()
+            if stage_hook is not None:
+                stage_hook(name, "end of run", 1)
             module.write(results[name], out / name)
             times[name] = time.perf_counter() - t0
+            if stage_hook is not None:
+                stage_hook(name, "files", 1)
     finally:
         executor.shutdown(wait=True)
     wall = time.perf_counter() - start
@@ -243,6 +265,8 @@ def reproduce(
     write_text(out / "summary.json", json.dumps(summary, indent=2, allow_nan=False) + "\n")
     write_report(results, out / "report.md", seed=seed, quick=quick, wall_time_s=wall,
                  times=times)
+    if stage_hook is not None:
+        stage_hook("reproduce", "summary and report", 1)
     return summary  # type: ignore[return-value]
 
 

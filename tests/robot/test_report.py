@@ -202,3 +202,39 @@ def test_progress_bars_have_a_total_before_the_run_and_grow_past_the_plan():
                            (experiment3, experiment3.Exp3Config.quick())):
         assert sum(module.planned_stages(config).values()) > 3, module.__name__
     assert experiment3.planned_stages(experiment3.Exp3Config.quick())["tests"] == 3
+
+
+def test_stage_hook_sees_every_stage_then_the_files(tmp_path, monkeypatch):
+    """reproduce's stage_hook gets the experiment's progress calls, its end of run, its
+    files and the summary at the end, in that order (benchmarks/stages.py times them)."""
+    from robot.experiments import report
+
+    calls = []
+
+    class Fake:
+        @staticmethod
+        def planned_stages(cfg):
+            return {"a": 2}
+
+        @staticmethod
+        def run(cfg, *, seed, executor, progress):
+            progress("a", 1)
+            progress("a", 1)
+            return FakeResult()
+
+        @staticmethod
+        def write(result, out):
+            calls.append(("write",))
+
+    class FakeResult:
+        def summary(self):
+            return {"x": 1}
+
+    monkeypatch.setattr(report, "_configs", lambda quick, config, experiments: {"fake": None})
+    experiment = type("E", (), {"load": lambda self: Fake})()
+    monkeypatch.setattr(report, "EXPERIMENTS", {"fake": experiment})
+    monkeypatch.setattr(report, "write_report", lambda *a, **k: None)
+    report.reproduce(tmp_path, workers=0, progress=False,
+                     stage_hook=lambda e, s, n: calls.append((e, s, n)))
+    assert calls == [("fake", "a", 1), ("fake", "a", 1), ("fake", "end of run", 1), ("write",),
+                     ("fake", "files", 1), ("reproduce", "summary and report", 1)]
