@@ -62,6 +62,10 @@ _BLOCK_CELLS = 16000
 #: ``|x - m| / sigma`` is clipped here before squaring: ``exp(-1e300)`` is 0 to any float, and
 #: the square stays finite even summed over many stimuli, so any finite input has a finite output
 Z_MAX = 1e150
+# samples x SRUs from which forward computes min AND one stimulus at a time, and the
+# elements of z per block there (256 KiB of float64 temporaries)
+_BY_STIMULUS = 256
+_BY_STIMULUS_CELLS = 16384
 
 
 class SkillArrays(NamedTuple):
@@ -307,17 +311,59 @@ def forward(arrays: SkillArrays, X: Any, and_op: str = "min") -> Forward:
         raise ValueError(f"and_op: expected one of {AND_OPS}, but got {and_op!r}")
     pm, ps, cm, cs = arrays
     X = as_real_array(X, "forward X")
-    with np.errstate(over="ignore"):
-        z = (X[:, None, :] - pm[None, :, :]) / ps[None, :, :]
-    np.clip(z, -Z_MAX, Z_MAX, out=z)  # keep z^2 finite for any finite input
-    z2 = z * z
-    if and_op == "min":
-        win = np.argmax(z2, axis=2)
-        L = -np.take_along_axis(z2, win[:, :, None], axis=2)[:, :, 0]
+    if and_op == "min" and X.ndim == 2 and np.ndim(pm) == 2 and np.ndim(ps) == 2 \
+            and X.size * np.shape(pm)[0] >= _BY_STIMULUS and X.shape[1] == np.shape(pm)[1] > 0:
+        z, L, win = _min_by_stimulus(X, np.asarray(pm), np.asarray(ps))
     else:
-        win = None
-        L = -z2.sum(axis=2)
+        with np.errstate(over="ignore"):
+            z = (X[:, None, :] - pm[None, :, :]) / ps[None, :, :]
+        # clipped to [-Z_MAX, Z_MAX] (as np.clip, NaN kept): z^2 is finite for finite input
+        np.minimum(np.maximum(z, -Z_MAX, out=z), Z_MAX, out=z)
+        z2 = z * z
+        if and_op == "min":
+            win = np.argmax(z2, axis=2)
+            L = -np.maximum.reduce(z2, axis=2)  # the value at win (NaN where a NaN won)
+        else:
+            win = None
+            L = -z2.sum(axis=2)
     W = np.exp(L - L.max(axis=1, keepdims=True))
     S = W @ cs
     y = (W @ (cm * cs)) / S
     return Forward(z, L, W, win, S, y)
+
+
+def _min_by_stimulus(X: FloatArray, pm: FloatArray, ps: FloatArray
+                     ) -> tuple[FloatArray, FloatArray, IntArray]:
+    """:func:`forward`'s ``z``, ``L`` and winners for min AND, computed one stimulus at a
+    time on ``(rows, K)`` arrays (numpy's loops over the short stimulus axis are slow), over
+    blocks of rows whose temporaries stay in cache.  Every value is the same operation on
+    the same operands as in :func:`forward`'s general path, so the results are equal."""
+    n, p = X.shape
+    K = pm.shape[0]
+    dtype = np.result_type(X, pm, ps)
+    z = np.empty((n, K, p), dtype=dtype)
+    top = np.empty((n, K), dtype=dtype)
+    win = np.zeros((n, K), dtype=np.intp)
+    rows = max(1, _BY_STIMULUS_CELLS // (K * p))
+    zt = np.empty((p, min(rows, n), K), dtype=dtype)
+    z2 = np.empty_like(zt)
+    pmt, pst = pm.T, ps.T
+    for a in range(0, n, rows):
+        b = min(n, a + rows)
+        zb, z2b, tb, wb = zt[:, :b - a], z2[:, :b - a], top[a:b], win[a:b]
+        with np.errstate(over="ignore"):
+            for i in range(p):
+                np.subtract(X[a:b, i, None], pmt[i], out=zb[i])
+                np.divide(zb[i], pst[i], out=zb[i])
+        # clipped to [-Z_MAX, Z_MAX] (as np.clip, NaN kept): z^2 is finite for finite input
+        np.minimum(np.maximum(zb, -Z_MAX, out=zb), Z_MAX, out=zb)
+        np.multiply(zb, zb, out=z2b)
+        np.copyto(tb, z2b[0])
+        for i in range(1, p):
+            np.copyto(wb, i, where=z2b[i] > tb)  # strictly: the first of equal largest wins
+            np.maximum(tb, z2b[i], out=tb)
+        if np.isnan(tb).any():  # argmax's NaN: the first NaN wins
+            wb[...] = np.argmax(z2b, axis=0)
+            tb[...] = np.take_along_axis(z2b, wb[None], axis=0)[0]
+        z[a:b] = zb.transpose(1, 2, 0)
+    return z, np.negative(top, out=top), win

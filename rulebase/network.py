@@ -63,15 +63,16 @@ def gradients(
     g_cm = cs * (f.weights.T @ G)  # sum_n w_nk G_no s_ko
     diff = cm[None, :, :] - f.y[:, None, :]  # (n, K, q)
     WG = f.weights[:, :, None] * G[:, None, :]  # (n, K, q)
-    g_cs = (WG * diff).sum(axis=0)
+    WGd = WG * diff
+    g_cs = WGd.sum(axis=0)
     # back to the log firing: dE/dL_k = sum_o G_o s_ko w_k (c_ko - y_o)
-    dL = (WG * diff * cs[None, :, :]).sum(axis=2)  # (n, K)
+    dL = (WGd * cs[None, :, :]).sum(axis=2)  # (n, K)
     # premises
     coef = dL[:, :, None] * (2.0 / ps[None, :, :])  # (n, K, p)
     if f.winner_stimulus is not None:
-        mask = np.zeros_like(f.z)
-        np.put_along_axis(mask, f.winner_stimulus[:, :, None], 1.0, axis=2)
-        coef = coef * mask
-    g_pm = (coef * f.z).sum(axis=0)
-    g_ps = (coef * f.z * f.z).sum(axis=0)
+        # 1.0 at the stimulus of each SRU's minimum membership, 0.0 elsewhere
+        coef = coef * (f.winner_stimulus[:, :, None] == np.arange(f.z.shape[2]))
+    cz = coef * f.z
+    g_pm = cz.sum(axis=0)
+    g_ps = (cz * f.z).sum(axis=0)
     return SkillArrays(g_pm, g_ps, g_cm, g_cs)

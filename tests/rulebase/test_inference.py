@@ -204,3 +204,72 @@ def test_a_rule_centred_on_the_input_with_the_narrowest_width_fires_fully():
 def test_complex_input_to_forward_is_rejected():
     with pytest.raises(TypeError, match=r"forward X: expected real numbers, but got complex"):
         forward(random_arrays(0), np.array([[0.5 + 1j, 0.1, 0.2]]))
+
+
+def _reference_forward(arrays: SkillArrays, X: np.ndarray, and_op: str):
+    """forward's operations on (n, K, p) arrays, as written before the by-stimulus path."""
+    pm, ps, cm, cs = arrays
+    with np.errstate(over="ignore", invalid="ignore"):
+        z = (X[:, None, :] - pm[None, :, :]) / ps[None, :, :]
+    np.clip(z, -Z_MAX, Z_MAX, out=z)
+    z2 = z * z
+    if and_op == "min":
+        win = np.argmax(z2, axis=2)
+        L = -np.take_along_axis(z2, win[:, :, None], axis=2)[:, :, 0]
+    else:
+        win, L = None, -z2.sum(axis=2)
+    W = np.exp(L - L.max(axis=1, keepdims=True))
+    S = W @ cs
+    return z, L, W, win, S, (W @ (cm * cs)) / S
+
+
+def _reference_gradients(arrays: SkillArrays, f, dY: np.ndarray):
+    """network.gradients' operations with the mask built by put_along_axis."""
+    _pm, ps, cm, cs = arrays
+    G = dY / f.S
+    g_cm = cs * (f.weights.T @ G)
+    diff = cm[None, :, :] - f.y[:, None, :]
+    WG = f.weights[:, :, None] * G[:, None, :]
+    g_cs = (WG * diff).sum(axis=0)
+    dL = (WG * diff * cs[None, :, :]).sum(axis=2)
+    coef = dL[:, :, None] * (2.0 / ps[None, :, :])
+    if f.winner_stimulus is not None:
+        mask = np.zeros_like(f.z)
+        np.put_along_axis(mask, f.winner_stimulus[:, :, None], 1.0, axis=2)
+        coef = coef * mask
+    return (coef * f.z).sum(axis=0), (coef * f.z * f.z).sum(axis=0), g_cm, g_cs
+
+
+@pytest.mark.parametrize("and_op", ["min", "product"])
+def test_forward_and_gradients_are_bit_identical_to_the_plain_formulas(and_op):
+    """Both paths of forward (one stimulus at a time for larger min-AND inputs) and the
+    gradients give the same bits as the plain (n, K, p) formulas, with ties, NaN and
+    infinities in the input, one SRU or one stimulus, and blocks of rows."""
+    from rulebase.network import gradients
+
+    rng = np.random.default_rng(3)
+    for trial in range(60):
+        k, p = int(rng.integers(1, 60)), int(rng.integers(1, 6))
+        n = int(rng.choice([1, 2, 7, 64, 300]))
+        a = random_arrays(trial, k=k, p=p, q=int(rng.integers(1, 3)), shared=False)
+        X = rng.normal(size=(n, p))
+        if trial % 3 == 0:
+            X = np.round(X)  # ties between stimuli
+            a = SkillArrays(np.round(a[0]), np.ones_like(a[1]), a[2], a[3])
+        if trial % 4 == 1:
+            X[rng.integers(0, n), rng.integers(0, p)] = np.nan
+        if trial % 5 == 2:
+            X[rng.integers(0, n), rng.integers(0, p)] = -np.inf
+        dY = rng.normal(size=(n, a[2].shape[1]))
+        with np.errstate(all="ignore"):
+            f = forward(a, X, and_op)
+            ref = _reference_forward(a, X, and_op)
+            g, g_ref = gradients(a, X, dY, and_op, fwd=f), _reference_gradients(a, f, dY)
+        for got, want in zip(f, ref, strict=True):
+            if want is None:
+                assert got is None
+            else:
+                assert got.shape == want.shape and got.dtype == want.dtype
+                assert got.tobytes() == want.tobytes(), (trial, k, p, n)
+        for got, want in zip(g, g_ref, strict=True):
+            assert got.tobytes() == want.tobytes(), (trial, k, p, n)
