@@ -38,7 +38,8 @@ from rulebase.skill import Skill
 
 from .ahc import RefineParams, RefineResult, bind_for_refine, refine
 
-__all__ = ["InlineExecutor", "SweepStats", "make_executor", "run_tests", "sweep_seeds"]
+__all__ = ["InlineExecutor", "PendingSweep", "SweepStats", "make_executor", "run_tests",
+           "start_tests", "sweep_seeds"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -234,14 +235,17 @@ _RUN_TESTS_CONSTRAINTS = {"n_tests": Interval(int, 1, None), "max_trials": Inter
                           "seed": Interval(int, 0, None)}
 
 
-def run_tests(skill: Skill, env_factory: Callable[[], Any], *, n_tests: int, seed: int,
+def start_tests(skill: Skill, env_factory: Callable[[], Any], *, n_tests: int, seed: int,
               max_trials: int = 100, options: dict[str, Any] | None = None,
               params: RefineParams | None = None, max_steps: int | None = None,
               executor: cf.Executor | None = None, workers: int | None = None,
               chunk_size: int | None = None,
               progress: Callable[[int], Any] | None = None,
               keep_skills: bool = False) -> SweepStats:
-    """Run ``n_tests`` independent seeded tests of :func:`~planner.ahc.refine`.
+    """Submit ``n_tests`` independent seeded tests of :func:`~planner.ahc.refine` to
+    ``executor`` and return at once; :meth:`PendingSweep.result` waits for them and gives
+    what :func:`run_tests` gives.  Several sweeps started before any is collected share the
+    executor's workers (the figures are the same: every test has its own seed).
 
     Parameters
     ----------
@@ -257,8 +261,8 @@ def run_tests(skill: Skill, env_factory: Callable[[], Any], *, n_tests: int, see
     max_trials, options, params, max_steps
         Passed to :func:`~planner.ahc.refine`.
     executor : concurrent.futures.Executor, optional
-        Where to run; it is not shut down.  Default: ``make_executor(workers)`` for the
-        duration of the call (a process pool; ``workers=0`` is serial).
+        Where to run; it is not shut down.  Default: ``make_executor(workers)``, shut down
+        when :meth:`PendingSweep.result` returns (a process pool; ``workers=0`` is serial).
     workers : int, optional
         Worker count of the default executor.
     chunk_size : int, optional
@@ -271,7 +275,7 @@ def run_tests(skill: Skill, env_factory: Callable[[], Any], *, n_tests: int, see
 
     Returns
     -------
-    SweepStats
+    PendingSweep
     """
     checked = validate({"n_tests": n_tests, "max_trials": max_trials, "seed": seed},
                        _RUN_TESTS_CONSTRAINTS)
@@ -301,21 +305,69 @@ def run_tests(skill: Skill, env_factory: Callable[[], Any], *, n_tests: int, see
             chunk_size = max(1, math.ceil(n_tests / (16 * n_workers)))
         futures = {ex.submit(_run_chunk, skill, env_factory, list(c), [seeds[i] for i in c],
                              kwargs): c for c in _chunks(int(n_tests), int(chunk_size))}
-        results: dict[int, RefineResult] = {}
-        for fut in cf.as_completed(futures):
-            c = futures[fut]
-            for i, r in zip(c, fut.result(), strict=True):
-                results[i] = r
-            if progress is not None:
-                progress(len(c))
-    finally:
+    except BaseException:
         if own:
             ex.shutdown(wait=True, cancel_futures=True)
-    ordered = tuple(results[i] for i in range(int(n_tests)))
-    used = np.array([r.trials_used for r in ordered if r.success], dtype=np.float64)
-    rate = used.size / len(ordered)
-    mean = float(used.mean()) if used.size else math.nan
-    var = float(used.var(ddof=0)) if used.size else math.nan
-    skills = tuple(r.skill if r.success else None for r in ordered) if keep_skills else None
-    return SweepStats(ordered, rate, mean, var, int(n_tests), int(max_trials), int(seed),
-                      skills)
+        raise
+    return PendingSweep(futures, ex if own else None, int(n_tests), int(max_trials), int(seed),
+                        keep_skills, progress)
+
+
+class PendingSweep:
+    """The submitted tests of one sweep (:func:`start_tests`); :meth:`result` collects them."""
+
+    def __init__(self, futures: dict[cf.Future, range], own: cf.Executor | None, n_tests: int,
+                 max_trials: int, seed: int, keep_skills: bool,
+                 progress: Callable[[int], Any] | None) -> None:
+        self._futures = futures
+        self._own = own
+        self._args = (n_tests, max_trials, seed, keep_skills)
+        self._progress = progress
+        self._stats: SweepStats | None = None
+
+    def result(self) -> SweepStats:
+        """Wait for every test and return the sweep's :class:`SweepStats` (the same value
+        on every call)."""
+        if self._stats is not None:
+            return self._stats
+        n_tests, max_trials, seed, keep_skills = self._args
+        results: dict[int, RefineResult] = {}
+        try:
+            for fut in cf.as_completed(self._futures):
+                c = self._futures[fut]
+                for i, r in zip(c, fut.result(), strict=True):
+                    results[i] = r
+                if self._progress is not None:
+                    self._progress(len(c))
+        finally:
+            if self._own is not None:
+                self._own.shutdown(wait=True, cancel_futures=True)
+                self._own = None
+        ordered = tuple(results[i] for i in range(n_tests))
+        used = np.array([r.trials_used for r in ordered if r.success], dtype=np.float64)
+        rate = used.size / len(ordered)
+        mean = float(used.mean()) if used.size else math.nan
+        var = float(used.var(ddof=0)) if used.size else math.nan
+        skills = tuple(r.skill if r.success else None for r in ordered) if keep_skills else None
+        self._stats = SweepStats(ordered, rate, mean, var, n_tests, max_trials, seed, skills)
+        return self._stats
+
+
+def run_tests(skill: Skill, env_factory: Callable[[], Any], *, n_tests: int, seed: int,
+              max_trials: int = 100, options: dict[str, Any] | None = None,
+              params: RefineParams | None = None, max_steps: int | None = None,
+              executor: cf.Executor | None = None, workers: int | None = None,
+              chunk_size: int | None = None,
+              progress: Callable[[int], Any] | None = None,
+              keep_skills: bool = False) -> SweepStats:
+    """Run ``n_tests`` independent seeded tests of :func:`~planner.ahc.refine`: the
+    arguments of :func:`start_tests`, whose sweep this waits for.
+
+    Returns
+    -------
+    SweepStats
+    """
+    return start_tests(skill, env_factory, n_tests=n_tests, seed=seed, max_trials=max_trials,
+                       options=options, params=params, max_steps=max_steps,
+                       executor=executor, workers=workers, chunk_size=chunk_size,
+                       progress=progress, keep_skills=keep_skills).result()

@@ -57,7 +57,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from planner import InlineExecutor, RefineParams
-from planner.sweep import SweepStats
+from planner.sweep import PendingSweep, SweepStats
 from rulebase import Skill, SkillGraph, SkillLearner
 from rulebase.constraints import Interval, Options, check, validate
 from rulebase.resolution import resolution_provenance
@@ -90,8 +90,8 @@ from .stages import (
     hallway_env,
     no_progress,
     rbt,
-    refinement_tests,
     spawn_seeds,
+    start_refinement_tests,
 )
 
 __all__ = [
@@ -536,8 +536,20 @@ class FinalChoice:
                 "greedy_zigzag": self.greedy_zigzag, "tests_checked": self.tests_checked}
 
 
+def _greedy_episode(skill: Skill, factory: Callable[[], gym.Env], seed: int, angle: float,
+                    max_steps: int | None) -> EpisodeResult:
+    """One greedy episode of ``skill`` from ``angle`` in a fresh environment (module level:
+    runs in any executor)."""
+    env = factory()
+    try:
+        return run_episode(skill, env, seed=seed, options={"start_angle_deg": angle},
+                           max_steps=max_steps)
+    finally:
+        env.close()
+
+
 def final_skill(runs: Mapping[float, SweepStats], env: gym.Env, config: Exp1Config,
-                seed: int) -> FinalChoice | None:
+                seed: int, executor: cf.Executor | None = None) -> FinalChoice | None:
     """The refined 8-SRU skill that the later stages use (the other angles, Table I).
 
     ``runs`` maps start angles to the refinement statistics of the 8 SRUs from there, in
@@ -548,30 +560,39 @@ def final_skill(runs: Mapping[float, SweepStats], env: gym.Env, config: Exp1Conf
     over the angles it passes from), then comes first (angle by angle, in test order, so it
     does not depend on the executor).  A test succeeds on a learning trial, with exploration
     on, and its tuned skill (the parameters after that trial) need not pass without it.
+    With ``executor``, the greedy episodes run there, each in a fresh environment of
+    ``config`` (an episode depends only on its seed and start, so the choice is the same).
     """
     best: tuple[tuple[int, float], dict[str, object]] | None = None
     checked = 0
     angles = (*config.angles, *config.other_angles)
-    for angle, stats in runs.items():
-        for i, r in enumerate(stats.results):
-            if not r.success or r.skill is None:
-                continue
-            checked += 1
-            eps = {f"{a:g}": run_episode(r.skill, env, seed=seed, options={"start_angle_deg": a},
-                                         max_steps=config.max_steps) for a in angles}
-            passed = [e for e in eps.values() if e.success]
-            sweep = float(np.mean([e.sweep for e in passed])) if passed else math.inf
-            key = (-len(passed), sweep)
-            if best is None or key < best[0]:
-                row = {"skill": r.skill, "start_angle_deg": angle, "test": i,
-                       "trials_used": r.trials_used,
-                       "greedy_outcomes": MappingProxyType(
-                           {a: "success" if e.success else "failure" for a, e in eps.items()}),
-                       "greedy_pass": len(passed) == len(angles),
-                       "greedy_sweep_m": sweep if passed else None,
-                       "greedy_zigzag": (float(np.mean([e.zigzag for e in passed]))
-                                         if passed else None)}
-                best = (key, row)
+    tuned = [(angle, i, r) for angle, stats in runs.items()
+             for i, r in enumerate(stats.results) if r.success and r.skill is not None]
+    if executor is not None:
+        factory = config.env_factory()
+        pending = [[executor.submit(_greedy_episode, r.skill, factory, seed, a, config.max_steps)
+                    for a in angles] for _, _, r in tuned]
+        episodes = [[f.result() for f in row] for row in pending]
+    else:
+        episodes = [[run_episode(r.skill, env, seed=seed, options={"start_angle_deg": a},
+                                 max_steps=config.max_steps) for a in angles]
+                    for _, _, r in tuned]
+    for (angle, i, r), row_eps in zip(tuned, episodes, strict=True):
+        checked += 1
+        eps = {f"{a:g}": e for a, e in zip(angles, row_eps, strict=True)}
+        passed = [e for e in eps.values() if e.success]
+        sweep = float(np.mean([e.sweep for e in passed])) if passed else math.inf
+        key = (-len(passed), sweep)
+        if best is None or key < best[0]:
+            row = {"skill": r.skill, "start_angle_deg": angle, "test": i,
+                   "trials_used": r.trials_used,
+                   "greedy_outcomes": MappingProxyType(
+                       {a: "success" if e.success else "failure" for a, e in eps.items()}),
+                   "greedy_pass": len(passed) == len(angles),
+                   "greedy_sweep_m": sweep if passed else None,
+                   "greedy_zigzag": (float(np.mean([e.zigzag for e in passed]))
+                                     if passed else None)}
+            best = (key, row)
     return None if best is None else FinalChoice(**best[1], tests_checked=checked)
 
 
@@ -730,29 +751,34 @@ def run(config: Exp1Config, *, seed: int = 0, executor: cf.Executor | None = Non
         tick("levels", 1)
 
         # 5. AHC refinement of the small levels
-        def tests(skill: Skill, n: int, seed: int, angle: float) -> SweepStats:
-            return refinement_tests(skill, make, n_tests=n, seed=seed,
-                                    max_trials=config.max_trials, params=config.refine_params,
-                                    max_steps=config.max_steps, executor=ex,
-                                    start_angle_deg=angle)
+        def tests(skill: Skill, n: int, seed: int, angle: float) -> PendingSweep:
+            return start_refinement_tests(skill, make, n_tests=n, seed=seed,
+                                          max_trials=config.max_trials,
+                                          params=config.refine_params,
+                                          max_steps=config.max_steps, executor=ex,
+                                          start_angle_deg=angle)
 
+        # every sweep is submitted before any is collected, so that they share the workers
+        pending = {(n, angle): tests(levels[n], config.n_tests,
+                                     s_tests + 1000 * n + int(angle) % 360, angle)
+                   for n in config.refine_levels if n in levels for angle in config.angles}
         refinement, refined = [], {}
-        for n in (n for n in config.refine_levels if n in levels):
-            for angle in config.angles:
-                stats = tests(levels[n], config.n_tests, s_tests + 1000 * n + int(angle) % 360,
-                              angle)
-                refined[(n, angle)] = stats
-                refinement.append(RefinementRow(n, angle, SweepFigures.of(stats)))
-                tick("refinement", 1)
+        for (n, angle), sweep in pending.items():
+            stats = sweep.result()
+            refined[(n, angle)] = stats
+            refinement.append(RefinementRow(n, angle, SweepFigures.of(stats)))
+            tick("refinement", 1)
         # 6. the refined 8-SRU skill from other angles
         runs8 = {a: refined[(8, a)] for a in config.angles if (8, a) in refined}
-        choice = final_skill(runs8, env, config, s_eval) if runs8 else None
+        choice = final_skill(runs8, env, config, s_eval, executor=ex) if runs8 else None
         final = None if choice is None else replace(choice.skill, name="hallway_8")
         other_rows, final_runs = [], {}
         if final is not None:
-            for angle in config.other_angles:
+            others = {angle: tests(final, config.other_tests, s_tests + 7 + int(angle) % 360,
+                                   angle) for angle in config.other_angles}
+            for angle, sweep in others.items():
                 r = run_episode(final, env, seed=s_eval, options={"start_angle_deg": angle})
-                stats = tests(final, config.other_tests, s_tests + 7 + int(angle) % 360, angle)
+                stats = sweep.result()
                 other_rows.append(OtherAngleRow(angle, EpisodeFigures.of(r),
                                                 SweepFigures.of(stats)))
                 final_runs[angle] = r

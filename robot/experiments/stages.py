@@ -23,8 +23,8 @@ import gymnasium as gym
 import networkx as nx
 import numpy as np
 
-from planner import RefineParams, run_tests
-from planner.sweep import SweepStats
+from planner import RefineParams
+from planner.sweep import PendingSweep, SweepStats, start_tests
 from rulebase import Skill, SkillLearner, resolution_tree
 from rulebase.constraints import Interval, check
 from rulebase.resolution import tree_levels
@@ -52,6 +52,7 @@ __all__ = [
     "refinement_tests",
     "seed_of",
     "spawn_seeds",
+    "start_refinement_tests",
     "task_env",
 ]
 
@@ -233,9 +234,20 @@ def refinement_tests(skill: Skill, factory: Callable[[], gym.Env], *, n_tests: i
                      executor: cf.Executor,
                      start_angle_deg: float | None = None) -> SweepStats:
     """:func:`planner.run_tests` of ``skill`` (from ``start_angle_deg``, if given)."""
+    return start_refinement_tests(skill, factory, n_tests=n_tests, seed=seed,
+                                  max_trials=max_trials, params=params, max_steps=max_steps,
+                                  executor=executor, start_angle_deg=start_angle_deg).result()
+
+
+def start_refinement_tests(skill: Skill, factory: Callable[[], gym.Env], *, n_tests: int,
+                           seed: int, max_trials: int, params: RefineParams | None,
+                           max_steps: int | None, executor: cf.Executor,
+                           start_angle_deg: float | None = None) -> PendingSweep:
+    """:func:`refinement_tests` submitted (:func:`planner.sweep.start_tests`): sweeps
+    started together share the executor's workers; ``.result()`` collects one."""
     options = None if start_angle_deg is None else {"start_angle_deg": start_angle_deg}
-    return run_tests(skill, factory, n_tests=n_tests, seed=seed, max_trials=max_trials,
-                     options=options, params=params, max_steps=max_steps, executor=executor)
+    return start_tests(skill, factory, n_tests=n_tests, seed=seed, max_trials=max_trials,
+                       options=options, params=params, max_steps=max_steps, executor=executor)
 
 
 @dataclass(frozen=True)
