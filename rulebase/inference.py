@@ -63,9 +63,9 @@ _BLOCK_CELLS = 16000
 #: the square stays finite even summed over many stimuli, so any finite input has a finite output
 Z_MAX = 1e150
 # samples x SRUs from which forward computes min AND one stimulus at a time, and the
-# elements of z per block there (256 KiB of float64 temporaries)
+# elements of z per block there (2 MiB of float64 temporaries)
 _BY_STIMULUS = 256
-_BY_STIMULUS_CELLS = 16384
+_BY_STIMULUS_CELLS = 262144
 
 
 class SkillArrays(NamedTuple):

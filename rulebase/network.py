@@ -31,6 +31,10 @@ from .inference import Forward, SkillArrays, forward
 
 __all__ = ["Forward", "forward", "gradients"]
 
+# samples x SRUs from which gradients works one response and one stimulus at a time (below,
+# the extra numpy calls cost more than the short loops they replace)
+_BY_COLUMN = 256
+
 
 def gradients(
     arrays: SkillArrays, X: Any, dY: Any, and_op: str = "min", fwd: Forward | None = None
@@ -61,6 +65,8 @@ def gradients(
     G = dY / f.S  # (n, q)
     # consequents
     g_cm = cs * (f.weights.T @ G)  # sum_n w_nk G_no s_ko
+    if _by_column(f, ps, cm, cs):
+        return _by_columns(f, G, g_cm, ps, cm, cs)
     diff = cm[None, :, :] - f.y[:, None, :]  # (n, K, q)
     WG = f.weights[:, :, None] * G[:, None, :]  # (n, K, q)
     WGd = WG * diff
@@ -75,4 +81,48 @@ def gradients(
     cz = coef * f.z
     g_pm = cz.sum(axis=0)
     g_ps = (cz * f.z).sum(axis=0)
+    return SkillArrays(g_pm, g_ps, g_cm, g_cs)
+
+
+def _by_column(f: Forward, ps: Any, cm: Any, cs: Any) -> bool:
+    """Whether :func:`_by_columns` applies: two responses (numpy's sum over an axis of two
+    is ``a0 + (0.0 + a1)``, written out there), at least two SRUs (so that every sum over
+    the samples runs in sample order in both layouts), float64 arrays of matching shapes,
+    enough samples x SRUs to pay for the extra numpy calls."""
+    n, K, p = f.z.shape
+    return (K >= 2 and n * K >= _BY_COLUMN and f.y.shape == (n, 2) and all(
+        isinstance(a, np.ndarray) and a.dtype == np.float64 and a.ndim == 2
+        for a in (ps, cm, cs, f.z[0], f.weights)) and ps.shape == (K, p)
+        and cm.shape == cs.shape == (K, 2) and f.z.dtype == np.float64)
+
+
+def _by_columns(f: Forward, G: Any, g_cm: Any, ps: Any, cm: Any, cs: Any) -> SkillArrays:
+    """:func:`gradients` after ``g_cm``, one response and one stimulus at a time on
+    ``(n, K)`` arrays (numpy's loops over the short last axes are slow): each value is the
+    same operation on the same operands, each sum over the samples runs in the same order,
+    so the results are equal to the bit."""
+    _n, K, p = f.z.shape
+    W = f.weights
+    g_cs = np.empty((K, 2))
+    terms = []
+    for o in range(2):
+        WGd = W * G[:, o, None]  # w_nk G_no
+        WGd *= cm[None, :, o] - f.y[:, o, None]  # (c_ko - y_no)
+        g_cs[:, o] = WGd.sum(axis=0)
+        WGd *= cs[None, :, o]
+        terms.append(WGd)
+    # dE/dL_k = sum_o G_o s_ko w_k (c_ko - y_o), summed as numpy sums an axis of two
+    dL = np.add(terms[0], np.add(0.0, terms[1]))
+    two = 2.0 / ps
+    g_pm, g_ps = np.empty((K, p)), np.empty((K, p))
+    win = f.winner_stimulus
+    for i in range(p):
+        coef = dL * two[None, :, i]
+        if win is not None:
+            coef *= win == i  # 1.0 at the stimulus of each SRU's minimum membership
+        z = f.z[:, :, i]
+        coef *= z
+        g_pm[:, i] = coef.sum(axis=0)
+        coef *= z
+        g_ps[:, i] = coef.sum(axis=0)
     return SkillArrays(g_pm, g_ps, g_cm, g_cs)

@@ -206,6 +206,15 @@ def test_complex_input_to_forward_is_rejected():
         forward(random_arrays(0), np.array([[0.5 + 1j, 0.1, 0.2]]))
 
 
+def _bits(a: np.ndarray) -> bytes:
+    """``a``'s bytes with every NaN made the same NaN (a NaN's sign and payload depend on
+    the order of operands in numpy's loops, and mean nothing)."""
+    a = np.array(a)
+    if a.dtype.kind == "f":
+        a[np.isnan(a)] = np.nan
+    return a.tobytes()
+
+
 def _reference_forward(arrays: SkillArrays, X: np.ndarray, and_op: str):
     """forward's operations on (n, K, p) arrays, as written before the by-stimulus path."""
     pm, ps, cm, cs = arrays
@@ -243,8 +252,9 @@ def _reference_gradients(arrays: SkillArrays, f, dY: np.ndarray):
 @pytest.mark.parametrize("and_op", ["min", "product"])
 def test_forward_and_gradients_are_bit_identical_to_the_plain_formulas(and_op):
     """Both paths of forward (one stimulus at a time for larger min-AND inputs) and the
-    gradients give the same bits as the plain (n, K, p) formulas, with ties, NaN and
-    infinities in the input, one SRU or one stimulus, and blocks of rows."""
+    gradients give the same bits as the plain (n, K, p) formulas (zeros' signs included; a
+    NaN is any NaN), with ties, NaN and infinities in the input, one SRU or one stimulus,
+    and blocks of rows."""
     from rulebase.network import gradients
 
     rng = np.random.default_rng(3)
@@ -270,6 +280,6 @@ def test_forward_and_gradients_are_bit_identical_to_the_plain_formulas(and_op):
                 assert got is None
             else:
                 assert got.shape == want.shape and got.dtype == want.dtype
-                assert got.tobytes() == want.tobytes(), (trial, k, p, n)
+                assert _bits(got) == _bits(want), (trial, k, p, n)
         for got, want in zip(g, g_ref, strict=True):
-            assert got.tobytes() == want.tobytes(), (trial, k, p, n)
+            assert got.shape == want.shape and _bits(got) == _bits(want), (trial, k, p, n)
