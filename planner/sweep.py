@@ -325,12 +325,24 @@ class PendingSweep:
         self._progress = progress
         self._stats: SweepStats | None = None
 
+    def cancel(self) -> None:
+        """Cancel the tests not yet started (those running finish; their results are
+        dropped); :meth:`result` must not be called after."""
+        for fut in self._futures:
+            fut.cancel()
+        self._futures = {}
+        if self._own is not None:
+            self._own.shutdown(wait=False, cancel_futures=True)
+            self._own = None
+
     def result(self) -> SweepStats:
         """Wait for every test and return the sweep's :class:`SweepStats` (the same value
         on every call)."""
         if self._stats is not None:
             return self._stats
         n_tests, max_trials, seed, keep_skills = self._args
+        if not self._futures:
+            raise RuntimeError("PendingSweep.result: the sweep was cancelled")
         results: dict[int, RefineResult] = {}
         try:
             for fut in cf.as_completed(self._futures):

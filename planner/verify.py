@@ -85,7 +85,7 @@ from rulebase.similarity import METHODS
 from rulebase.skill import Skill
 
 from .ahc import RefineParams
-from .sweep import SweepStats, make_executor, run_tests
+from .sweep import InlineExecutor, PendingSweep, SweepStats, make_executor, start_tests
 
 __all__ = [
     "CommonSRUResult",
@@ -516,12 +516,14 @@ def find_common_srus(
     na, nb = skill_a.name, skill_b.name
     own = executor is None
     ex = make_executor(workers) if own else executor
+    inline = isinstance(ex, InlineExecutor)
 
     def sweep(sk: Skill, env: Callable[[], Any], options: dict[str, Any] | None,
-              k: int, task: int) -> SweepStats:
-        return run_tests(sk, env, n_tests=n_tests, seed=_sweep_seed(seed, k, task),
-                         max_trials=max_trials, options=options, params=params,
-                         max_steps=max_steps, executor=ex, workers=workers)
+              k: int, task: int) -> PendingSweep:
+        # submitted at once: both tasks' tests share the workers; collected by .result()
+        return start_tests(sk, env, n_tests=n_tests, seed=_sweep_seed(seed, k, task),
+                           max_trials=max_trials, options=options, params=params,
+                           max_steps=max_steps, executor=ex, workers=workers)
 
     accepted: list[CommonVerdict] = []
     rejected: list[CommonVerdict] = []
@@ -534,10 +536,17 @@ def find_common_srus(
         counter[0] += 1
         k = counter[0]
         g = merge_common(base_graph, na, nb, [v.pair for v in accepted] + [pair])
-        st_a = sweep(g.skill(na), env_a, options_a, k, 0)
+        pending_a = sweep(g.skill(na), env_a, options_a, k, 0)
+        # b's tests beside a's on the workers (dropped if a fails early); in this process
+        # (an InlineExecutor runs at submit) only when they are needed
+        pending_b = None if inline else sweep(g.skill(nb), env_b, options_b, k, 1)
+        st_a = pending_a.result()
         st_b = None
-        if not (stop_early and st_a.achievement_rate < required):
-            st_b = sweep(g.skill(nb), env_b, options_b, k, 1)
+        if stop_early and st_a.achievement_rate < required:
+            if pending_b is not None:
+                pending_b.cancel()
+        else:
+            st_b = (pending_b or sweep(g.skill(nb), env_b, options_b, k, 1)).result()
         ok = st_a.achievement_rate >= required and (
             st_b is not None and st_b.achievement_rate >= required)
         verdict = CommonVerdict(pair, ok, st_a.achievement_rate,
@@ -554,8 +563,9 @@ def find_common_srus(
     used_b: set[int] = set()
     try:
         if check_baseline:
-            baseline = (sweep(skill_a, env_a, options_a, 0, 0),
-                        sweep(skill_b, env_b, options_b, 0, 1))
+            pending = (sweep(skill_a, env_a, options_a, 0, 0),
+                       sweep(skill_b, env_b, options_b, 0, 1))
+            baseline = (pending[0].result(), pending[1].result())
             log.info("common SRUs: baseline rates %s %.3f, %s %.3f", na,
                      baseline[0].achievement_rate, nb, baseline[1].achievement_rate)
             tick("baseline", 1)

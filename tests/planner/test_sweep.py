@@ -168,3 +168,21 @@ def test_a_tile_critic_gives_the_same_figures_with_one_and_two_workers():
     one = run_tests(SKILL, make_band, workers=1, params=params, **kw)
     two = run_tests(SKILL, make_band, workers=2, params=params, **kw)
     assert _key(one) == _key(two)
+
+
+def test_sweeps_started_together_give_what_each_gives_alone(serial):
+    """start_tests submits at once: sweeps started before any is collected share the
+    workers and give the figures run_tests gives; a cancelled sweep cannot be collected."""
+    from planner.sweep import start_tests
+
+    other = {**KW, "seed": 6}
+    with make_executor(2) as ex:
+        a = start_tests(SKILL, make_band, executor=ex, **KW)
+        b = start_tests(SKILL, make_band, executor=ex, **other)
+        dropped = start_tests(SKILL, make_band, executor=ex, **KW)
+        dropped.cancel()
+        assert _key(b.result()) == _key(run_tests(SKILL, make_band, workers=0, **other))
+        assert _key(a.result()) == _key(serial)
+        assert a.result() is a.result()
+    with pytest.raises(RuntimeError, match="cancelled"):
+        dropped.result()
