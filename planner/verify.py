@@ -434,7 +434,7 @@ def find_common_srus(
         A merge is kept if the achievement rate on both tasks is at least this (the
         paper: 1).
     params : RefineParams, optional
-        The AHC's parameters (default the paper's).
+        The AHC's parameters (default ``RefineParams()``).
     seed : int
         Seed of the whole search (see the module docstring).
     options_a, options_b : dict, optional
