@@ -167,6 +167,8 @@ _SOS_CONSTRAINTS: dict[str, Any] = {
     "give_up": Boolean(),
     "record_on_escape": Boolean(),
     "keep_option": Boolean(),
+    "greedy_ties": Boolean(),
+    "restart_at_singular": Boolean(),
 }
 
 
@@ -252,6 +254,19 @@ class SOSParams:
         applicable option has a strictly larger ``Q(s, m)`` (ties, such as in a state never
         visited, go to the running skill), outside exploration.  False: ties go to a random
         option (in greedy runs the first).
+    greedy_ties : bool
+        False: while learning, ties of ``Q`` (and of ``Q_new``) go to a random option (the
+        greedy run takes the first, or with ``keep_option`` the running skill).  True: while
+        learning, ties are broken as the greedy run breaks them, so that a trial without
+        exploratory choices is the greedy run of the values it started with.
+    restart_at_singular : bool
+        False: every trial starts from the environment's reset.  True (S7 as written,
+        ``s <- s_new``): after a trial that failed once the inner loop had acted in a
+        singular state still learning its new SRU, the next trial starts from the pose at
+        which the robot first entered that state in the failed trial (``env.reset`` with
+        ``options["start_pose"]``, the pose read from ``env.unwrapped.pose``).  Such a
+        trial is listed in :attr:`SOSResult.restarted` and its success is not a pass of the
+        task (:attr:`SOSResult.first_success`).
     """
 
     alpha: float = 0.5
@@ -278,7 +293,8 @@ class SOSParams:
     give_up: bool = True
     record_on_escape: bool = False
     keep_option: bool = False
-
+    greedy_ties: bool = False
+    restart_at_singular: bool = False
 
     def __post_init__(self) -> None:
         validate(self, _SOS_CONSTRAINTS, "SOSParams")
@@ -422,6 +438,7 @@ class SOSResult:
     responses: tuple[Variable, ...]
     params: SOSParams
     graph: SkillGraph
+    restarted: tuple[int, ...] = ()
 
     @property
     def trials(self) -> int:
@@ -430,13 +447,16 @@ class SOSResult:
 
     @property
     def success(self) -> bool:
-        """Whether some trial succeeded."""
-        return "success" in self.outcomes
+        """Whether some trial from the environment's own start succeeded."""
+        return self.first_success is not None
 
     @property
     def first_success(self) -> int | None:
-        """The (1-based) trial at which sequencing first succeeded, or None."""
-        return self.outcomes.index("success") + 1 if self.success else None
+        """The (1-based) trial at which sequencing first succeeded (a trial restarted in a
+        singular state, :attr:`restarted`, does not count), or None."""
+        skip = set(self.restarted)
+        return next((t for t, o in enumerate(self.outcomes, 1)
+                     if o == "success" and t not in skip), None)
 
     def policy(self) -> dict[str, str]:
         """The greedy option per visited state: ``{state node id: option name}``."""
@@ -623,15 +643,16 @@ class SOSMachine:
 
 
 def _choose(values: FloatArray, allowed: Sequence[int], epsilon: float,
-            rng: np.random.Generator | None, keep: int | None = None) -> int:
-    """Epsilon-greedy over ``allowed`` with random ties (greedy, first on ties, if no rng);
-    ``keep`` (an option in ``allowed``) wins the greedy choice on ties."""
+            rng: np.random.Generator | None, keep: int | None = None,
+            first_ties: bool = False) -> int:
+    """Epsilon-greedy over ``allowed`` with random ties (greedy, first on ties, if no rng or
+    ``first_ties``); ``keep`` (an option in ``allowed``) wins the greedy choice on ties."""
     if rng is not None and epsilon > 0.0 and rng.random() < epsilon:
         return int(allowed[int(rng.integers(len(allowed)))])
     v = values[list(allowed)]
     if keep is not None and keep in allowed and values[keep] >= v.max():
         return int(keep)
-    if rng is None:
+    if rng is None or first_ties:
         return int(allowed[int(np.argmax(v))])
     top = np.flatnonzero(v >= v.max())
     return int(allowed[int(top[rng.integers(top.size)])]) if top.size > 1 \
@@ -655,6 +676,7 @@ class _State:
         self.inner_failures = np.zeros(S, dtype=np.intp)  # n_new(s) with record_on_escape
         self.trial = 0
         self.escaped: dict[int, int] = {}  # this trial's last escaping candidate per state
+        self.entry_pose: dict[int, tuple[float, ...]] = {}  # this trial's pose entering s
         self.visits = np.zeros((S, M + 1 + A), dtype=np.intp)
         self.escapes = np.zeros((S, A), dtype=np.intp)
         self.charged = np.zeros((S, M + 1 + A), dtype=np.intp)  # failures per (s, option)
@@ -728,9 +750,12 @@ def _episode(mach: SOSMachine, st: _State | None, env: Any, reset_seed: int | No
         inner = p.create_srus and s in pend
         if inner:
             A = qn.shape[1]
-            a = _choose(qn[s], range(A), p.epsilon_new if learn else 0.0, rng)
+            a = _choose(qn[s], range(A), p.epsilon_new if learn else 0.0, rng,
+                        first_ties=p.greedy_ties)
             option, name = mach.new + 1 + a, "candidate"
             inner_here.add(s)
+            if st is not None and p.restart_at_singular and s not in st.entry_pose:
+                st.entry_pose[s] = tuple(float(v) for v in getattr(env, "unwrapped", env).pose)
             if st is not None:
                 st.tried[s, a] = True
                 st.obs_sum[s] += x
@@ -740,7 +765,7 @@ def _episode(mach: SOSMachine, st: _State | None, env: Any, reset_seed: int | No
             if s in news:
                 allowed = [*allowed, mach.new]
             m = _choose(qt[s], allowed, p.epsilon if learn else 0.0, rng,
-                        last_option if p.keep_option else None)
+                        last_option if p.keep_option else None, p.greedy_ties)
             option, name = m, mach.option_names[m]
             if st is not None and last_option is not None and last_option < mach.new \
                     and m != last_option and m < mach.new:
@@ -872,7 +897,7 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
                options: dict[str, Any] | None = None, max_steps: int | None = None,
                callback: Callable[[int, str, int], Any] | None = None,
                stimulus_names: Sequence[str] | None = None, stop_at_success: bool = True,
-               new_skill_name: str = "new_srus") -> SOSResult:
+               new_skill_name: str = "new_srus", passes_to_stop: int = 1) -> SOSResult:
     """Synthesize a new skill from learned ones by the SOS algorithm (one test).
 
     Parameters
@@ -905,6 +930,9 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
         Stop at the first successful trial (S12).  False runs all ``max_trials``.
     new_skill_name : str
         Name of the skill that holds the new SRUs.
+    passes_to_stop : int
+        With ``stop_at_success``: stop once this many consecutive trials succeeded (1: at
+        the first success).
 
     Returns
     -------
@@ -933,6 +961,7 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
         raise TypeError(f"params: expected SOSParams, but got {params!r}")
     max_trials = check_count(max_trials, "max_trials", False)  # type: ignore[assignment]
     max_steps = check_count(max_steps, "max_steps", True)
+    passes_to_stop = check(passes_to_stop, Interval(int, 1, None), "passes_to_stop")
     if callback is not None and not callable(callback):
         raise TypeError(f"callback: expected a callable, but got {callback!r}")
     if not isinstance(new_skill_name, str):
@@ -951,12 +980,24 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
     steps: list[int] = []
     sequences: list[tuple[str, ...]] = []
     terminated, term_state = False, None
+    run = 0  # consecutive successful trials
+    restart: tuple[float, ...] | None = None  # S7: the pose of s_new for the next trial
+    restarted: list[int] = []
+    base = getattr(env, "unwrapped", env)
+    if params.restart_at_singular and not (hasattr(type(base), "pose") or hasattr(base, "pose")):
+        raise ValueError("restart_at_singular: expected an environment with a pose "
+                         "(env.unwrapped.pose) and a start_pose reset option, but "
+                         f"{type(env).__name__} has no pose")
     for trial in range(1, max_trials + 1):
         reset_seed = int(env_rng.integers(2**31 - 1))
         st.trial = trial
         st.escaped = {}
+        st.entry_pose = {}
         before = st.failures.copy()
-        outcome, n, seq, _dec, inner_here = _episode(mach, st, env, reset_seed, options,
+        opts = options if restart is None else {**(options or {}), "start_pose": restart}
+        if restart is not None:
+            restarted.append(trial)
+        outcome, n, seq, _dec, inner_here = _episode(mach, st, env, reset_seed, opts,
                                                      max_steps, rng, True)
         outcomes.append(outcome)
         steps.append(n)
@@ -1004,7 +1045,16 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
         log.debug("SOS trial %d: %s after %d steps, %s", trial, outcome, n, seq)
         if callback is not None:
             callback(trial, outcome, n)
-        if terminated or (stop_at_success and outcome == "success"):
+        from_start = restart is None
+        restart = None
+        if params.restart_at_singular and outcome != "success":
+            # S7: s <- s_new, the last state still learning where the inner loop acted
+            back = [s for s in st.entry_pose if s in st.pending]
+            if back:
+                restart = st.entry_pose[back[-1]]
+        if from_start:
+            run = run + 1 if outcome == "success" else 0
+        if terminated or (stop_at_success and run >= passes_to_stop):
             break
     new_skill = _new_skill(mach, st, new_skill_name)
     return SOSResult(
@@ -1035,6 +1085,7 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
         responses=mach.responses,
         params=params,
         graph=_graph(mach, st, new_skill),
+        restarted=tuple(restarted),
     )
 
 

@@ -248,6 +248,9 @@ def test_toyenv_needs_stimulus_names():
         ({"params": {"alpha": 0.5}}, TypeError, "params: expected SOSParams"),
         ({"callback": 3}, TypeError, "callback"),
         ({"new_skill_name": "east"}, ValueError, "new_skill_name"),
+        ({"passes_to_stop": 0}, ValueError, "passes_to_stop"),
+        ({"params": SOSParams(restart_at_singular=True)}, ValueError,
+         "restart_at_singular: expected an environment with a pose"),
     ],
 )
 def test_bad_arguments(kwargs, error, match):
@@ -415,3 +418,83 @@ def test_record_on_escape_gives_up_after_n_accept_new_failed_trials():
     assert r.terminated and r.terminated_state == s and r.new_states == ()
     assert r.inner_trials[s] == p.n_accept_new and r.trials == r.singular_trials[0] + 2
     assert set(r.outcomes) == {"failure"}
+
+
+#: The readings that make a passing trial the greedy run of its values (docs/readings/
+#: synthesis.md section 9): ties broken as the greedy run does, Q from 0, S10 as written.
+GREEDY = {"epsilon": 0.0, "epsilon_new": 0.0, "greedy_ties": True, "q_init": 0.0,
+          "record_on_escape": True}
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_with_greedy_ties_the_saved_skill_passes_greedily(seed):
+    from planner.composite import CompositeSkill
+
+    r = synthesize([EAST, NORTH], TrackEnv(), max_trials=90, seed=seed,
+                   params=SOSParams(**GREEDY), **KW)
+    assert r.success and r.new_sru_trials == (r.first_success,)
+    c = CompositeSkill.from_text(CompositeSkill.from_result(r, "track").to_text())
+    outs = [c.run(TrackEnv(), seed=k, stimulus_names=NAMES)[0] for k in range(4)]
+    assert outs == ["success"] * 4
+
+
+def test_with_random_ties_the_saved_skill_can_fail_greedily():
+    from planner.composite import CompositeSkill
+
+    r = synthesize([EAST, NORTH], TrackEnv(), max_trials=90, seed=0,
+                   params=SOSParams(epsilon=0.0, epsilon_new=0.0, record_on_escape=True), **KW)
+    assert r.success
+    c = CompositeSkill.from_result(r, "track")
+    assert c.run(TrackEnv(), seed=0, stimulus_names=NAMES)[0] != "success"
+
+
+def test_passes_to_stop_runs_until_that_many_consecutive_passes():
+    r = synthesize([EAST, NORTH], TrackEnv(), max_trials=90, seed=0,
+                   params=SOSParams(**GREEDY), passes_to_stop=3, **KW)
+    assert r.outcomes[-3:] == ("success",) * 3 and r.trials >= r.first_success + 2
+    runs = "".join("s" if o == "success" else "f" for o in r.outcomes[:-1])
+    assert "sss" not in runs
+
+
+class PoseTrackEnv(TrackEnv):
+    """The track with a pose and a ``start_pose`` reset option (as the robot's worlds)."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self.starts: list[Any] = []
+
+    @property
+    def pose(self) -> tuple[float, float, float]:
+        return float(self._p[0]), float(self._p[1]), 0.0
+
+    def reset(self, *, seed=None, options=None):
+        _obs, info = super().reset(seed=seed)
+        start = (options or {}).get("start_pose")
+        self.starts.append(start)
+        if start is not None:
+            self._p = np.array(start[:2], dtype=np.float64)
+        return self._p.astype(np.float32), info
+
+
+def test_restart_at_singular_puts_the_robot_back_in_s_new():
+    env = PoseTrackEnv()
+    r = synthesize([EAST, NORTH], env, max_trials=90, seed=1, stop_at_success=False,
+                   params=SOSParams(restart_at_singular=True), **KW)
+    n2 = r.states.index("north/n2")
+    assert r.singular_states == (n2,) and r.restarted
+    assert len(env.starts) == r.trials
+    for t in range(1, r.trials + 1):
+        start = env.starts[t - 1]
+        assert (start is not None) == (t in r.restarted)
+        if start is not None:  # a failed trial before, and a start in the diagonal's state
+            assert r.outcomes[t - 2] != "success" and t > r.singular_trials[0]
+            assert 1.5 < start[0] < 2.6 and 1.5 < start[1] < 2.6
+    # a success from s_new is not a pass of the task
+    assert r.first_success not in r.restarted
+    assert r.first_success == next(t for t, o in enumerate(r.outcomes, 1)
+                                   if o == "success" and t not in r.restarted)
+    assert r.new_states == (n2,)
+    # the inner loop got its trials sooner than from the start
+    plain = synthesize([EAST, NORTH], TrackEnv(), max_trials=90, seed=1, stop_at_success=False,
+                       **KW)
+    assert r.new_sru_trials[0] < plain.new_sru_trials[0]
