@@ -164,6 +164,9 @@ class Exp3Config:
     max_steps: int | None = 1500
     #: The SOS parameters (:func:`default_sos_params`).
     sos_params: SOSParams = field(default_factory=default_sos_params)
+    #: A test stops once this many consecutive trials passed
+    #: (:func:`planner.sos.synthesize`'s ``passes_to_stop``; 1: at the first pass, S12).
+    passes_to_stop: int = 1
 
     @classmethod
     def quick(cls) -> Exp3Config:
@@ -193,6 +196,7 @@ EXP3_CONSTRAINTS: Mapping[str, object] = MappingProxyType({
     "max_trials": Interval(int, 1, None),
     "max_steps": [None, Interval(int, 1, None)],
     "sos_params": params_of(SOSParams),
+    "passes_to_stop": Interval(int, 1, None),
 })
 
 
@@ -490,7 +494,8 @@ def run(config: Exp3Config, *, seed: int = 0, executor: cf.Executor | None = Non
         probe.close()
     # 2. the SOS tests
     kwargs = {"max_trials": config.max_trials, "params": config.sos_params,
-              "options": dict(config.options), "max_steps": config.max_steps}
+              "options": dict(config.options), "max_steps": config.max_steps,
+              "passes_to_stop": config.passes_to_stop}
     ex = executor if executor is not None else InlineExecutor()
     futures = {ex.submit(_sos_test, (hallway, circle), dict(config.obstacle_env), s, kwargs): i
                for i, s in enumerate(sweep_seeds(int(s_tests), config.n_tests))}
