@@ -134,15 +134,29 @@ class CompositeSkill:
     keep_option: bool = False
 
     @classmethod
-    def from_result(cls, result: SOSResult, name: str = "composite") -> CompositeSkill:
+    def from_result(cls, result: SOSResult, name: str = "composite",
+                    values: str = "final") -> CompositeSkill:
         """The synthesized skill (S12) of one SOS run: the learned skills, the new SRUs and
         the policy.
 
         The policy holds ``Q(s, m)`` of every option taken in each visited state, and of
         the new SRU's option in the states with a new SRU (a singular state still without
-        one is left to the learned skills).
+        one is left to the learned skills).  ``values="final"`` takes the values at the end
+        of the run (:attr:`~planner.sos.SOSResult.q`); ``"pass"`` the values the last
+        passing trial started with (:attr:`~planner.sos.SOSResult.q_pass`; the new SRUs'
+        option keeps its final value), the policy that passed.
         """
         from .sos import NEW_OPTION
+
+        if values not in ("final", "pass"):
+            raise ValueError(f"values: expected 'final' or 'pass', but got {values!r}")
+        q = result.q
+        if values == "pass":
+            if result.q_pass is None:
+                raise ValueError("values='pass': expected a run with a passing trial, "
+                                 "but no trial passed")
+            q = result.q_pass.copy()
+            q[:, -1] = result.q[:, -1]
 
         opts = [o for o in result.options if o != NEW_OPTION]
         new = result.new_skill
@@ -150,10 +164,10 @@ class CompositeSkill:
         n_opt = len(result.options)
         policy: dict[str, dict[str, float]] = {}
         for s, node in enumerate(result.states):
-            row = {names[o]: float(result.q[s, o]) for o in range(len(opts))
+            row = {names[o]: float(q[s, o]) for o in range(len(opts))
                    if result.visits[s, o] > 0}
             if new is not None and s in result.new_states:
-                row[new.name] = float(result.q[s, n_opt - 1])
+                row[new.name] = float(q[s, n_opt - 1])
             if row:
                 policy[node] = row
         new_states = {} if new is None else {

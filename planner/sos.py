@@ -403,6 +403,12 @@ class SOSResult:
     stimuli, responses : tuple of Variable
         The environment's stimuli and responses, in observation and action order.
     params : SOSParams
+    restarted : tuple of int
+        The trials that started in a singular state (``restart_at_singular``).
+    q_pass : ndarray of shape (n_states, n_skills + 1), or None
+        ``Q(s, m)`` at the start of the last trial that passed from the environment's start
+        (the values whose greedy choices that trial made, outside exploration), None if no
+        trial passed.
     graph : SkillGraph
         The skills and the new skill, with ``transition`` edges: state SRU -> option
         (``q = Q(s, m)``, attributes ``role="policy"``, ``visits``, ``greedy``) for every
@@ -439,6 +445,7 @@ class SOSResult:
     params: SOSParams
     graph: SkillGraph
     restarted: tuple[int, ...] = ()
+    q_pass: FloatArray | None = None
 
     @property
     def trials(self) -> int:
@@ -981,6 +988,7 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
     sequences: list[tuple[str, ...]] = []
     terminated, term_state = False, None
     run = 0  # consecutive successful trials
+    q_pass: FloatArray | None = None
     restart: tuple[float, ...] | None = None  # S7: the pose of s_new for the next trial
     restarted: list[int] = []
     base = getattr(env, "unwrapped", env)
@@ -995,6 +1003,7 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
         st.entry_pose = {}
         before = st.failures.copy()
         opts = options if restart is None else {**(options or {}), "start_pose": restart}
+        q_start = st.q.copy()
         if restart is not None:
             restarted.append(trial)
         outcome, n, seq, _dec, inner_here = _episode(mach, st, env, reset_seed, opts,
@@ -1054,6 +1063,8 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
                 restart = st.entry_pose[back[-1]]
         if from_start:
             run = run + 1 if outcome == "success" else 0
+            if outcome == "success":
+                q_pass = q_start
         if terminated or (stop_at_success and run >= passes_to_stop):
             break
     new_skill = _new_skill(mach, st, new_skill_name)
@@ -1086,6 +1097,7 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
         params=params,
         graph=_graph(mach, st, new_skill),
         restarted=tuple(restarted),
+        q_pass=q_pass,
     )
 
 

@@ -68,7 +68,7 @@ from planner.sos import (
     synthesize,
 )
 from rulebase import Skill
-from rulebase.constraints import Interval, Tuple, validate
+from rulebase.constraints import Interval, Options, Tuple, validate
 
 from ..envs import make_env
 from ..trajectory import Trajectory
@@ -167,6 +167,10 @@ class Exp3Config:
     #: A test stops once this many consecutive trials passed
     #: (:func:`planner.sos.synthesize`'s ``passes_to_stop``; 1: at the first pass, S12).
     passes_to_stop: int = 1
+    #: The values of the synthesized skill that is saved and run greedily
+    #: (:meth:`planner.composite.CompositeSkill.from_result`'s ``values``): ``"final"``, the
+    #: values at the end of the test, or ``"pass"``, those the last passing trial started with.
+    composite_values: str = "final"
 
     @classmethod
     def quick(cls) -> Exp3Config:
@@ -197,6 +201,7 @@ EXP3_CONSTRAINTS: Mapping[str, object] = MappingProxyType({
     "max_steps": [None, Interval(int, 1, None)],
     "sos_params": params_of(SOSParams),
     "passes_to_stop": Interval(int, 1, None),
+    "composite_values": Options("final", "pass"),
 })
 
 
@@ -245,10 +250,16 @@ def _sos_test(skills: tuple[Skill, ...], env_kwargs: Mapping[str, object], seed:
         env.close()
 
 
-def _composite_run(r: SOSResult, env_kwargs: Mapping[str, object], seed: int,
-                   options: Mapping[str, object], max_steps: int | None) -> dict[str, object]:
+def _composite(r: SOSResult, config: Exp3Config) -> CompositeSkill:
+    """A test's synthesized skill, with the values ``config.composite_values`` names."""
+    return CompositeSkill.from_result(r, "obstacle_pass",
+                                      config.composite_values if r.success else "final")
+
+
+def _composite_run(r: SOSResult, config: Exp3Config, seed: int) -> dict[str, object]:
     """A test's synthesized skill through its text file form, run greedily once."""
-    composite = CompositeSkill.from_text(CompositeSkill.from_result(r, "obstacle_pass").to_text())
+    env_kwargs, options, max_steps = config.obstacle_env, config.options, config.max_steps
+    composite = CompositeSkill.from_text(_composite(r, config).to_text())
     env = obstacle_env(**env_kwargs)
     try:
         outcome, steps, decisions = composite.run(env, seed=seed, options=dict(options),
@@ -516,7 +527,7 @@ def run(config: Exp3Config, *, seed: int = 0, executor: cf.Executor | None = Non
         env.close()
     # 4. each passing test's synthesized skill, through its file form, run greedily
     composite_runs = tuple(
-        (i, _composite_run(r, config.obstacle_env, s_eval, config.options, config.max_steps))
+        (i, _composite_run(r, config, s_eval))
         for i, r in enumerate(ordered) if r.success)
     tick("report", 1)
     return Experiment3Result(config, "learned" if skills is None else "given", hallway, circle,
@@ -610,8 +621,7 @@ def write(result: Experiment3Result, out: Path) -> None:
     files.skills({"hallway": result.hallway, "circle": result.circle})
     if result.new_skill is not None:
         files.skill("new_srus", result.new_skill)
-    files.composite("obstacle_pass", CompositeSkill.from_result(result.reported_result,
-                                                                "obstacle_pass"))
+    files.composite("obstacle_pass", _composite(result.reported_result, c))
     files.graph(result.reported_result.graph)
     files.figure("sos_learning", _plot_learning(result))
     env = obstacle_env(**c.obstacle_env)

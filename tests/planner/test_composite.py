@@ -211,3 +211,24 @@ def test_an_unvisited_state_keeps_or_takes_the_first_option(keep, second):
     for _ in range(12):  # north for 0.5 m: into cell grid/0,1
         obs, *_ = env.step(pol(obs))
     assert pol.decisions[:2] == ["north", second]
+
+
+def test_values_pass_takes_the_values_the_last_passing_trial_started_with(learned):
+    assert learned.q_pass is not None and learned.q_pass.shape == learned.q.shape
+    assert not np.array_equal(learned.q_pass, learned.q)  # later trials changed the values
+    final = CompositeSkill.from_result(learned, "track")
+    passed = CompositeSkill.from_result(learned, "track", values="pass")
+    assert passed.policy.keys() == final.policy.keys()
+    for s, row in passed.policy.items():
+        i = learned.states.index(s)
+        for o, q in row.items():
+            col = learned.options.index(o) if o in learned.options else len(learned.options) - 1
+            want = learned.q[i, col] if o == "new_srus" else learned.q_pass[i, col]
+            assert q == want
+    with pytest.raises(ValueError, match="values: expected 'final' or 'pass'"):
+        CompositeSkill.from_result(learned, "track", values="best")
+    never = synthesize([EAST], TrackEnv(), max_trials=2, seed=0,
+                       params=SOSParams(create_srus=False), **KW)
+    assert not never.success and never.q_pass is None
+    with pytest.raises(ValueError, match="no trial passed"):
+        CompositeSkill.from_result(never, "track", values="pass")
