@@ -32,6 +32,12 @@ says what each measured):
   skill is applicable (``applicable_firing=None``), not the winner SRU;
 - ``epsilon=0.01`` (the paper gives none) and ``give_up=False``: a singular state where no
   candidate got away is abandoned rather than ending the test;
+- so that the saved synthesized skill, run greedily, does what the passing trials did
+  (docs/readings/synthesis.md section 9): ``q_init=0``, ``greedy_ties`` and ``keep_option``,
+  ``min_segment_steps=5``, ``charge_steps=20``, S7 and S10 as written
+  (``restart_at_singular``, ``record_on_escape``), and a test runs until two consecutive
+  trials pass (``Exp3Config.passes_to_stop``; its trials to pass are still its first
+  pass's);
 - every trial starts at the hallway's default pose (x = 1 m, on the centre line, heading
   along it);
 - a test is one call of :func:`planner.sos.synthesize` with the seed
@@ -109,9 +115,14 @@ STATE_GRID = (("obstacle_distance", 8, 0.0, 4.0), ("obstacle_heading", 8),
 
 def default_sos_params() -> SOSParams:
     """Experiment 3's SOS parameters: the state grid, every skill applicable, epsilon 0.01,
-    a singular state without escape abandoned rather than ending the test."""
+    a singular state without escape abandoned rather than ending the test; ``Q`` from 0,
+    ties broken in learning as in the greedy run, the running skill kept on ties, options
+    run at least 5 control steps, a failure charged to the decision 20 steps before it, and
+    S7 and S10 as written (``restart_at_singular``, ``record_on_escape``)."""
     return SOSParams(state_grid=STATE_GRID, applicable_firing=None, epsilon=0.01,
-                     give_up=False)
+                     give_up=False, q_init=0.0, greedy_ties=True, keep_option=True,
+                     min_segment_steps=5, charge_steps=20, restart_at_singular=True,
+                     record_on_escape=True)
 
 
 @dataclass(frozen=True)
@@ -166,7 +177,7 @@ class Exp3Config:
     sos_params: SOSParams = field(default_factory=default_sos_params)
     #: A test stops once this many consecutive trials passed
     #: (:func:`planner.sos.synthesize`'s ``passes_to_stop``; 1: at the first pass, S12).
-    passes_to_stop: int = 1
+    passes_to_stop: int = 2
     #: The values of the synthesized skill that is saved and run greedily
     #: (:meth:`planner.composite.CompositeSkill.from_result`'s ``values``): ``"final"``, the
     #: values at the end of the test, or ``"pass"``, those the last passing trial started with.

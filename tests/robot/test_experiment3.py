@@ -172,6 +172,10 @@ def test_default_readings_fit_the_obstacle_task():
     p = c.sos_params
     assert p.state_grid == tuple((e[0], e[1], *(e[2:] or (None, None))) for e in STATE_GRID)
     assert p.applicable_firing is None and p.epsilon == 0.01 and not p.give_up
+    # the readings that make the saved skill's greedy runs do what the passing trials did
+    assert p.q_init == 0.0 and p.greedy_ties and p.keep_option and p.min_segment_steps == 5
+    assert p.charge_steps == 20 and p.restart_at_singular and p.record_on_escape
+    assert c.passes_to_stop == 2 and c.composite_values == "final"
     env = obstacle_env(**c.obstacle_env)
     try:
         from planner.sos import check_skills
