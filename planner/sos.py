@@ -43,7 +43,13 @@ Readings of the paper taken here; each is a decision record in ``docs/readings/s
   ``Q_new(s, .)`` that ever left ``s`` safely (premise: the mean stimuli at the inner loop's
   decisions in ``s``), else the synthesis ends (S11, ``give_up``) or abandons ``s``.
 - *Trials* [7]: a trial is an episode from a seeded ``env.reset``; the synthesis stops at the
-  first success (S12) unless ``stop_at_success=False``.  Outcomes:
+  first success (S12), or after ``passes_to_stop`` consecutive ones, unless
+  ``stop_at_success=False``.  With ``restart_at_singular`` (S7, ``s <- s_new``) a trial that
+  failed after the inner loop acted in a singular state is followed by one from the pose
+  where the robot entered it; its success is not a pass.
+- *Greedy runs* [9]: ``greedy_ties`` breaks ties while learning as the greedy run does, so
+  that a trial without exploration is the greedy run of the values it started with
+  (:attr:`SOSResult.q_pass`).  Outcomes:
   :func:`planner.binding.episode_outcome`.
 """
 
