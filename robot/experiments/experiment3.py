@@ -32,6 +32,12 @@ says what each measured):
   skill is applicable (``applicable_firing=None``), not the winner SRU;
 - ``epsilon=0.01`` (the paper gives none) and ``give_up=False``: a singular state where no
   candidate got away is abandoned rather than ending the test;
+- so that the saved synthesized skill, run greedily, does what the passing trials did
+  (docs/readings/synthesis.md section 9): ``q_init=0``, ``greedy_ties`` and ``keep_option``,
+  ``min_segment_steps=5``, ``charge_steps=20``, S7 and S10 as written
+  (``restart_at_singular``, ``record_on_escape``), and a test runs until two consecutive
+  trials pass (``Exp3Config.passes_to_stop``; its trials to pass are still its first
+  pass's);
 - every trial starts at the hallway's default pose (x = 1 m, on the centre line, heading
   along it);
 - a test is one call of :func:`planner.sos.synthesize` with the seed
@@ -68,7 +74,7 @@ from planner.sos import (
     synthesize,
 )
 from rulebase import Skill
-from rulebase.constraints import Interval, Tuple, validate
+from rulebase.constraints import Interval, Options, Tuple, validate
 
 from ..envs import make_env
 from ..trajectory import Trajectory
@@ -109,9 +115,14 @@ STATE_GRID = (("obstacle_distance", 8, 0.0, 4.0), ("obstacle_heading", 8),
 
 def default_sos_params() -> SOSParams:
     """Experiment 3's SOS parameters: the state grid, every skill applicable, epsilon 0.01,
-    a singular state without escape abandoned rather than ending the test."""
+    a singular state without escape abandoned rather than ending the test; ``Q`` from 0,
+    ties broken in learning as in the greedy run, the running skill kept on ties, options
+    run at least 5 control steps, a failure charged to the decision 20 steps before it, and
+    S7 and S10 as written (``restart_at_singular``, ``record_on_escape``)."""
     return SOSParams(state_grid=STATE_GRID, applicable_firing=None, epsilon=0.01,
-                     give_up=False)
+                     give_up=False, q_init=0.0, greedy_ties=True, keep_option=True,
+                     min_segment_steps=5, charge_steps=20, restart_at_singular=True,
+                     record_on_escape=True)
 
 
 @dataclass(frozen=True)
@@ -164,6 +175,13 @@ class Exp3Config:
     max_steps: int | None = 1500
     #: The SOS parameters (:func:`default_sos_params`).
     sos_params: SOSParams = field(default_factory=default_sos_params)
+    #: A test stops once this many consecutive trials passed
+    #: (:func:`planner.sos.synthesize`'s ``passes_to_stop``; 1: at the first pass, S12).
+    passes_to_stop: int = 2
+    #: The values of the synthesized skill that is saved and run greedily
+    #: (:meth:`planner.composite.CompositeSkill.from_result`'s ``values``): ``"final"``, the
+    #: values at the end of the test, or ``"pass"``, those the last passing trial started with.
+    composite_values: str = "final"
 
     @classmethod
     def quick(cls) -> Exp3Config:
@@ -193,6 +211,8 @@ EXP3_CONSTRAINTS: Mapping[str, object] = MappingProxyType({
     "max_trials": Interval(int, 1, None),
     "max_steps": [None, Interval(int, 1, None)],
     "sos_params": params_of(SOSParams),
+    "passes_to_stop": Interval(int, 1, None),
+    "composite_values": Options("final", "pass"),
 })
 
 
@@ -241,10 +261,16 @@ def _sos_test(skills: tuple[Skill, ...], env_kwargs: Mapping[str, object], seed:
         env.close()
 
 
-def _composite_run(r: SOSResult, env_kwargs: Mapping[str, object], seed: int,
-                   options: Mapping[str, object], max_steps: int | None) -> dict[str, object]:
+def _composite(r: SOSResult, config: Exp3Config) -> CompositeSkill:
+    """A test's synthesized skill, with the values ``config.composite_values`` names."""
+    return CompositeSkill.from_result(r, "obstacle_pass",
+                                      config.composite_values if r.success else "final")
+
+
+def _composite_run(r: SOSResult, config: Exp3Config, seed: int) -> dict[str, object]:
     """A test's synthesized skill through its text file form, run greedily once."""
-    composite = CompositeSkill.from_text(CompositeSkill.from_result(r, "obstacle_pass").to_text())
+    env_kwargs, options, max_steps = config.obstacle_env, config.options, config.max_steps
+    composite = CompositeSkill.from_text(_composite(r, config).to_text())
     env = obstacle_env(**env_kwargs)
     try:
         outcome, steps, decisions = composite.run(env, seed=seed, options=dict(options),
@@ -490,7 +516,8 @@ def run(config: Exp3Config, *, seed: int = 0, executor: cf.Executor | None = Non
         probe.close()
     # 2. the SOS tests
     kwargs = {"max_trials": config.max_trials, "params": config.sos_params,
-              "options": dict(config.options), "max_steps": config.max_steps}
+              "options": dict(config.options), "max_steps": config.max_steps,
+              "passes_to_stop": config.passes_to_stop}
     ex = executor if executor is not None else InlineExecutor()
     futures = {ex.submit(_sos_test, (hallway, circle), dict(config.obstacle_env), s, kwargs): i
                for i, s in enumerate(sweep_seeds(int(s_tests), config.n_tests))}
@@ -511,7 +538,7 @@ def run(config: Exp3Config, *, seed: int = 0, executor: cf.Executor | None = Non
         env.close()
     # 4. each passing test's synthesized skill, through its file form, run greedily
     composite_runs = tuple(
-        (i, _composite_run(r, config.obstacle_env, s_eval, config.options, config.max_steps))
+        (i, _composite_run(r, config, s_eval))
         for i, r in enumerate(ordered) if r.success)
     tick("report", 1)
     return Experiment3Result(config, "learned" if skills is None else "given", hallway, circle,
@@ -605,8 +632,7 @@ def write(result: Experiment3Result, out: Path) -> None:
     files.skills({"hallway": result.hallway, "circle": result.circle})
     if result.new_skill is not None:
         files.skill("new_srus", result.new_skill)
-    files.composite("obstacle_pass", CompositeSkill.from_result(result.reported_result,
-                                                                "obstacle_pass"))
+    files.composite("obstacle_pass", _composite(result.reported_result, c))
     files.graph(result.reported_result.graph)
     files.figure("sos_learning", _plot_learning(result))
     env = obstacle_env(**c.obstacle_env)
