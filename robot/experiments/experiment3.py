@@ -623,7 +623,7 @@ def write(result: Experiment3Result, out: Path) -> None:
     """Write experiment 3's files into ``out``: the skills (``hallway.rules``,
     ``circle.rules``), the reported test's new SRUs (``new_srus.rules``, when there are any),
     its synthesized skill (``obstacle_pass.composite`` and ``.composite.json``, which
-    ``fuzzy-skills simulate FILE --task obstacle`` runs greedily), its skill graph, the
+    ``fuzzy-skills simulate FILE --task obstacle --width 3`` runs greedily), its skill graph, the
     figures (``figures/sos_learning.png``: every test's trials and the trials to pass;
     ``figures/replay.png``: the greedy replay's path coloured by option) and the MCAP log of
     the greedy replay (``logs/replay.mcap``, each switch an event)."""
