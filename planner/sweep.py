@@ -236,12 +236,12 @@ _RUN_TESTS_CONSTRAINTS = {"n_tests": Interval(int, 1, None), "max_trials": Inter
 
 
 def start_tests(skill: Skill, env_factory: Callable[[], Any], *, n_tests: int, seed: int,
-              max_trials: int = 100, options: dict[str, Any] | None = None,
-              params: RefineParams | None = None, max_steps: int | None = None,
-              executor: cf.Executor | None = None, workers: int | None = None,
-              chunk_size: int | None = None,
-              progress: Callable[[int], Any] | None = None,
-              keep_skills: bool = False) -> SweepStats:
+                max_trials: int = 100, options: dict[str, Any] | None = None,
+                params: RefineParams | None = None, max_steps: int | None = None,
+                executor: cf.Executor | None = None, workers: int | None = None,
+                chunk_size: int | None = None,
+                progress: Callable[[int], Any] | None = None,
+                keep_skills: bool = False) -> PendingSweep:
     """Submit ``n_tests`` independent seeded tests of :func:`~planner.ahc.refine` to
     ``executor`` and return at once; :meth:`PendingSweep.result` waits for them and gives
     what :func:`run_tests` gives.  Several sweeps started before any is collected share the
