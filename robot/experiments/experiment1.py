@@ -29,8 +29,8 @@ the readings considered, what each measured and with which command):
   the distance to the nearer wall, nothing that turns it back to the hallway's direction;
 - the tree's distance is normalised over the demonstrations' range (Table I is "normalized
   by real data"), :attr:`Exp1Config.rbt_ranges`;
-- the AHC runs with :class:`planner.RefineParams`' defaults, the library's one set for every
-  task (docs/readings/refinement.md);
+- the AHC runs with the options of :mod:`planner.ahc` listed at
+  :func:`default_refine_params`;
 - the "final" 8-SRU skill (Table I, the other angles) is, of the tuned skills of the
   successful refinement tests, the one that passes greedily from the most start angles, then
   sweeps least (:func:`final_skill`);
@@ -104,6 +104,7 @@ __all__ = [
     "LevelTrial",
     "TurnProfile",
     "activation_profile",
+    "default_refine_params",
     "demonstrate",
     "final_skill",
     "first_trials",
@@ -119,6 +120,23 @@ __all__ = [
 
 #: Firing strength at which an SRU counts as activated (Fig. 15).
 ACTIVATION_THRESHOLD = 0.5
+
+
+def default_refine_params() -> RefineParams:
+    """Experiment 1's AHC parameters.
+
+    :meth:`planner.RefineParams.paper` (the paper's rates, gamma and exploration schedule;
+    not the library's default ``RefineParams()``, under which this experiment's 4- and 2-SRU
+    levels and experiment 2's paper sizes pass less often), with these options of
+    :mod:`planner.ahc`: the clipped reference, stimulus terms in the critic (7),
+    natural-gradient premise steps, the critic's lambda 0.8 (the value the paper's OCR also
+    shows) and beta 0.5, each update capped at 0.02 (normalised), no actor trace as in the
+    paper; only the turn rate explored and tuned, at 0.3, with noise correlated at 0.5
+    (docs/readings/experiment1.md).
+    """
+    return replace(RefineParams.paper(), clipped_reference=True, critic_terms=7,
+                   premise_step="natural", lam=0.8, beta=0.5, max_step=0.02, exploration=0.3,
+                   noise_correlation=0.5, response_exploration=(1.0, 0.0))
 
 
 @dataclass(frozen=True)
@@ -147,8 +165,8 @@ class Exp1Config:
         demonstrator's speeds takes, so a robot that has learned to stop or to spin on the
         spot does not run to the environment's 120 s.
     refine_params : RefineParams or None
-        The AHC's parameters (default and None: ``RefineParams()``; the paper's values are
-        :meth:`planner.RefineParams.paper`).
+        The AHC's parameters (None: ``RefineParams()``; default
+        :func:`default_refine_params`).
     demonstrator : HallwayDemonstratorParams
         Parameters of :class:`robot.demonstrators.HallwayDemonstrator`: the paper's rule,
         memoryless and graded as a person steers (:data:`~robot.experiments.stages.GRADED_RULE`).
@@ -170,7 +188,7 @@ class Exp1Config:
     other_tests: int = 100
     learner: LearnerParams = field(default_factory=LearnerParams)
     max_steps: int | None = 900
-    refine_params: RefineParams | None = field(default_factory=RefineParams)
+    refine_params: RefineParams | None = field(default_factory=default_refine_params)
     demonstrator: HallwayDemonstratorParams = field(
         default_factory=lambda: HallwayDemonstratorParams.of(GRADED_RULE))
     world: HallwayWorldParams = field(default_factory=HallwayWorldParams)
