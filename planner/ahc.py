@@ -178,9 +178,9 @@ class RefineParams:
         ``critic_tilings`` grids) instead of the SRUs' firing strengths: it sees the state
         at a resolution of ``1 / (n * critic_tilings)`` of each stimulus' range, as the
         ACE's fine partition of the state did.  The features sum to 1, so ``beta`` means
-        the same for any ``n``, number of tilings or stimuli.  Unused when
-        ``critic_terms > 0``: that critic (over the SRUs and stimulus terms) is then the
-        one.
+        the same for any ``n``, number of tilings or stimuli.  The two critics exclude each
+        other: ``critic_terms > 0`` together with ``critic_tiles > 0`` is a ValueError, so
+        the critic over the SRUs and stimulus terms needs ``critic_tiles=0``.
     critic_tilings : int
         Number of displaced grids of the tile coding (``critic_tiles > 0``).
     noise_correlation : float
@@ -283,6 +283,12 @@ class RefineParams:
 
     def __post_init__(self) -> None:
         validate(self, _REFINE_CONSTRAINTS, "RefineParams")
+        if self.critic_terms > 0 and self.critic_tiles > 0:
+            raise ValueError(
+                f"RefineParams critic_terms, critic_tiles: expected at most one of them > 0 "
+                f"(the critic over the SRUs and stimulus terms, or the tile critic), but got "
+                f"critic_terms={self.critic_terms!r} and critic_tiles={self.critic_tiles!r}; "
+                f"for the terms' critic pass critic_tiles=0")
 
 
 @dataclass(frozen=True, slots=True)

@@ -485,9 +485,14 @@ def test_critic_tiles_see_the_state_through_a_tile_coding():
     here = ahc.forward(np.array([[0.3]]))[2]
     near, far = ahc.forward(np.array([[0.32]]))[2], ahc.forward(np.array([[0.9]]))[2]
     assert here < near < 0.5 * here < 0.0 and far == 0.0
-    # stimulus terms select the critic over the SRUs and the terms instead of the tiles
-    assert _one_rule_ahc(RefineParams(critic_tiles=4, critic_terms=3)).coder is None
-    assert _one_rule_ahc(RefineParams(critic_tiles=4, critic_terms=3)).v.shape == (3 + 3,)
+    # the stimulus terms' critic and the tile critic exclude each other
+    with pytest.raises(ValueError, match=r"critic_terms, critic_tiles.*critic_terms=3 and "
+                                         r"critic_tiles=4"):
+        RefineParams(critic_tiles=4, critic_terms=3)
+    with pytest.raises(ValueError, match="critic_tiles=6"):
+        RefineParams(critic_terms=7)  # the default critic_tiles is 6
+    assert _one_rule_ahc(RefineParams(critic_tiles=0, critic_terms=3)).coder is None
+    assert _one_rule_ahc(RefineParams(critic_tiles=0, critic_terms=3)).v.shape == (3 + 3,)
     with pytest.raises(ValueError, match="critic_tilings"):
         RefineParams(critic_tiles=4, critic_tilings=0)
     assert RefineParams.paper().critic_tiles == 0
