@@ -24,7 +24,8 @@ metre), sweep (m), command variation (rad/s per m) and turn away from the walls 
 ``--params`` is a JSON object of :class:`planner.RefineParams` fields (default: experiment
 1's; ``'{}'``: ``RefineParams()``), or ``paper`` for :meth:`planner.RefineParams.paper`;
 ``--max-steps`` caps a trial's control steps (default:
-experiment 1's).
+experiment 1's); ``--steps`` also prints each test's outcomes (``f``ailure, ``t``imeout,
+``s``uccess) and control steps per trial.
 """
 
 from __future__ import annotations
@@ -103,6 +104,8 @@ def main(argv: list[str] | None = None) -> int:
                          "(default: the experiment's)")
     ap.add_argument("--first-trials", action="store_true",
                     help="first run every level and the demonstrator once from each angle")
+    ap.add_argument("--steps", action="store_true",
+                    help="also print every test's control steps per trial")
     ap.add_argument("--pipeline-seed", type=int, default=0,
                     help="seed of the demonstrations, learning and tree (reproduce's --seed)")
     args = ap.parse_args(argv)
@@ -141,6 +144,9 @@ def main(argv: list[str] | None = None) -> int:
                   f"({time.perf_counter() - t0:5.1f} s, {steps} steps)  "
                   f"used {[r.trials_used if r.success else None for r in st.results]}",
                   flush=True)
+            for i, r in enumerate(st.results if args.steps else ()):
+                print(f"    test {i}: {''.join(o[0] for o in r.outcomes)} steps "
+                      f"{list(r.steps)}", flush=True)
     return 0
 
 

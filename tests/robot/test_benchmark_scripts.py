@@ -57,3 +57,28 @@ def test_refinement_hallway_first_trials_are_the_experiments_stage_4(capsys, tmp
         assert printed[n] == ("pass" if r["first_trial_success"] else "fail",
                               f"{r['zigzag']:.2f}", f"{r['sweep_m']:.2f}",
                               f"{r['command_variation']:.2f}", f"{r['turn_away_rad_s']:.2f}")
+
+
+def test_refinement_orbits_runs_the_experiments_tests_of_a_level(capsys):
+    bench = _load("refinement_orbits")
+    assert bench.main(["--tasks", "circle", "--tests", "2", "--trials", "2",
+                       "--params", "exp2", '{"exploration": 0.2}']) == 0
+    out = capsys.readouterr().out
+    assert re.search(r"^circle: \d+ SRUs learned, levels \[[\d, ]*\b8\b", out, re.M)
+    rows = re.findall(r"^circle\s+8 SRUs (.+?): rate (\d\.\d{3})  mean (\S+)  var (\S+)  "
+                      r"\(\d+\.\d s\)  used \[(.*)\]$", out, re.M)
+    assert [r[0] for r in rows] == ["exp2", '{"exploration": 0.2}']
+    for r in rows:
+        used = [None if u.strip() == "None" else int(u) for u in r[4].split(",")]
+        assert len(used) == 2 and all(u is None or 1 <= u <= 2 for u in used)
+        assert float(r[1]) == sum(u is not None for u in used) / 2
+
+
+def test_refinement_orbits_rejects_bad_arguments(capsys):
+    bench = _load("refinement_orbits")
+    for argv, message in ((["--tests", "0"], "--tests, --trials: expected integers >= 1"),
+                          (["--params", "[1]"], "--params: expected a JSON object"),
+                          (["--params", '{"critic_terms": 7}'], "critic_terms, critic_tiles")):
+        with pytest.raises(SystemExit):
+            bench.main(argv)
+        assert message in capsys.readouterr().err
