@@ -3,7 +3,8 @@
 A run gets a folder of its own: ``--out`` must be new or empty, or, with ``--overwrite``,
 hold an earlier run (``summary.json``).  The run is written into a hidden folder beside
 ``--out`` and renamed to ``--out`` when it is complete; a failed or interrupted run removes
-that folder and leaves ``--out`` as it was.
+that folder and leaves ``--out`` as it was; so does a run ended by SIGTERM (``kill``,
+``timeout``), which ends it as ``SystemExit(143)`` in the main thread.
 """
 
 from __future__ import annotations
@@ -12,7 +13,11 @@ import argparse
 import json
 import os
 import shutil
+import signal
 import tempfile
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -74,30 +79,56 @@ def _into_place(tmp: Path, out: Path) -> None:
         os.replace(tmp, out)
 
 
+@contextmanager
+def _sigterm_exits() -> Iterator[None]:
+    """Within the block, SIGTERM raises ``SystemExit(143)`` in this process's main thread, so
+    that the ``finally`` clauses remove the run's hidden folder and stop the workers; a
+    process forked meanwhile (a pool's worker) that gets SIGTERM ends at once, as by
+    default.  Outside the main thread (where Python cannot set handlers) nothing changes."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    pid = os.getpid()
+
+    def handler(signum: int, frame: object) -> None:
+        if os.getpid() != pid:  # a forked worker: the default action
+            signal.signal(signum, signal.SIG_DFL)
+            os.kill(os.getpid(), signum)
+            return
+        raise SystemExit(128 + signum)
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def _run(args: argparse.Namespace) -> int:
     from ..experiments import report
 
     out = Path(os.path.abspath(args.out))
     _check_out(out, args.overwrite)
     _check_args(args)
-    # the run goes to a hidden folder beside --out, renamed to --out when complete
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".part", dir=out.parent))
-    mask = os.umask(0)
-    os.umask(mask)
-    os.chmod(tmp, 0o777 & ~mask)  # mkdtemp's folder is private; the run's is not
-    try:
-        summary = report.reproduce(
-            tmp,
-            quick=args.quick,
-            seed=args.seed,
-            workers=args.workers,
-            scheduler=args.scheduler,
-            progress=not args.no_progress,
-            experiments=args.experiments,
-        )
-        _into_place(tmp, out)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+    with _sigterm_exits():
+        # the run goes to a hidden folder beside --out, renamed to --out when complete
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".part", dir=out.parent))
+        try:
+            mask = os.umask(0)
+            os.umask(mask)
+            os.chmod(tmp, 0o777 & ~mask)  # mkdtemp's folder is private; the run's is not
+            summary = report.reproduce(
+                tmp,
+                quick=args.quick,
+                seed=args.seed,
+                workers=args.workers,
+                scheduler=args.scheduler,
+                progress=not args.no_progress,
+                experiments=args.experiments,
+            )
+            _into_place(tmp, out)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
     e = summary.get("experiment1")
     if e is not None:
         rows = [

@@ -246,8 +246,11 @@ def reproduce(
             times[name] = time.perf_counter() - t0
             if stage_hook is not None:
                 stage_hook(name, "files", 1)
-    finally:
-        executor.shutdown(wait=True)
+    except BaseException:
+        # a failed or interrupted run: the tests not yet started are dropped, not run
+        executor.shutdown(wait=True, cancel_futures=True)
+        raise
+    executor.shutdown(wait=True)
     wall = time.perf_counter() - start
     summary = _clean(
         {

@@ -142,3 +142,49 @@ def test_bad_arguments_are_refused_before_any_work(tmp_path, capsys, monkeypatch
     assert run(["reproduce", *argv]) == 2
     assert message in capsys.readouterr().err
     assert calls == [] and _tree(tmp_path) == ["afile"]
+
+
+# a run in a child process whose reproduce writes part of a run, says so, and waits
+_WAITING_RUN = """
+import sys, time
+import robot.experiments.report
+from robot.cli import main
+
+def reproduce(out, **kwargs):
+    (out / "experiment1").mkdir(parents=True)
+    (out / "experiment1" / "skill.rules").write_text("new")
+    print("started", flush=True)
+    time.sleep(60)
+    raise AssertionError("not terminated")
+
+robot.experiments.report.reproduce = reproduce
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+@pytest.mark.parametrize("earlier", [False, True])
+def test_a_terminated_run_leaves_out_as_it_was(tmp_path, earlier):
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    out = tmp_path / "run"
+    if earlier:
+        _earlier_run(out)
+    before = _tree(tmp_path)
+    argv = ["reproduce", "--out", str(out), "--no-progress"] + (["--overwrite"] if earlier else [])
+    child = subprocess.Popen([sys.executable, "-c", _WAITING_RUN, *argv], stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True, env=dict(os.environ))
+    try:
+        assert child.stdout.readline().strip() == "started"
+        assert any(p.name.endswith(".part") for p in tmp_path.iterdir())  # the run's folder
+        child.send_signal(signal.SIGTERM)
+        code = child.wait(timeout=30)
+    finally:
+        child.kill()
+        child.communicate()
+    assert code == 128 + signal.SIGTERM
+    assert _tree(tmp_path) == before  # no hidden .part folder; an earlier run untouched
+    if earlier:
+        assert json.loads((out / "summary.json").read_text())["tag"] == "old"
