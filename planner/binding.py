@@ -20,7 +20,7 @@ import numpy as np
 from rulebase.constraints import Interval, check
 from rulebase.sets import Variable
 from rulebase.skill import Skill, SkillArrays
-from rulebase.types import FloatArray, IntArray
+from rulebase.types import FloatArray, IntArray, clip
 
 __all__ = ["OUTCOMES", "SkillBinding", "check_count", "env_responses", "env_stimuli",
            "episode_outcome", "seed_sequence"]
@@ -328,7 +328,7 @@ class SkillBinding:
 
     def clip(self, a: FloatArray) -> FloatArray:
         """An action vector clipped to the action space."""
-        return np.clip(a, self.act_low, self.act_high)
+        return clip(a, self.act_low, self.act_high)
 
     def policy(self, obs: Any) -> FloatArray:
         """The skill's action at ``obs`` (greedy, unclipped) as an action vector."""
@@ -337,7 +337,7 @@ class SkillBinding:
     def normalised_action(self, y_norm: FloatArray) -> tuple[FloatArray, FloatArray]:
         """The action vector of the normalised responses ``y_norm``, clipped to the action
         space, and the same clipped responses normalised again (skill order)."""
-        a = np.clip(self.r_low + y_norm * self.r_span, self.act_low[self.outputs],
+        a = clip(self.r_low + y_norm * self.r_span, self.act_low[self.outputs],
                     self.act_high[self.outputs])
         return self.place(a), (a - self.r_low) / self.r_span
 

@@ -52,7 +52,7 @@ import numpy as np
 from gymnasium import spaces
 
 from rulebase.sets import Variable
-from rulebase.types import FloatArray
+from rulebase.types import FloatArray, clip
 
 from ._registry import ENV_IDS, register_envs
 from .laser import (
@@ -104,7 +104,7 @@ def as_observation(raw: FloatArray, low: np.ndarray, high: np.ndarray) -> np.nda
     ndarray of raw's shape, float32
     """
     obs = np.asarray(raw).astype(np.float32)
-    np.clip(obs, low, high, out=obs)
+    clip(obs, low, high, out=obs)
     return obs
 
 

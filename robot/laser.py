@@ -37,7 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from rulebase.sets import Variable
-from rulebase.types import FloatArray
+from rulebase.types import FloatArray, clip
 
 from .world import World
 
@@ -646,7 +646,7 @@ class RayCaster:
         if sigma > 0.0:
             noise = rng.normal(0.0, sigma, r.shape[0])
             hit = r < self.spec.max_range
-            r = np.where(hit, np.clip(r + noise, 0.0, self.spec.max_range), r)
+            r = np.where(hit, clip(r + noise, 0.0, self.spec.max_range), r)
         return r
 
     def scan_many(
@@ -733,7 +733,7 @@ def hallway_stimuli_many(
     out[:, 0] = r[:, :mid].min(axis=1)
     out[:, 1] = r[:, mid + 1 :].min(axis=1)
     out[:, 2] = r[:, mid]
-    np.clip(out[:, :3], 0.0, max_range, out=out[:, :3])
+    clip(out[:, :3], 0.0, max_range, out=out[:, :3])
     out[:, 3] = wrap_angle(np.asarray(theta, dtype=np.float64) - axis)
     return out
 
@@ -770,6 +770,6 @@ def orbit_stimuli_many(
     if clockwise:
         tangent += _PI
     out = np.empty((dist.shape[0], 2))
-    np.clip(dist, 0.0, max_range, out=out[:, 0])
+    clip(dist, 0.0, max_range, out=out[:, 0])
     out[:, 1] = wrap_angle(np.asarray(theta, dtype=np.float64) - tangent)
     return out

@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from rulebase.types import FloatArray
+from rulebase.types import FloatArray, clip
 from rulebase.validation import as_finite_float
 
 __all__ = [
@@ -196,7 +196,7 @@ class World:
         e = self.polygon_edges(i)
         ax, ay, bx, by = e[:, 0], e[:, 1], e[:, 2], e[:, 3]
         ex, ey = bx - ax, by - ay
-        t = np.clip(((x - ax) * ex + (y - ay) * ey) / (ex * ex + ey * ey), 0.0, 1.0)
+        t = clip(((x - ax) * ex + (y - ay) * ey) / (ex * ex + ey * ey), 0.0, 1.0)
         px, py = ax + t * ex, ay + t * ey
         d2 = (x - px) ** 2 + (y - py) ** 2
         k = int(np.argmin(d2))
@@ -231,7 +231,7 @@ class World:
         ax, ay, bx, by = e[:, 0], e[:, 1], e[:, 2], e[:, 3]
         ex, ey = bx - ax, by - ay
         X, Y = xs[:, None], ys[:, None]
-        t = np.clip(((X - ax) * ex + (Y - ay) * ey) / (ex * ex + ey * ey), 0.0, 1.0)
+        t = clip(((X - ax) * ex + (Y - ay) * ey) / (ex * ex + ey * ey), 0.0, 1.0)
         px, py = ax + t * ex, ay + t * ey
         d2 = (X - px) ** 2 + (Y - py) ** 2
         k = np.argmin(d2, axis=1)
