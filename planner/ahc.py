@@ -75,8 +75,10 @@ from typing import Any
 import numpy as np
 
 from rulebase.constraints import Boolean, Interval, Options, Tuple, validate
-from rulebase.network import Forward, forward, gradients
+from rulebase.inference import forward_rows
+from rulebase.network import Forward, gradients
 from rulebase.skill import Skill, SkillArrays
+from rulebase.types import clip
 
 from .binding import OUTCOMES, SkillBinding, check_count, episode_outcome, seed_sequence
 from .features import TileCoder
@@ -420,7 +422,7 @@ class FuzzyAHC:
         self.touched = np.zeros(0, dtype=np.int64)  # their indices
         self.etrace = [np.zeros_like(a) for a in self.arrays]
 
-    def forward(self, x: np.ndarray) -> tuple[Forward, Any, float]:
+    def forward(self, x: np.ndarray, terms: Any = None) -> tuple[Forward, Any, float]:
         """Forward pass on one sample ``x`` of shape (1, p).
 
         Returns the activations, the critic's features and the critic prediction
@@ -428,19 +430,53 @@ class FuzzyAHC:
         of shape (K,), followed by the stimulus terms if ``params.critic_terms > 0``; otherwise
         with ``params.critic_tiles > 0`` they are the tile coding of ``x`` instead, given sparse
         as ``(index, value)`` (:meth:`planner.features.TileCoder.sparse`).  They sum to 1.
+        ``terms``: the features of ``x`` that depend on ``x`` alone, as :meth:`predict`
+        returned them for this ``x`` (the same values, not computed again).
         """
-        f = forward(SkillArrays(*self.arrays), x, self.and_op)
+        f = forward_rows(SkillArrays(*self.arrays), x, self.and_op)
+        features = self._features(x, f.weights[0], terms)
+        return f, features, self._prediction(features)
+
+    def predict(self, x: np.ndarray) -> tuple[float, Any]:
+        """The critic's prediction at ``x`` (1, p), the value :meth:`forward` gives, without
+        the network's outputs; and the features of ``x`` that depend on ``x`` alone (the
+        stimulus terms, or the tiles; None for neither), for :meth:`forward` on the same
+        ``x``.  With tiles the network is not run: the prediction does not depend on it."""
+        terms = self._terms(x)
         if self.coder is not None:
-            index, value = self.coder.sparse(x[0])
-            return f, (index, value), float(self.v[index] @ value)
-        w = f.weights[0]
+            return self._prediction(terms), terms
+        f = forward_rows(SkillArrays(*self.arrays), x, self.and_op, outputs=False)
+        return self._prediction(self._features(x, f.weights[0], terms)), terms
+
+    def _terms(self, x: np.ndarray) -> Any:
+        """The features of ``x`` that do not depend on the network: the tiles ``(index,
+        value)``, or the stimulus terms (p, n) normalised per stimulus, or None."""
+        if self.coder is not None:
+            return self.coder.sparse(x[0])
+        if not self.centres.size:
+            return None
+        z = (x[0][:, None] - self.centres[None, :]) / self.width
+        g = np.exp(-np.minimum(z * z, 700.0))
+        g /= g.sum(axis=1, keepdims=True)
+        return g
+
+    def _features(self, x: np.ndarray, w: np.ndarray, terms: Any) -> Any:
+        """The critic's features at ``x`` from the firing weights ``w`` (K,) there."""
+        if terms is None:
+            terms = self._terms(x)
+        if self.coder is not None:
+            return terms
         phibar = w / w.sum()
-        if self.centres.size:
-            z = (x[0][:, None] - self.centres[None, :]) / self.width
-            g = np.exp(-np.minimum(z * z, 700.0))
-            g /= g.sum(axis=1, keepdims=True)
-            phibar = np.concatenate([phibar, g.ravel()]) / (1 + x.shape[1])
-        return f, phibar, float(self.v @ phibar)
+        if terms is not None:
+            phibar = np.concatenate([phibar, terms.ravel()]) / (1 + x.shape[1])
+        return phibar
+
+    def _prediction(self, features: Any) -> float:
+        """``p = v . features`` (summed over the active tiles only with tiles)."""
+        if self.coder is not None:
+            index, value = features
+            return float(self.v[index] @ value)
+        return float(self.v @ features)
 
     def reset_traces(self) -> None:
         """Zero the critic's (and actor's) traces (start of a trial)."""
@@ -511,12 +547,12 @@ class FuzzyAHC:
             if rate:
                 step = rate * ga
                 if cap < math.inf:
-                    np.clip(step, -cap, cap, out=step)
+                    clip(step, -cap, cap, out=step)
                 a -= step
                 if i % 2:  # widths
                     np.maximum(a, self.floor, out=a)
                 elif i == 2 and self.params.clipped_reference:  # consequent means
-                    np.clip(a, 0.0, 1.0, out=a)
+                    clip(a, 0.0, 1.0, out=a)
 
 
 def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParams | None = None,
@@ -619,14 +655,14 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
                 p_new = 0.0
             else:
                 x_new = binding.normalised_stimuli(obs)
-                _, _, p_new = ahc.forward(x_new)
+                p_new, terms = ahc.predict(x_new)  # the sets and critic before the update
             rhat = ahc.critic(-1.0 if failed else 0.0, p_new, p)
             ahc.actor(x, fwd, yhat, y, sig, rhat)
             if done:
                 outcome = episode_outcome(bool(terminated), info)
                 break
             x = x_new
-            fwd, phibar, p = ahc.forward(x)  # with the updated sets and critic
+            fwd, phibar, p = ahc.forward(x, terms)  # with the updated sets and critic
         steps.append(n)
         outcomes.append(outcome)
         log.debug("refine %s trial %d: %s after %d steps", skill.name, trial + 1, outcome, n)

@@ -51,7 +51,8 @@ import numpy as np
 from .types import FloatArray, IntArray
 from .validation import as_real_array
 
-__all__ = ["AND_OPS", "OR_OPS", "Z_MAX", "CompiledSkill", "Forward", "SkillArrays", "forward"]
+__all__ = ["AND_OPS", "OR_OPS", "Z_MAX", "CompiledSkill", "Forward", "SkillArrays", "forward",
+           "forward_rows"]
 
 AND_OPS = ("min", "product")
 OR_OPS = ("sum", "max")
@@ -292,7 +293,8 @@ class Forward(NamedTuple):
     y: FloatArray
 
 
-def forward(arrays: SkillArrays, X: Any, and_op: str = "min") -> Forward:
+def forward(arrays: SkillArrays, X: Any, and_op: str = "min", *,
+            activations: bool = True) -> Forward:
     """Forward pass of the five-layer network with ``or_op="sum"``, keeping its activations.
 
     Parameters
@@ -302,6 +304,9 @@ def forward(arrays: SkillArrays, X: Any, and_op: str = "min") -> Forward:
         ``consequent_sigma`` of shape (K, q).
     X : ndarray of shape (n, p)
     and_op : {"min", "product"}
+    activations : bool
+        False: for larger min-AND inputs (one stimulus at a time), ``z`` and the winners
+        are not kept (None), for a caller that needs the outputs alone (the same values).
 
     Returns
     -------
@@ -313,7 +318,7 @@ def forward(arrays: SkillArrays, X: Any, and_op: str = "min") -> Forward:
     X = as_real_array(X, "forward X")
     if and_op == "min" and X.ndim == 2 and np.ndim(pm) == 2 and np.ndim(ps) == 2 \
             and X.size * np.shape(pm)[0] >= _BY_STIMULUS and X.shape[1] == np.shape(pm)[1] > 0:
-        z, L, win = _min_by_stimulus(X, np.asarray(pm), np.asarray(ps))
+        z, L, win = _min_by_stimulus(X, np.asarray(pm), np.asarray(ps), activations)
     else:
         with np.errstate(over="ignore"):
             z = (X[:, None, :] - pm[None, :, :]) / ps[None, :, :]
@@ -332,25 +337,57 @@ def forward(arrays: SkillArrays, X: Any, and_op: str = "min") -> Forward:
     return Forward(z, L, W, win, S, y)
 
 
-def _min_by_stimulus(X: FloatArray, pm: FloatArray, ps: FloatArray
+def forward_rows(arrays: SkillArrays, X: FloatArray, and_op: str = "min",
+                 outputs: bool = True) -> Forward:
+    """:func:`forward` without its checks, for callers that run it on every control step.
+
+    ``X`` must be a float64 array of shape (n, p) and ``arrays`` float64 arrays of the
+    shapes :func:`forward` takes, with ``and_op`` one of :data:`AND_OPS`; the values are
+    those of :func:`forward` (the same operations on the same operands), except that an
+    overflow of ``(x - m) / sigma`` (clipped to ``Z_MAX`` all the same) is not silenced.
+    With ``outputs=False`` only the firing is computed (``S`` and ``y`` are None), for a
+    caller that needs the weights alone.
+    """
+    pm, ps, cm, cs = arrays
+    if and_op == "min" and X.size * pm.shape[0] >= _BY_STIMULUS:
+        return forward(arrays, X, and_op)
+    z = (X[:, None, :] - pm[None, :, :]) / ps[None, :, :]
+    np.minimum(np.maximum(z, -Z_MAX, out=z), Z_MAX, out=z)
+    z2 = z * z
+    if and_op == "min":
+        win = np.argmax(z2, axis=2)
+        L = -np.maximum.reduce(z2, axis=2)
+    else:
+        win = None
+        L = -z2.sum(axis=2)
+    W = np.exp(L - L.max(axis=1, keepdims=True))
+    if not outputs:
+        return Forward(z, L, W, win, None, None)  # type: ignore[arg-type]
+    S = W @ cs
+    y = (W @ (cm * cs)) / S
+    return Forward(z, L, W, win, S, y)
+
+
+def _min_by_stimulus(X: FloatArray, pm: FloatArray, ps: FloatArray, keep: bool = True
                      ) -> tuple[FloatArray, FloatArray, IntArray]:
     """:func:`forward`'s ``z``, ``L`` and winners for min AND, computed one stimulus at a
     time on ``(rows, K)`` arrays (numpy's loops over the short stimulus axis are slow), over
     blocks of rows whose temporaries stay in cache.  Every value is the same operation on
-    the same operands as in :func:`forward`'s general path, so the results are equal."""
+    the same operands as in :func:`forward`'s general path, so the results are equal.
+    ``keep=False``: ``L`` alone (``z`` and the winners None)."""
     n, p = X.shape
     K = pm.shape[0]
     dtype = np.result_type(X, pm, ps)
-    z = np.empty((n, K, p), dtype=dtype)
+    z = np.empty((n, K, p), dtype=dtype) if keep else None
     top = np.empty((n, K), dtype=dtype)
-    win = np.zeros((n, K), dtype=np.intp)
+    win = np.zeros((n, K), dtype=np.intp) if keep else np.zeros((1, K), dtype=np.intp)
     rows = max(1, _BY_STIMULUS_CELLS // (K * p))
     zt = np.empty((p, min(rows, n), K), dtype=dtype)
     z2 = np.empty_like(zt)
     pmt, pst = pm.T, ps.T
     for a in range(0, n, rows):
         b = min(n, a + rows)
-        zb, z2b, tb, wb = zt[:, :b - a], z2[:, :b - a], top[a:b], win[a:b]
+        zb, z2b, tb = zt[:, :b - a], z2[:, :b - a], top[a:b]
         with np.errstate(over="ignore"):
             for i in range(p):
                 np.subtract(X[a:b, i, None], pmt[i], out=zb[i])
@@ -359,11 +396,19 @@ def _min_by_stimulus(X: FloatArray, pm: FloatArray, ps: FloatArray
         np.minimum(np.maximum(zb, -Z_MAX, out=zb), Z_MAX, out=zb)
         np.multiply(zb, zb, out=z2b)
         np.copyto(tb, z2b[0])
-        for i in range(1, p):
-            np.copyto(wb, i, where=z2b[i] > tb)  # strictly: the first of equal largest wins
-            np.maximum(tb, z2b[i], out=tb)
+        if keep:
+            wb = win[a:b]
+            for i in range(1, p):
+                np.copyto(wb, i, where=z2b[i] > tb)  # strictly: the first of equal largest wins
+                np.maximum(tb, z2b[i], out=tb)
+        else:
+            for i in range(1, p):
+                np.maximum(tb, z2b[i], out=tb)
         if np.isnan(tb).any():  # argmax's NaN: the first NaN wins
-            wb[...] = np.argmax(z2b, axis=0)
+            wb = np.argmax(z2b, axis=0)
+            if keep:
+                win[a:b] = wb
             tb[...] = np.take_along_axis(z2b, wb[None], axis=0)[0]
-        z[a:b] = zb.transpose(1, 2, 0)
-    return z, np.negative(top, out=top), win
+        if keep:
+            z[a:b] = zb.transpose(1, 2, 0)
+    return z, np.negative(top, out=top), (win if keep else None)

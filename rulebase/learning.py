@@ -267,7 +267,8 @@ def _loss(arrays: SkillArrays, X: FloatArray, Y: FloatArray, and_op: str) -> flo
     rows = _rows_per_block(arrays)
     total = 0.0
     for start in range(0, X.shape[0], rows):
-        e = forward(arrays, X[start:start + rows], and_op).y - Y[start:start + rows]
+        e = forward(arrays, X[start:start + rows], and_op, activations=False).y \
+            - Y[start:start + rows]
         total += float(np.sum(e * e))
     return 0.5 * total / X.shape[0]
 

@@ -570,3 +570,24 @@ def test_refine_takes_the_period_from_the_env():
     no_period.dt = None  # type: ignore[assignment]
     with pytest.raises(ValueError, match=r"env.unwrapped.dt"):
         refine(skill, no_period, max_trials=1, params=replace(base, time_step=0.1))
+
+
+@pytest.mark.parametrize("kw", [{}, {"critic_terms": 7}, {"critic_tiles": 4}])
+def test_predict_gives_forwards_prediction_and_its_terms_the_same_features(kw):
+    """predict(x) (the critic's value before an update, without the network's outputs) is
+    forward(x)'s p bit for bit, and forward(x, terms) with predict's terms gives the same
+    features as forward(x) -- the plain critic, the stimulus terms' and the tiles'."""
+    ahc = _one_rule_ahc(replace(RefineParams.paper(), **kw), k=4)
+    rng = np.random.default_rng(2)
+    ahc.v[:] = rng.normal(size=ahc.v.shape)
+    for x in rng.random((20, 1, 1)):
+        f, feats, p = ahc.forward(x)
+        p2, terms = ahc.predict(x)
+        f3, feats3, p3 = ahc.forward(x, terms)
+        assert p2 == p == p3
+        if isinstance(feats, tuple):  # tiles: (index, value)
+            assert all(np.array_equal(a, b) for a, b in zip(feats, feats3, strict=True))
+        else:
+            assert feats.tobytes() == feats3.tobytes()
+        assert all(a.tobytes() == b.tobytes() for a, b in zip(f[:4], f3[:4], strict=True))
+        assert f.y.tobytes() == f3.y.tobytes()

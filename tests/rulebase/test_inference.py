@@ -283,3 +283,60 @@ def test_forward_and_gradients_are_bit_identical_to_the_plain_formulas(and_op):
                 assert _bits(got) == _bits(want), (trial, k, p, n)
         for got, want in zip(g, g_ref, strict=True):
             assert got.shape == want.shape and _bits(got) == _bits(want), (trial, k, p, n)
+
+
+@pytest.mark.parametrize("and_op", ["min", "product"])
+def test_forward_rows_is_bit_identical_to_forward(and_op):
+    """forward_rows (no checks, for a step's one sample) gives forward's bits, on both of
+    forward's paths, with ties, NaN and infinities; without outputs, the same firing."""
+    from rulebase.inference import forward_rows
+
+    rng = np.random.default_rng(5)
+    for trial in range(60):
+        k, p = int(rng.integers(1, 80)), int(rng.integers(1, 6))
+        n = int(rng.choice([1, 1, 2, 7]))
+        a = random_arrays(trial, k=k, p=p, q=int(rng.integers(1, 3)), shared=False)
+        X = rng.normal(size=(n, p))
+        if trial % 3 == 0:
+            X = np.round(X)
+            a = SkillArrays(np.round(a[0]), np.ones_like(a[1]), a[2], a[3])
+        if trial % 4 == 1:
+            X[rng.integers(0, n), rng.integers(0, p)] = np.nan
+        if trial % 5 == 2:
+            X[rng.integers(0, n), rng.integers(0, p)] = np.inf
+        with np.errstate(all="ignore"):
+            want = forward(a, X, and_op)
+            got = forward_rows(a, X, and_op)
+            firing = forward_rows(a, X, and_op, outputs=False)
+        for g, w in zip(got, want, strict=True):
+            if w is None:
+                assert g is None
+            else:
+                assert g.shape == w.shape and g.dtype == w.dtype
+                assert _bits(g) == _bits(w), (trial, k, p, n)
+        for g, w in zip(firing[:4], want[:4], strict=True):
+            assert (g is None and w is None) or _bits(g) == _bits(w), (trial, k, p, n)
+
+
+def test_forward_without_activations_gives_the_same_outputs():
+    """forward(..., activations=False) (the learner's loss) gives the same L, weights, S and
+    y bits, on both paths, with ties and NaN; z and the winners are dropped on the
+    one-stimulus-at-a-time path only."""
+    rng = np.random.default_rng(8)
+    for trial in range(40):
+        k, p = int(rng.integers(1, 120)), int(rng.integers(1, 6))
+        n = int(rng.choice([1, 7, 64, 300]))
+        a = random_arrays(trial, k=k, p=p, q=2, shared=False)
+        X = rng.normal(size=(n, p))
+        if trial % 3 == 0:
+            X = np.round(X)
+            a = SkillArrays(np.round(a[0]), np.ones_like(a[1]), a[2], a[3])
+        if trial % 4 == 1:
+            X[rng.integers(0, n), rng.integers(0, p)] = np.nan
+        with np.errstate(all="ignore"):
+            want = forward(a, X, "min")
+            got = forward(a, X, "min", activations=False)
+        for name in ("log_firing", "weights", "S", "y"):
+            assert _bits(getattr(got, name)) == _bits(getattr(want, name)), (trial, name)
+        if got.z is not None:
+            assert _bits(got.z) == _bits(want.z)
