@@ -410,17 +410,34 @@ def _choose_level(task: str, levels: Mapping[int, Skill], wanted: int, config: E
     return n, stats.first_success, tuple(rows)
 
 
-def _task(task: str, config: Exp2Config, s: Mapping[str, int], ex: cf.Executor,
-          tick: Progress) -> TaskResult:
-    """Stages 1-4 of one task."""
+@dataclass(frozen=True)
+class _Learned:
+    """Stages 1-3 of one task (:func:`_learn_task`): what the refinement starts from."""
+
+    demos: Demonstrations
+    initial: Skill
+    learning: LearningFigures
+    resolution_levels: dict[int, Skill]  # the Resolution's fields, picklable
+    resolution_leaves: int
+    resolution_dummies: int
+    levels: tuple[LevelTrial, ...]
+
+    @property
+    def resolution(self) -> Resolution:
+        return Resolution(MappingProxyType(dict(self.resolution_levels)),
+                          self.resolution_leaves, self.resolution_dummies)
+
+
+def _learn_task(task: str, config: Exp2Config, s: Mapping[str, int]) -> _Learned:
+    """Stages 1-3 of one task: demonstrations, learning, the resolution tree and each
+    level's first greedy trial (module level: runs in any executor; a function of its
+    arguments alone)."""
     demos = demonstrate(task, seconds=config.demo_seconds, seed=s["demo"],
                         demonstrator=config.demonstrator.as_dict())
-    tick("demonstrations", 1)
     env = make_env(task)
     try:
         learner = learn(demos, env, name=task, seed=s["learn"], params=config.learner.as_dict())
         sk = learner.skill_
-        tick("learning", 1)
         resolution = Resolution.of(sk, rbt(sk, demos.X, seed=s["tree"], ranges="variables"))
         levels = resolution.levels
         rows = []
@@ -430,12 +447,36 @@ def _task(task: str, config: Exp2Config, s: Mapping[str, int], ex: cf.Executor,
             rows.append(LevelTrial(n, levels[n].n_srus, outcome, int(steps)))
     finally:
         env.close()
+    return _Learned(demos, sk, LearningFigures.of(learner), dict(resolution.levels),
+                    resolution.leaves, resolution.dummies, tuple(rows))
+
+
+def start(config: Exp2Config, *, seed: int = 0, executor: cf.Executor | None = None
+          ) -> dict[str, cf.Future]:
+    """Submit the tasks' stages 1-3 (:func:`_learn_task`) to ``executor`` and return their
+    futures at once, for :func:`run`'s ``started``: they depend on ``config`` and ``seed``
+    alone, so :func:`~robot.experiments.report.reproduce` starts them while the experiments
+    before this one run."""
+    seed = check_run(config, Exp2Config, seed)
+    seeds = stage_seeds(seed)
+    ex = executor if executor is not None else InlineExecutor()
+    return {task: ex.submit(_learn_task, task, config, seeds[task]) for task in TASKS}
+
+
+def _task(task: str, config: Exp2Config, s: Mapping[str, int], learned: _Learned,
+          ex: cf.Executor, tick: Progress) -> TaskResult:
+    """Stage 4 of one task (the level's refinement) after stages 1-3 ``learned``."""
+    tick("demonstrations", 1)
+    tick("learning", 1)
     tick("levels", 1)
+    resolution = learned.resolution
+    levels = resolution.levels
     wanted = int(config.levels[task])
     used, first, tried = _choose_level(task, levels, wanted, config, s["refine"], ex, tick)
     tuned = first.skill if first is not None and first.skill is not None else levels[used]
-    return TaskResult(demos, sk, LearningFigures.of(learner), resolution, tuple(rows), wanted,
-                      used, tried, replace(tuned, name=task), first is not None)
+    return TaskResult(learned.demos, learned.initial, learned.learning, resolution,
+                      learned.levels, wanted, used, tried, replace(tuned, name=task),
+                      first is not None)
 
 
 def planned_stages(config: Exp2Config) -> dict[str, int]:
@@ -456,7 +497,8 @@ def planned_stages(config: Exp2Config) -> dict[str, int]:
 
 
 def run(config: Exp2Config, *, seed: int = 0, executor: cf.Executor | None = None,
-        progress: Progress | None = None) -> Experiment2Result:
+        progress: Progress | None = None,
+        started: Mapping[str, cf.Future] | None = None) -> Experiment2Result:
     """Run experiment 2 (no files: :func:`write` writes them).
 
     Parameters
@@ -468,12 +510,18 @@ def run(config: Exp2Config, *, seed: int = 0, executor: cf.Executor | None = Non
         Where the refinement and verification tests run (default: in this process).
     progress : callable, optional
         ``progress(stage, n)`` after each piece of work.
+    started : mapping of str to Future, optional
+        What :func:`start` returned for the same ``config`` and ``seed`` (default: started
+        here); the results are the same either way.
     """
     seed = check_run(config, Exp2Config, seed)
     tick = progress or no_progress
     seeds = stage_seeds(seed)
     ex = executor if executor is not None else InlineExecutor()
-    tasks = {task: _task(task, config, seeds[task], ex, tick) for task in TASKS}
+    if started is None:
+        started = start(config, seed=seed, executor=ex)
+    tasks = {task: _task(task, config, seeds[task], started[task].result(), ex, tick)
+             for task in TASKS}
     skill_a, skill_b = (tasks[t].refined for t in TASKS)
     # 5. candidates against the threshold
     S = similarity_matrix(skill_a, skill_b, config.method)

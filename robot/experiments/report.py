@@ -7,6 +7,7 @@ numbers (:data:`robot.experiments.paper.PAPER`) beside ours, read from the same 
 
 from __future__ import annotations
 
+import concurrent.futures as cf
 import dataclasses
 import importlib
 import json
@@ -212,8 +213,17 @@ def reproduce(
         ``stage_hook(experiment, stage, n)`` after each piece of work, with the experiment's
         own ``progress(stage, n)`` (beside the bar); then ``(experiment, "end of run", 1)``
         when its ``run`` returns, ``(experiment, "files", 1)`` once its files are written
-        and ``("reproduce", "summary and report", 1)`` once ``summary.json`` and
-        ``report.md`` are (``benchmarks/stages.py`` times the stages from these calls).
+        (a thread writes them while the next experiment runs; these calls come after the
+        last experiment's run, in order) and ``("reproduce", "summary and report", 1)``
+        once ``summary.json`` and ``report.md`` are (``benchmarks/stages.py`` times the
+        stages from these calls).
+
+    Notes
+    -----
+    What depends on an experiment's config and seed alone is submitted to the workers
+    before the first experiment runs (experiment 2's tasks' learning, experiment 3's
+    skills), so that it runs while this process works on the experiments before; every
+    result is the same as when each experiment runs alone, whatever the workers.
 
     Returns
     -------
@@ -229,7 +239,15 @@ def reproduce(
     results: dict[str, Result] = {}
     times: dict[str, float] = {}
     executor = make_executor(workers, scheduler)
+    # one thread writes the experiments' files while the next experiment runs (this process
+    # mostly waits for the workers then); the results do not go through a pickle
+    writer = cf.ThreadPoolExecutor(max_workers=1, thread_name_prefix="reproduce-files")
     try:
+        # the work that depends on an experiment's config and seed alone goes to the workers
+        # first, to run while the experiments before it run in this process
+        started = {name: _start(name, EXPERIMENTS[name].load(), cfg, seed, executor)
+                   for name, cfg in configs.items()}
+        files = {}
         for name, cfg in configs.items():
             module = EXPERIMENTS[name].load()
             tick, close = _ticker(name, progress, module.planned_stages(cfg))
@@ -237,19 +255,24 @@ def reproduce(
                 tick = _with_hook(tick, stage_hook, name)
             t0 = time.perf_counter()
             try:
-                results[name] = module.run(cfg, seed=seed, executor=executor, progress=tick)
+                results[name] = _run_started(name, module, cfg, seed, executor, tick,
+                                             started[name])
             finally:
                 close()
             if stage_hook is not None:
                 stage_hook(name, "end of run", 1)
-            module.write(results[name], out / name)
             times[name] = time.perf_counter() - t0
+            files[name] = writer.submit(_timed, module.write, results[name], out / name)
+        for name, fut in files.items():
+            times[name] += fut.result()
             if stage_hook is not None:
                 stage_hook(name, "files", 1)
     except BaseException:
-        # a failed or interrupted run: the tests not yet started are dropped, not run
+        # a failed or interrupted run: the tests and files not yet started are dropped
+        writer.shutdown(wait=True, cancel_futures=True)
         executor.shutdown(wait=True, cancel_futures=True)
         raise
+    writer.shutdown(wait=True)
     executor.shutdown(wait=True)
     wall = time.perf_counter() - start
     summary = _clean(
@@ -271,6 +294,40 @@ def reproduce(
     if stage_hook is not None:
         stage_hook("reproduce", "summary and report", 1)
     return summary  # type: ignore[return-value]
+
+
+def _timed(fn: Callable[..., object], *args: object) -> float:
+    """Call ``fn(*args)`` and return the seconds it took (module level: runs in any
+    executor)."""
+    t0 = time.perf_counter()
+    fn(*args)
+    return time.perf_counter() - t0
+
+
+def _start(name: str, module: ModuleType, cfg: object, seed: int, executor: Any) -> object:
+    """Submit the work of experiment ``name`` that depends on its config and seed alone:
+    its module's ``start(config, seed=, executor=)`` (experiment 2: the tasks' learning),
+    or, for experiment 3, its skills' learning (``experiment3.learn_skills`` with the seed
+    its ``run`` would give it).  None when there is nothing to start."""
+    if name == "experiment3" and hasattr(module, "learn_skills"):
+        s_skills = module.stage_seeds(seed)[0]
+        return executor.submit(module.learn_skills, cfg, s_skills)
+    begin = getattr(module, "start", None)
+    return None if begin is None else begin(cfg, seed=seed, executor=executor)
+
+
+def _run_started(name: str, module: ModuleType, cfg: object, seed: int, executor: Any,
+                 tick: Callable[[str, int], None], started: object) -> Any:
+    """``module.run`` with what :func:`_start` submitted for it.  Experiment 3 gets the
+    skills learned ahead as ``skills`` (the very skills its ``run`` would learn, from the same
+    config and seed), so its result says ``skills_source="learned"`` as without them."""
+    if started is None:
+        return module.run(cfg, seed=seed, executor=executor, progress=tick)
+    if name == "experiment3":
+        result = module.run(cfg, seed=seed, executor=executor, progress=tick,
+                            skills=started.result())  # type: ignore[attr-defined]
+        return dataclasses.replace(result, skills_source="learned")
+    return module.run(cfg, seed=seed, executor=executor, progress=tick, started=started)
 
 
 def _fmt(v: object, nd: int = 2) -> str:
