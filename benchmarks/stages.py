@@ -10,7 +10,12 @@ learning, resolution, levels' first trials, refinement tests, common SRUs, SOS t
 
 Beside the table: the plain pymunk loop's steps per second (``benchmarks/simulation.py``'s
 ``_plain_pymunk``, the physics of one robot alone), measured before and after the run in the
-same process, and the load average, so that machines can be compared.  With ``--profile``,
+same process, the load average, so that machines can be compared, and the CPU seconds of this
+process and of its worker processes (``os.times``; on a shared machine they vary less than
+the wall time).  The experiments overlap (``reproduce`` starts experiment 2's learning and
+experiment 3's skills on the workers first, and writes files in a thread), so a stage's
+seconds are the wall time until its calls, not its own work; ``files`` rows are the waits
+for the files at the end.  With ``--profile``,
 the top functions by cumulative time in this process (cProfile; tests that run in worker
 processes are not in it: add ``--workers 0`` to profile them too, at the cost of one core).
 
@@ -106,6 +111,7 @@ def main() -> None:
     out = args.out or Path(tempfile.mkdtemp(prefix="stages-"))
     clock = StageClock()
     prof = cProfile.Profile() if args.profile else None
+    cpu0 = os.times()
     start = time.perf_counter()
     clock.last = start
     try:
@@ -119,12 +125,19 @@ def main() -> None:
         if args.out is None:
             shutil.rmtree(out, ignore_errors=True)
     wall = time.perf_counter() - start
+    cpu1 = os.times()  # the pool's workers have ended: their CPU is in children_*
+    cpu_self = cpu1.user + cpu1.system - cpu0.user - cpu0.system
+    cpu_workers = (cpu1.children_user + cpu1.children_system - cpu0.children_user
+                   - cpu0.children_system)
     load1 = os.getloadavg()
     after = pymunk_steps_per_s(args.pymunk_steps)
 
     print(f"reproduce {'full' if args.full else 'quick'}, seed {args.seed}, workers "
           f"{'all cores' if args.workers is None else args.workers} ({os.cpu_count()} CPUs): "
           f"wall {wall:.1f} s")
+    print(f"CPU: this process {cpu_self:.1f} s, its worker processes {cpu_workers:.1f} s, "
+          f"in all {cpu_self + cpu_workers:.1f} s (on a quiet 2-core machine the wall is at "
+          f"least half of it)")
     print(f"load average (1, 5, 15 min) before {load0[0]:.2f} {load0[1]:.2f} {load0[2]:.2f}, "
           f"after {load1[0]:.2f} {load1[1]:.2f} {load1[2]:.2f}")
     print(f"plain pymunk loop (hallway, {args.pymunk_steps} steps): {before:,.0f} steps/s "
@@ -139,7 +152,8 @@ def main() -> None:
         print(buf.getvalue())
     if args.json is not None:
         args.json.write_text(json.dumps({
-            "wall_s": wall, "full": args.full, "seed": args.seed, "workers": args.workers,
+            "wall_s": wall, "cpu_s": {"process": cpu_self, "workers": cpu_workers},
+            "full": args.full, "seed": args.seed, "workers": args.workers,
             "load_before": load0, "load_after": load1,
             "pymunk_steps_per_s": {"before": before, "after": after},
             "stages": [{"experiment": e, "stage": s, "calls": n, "seconds": sec}
