@@ -75,7 +75,9 @@ def _clean(obj: object) -> object:
 class Experiment:
     """One experiment :func:`reproduce` runs: its module holds ``config`` (a class with
     ``quick()``), ``planned_stages(config) -> {stage: progress calls}``,
-    ``run(config, *, seed, executor, progress) -> result`` and ``write(result, out)``."""
+    ``run(config, *, seed, executor, progress) -> result`` and ``write(result, out)``; and
+    optionally ``start(config, *, seed, executor)``, the work that depends on the config and
+    seed alone submitted ahead, whose return value ``run`` takes as ``started``."""
 
     module: str
     config: str
