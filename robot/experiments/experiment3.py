@@ -53,7 +53,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import itertools
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import MappingProxyType
 
@@ -103,8 +103,16 @@ from .stages import (
     spawn_seeds,
 )
 
-__all__ = ["STATE_GRID", "Exp3Config", "Experiment3Result", "learn_skills", "obstacle_env",
-           "option_runs", "planned_stages", "replay_options", "run", "stage_seeds", "write"]
+__all__ = ["EXAMPLE_SKILLS", "STATE_GRID", "Exp3Config", "Experiment3Result", "example_skills",
+           "learn_skills", "obstacle_env", "option_runs", "paper_skills", "planned_stages",
+           "replay_options", "run", "stage_seeds", "write"]
+
+#: The shipped example rule files (``rulebase/examples/``) of the paper's inputs, experiment
+#: 1's refined 8-SRU hallway skill and experiment 2's refined 8-SRU circle skill, that
+#: experiment 3 runs on when it runs without experiments 1 and 2
+#: (:func:`robot.experiments.examples.write_examples` makes them).
+EXAMPLE_SKILLS: Mapping[str, str] = MappingProxyType(
+    {"hallway": "experiment3_hallway", "circle": "experiment3_circle"})
 
 #: The grid of the SOS states: the distance to the obstacle's edge in 0.5 m cells up to 4 m,
 #: the heading relative to its edge in 45-degree cells, and each wall near (< 0.3 m), close
@@ -178,6 +186,12 @@ class Exp3Config:
     #: A test stops once this many consecutive trials passed
     #: (:func:`planner.sos.synthesize`'s ``passes_to_stop``; 1: at the first pass, S12).
     passes_to_stop: int = 2
+    #: Where the skills come from when :func:`run` is not given them: ``"paper"``, the
+    #: paper's inputs, experiment 1's refined 8-SRU hallway skill and experiment 2's
+    #: refined 8-SRU circle skill (:func:`robot.experiments.report.reproduce` hands over
+    #: those of the same run; alone, the shipped examples, :func:`example_skills`), or
+    #: ``"learned"``: learned here from the demonstrators (:func:`learn_skills`).
+    skills_from: str = "learned"
     #: The values of the synthesized skill that is saved and run greedily
     #: (:meth:`planner.composite.CompositeSkill.from_result`'s ``values``): ``"final"``, the
     #: values at the end of the test, or ``"pass"``, those the last passing trial started with.
@@ -213,6 +227,7 @@ EXP3_CONSTRAINTS: Mapping[str, object] = MappingProxyType({
     "sos_params": params_of(SOSParams),
     "passes_to_stop": Interval(int, 1, None),
     "composite_values": Options("final", "pass"),
+    "skills_from": Options("paper", "learned"),
 })
 
 
@@ -249,6 +264,24 @@ def learn_skills(config: Exp3Config, seed: int) -> tuple[Skill, Skill]:
     finally:
         env.close()
     return hallway, circle
+
+
+def paper_skills(hallway: Skill, circle: Skill) -> tuple[Skill, Skill]:
+    """The paper's inputs as experiment 3 runs them: experiment 1's refined 8-SRU hallway
+    skill and experiment 2's refined 8-SRU circle skill, renamed ``hallway`` and
+    ``circle`` (the SOS options' names)."""
+    hallway, circle = _given((hallway, circle))
+    return replace(hallway, name="hallway"), replace(circle, name="circle")
+
+
+def example_skills() -> tuple[Skill, Skill]:
+    """The shipped examples of the paper's inputs (:data:`EXAMPLE_SKILLS`), as
+    :func:`paper_skills` names them."""
+    from rulebase import load_skill
+    from rulebase.io import example_path
+
+    return paper_skills(*(load_skill(example_path(EXAMPLE_SKILLS[k]))
+                          for k in ("hallway", "circle")))
 
 
 def _sos_test(skills: tuple[Skill, ...], env_kwargs: Mapping[str, object], seed: int,
@@ -353,7 +386,9 @@ class Experiment3Result:
     Attributes
     ----------
     config : Exp3Config
-    skills_source : {"learned", "given"}
+    skills_source : str
+        ``"learned"`` (:func:`learn_skills`), ``"examples"`` (:func:`example_skills`), or
+        what the caller of :func:`run` named the skills it gave (default ``"given"``).
     hallway, circle : Skill
     tests : tuple of SOSResult
         One per test, in test order.
@@ -482,7 +517,8 @@ def planned_stages(config: Exp3Config) -> dict[str, int]:
 
 def run(config: Exp3Config, *, seed: int = 0, executor: cf.Executor | None = None,
         progress: Progress | None = None,
-        skills: tuple[Skill, Skill] | None = None) -> Experiment3Result:
+        skills: tuple[Skill, Skill] | None = None,
+        skills_source: str = "given") -> Experiment3Result:
     """Run experiment 3 (no files: :func:`write` writes them).
 
     Parameters
@@ -495,7 +531,13 @@ def run(config: Exp3Config, *, seed: int = 0, executor: cf.Executor | None = Non
     progress : callable, optional
         ``progress(stage, n)`` after each piece of work.
     skills : (Skill, Skill), optional
-        The hallway-passing and circle-traveling skills; default: learned here (stage 1).
+        The hallway-passing and circle-traveling skills; default: as
+        ``config.skills_from`` says, the shipped examples of the paper's inputs
+        (:func:`example_skills`) or learned here (:func:`learn_skills`).
+    skills_source : str
+        What the result records as the given skills' source (``skills_source``; e.g.
+        ``"experiments 1 and 2"`` when :func:`robot.experiments.report.reproduce` hands over
+        those of the same run); without ``skills``: ``"examples"`` or ``"learned"``.
 
     Raises
     ------
@@ -506,7 +548,15 @@ def run(config: Exp3Config, *, seed: int = 0, executor: cf.Executor | None = Non
     tick = progress or no_progress
     s_skills, s_eval, s_tests = stage_seeds(seed)
     # 1. the learned skills
-    hallway, circle = learn_skills(config, s_skills) if skills is None else _given(skills)
+    if skills is not None:
+        hallway, circle = _given(skills)
+        source = str(skills_source)
+    elif config.skills_from == "learned":
+        hallway, circle = learn_skills(config, s_skills)
+        source = "learned"
+    else:
+        hallway, circle = example_skills()
+        source = "examples"
     tick("skills", 1)
     # check the skills against the environment here, with a clear error, before any test
     probe = obstacle_env(**config.obstacle_env)
@@ -541,7 +591,7 @@ def run(config: Exp3Config, *, seed: int = 0, executor: cf.Executor | None = Non
         (i, _composite_run(r, config, s_eval))
         for i, r in enumerate(ordered) if r.success)
     tick("report", 1)
-    return Experiment3Result(config, "learned" if skills is None else "given", hallway, circle,
+    return Experiment3Result(config, source, hallway, circle,
                              ordered, pick, replay, path, steps, int(s_eval),
                              composite_runs)
 

@@ -24,7 +24,7 @@ from rulebase.files import write_text
 
 from .experiment1 import Experiment1Result, LevelTrial, OtherAngleRow, RefinementRow
 from .experiment2 import Experiment2Result
-from .experiment3 import Experiment3Result
+from .experiment3 import Experiment3Result, paper_skills
 from .paper import PAPER
 from .params import Part
 from .stages import SweepFigures
@@ -176,6 +176,22 @@ def _with_hook(tick: Callable[[str, int], object], hook: Callable[[str, str, int
     return both
 
 
+def _inputs(name: str, config: object, results: Mapping[str, Result]) -> dict[str, object]:
+    """Extra arguments of experiment ``name``'s ``run``: experiment 3 on the paper's inputs
+    (``skills_from="paper"``) gets experiment 1's final 8-SRU skill and experiment 2's
+    refined circle skill when both ran before it in this run (and experiment 1 has a final
+    skill); otherwise nothing, and it runs on the shipped examples
+    (:func:`robot.experiments.experiment3.example_skills`)."""
+    if name != "experiment3" or getattr(config, "skills_from", None) != "paper":
+        return {}
+    e1, e2 = results.get("experiment1"), results.get("experiment2")
+    if not isinstance(e1, Experiment1Result) or not isinstance(e2, Experiment2Result) \
+            or e1.final_skill is None:
+        return {}
+    return {"skills": paper_skills(e1.final_skill, e2.tasks["circle"].refined),
+            "skills_source": "experiments 1 and 2"}
+
+
 def reproduce(
     out: Path,
     *,
@@ -237,7 +253,8 @@ def reproduce(
                 tick = _with_hook(tick, stage_hook, name)
             t0 = time.perf_counter()
             try:
-                results[name] = module.run(cfg, seed=seed, executor=executor, progress=tick)
+                results[name] = module.run(cfg, seed=seed, executor=executor, progress=tick,
+                                           **_inputs(name, cfg, results))
             finally:
                 close()
             if stage_hook is not None:
