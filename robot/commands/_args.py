@@ -23,6 +23,7 @@ __all__ = [
     "check_outputs",
     "count",
     "degrees",
+    "finite_float",
     "load_skill",
     "positive_float",
     "positive_int",
@@ -89,6 +90,11 @@ def _float(text: str, what: str) -> float:
 def degrees(text: str) -> float:
     """An angle: a finite number of degrees."""
     return _float(text, "a finite number of degrees")
+
+
+def finite_float(text: str) -> float:
+    """A finite number (metres, an offset)."""
+    return _float(text, "a finite number")
 
 
 def positive_float(text: str) -> float:

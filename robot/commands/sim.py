@@ -18,7 +18,15 @@ import json
 from pathlib import Path
 from typing import Any
 
-from ._args import angle_list, check_outputs, degrees, load_skill, positive_float, seed
+from ._args import (
+    angle_list,
+    check_outputs,
+    degrees,
+    finite_float,
+    load_skill,
+    positive_float,
+    seed,
+)
 
 __all__ = ["DEMO_SUFFIXES", "TASK_CHOICES", "register", "write_columns"]
 
@@ -118,13 +126,24 @@ def _straight(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def _width(args: argparse.Namespace) -> dict[str, Any]:
-    """``--width``: the hallway's width (m) of a hallway task (experiment 3's is 3 m)."""
+    """``--width``: the hallway's width (m) of a hallway task (experiment 3's is 2.5 m)."""
     if args.width is None:
         return {}
     if args.task not in ("hallway", "hallway-obstacle", "obstacle"):
         raise ValueError(f"--width: expected --task hallway, hallway-obstacle or obstacle, "
                          f"but got {args.task!r}")
     return {"width": float(args.width)}
+
+
+def _obstacle_y(args: argparse.Namespace) -> dict[str, Any]:
+    """``--obstacle-y``: the obstacle's offset (m) from the hallway's centre line, +y to the
+    left (the obstacle task; experiment 3's is -0.4)."""
+    if args.obstacle_y is None:
+        return {}
+    if args.task not in ("hallway-obstacle", "obstacle"):
+        raise ValueError(f"--obstacle-y: expected --task hallway-obstacle or obstacle, "
+                         f"but got {args.task!r}")
+    return {"obstacle_y": float(args.obstacle_y)}
 
 
 def _simulate(args: argparse.Namespace) -> int:
@@ -153,6 +172,7 @@ def _simulate(args: argparse.Namespace) -> int:
         kwargs["time_limit"] = args.seconds
     kwargs.update(_straight(args))
     kwargs.update(_width(args))
+    kwargs.update(_obstacle_y(args))
     env = make_env(args.task, **kwargs)
     # the task observes the skill's stimuli and takes its responses
     controller = skill.policy_for(env) if hasattr(skill, "policy_for") else skill
@@ -320,7 +340,10 @@ def register(subparsers: Any) -> None:
                    help="experiment 1's hallway: no right turn at the end, turning back fails")
     p.add_argument("--width", type=positive_float, default=None,
                    help="the hallway's width in metres (hallway tasks; default 2, "
-                        "experiment 3's obstacle hallway is 3)")
+                        "experiment 3's obstacle hallway is 2.5)")
+    p.add_argument("--obstacle-y", type=finite_float, default=None,
+                   help="the obstacle's offset in metres from the hallway's centre line, "
+                        "+ to the left (obstacle task; default 0, experiment 3's is -0.4)")
     p.add_argument("--mcap", default=None, help="write the run to this MCAP file")
     p.add_argument("--png", default=None, help="draw the trajectory over the map")
     p.add_argument("--rosbag", metavar="DIR", default=None,

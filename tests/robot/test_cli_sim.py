@@ -215,3 +215,18 @@ def test_simulate_width_sets_the_hallways_width(capsys):
                  "--task", "circle"]) == 2
     assert "--width: expected --task hallway, hallway-obstacle or obstacle" in \
         capsys.readouterr().err
+
+
+def test_simulate_obstacle_y_moves_the_obstacle(capsys):
+    """``--obstacle-y`` moves the obstacle off the centre line (experiment 3's world): the
+    hallway skill that runs into it on the centre line passes it when it is moved aside."""
+    from rulebase.io import example_path
+
+    runs = {}
+    for y in ("0", "0.9"):
+        main(["simulate", str(example_path("hallway_refined_8")), "--task", "obstacle",
+              "--width", "3", "--obstacle-y", y, "--seconds", "30", "--json"])
+        runs[y] = json.loads(capsys.readouterr().out)
+    assert runs["0"]["reason"] == "collision" and runs["0.9"]["progress"] > 11.0, runs
+    assert main(["simulate", str(example_path("hallway_refined_8")), "--obstacle-y", "1"]) == 2
+    assert "--obstacle-y: expected --task hallway-obstacle or obstacle" in capsys.readouterr().err
