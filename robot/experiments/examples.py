@@ -21,6 +21,7 @@ from pathlib import Path
 
 from rulebase import Skill
 from rulebase.files import write_text
+from rulebase.formats import rules
 
 from . import experiment1, experiment2
 from .experiment3 import EXAMPLE_SKILLS, paper_skills
@@ -72,7 +73,7 @@ def example_texts(hallway: Skill, circle: Skill, *, seed: int, quick: bool) -> d
         ],
     }
     skills = {"hallway": hallway, "circle": circle}
-    return {EXAMPLE_SKILLS[k]: "\n".join(heads[k]) + "\n\n" + str(skills[k]).rstrip("\n") + "\n"
+    return {EXAMPLE_SKILLS[k]: "\n".join(heads[k]) + "\n\n" + rules.dumps(skills[k])
             for k in ("hallway", "circle")}
 
 

@@ -3,10 +3,14 @@ synthesis.
 
 :func:`run` computes, :func:`write` writes the files:
 
-1. the learned skills (:func:`learn_skills`): the hallway-passing skill (the shared stages'
-   demonstrations and FALCON learning, :mod:`robot.experiments.stages`) and the
-   circle-traveling skill (the :class:`robot.demonstrators.OrbitFollower` around a circle),
-   or two skills given by the caller;
+1. the skills: by default the paper's inputs, experiment 1's refined 8-SRU hallway skill and
+   experiment 2's refined 8-SRU circle skill (those of the same
+   :func:`robot.experiments.report.reproduce` run, else the shipped examples,
+   :func:`example_skills`); or the skills learned here (:func:`learn_skills`: the hallway
+   skill from the shared stages' demonstrations and FALCON learning,
+   :mod:`robot.experiments.stages`, the circle skill from the
+   :class:`robot.demonstrators.OrbitFollower` around a circle); or two skills given by the
+   caller;
 2. independent tests of the SOS algorithm (:func:`planner.sos.synthesize`) on
    :class:`robot.envs.HallwayObstacleEnv`, whose observation holds both skills' stimuli (the
    hallway's four and the orbit's two), each test from its own seed, up to ``max_trials``
@@ -21,13 +25,20 @@ Notes
 Readings of the paper taken here, beyond :mod:`planner.sos`'s (docs/readings/experiment3.md
 says what each measured):
 
-- the obstacle hallway is 3 m wide (``Exp3Config.obstacle_env``);
-- the hallway-passing skill is learned from experiment 1's demonstrator (the rule graded
-  as a person steers) in the hallway where it is used: the obstacle task's, without the
-  obstacle (``Exp3Config.hallway_world``);
-- the circle-traveling skill is learned around a circle of the obstacle's radius, the
-  demonstrator keeping 0.3 m from its edge, from five start angles including -90 degrees
-  (heading straight at the circle), with the learner's overlap 1;
+- the skills are the paper's inputs, "two different 8 significant SRUs" of experiments 1 and
+  2 (``Exp3Config.skills_from="paper"``): experiment 1's final 8 SRUs, learned in its
+  straight hallway (they never met the turn at the end), and experiment 2's refined circle
+  skill, which keeps 0.8 m from the edge of a circle of radius 1 m;
+- the obstacle hallway is widened for them, not the skills retuned: 2.5 m wide, the
+  obstacle (radius 0.45 m) 0.4 m right of the centre line (``Exp3Config.obstacle_env``), so
+  that the circle skill's orbit fits in the 1.2 m on its left, and the hallway skill, which
+  meets the walls it knows up to a 3 m hallway, runs into the obstacle when alone;
+- with ``skills_from="learned"`` (:meth:`Exp3Config.learned`: the 3 m hallway, the obstacle
+  centred), the hallway skill is learned from experiment 1's demonstrator (the rule graded
+  as a person steers) in the hallway where it is used, the obstacle task's without the
+  obstacle (``Exp3Config.hallway_world``), and the circle skill around a circle of the
+  obstacle's radius, the demonstrator keeping 0.3 m from its edge, from five start angles
+  including -90 degrees (heading straight at the circle), with the learner's overlap 1;
 - the SOS states are a uniform grid over the stimuli (:data:`STATE_GRID`), in which every
   skill is applicable (``applicable_firing=None``), not the winner SRU;
 - ``epsilon=0.01`` (the paper gives none) and ``give_up=False``: a singular state where no
@@ -141,7 +152,8 @@ class Exp3Config:
     of tests; :meth:`quick` is 3 tests of up to 60 trials.
     """
 
-    #: Seconds of hallway demonstrations.
+    #: Seconds of hallway demonstrations (this and the fields down to ``circle_learner``:
+    #: the skills learned here, ``skills_from="learned"``).
     hallway_demo_seconds: float = 240.0
     #: Keyword arguments of the hallway skill's :class:`rulebase.SkillLearner`.
     hallway_learner: LearnerParams = field(default_factory=LearnerParams)
@@ -150,9 +162,9 @@ class Exp3Config:
     hallway_demonstrator: HallwayDemonstratorParams = field(
         default_factory=lambda: HallwayDemonstratorParams.of(GRADED_RULE))
     #: The hallway of the hallway skill's demonstrations (:class:`robot.envs.HallwayPassEnv`
-    #: arguments over :data:`~robot.experiments.stages.HALLWAY_WORLD`): the obstacle task's,
-    #: 3 m wide with the right turn at its end, without the obstacle (change it with
-    #: :attr:`obstacle_env`: they are not tied).
+    #: arguments over :data:`~robot.experiments.stages.HALLWAY_WORLD`): :meth:`learned`'s
+    #: obstacle task's, 3 m wide with the right turn at its end, without the obstacle
+    #: (change it with :attr:`obstacle_env`: they are not tied).
     hallway_world: HallwayWorldParams = field(
         default_factory=lambda: HallwayWorldParams(width=3.0, turn_length=4.0,
                                                    turn_back_deg=None))
@@ -169,9 +181,12 @@ class Exp3Config:
     #: Keyword arguments of the circle skill's :class:`rulebase.SkillLearner`.
     circle_learner: LearnerParams = field(
         default_factory=lambda: LearnerParams(overlap=1.0))
-    #: Keyword arguments of :class:`robot.envs.HallwayObstacleEnv`.
+    #: Keyword arguments of :class:`robot.envs.HallwayObstacleEnv`: 2.5 m wide, the
+    #: obstacle 0.4 m right of the centre line, so that the circle skill's orbit fits
+    #: beside it on the left and experiment 1's hallway skill still meets its walls
+    #: (docs/readings/experiment3.md, "The paper's inputs"; :meth:`learned`: 3 m, centred).
     obstacle_env: ObstacleEnvParams = field(
-        default_factory=lambda: ObstacleEnvParams(width=3.0))
+        default_factory=lambda: ObstacleEnvParams(width=2.5, obstacle_y=-0.4))
     #: ``reset`` options of every trial.
     options: ResetOptions = field(
         default_factory=lambda: ResetOptions(start_angle_deg=0.0))
@@ -191,7 +206,7 @@ class Exp3Config:
     #: refined 8-SRU circle skill (:func:`robot.experiments.report.reproduce` hands over
     #: those of the same run; alone, the shipped examples, :func:`example_skills`), or
     #: ``"learned"``: learned here from the demonstrators (:func:`learn_skills`).
-    skills_from: str = "learned"
+    skills_from: str = "paper"
     #: The values of the synthesized skill that is saved and run greedily
     #: (:meth:`planner.composite.CompositeSkill.from_result`'s ``values``): ``"final"``, the
     #: values at the end of the test, or ``"pass"``, those the last passing trial started with.
@@ -199,8 +214,17 @@ class Exp3Config:
 
     @classmethod
     def quick(cls) -> Exp3Config:
-        """3 tests of up to 60 trials; the hallway skill is learned in full."""
+        """3 tests of up to 60 trials (with :meth:`learned`'s skills, the hallway skill is
+        learned in full)."""
         return cls(n_tests=3, max_trials=60)
+
+    @classmethod
+    def learned(cls, **changes: object) -> Exp3Config:
+        """The skills learned here (:func:`learn_skills`), in the 3 m hallway with the
+        obstacle on its centre line, where they were measured (experiment 3 before it took
+        the paper's inputs); ``changes`` override fields."""
+        return cls(**{"skills_from": "learned",
+                      "obstacle_env": ObstacleEnvParams(width=3.0), **changes})
 
     def __post_init__(self) -> None:
         validate(self, EXP3_CONSTRAINTS, "Exp3Config")
@@ -438,6 +462,7 @@ class Experiment3Result:
         p = c.sos_params
         return {
             "skills_source": self.skills_source,
+            "world": dict(c.obstacle_env),
             "skills": {sk.name: {"srus": sk.n_srus, "stimuli": list(sk.stimulus_names)}
                        for sk in (self.hallway, self.circle)},
             "tests": [_test_row(r, i) for i, r in enumerate(tests)],
@@ -673,7 +698,8 @@ def write(result: Experiment3Result, out: Path) -> None:
     """Write experiment 3's files into ``out``: the skills (``hallway.rules``,
     ``circle.rules``), the reported test's new SRUs (``new_srus.rules``, when there are any),
     its synthesized skill (``obstacle_pass.composite`` and ``.composite.json``, which
-    ``fuzzy-skills simulate FILE --task obstacle --width 3`` runs greedily), its skill graph, the
+    ``fuzzy-skills simulate FILE --task obstacle --width 2.5 --obstacle-y -0.4`` runs greedily in
+    the default world), its skill graph, the
     figures (``figures/sos_learning.png``: every test's trials and the trials to pass;
     ``figures/replay.png``: the greedy replay's path coloured by option) and the MCAP log of
     the greedy replay (``logs/replay.mcap``, each switch an event)."""

@@ -813,6 +813,28 @@ def reported_test_lines(rep: Mapping[str, Any]) -> list[str]:
     ]
 
 
+#: What experiment 3's ``skills_source`` says, in report.md.
+_SOURCES = {
+    "experiments 1 and 2": "the paper's inputs from this run: experiment 1's final refined "
+                           "8-SRU hallway skill and experiment 2's refined circle skill",
+    "examples": "the paper's inputs as shipped (experiments 1 and 2 did not run here): the "
+                "example skills `experiment3_hallway` and `experiment3_circle`, experiment 1's "
+                "refined 8-SRU hallway skill and experiment 2's refined circle skill",
+    "learned": "skills learned for experiment 3 from the demonstrators (not the paper's "
+               "inputs), the hallway skill in the obstacle task's hallway",
+}
+
+
+def _inputs_line(part: Mapping[str, Any]) -> str:
+    """The sentence of report.md that says which skills experiment 3 sequenced, and where."""
+    src = str(part["skills_source"])
+    sizes = ", ".join(f"{k} {v['srus']} SRUs" for k, v in part["skills"].items())
+    world = part.get("world") or {}
+    where = ", ".join(f"{k} {v}" for k, v in world.items()) or "the default hallway"
+    return (f"Skills: {_SOURCES.get(src, f'given by the caller ({src})')} ({sizes}). "
+            f"The obstacle hallway: {where} (`robot.envs.HallwayObstacleEnv`).")
+
+
 def _report_experiment3(r: Experiment3Result) -> list[str]:
     part = r.summary()
     s, rep = part["summary"], part["reported_test"]
@@ -823,10 +845,10 @@ def _report_experiment3(r: Experiment3Result) -> list[str]:
         "algorithm (`planner.synthesize`, nested Q-learning), which creates new SRUs in "
         "singular states; readings in `docs/readings/synthesis.md` and "
         "`docs/readings/experiment3.md` "
-        "(among them: the obstacle hallway is 3 m wide, since in a 2 m one the robot cannot "
-        "pass beside the obstacle even under the demonstrator, the hallway skill is learned "
-        "from experiment 1's demonstrator in that hallway without the obstacle, and the "
-        "states are a grid over the stimuli rather than the most activated SRU).",
+        "(among them: the states are a grid over the stimuli rather than the most activated "
+        "SRU).",
+        "",
+        _inputs_line(part),
         "",
         *sos_table(part),
         "",
@@ -845,7 +867,8 @@ def _report_experiment3(r: Experiment3Result) -> list[str]:
         "Files: `experiment3/` holds the skills (`hallway.rules`, `circle.rules`), the new SRUs "
         "(`new_srus.rules`, when there are any), the reported test's synthesized skill "
         "(`obstacle_pass.composite`, `obstacle_pass.composite.json`: `fuzzy-skills simulate "
-        "experiment3/obstacle_pass.composite --task obstacle --width 3` runs it greedily), "
+        "experiment3/obstacle_pass.composite --task obstacle --width 2.5 --obstacle-y -0.4` "
+        "runs it greedily in the default world), "
         "the skill graph with the skill-to-skill "
         "switches it learned (`skill_graph.graphml`, node-link `skill_graph.json`; with a grid "
         "of states, the grid cells are not graph nodes, so only the switches are edges), "

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import pickle
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,6 +18,7 @@ from robot.experiments.experiment1 import Exp1Config
 from robot.experiments.experiment3 import (
     STATE_GRID,
     Exp3Config,
+    example_skills,
     learn_skills,
     obstacle_env,
     stage_seeds,
@@ -25,7 +28,10 @@ from robot.experiments.stages import HALLWAY_WORLD, hallway_env
 from rulebase import SRU, Gaussian, Skill, SkillGraph, load_skill
 from rulebase.sets import Variable
 
-TINY = Exp3Config(
+BENCH = Path(__file__).resolve().parents[2] / "benchmarks"
+
+#: the skills learned here, in their 3 m hallway (:meth:`Exp3Config.learned`)
+TINY = Exp3Config.learned(
     hallway_demo_seconds=60.0,
     hallway_learner={"epochs": 5, "private_epochs": 2},
     circle_demo_seconds=40.0,
@@ -124,6 +130,8 @@ def test_learned_skills_are_seeded():
 def test_bad_config_and_arguments(tmp_path):
     with pytest.raises(ValueError, match="n_tests"):
         Exp3Config(n_tests=0)
+    with pytest.raises(ValueError, match="skills_from"):
+        Exp3Config(skills_from="experiment1")
     with pytest.raises(ValueError, match="circle_demo_seconds"):
         Exp3Config(circle_demo_seconds=-1.0)
     with pytest.raises(ValueError, match="seed"):
@@ -165,7 +173,12 @@ def test_the_hallway_skill_is_demonstrated_in_the_obstacle_tasks_hallway(monkeyp
 
 def test_default_readings_fit_the_obstacle_task():
     c = Exp3Config()
-    assert c.obstacle_env.as_dict() == {"width": 3.0} and -90.0 in c.circle_angles
+    # the paper's inputs, in the hallway widened so that the circle skill's orbit fits
+    assert c.skills_from == "paper"
+    assert c.obstacle_env.as_dict() == {"width": 2.5, "obstacle_y": -0.4}
+    learned = Exp3Config.learned()
+    assert learned.skills_from == "learned" and learned.obstacle_env.as_dict() == {"width": 3.0}
+    assert -90.0 in c.circle_angles
     assert c.hallway_demonstrator == Exp1Config().demonstrator
     # quick learns the hallway skill in full
     assert Exp3Config.quick().hallway_learner.as_dict() == {}
@@ -180,8 +193,7 @@ def test_default_readings_fit_the_obstacle_task():
     try:
         from planner.sos import check_skills
 
-        states = check_skills(learn_skills(replace(TINY, circle_demo_seconds=20.0),
-                                           stage_seeds(0)[0]), env, params=p)
+        states = check_skills(example_skills(), env, params=p)
     finally:
         env.close()
     assert len(states) == 8 * 8 * 3 * 3 and states[0] == "grid/0,0,0,0"
@@ -215,3 +227,52 @@ def test_the_reported_tests_synthesized_skill_is_saved_and_loads_back(tiny):
     expected = CompositeSkill.from_result(result.reported_result, "obstacle_pass")
     for name in ("obstacle_pass.composite", "obstacle_pass.composite.json"):
         assert load_composite(out / name) == expected
+
+
+def test_the_papers_inputs_are_the_shipped_examples_when_it_runs_alone(tmp_path):
+    """Without experiments 1 and 2, ``skills_from="paper"`` runs on the shipped examples:
+    experiment 1's refined 8-SRU hallway skill and experiment 2's refined 8-SRU circle skill,
+    named as the SOS options."""
+    from robot.experiments.experiment3 import EXAMPLE_SKILLS
+    from rulebase.io import example_path
+
+    hallway, circle = example_skills()
+    assert (hallway.name, circle.name) == ("hallway", "circle")
+    assert hallway.n_srus == 8 and circle.n_srus == 8
+    assert hallway.srus == load_skill(example_path(EXAMPLE_SKILLS["hallway"])).srus
+    c = replace(TINY, skills_from="paper", obstacle_env=Exp3Config().obstacle_env, n_tests=1,
+                max_trials=3)
+    result = run_experiment3(c, tmp_path, seed=1)
+    d = result.summary()
+    assert d["skills_source"] == "examples"
+    assert {k: v["srus"] for k, v in d["skills"].items()} == {"hallway": 8, "circle": 8}
+    assert (result.hallway, result.circle) == (hallway, circle)
+    assert load_skill(tmp_path / "hallway.rules") == hallway
+
+
+def test_the_papers_hallway_skill_runs_into_the_obstacle_and_the_circle_skill_fits_beside_it():
+    """The default world (docs/readings/experiment3.md, "The paper's inputs"): alone, the
+    example hallway skill hits the obstacle; switched to the circle skill 1 m before the
+    obstacle's edge and back past it, the two pass; in the 3 m hallway with the obstacle
+    centred the circle skill's orbit does not fit (the same switch collides)."""
+    from robot.simulate import run_episode
+
+    spec = importlib.util.spec_from_file_location("exp3_worlds", BENCH / "exp3_worlds.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    hallway, circle = example_skills()
+    outcomes = {}
+    for name, world in (("default", Exp3Config().obstacle_env),
+                        ("3 m", Exp3Config.learned().obstacle_env)):
+        env = obstacle_env(**world)
+        try:
+            alone = run_episode(hallway, env, seed=0, options={"start_angle_deg": 0.0},
+                                max_steps=1500)
+            switched = run_episode(bench.HandSwitch(hallway, circle, env, 1.0, 11.0), env,
+                                   seed=0, options={"start_angle_deg": 0.0}, max_steps=1500)
+        finally:
+            env.close()
+        outcomes[name] = (alone.reason, float(alone.trajectory.x[-1]), switched.success)
+    reason, x, passed = outcomes["default"]
+    assert reason == "collision" and 9.0 < x < 10.5 and passed, outcomes
+    assert not outcomes["3 m"][2], outcomes

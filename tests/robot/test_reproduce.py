@@ -4,6 +4,7 @@ tests run."""
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import pytest
 from test_experiment2 import TINY as TINY2
@@ -16,7 +17,9 @@ from robot.mcap_log import summarise
 
 TINY1 = Exp1Config(demo_seconds=40.0, n_tests=2, max_trials=2, other_tests=1,
                    refine_levels=(8,), other_angles=(-30.0,), learner={"epochs": 5})
-TINY = {"experiment1": TINY1, "experiment2": TINY2, "experiment3": TINY3}
+#: experiment 3 on the paper's inputs: experiments 1 and 2's skills when they ran before it
+TINY = {"experiment1": TINY1, "experiment2": TINY2,
+        "experiment3": replace(TINY3, skills_from="paper")}
 
 
 def _figures(summary):
@@ -72,6 +75,19 @@ def test_summary_has_the_documented_shape(tmp_path, monkeypatch):
     assert {"initial.rules", "level_008.rules", "skill_graph.graphml", "demos.csv",
             "fig15_activation.png", "demonstrator_30deg.mcap"} <= files
     e3 = summary["experiment3"]
+    # experiment 3 ran on experiment 1's final 8 SRUs and experiment 2's refined circle skill
+    # (or, when experiment 1 has no final skill, on the shipped examples)
+    from rulebase import load_skill
+
+    if "final" in e:
+        assert e3["skills_source"] == "experiments 1 and 2"
+        assert load_skill(tmp_path / "experiment3" / "hallway.rules").srus == load_skill(
+            tmp_path / "experiment1" / "final_8.rules").srus
+        circle = [p for p in (tmp_path / "experiment2").glob("circle_*_refined.rules")]
+        assert len(circle) == 1 and load_skill(circle[0]).srus == load_skill(
+            tmp_path / "experiment3" / "circle.rules").srus
+    else:
+        assert e3["skills_source"] == "examples"
     assert {"tests", "max_trials", "achievement_rate", "trials_mean", "trials_var",
             "new_sru_trials"} <= set(e3["summary"])
     assert "## Experiment 3" in report and "## Experiment 2" in report
@@ -97,6 +113,7 @@ def test_an_experiment_alone_and_unknown_names(tmp_path):
     summary = reproduce(tmp_path, seed=3, workers=0, progress=False, config=TINY,
                         experiments=["experiment3"])
     assert "experiment1" not in summary and "experiment3" in summary
+    assert summary["experiment3"]["skills_source"] == "examples"  # the shipped examples
     assert "## Experiment 1" not in (tmp_path / "report.md").read_text()
     with pytest.raises(ValueError, match="experiment9"):
         reproduce(tmp_path, progress=False, experiments=["experiment9"])
