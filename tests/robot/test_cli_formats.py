@@ -49,7 +49,8 @@ def test_convert_by_suffix(tmp_path, capsys, suffix):
         (
             ["example", "nope"],
             r"fuzzy-skills example: error: example: expected one of "
-            r"\['hallway_example', 'hallway_refined_8'\]",
+            r"\['experiment3_circle', 'experiment3_hallway', 'hallway_example', "
+            r"'hallway_refined_8'\]",
         ),
         (["show", "{tex}"], "export-only format"),
     ],
