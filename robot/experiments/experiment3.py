@@ -3,10 +3,14 @@ synthesis.
 
 :func:`run` computes, :func:`write` writes the files:
 
-1. the learned skills (:func:`learn_skills`): the hallway-passing skill (the shared stages'
-   demonstrations and FALCON learning, :mod:`robot.experiments.stages`) and the
-   circle-traveling skill (the :class:`robot.demonstrators.OrbitFollower` around a circle),
-   or two skills given by the caller;
+1. the skills: by default the paper's inputs, experiment 1's refined 8-SRU hallway skill and
+   experiment 2's refined 8-SRU circle skill (those of the same
+   :func:`robot.experiments.report.reproduce` run, else the shipped examples,
+   :func:`example_skills`); or the skills learned here (:func:`learn_skills`: the hallway
+   skill from the shared stages' demonstrations and FALCON learning,
+   :mod:`robot.experiments.stages`, the circle skill from the
+   :class:`robot.demonstrators.OrbitFollower` around a circle); or two skills given by the
+   caller;
 2. independent tests of the SOS algorithm (:func:`planner.sos.synthesize`) on
    :class:`robot.envs.HallwayObstacleEnv`, whose observation holds both skills' stimuli (the
    hallway's four and the orbit's two), each test from its own seed, up to ``max_trials``
@@ -21,13 +25,20 @@ Notes
 Readings of the paper taken here, beyond :mod:`planner.sos`'s (docs/readings/experiment3.md
 says what each measured):
 
-- the obstacle hallway is 3 m wide (``Exp3Config.obstacle_env``);
-- the hallway-passing skill is learned from experiment 1's demonstrator (the rule graded
-  as a person steers) in the hallway where it is used: the obstacle task's, without the
-  obstacle (``Exp3Config.hallway_world``);
-- the circle-traveling skill is learned around a circle of the obstacle's radius, the
-  demonstrator keeping 0.3 m from its edge, from five start angles including -90 degrees
-  (heading straight at the circle), with the learner's overlap 1;
+- the skills are the paper's inputs, "two different 8 significant SRUs" of experiments 1 and
+  2 (``Exp3Config.skills_from="paper"``): experiment 1's final 8 SRUs, learned in its
+  straight hallway (they never met the turn at the end), and experiment 2's refined circle
+  skill, which keeps 0.8 m from the edge of a circle of radius 1 m;
+- the obstacle hallway is widened for them, not the skills retuned: 2.5 m wide, the
+  obstacle (radius 0.45 m) 0.4 m right of the centre line (``Exp3Config.obstacle_env``), so
+  that the circle skill's orbit fits in the 1.2 m on its left, and the hallway skill, which
+  meets the walls it knows up to a 3 m hallway, runs into the obstacle when alone;
+- with ``skills_from="learned"`` (:meth:`Exp3Config.learned`: the 3 m hallway, the obstacle
+  centred), the hallway skill is learned from experiment 1's demonstrator (the rule graded
+  as a person steers) in the hallway where it is used, the obstacle task's without the
+  obstacle (``Exp3Config.hallway_world``), and the circle skill around a circle of the
+  obstacle's radius, the demonstrator keeping 0.3 m from its edge, from five start angles
+  including -90 degrees (heading straight at the circle), with the learner's overlap 1;
 - the SOS states are a uniform grid over the stimuli (:data:`STATE_GRID`), in which every
   skill is applicable (``applicable_firing=None``), not the winner SRU;
 - ``epsilon=0.01`` (the paper gives none) and ``give_up=False``: a singular state where no
@@ -53,7 +64,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import itertools
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import MappingProxyType
 
@@ -103,8 +114,16 @@ from .stages import (
     spawn_seeds,
 )
 
-__all__ = ["STATE_GRID", "Exp3Config", "Experiment3Result", "learn_skills", "obstacle_env",
-           "option_runs", "planned_stages", "replay_options", "run", "stage_seeds", "write"]
+__all__ = ["EXAMPLE_SKILLS", "STATE_GRID", "Exp3Config", "Experiment3Result", "example_skills",
+           "learn_skills", "obstacle_env", "option_runs", "paper_skills", "planned_stages",
+           "replay_options", "run", "stage_seeds", "write"]
+
+#: The shipped example rule files (``rulebase/examples/``) of the paper's inputs, experiment
+#: 1's refined 8-SRU hallway skill and experiment 2's refined 8-SRU circle skill, that
+#: experiment 3 runs on when it runs without experiments 1 and 2
+#: (:func:`robot.experiments.examples.write_examples` makes them).
+EXAMPLE_SKILLS: Mapping[str, str] = MappingProxyType(
+    {"hallway": "experiment3_hallway", "circle": "experiment3_circle"})
 
 #: The grid of the SOS states: the distance to the obstacle's edge in 0.5 m cells up to 4 m,
 #: the heading relative to its edge in 45-degree cells, and each wall near (< 0.3 m), close
@@ -133,7 +152,8 @@ class Exp3Config:
     of tests; :meth:`quick` is 3 tests of up to 60 trials.
     """
 
-    #: Seconds of hallway demonstrations.
+    #: Seconds of hallway demonstrations (this and the fields down to ``circle_learner``:
+    #: the skills learned here, ``skills_from="learned"``).
     hallway_demo_seconds: float = 240.0
     #: Keyword arguments of the hallway skill's :class:`rulebase.SkillLearner`.
     hallway_learner: LearnerParams = field(default_factory=LearnerParams)
@@ -142,9 +162,9 @@ class Exp3Config:
     hallway_demonstrator: HallwayDemonstratorParams = field(
         default_factory=lambda: HallwayDemonstratorParams.of(GRADED_RULE))
     #: The hallway of the hallway skill's demonstrations (:class:`robot.envs.HallwayPassEnv`
-    #: arguments over :data:`~robot.experiments.stages.HALLWAY_WORLD`): the obstacle task's,
-    #: 3 m wide with the right turn at its end, without the obstacle (change it with
-    #: :attr:`obstacle_env`: they are not tied).
+    #: arguments over :data:`~robot.experiments.stages.HALLWAY_WORLD`): :meth:`learned`'s
+    #: obstacle task's, 3 m wide with the right turn at its end, without the obstacle
+    #: (change it with :attr:`obstacle_env`: they are not tied).
     hallway_world: HallwayWorldParams = field(
         default_factory=lambda: HallwayWorldParams(width=3.0, turn_length=4.0,
                                                    turn_back_deg=None))
@@ -161,9 +181,12 @@ class Exp3Config:
     #: Keyword arguments of the circle skill's :class:`rulebase.SkillLearner`.
     circle_learner: LearnerParams = field(
         default_factory=lambda: LearnerParams(overlap=1.0))
-    #: Keyword arguments of :class:`robot.envs.HallwayObstacleEnv`.
+    #: Keyword arguments of :class:`robot.envs.HallwayObstacleEnv`: 2.5 m wide, the
+    #: obstacle 0.4 m right of the centre line, so that the circle skill's orbit fits
+    #: beside it on the left and experiment 1's hallway skill still meets its walls
+    #: (docs/readings/experiment3.md, "The paper's inputs"; :meth:`learned`: 3 m, centred).
     obstacle_env: ObstacleEnvParams = field(
-        default_factory=lambda: ObstacleEnvParams(width=3.0))
+        default_factory=lambda: ObstacleEnvParams(width=2.5, obstacle_y=-0.4))
     #: ``reset`` options of every trial.
     options: ResetOptions = field(
         default_factory=lambda: ResetOptions(start_angle_deg=0.0))
@@ -178,6 +201,12 @@ class Exp3Config:
     #: A test stops once this many consecutive trials passed
     #: (:func:`planner.sos.synthesize`'s ``passes_to_stop``; 1: at the first pass, S12).
     passes_to_stop: int = 2
+    #: Where the skills come from when :func:`run` is not given them: ``"paper"``, the
+    #: paper's inputs, experiment 1's refined 8-SRU hallway skill and experiment 2's
+    #: refined 8-SRU circle skill (:func:`robot.experiments.report.reproduce` hands over
+    #: those of the same run; alone, the shipped examples, :func:`example_skills`), or
+    #: ``"learned"``: learned here from the demonstrators (:func:`learn_skills`).
+    skills_from: str = "paper"
     #: The values of the synthesized skill that is saved and run greedily
     #: (:meth:`planner.composite.CompositeSkill.from_result`'s ``values``): ``"final"``, the
     #: values at the end of the test, or ``"pass"``, those the last passing trial started with.
@@ -185,8 +214,17 @@ class Exp3Config:
 
     @classmethod
     def quick(cls) -> Exp3Config:
-        """3 tests of up to 60 trials; the hallway skill is learned in full."""
+        """3 tests of up to 60 trials (with :meth:`learned`'s skills, the hallway skill is
+        learned in full)."""
         return cls(n_tests=3, max_trials=60)
+
+    @classmethod
+    def learned(cls, **changes: object) -> Exp3Config:
+        """The skills learned here (:func:`learn_skills`), in the 3 m hallway with the
+        obstacle on its centre line, where they were measured (experiment 3 before it took
+        the paper's inputs); ``changes`` override fields."""
+        return cls(**{"skills_from": "learned",
+                      "obstacle_env": ObstacleEnvParams(width=3.0), **changes})
 
     def __post_init__(self) -> None:
         validate(self, EXP3_CONSTRAINTS, "Exp3Config")
@@ -213,6 +251,7 @@ EXP3_CONSTRAINTS: Mapping[str, object] = MappingProxyType({
     "sos_params": params_of(SOSParams),
     "passes_to_stop": Interval(int, 1, None),
     "composite_values": Options("final", "pass"),
+    "skills_from": Options("paper", "learned"),
 })
 
 
@@ -249,6 +288,24 @@ def learn_skills(config: Exp3Config, seed: int) -> tuple[Skill, Skill]:
     finally:
         env.close()
     return hallway, circle
+
+
+def paper_skills(hallway: Skill, circle: Skill) -> tuple[Skill, Skill]:
+    """The paper's inputs as experiment 3 runs them: experiment 1's refined 8-SRU hallway
+    skill and experiment 2's refined 8-SRU circle skill, renamed ``hallway`` and
+    ``circle`` (the SOS options' names)."""
+    hallway, circle = _given((hallway, circle))
+    return replace(hallway, name="hallway"), replace(circle, name="circle")
+
+
+def example_skills() -> tuple[Skill, Skill]:
+    """The shipped examples of the paper's inputs (:data:`EXAMPLE_SKILLS`), as
+    :func:`paper_skills` names them."""
+    from rulebase import load_skill
+    from rulebase.io import example_path
+
+    return paper_skills(*(load_skill(example_path(EXAMPLE_SKILLS[k]))
+                          for k in ("hallway", "circle")))
 
 
 def _sos_test(skills: tuple[Skill, ...], env_kwargs: Mapping[str, object], seed: int,
@@ -353,7 +410,9 @@ class Experiment3Result:
     Attributes
     ----------
     config : Exp3Config
-    skills_source : {"learned", "given"}
+    skills_source : str
+        ``"learned"`` (:func:`learn_skills`), ``"examples"`` (:func:`example_skills`), or
+        what the caller of :func:`run` named the skills it gave (default ``"given"``).
     hallway, circle : Skill
     tests : tuple of SOSResult
         One per test, in test order.
@@ -403,6 +462,7 @@ class Experiment3Result:
         p = c.sos_params
         return {
             "skills_source": self.skills_source,
+            "world": dict(c.obstacle_env),
             "skills": {sk.name: {"srus": sk.n_srus, "stimuli": list(sk.stimulus_names)}
                        for sk in (self.hallway, self.circle)},
             "tests": [_test_row(r, i) for i, r in enumerate(tests)],
@@ -482,7 +542,8 @@ def planned_stages(config: Exp3Config) -> dict[str, int]:
 
 def run(config: Exp3Config, *, seed: int = 0, executor: cf.Executor | None = None,
         progress: Progress | None = None,
-        skills: tuple[Skill, Skill] | None = None) -> Experiment3Result:
+        skills: tuple[Skill, Skill] | None = None,
+        skills_source: str = "given") -> Experiment3Result:
     """Run experiment 3 (no files: :func:`write` writes them).
 
     Parameters
@@ -495,7 +556,13 @@ def run(config: Exp3Config, *, seed: int = 0, executor: cf.Executor | None = Non
     progress : callable, optional
         ``progress(stage, n)`` after each piece of work.
     skills : (Skill, Skill), optional
-        The hallway-passing and circle-traveling skills; default: learned here (stage 1).
+        The hallway-passing and circle-traveling skills; default: as
+        ``config.skills_from`` says, the shipped examples of the paper's inputs
+        (:func:`example_skills`) or learned here (:func:`learn_skills`).
+    skills_source : str
+        What the result records as the given skills' source (``skills_source``; e.g.
+        ``"experiments 1 and 2"`` when :func:`robot.experiments.report.reproduce` hands over
+        those of the same run); without ``skills``: ``"examples"`` or ``"learned"``.
 
     Raises
     ------
@@ -506,7 +573,15 @@ def run(config: Exp3Config, *, seed: int = 0, executor: cf.Executor | None = Non
     tick = progress or no_progress
     s_skills, s_eval, s_tests = stage_seeds(seed)
     # 1. the learned skills
-    hallway, circle = learn_skills(config, s_skills) if skills is None else _given(skills)
+    if skills is not None:
+        hallway, circle = _given(skills)
+        source = str(skills_source)
+    elif config.skills_from == "learned":
+        hallway, circle = learn_skills(config, s_skills)
+        source = "learned"
+    else:
+        hallway, circle = example_skills()
+        source = "examples"
     tick("skills", 1)
     # check the skills against the environment here, with a clear error, before any test
     probe = obstacle_env(**config.obstacle_env)
@@ -541,7 +616,7 @@ def run(config: Exp3Config, *, seed: int = 0, executor: cf.Executor | None = Non
         (i, _composite_run(r, config, s_eval))
         for i, r in enumerate(ordered) if r.success)
     tick("report", 1)
-    return Experiment3Result(config, "learned" if skills is None else "given", hallway, circle,
+    return Experiment3Result(config, source, hallway, circle,
                              ordered, pick, replay, path, steps, int(s_eval),
                              composite_runs)
 
@@ -623,7 +698,8 @@ def write(result: Experiment3Result, out: Path) -> None:
     """Write experiment 3's files into ``out``: the skills (``hallway.rules``,
     ``circle.rules``), the reported test's new SRUs (``new_srus.rules``, when there are any),
     its synthesized skill (``obstacle_pass.composite`` and ``.composite.json``, which
-    ``fuzzy-skills simulate FILE --task obstacle --width 3`` runs greedily), its skill graph, the
+    ``fuzzy-skills simulate FILE --task obstacle --width 2.5 --obstacle-y -0.4`` runs greedily in
+    the default world), its skill graph, the
     figures (``figures/sos_learning.png``: every test's trials and the trials to pass;
     ``figures/replay.png``: the greedy replay's path coloured by option) and the MCAP log of
     the greedy replay (``logs/replay.mcap``, each switch an event)."""

@@ -25,7 +25,7 @@ from rulebase.files import write_text
 
 from .experiment1 import Experiment1Result, LevelTrial, OtherAngleRow, RefinementRow
 from .experiment2 import Experiment2Result
-from .experiment3 import Experiment3Result
+from .experiment3 import Experiment3Result, paper_skills
 from .paper import PAPER
 from .params import Part
 from .stages import SweepFigures
@@ -179,6 +179,22 @@ def _with_hook(tick: Callable[[str, int], object], hook: Callable[[str, str, int
     return both
 
 
+def _inputs(name: str, config: object, results: Mapping[str, Result]) -> dict[str, object]:
+    """Extra arguments of experiment ``name``'s ``run``: experiment 3 on the paper's inputs
+    (``skills_from="paper"``) gets experiment 1's final 8-SRU skill and experiment 2's
+    refined circle skill when both ran before it in this run (and experiment 1 has a final
+    skill); otherwise nothing, and it runs on the shipped examples
+    (:func:`robot.experiments.experiment3.example_skills`)."""
+    if name != "experiment3" or getattr(config, "skills_from", None) != "paper":
+        return {}
+    e1, e2 = results.get("experiment1"), results.get("experiment2")
+    if not isinstance(e1, Experiment1Result) or not isinstance(e2, Experiment2Result) \
+            or e1.final_skill is None:
+        return {}
+    return {"skills": paper_skills(e1.final_skill, e2.tasks["circle"].refined),
+            "skills_source": "experiments 1 and 2"}
+
+
 def reproduce(
     out: Path,
     *,
@@ -258,7 +274,7 @@ def reproduce(
             t0 = time.perf_counter()
             try:
                 results[name] = _run_started(name, module, cfg, seed, executor, tick,
-                                             started[name])
+                                             started[name], _inputs(name, cfg, results))
             finally:
                 close()
             if stage_hook is not None:
@@ -309,9 +325,10 @@ def _timed(fn: Callable[..., object], *args: object) -> float:
 def _start(name: str, module: ModuleType, cfg: object, seed: int, executor: Any) -> object:
     """Submit the work of experiment ``name`` that depends on its config and seed alone:
     its module's ``start(config, seed=, executor=)`` (experiment 2: the tasks' learning),
-    or, for experiment 3, its skills' learning (``experiment3.learn_skills`` with the seed
-    its ``run`` would give it).  None when there is nothing to start."""
-    if name == "experiment3" and hasattr(module, "learn_skills"):
+    or, for experiment 3 on learned skills (``skills_from="learned"``), their learning
+    (``experiment3.learn_skills`` with the seed its ``run`` would give it).  None when there
+    is nothing to start (experiment 3 on the paper's inputs waits for experiments 1 and 2)."""
+    if name == "experiment3" and getattr(cfg, "skills_from", None) == "learned":
         s_skills = module.stage_seeds(seed)[0]
         return executor.submit(module.learn_skills, cfg, s_skills)
     begin = getattr(module, "start", None)
@@ -319,12 +336,14 @@ def _start(name: str, module: ModuleType, cfg: object, seed: int, executor: Any)
 
 
 def _run_started(name: str, module: ModuleType, cfg: object, seed: int, executor: Any,
-                 tick: Callable[[str, int], None], started: object) -> Any:
-    """``module.run`` with what :func:`_start` submitted for it.  Experiment 3 gets the
+                 tick: Callable[[str, int], None], started: object,
+                 inputs: Mapping[str, object]) -> Any:
+    """``module.run`` with what :func:`_start` submitted for it, or with ``inputs``
+    (:func:`_inputs`) when nothing was started.  Experiment 3 on learned skills gets the
     skills learned ahead as ``skills`` (the very skills its ``run`` would learn, from the same
     config and seed), so its result says ``skills_source="learned"`` as without them."""
     if started is None:
-        return module.run(cfg, seed=seed, executor=executor, progress=tick)
+        return module.run(cfg, seed=seed, executor=executor, progress=tick, **inputs)
     if name == "experiment3":
         result = module.run(cfg, seed=seed, executor=executor, progress=tick,
                             skills=started.result())  # type: ignore[attr-defined]
@@ -858,6 +877,28 @@ def reported_test_lines(rep: Mapping[str, Any]) -> list[str]:
     ]
 
 
+#: What experiment 3's ``skills_source`` says, in report.md.
+_SOURCES = {
+    "experiments 1 and 2": "the paper's inputs from this run: experiment 1's final refined "
+                           "8-SRU hallway skill and experiment 2's refined circle skill",
+    "examples": "the paper's inputs as shipped (experiments 1 and 2 did not run here): the "
+                "example skills `experiment3_hallway` and `experiment3_circle`, experiment 1's "
+                "refined 8-SRU hallway skill and experiment 2's refined circle skill",
+    "learned": "skills learned for experiment 3 from the demonstrators (not the paper's "
+               "inputs), the hallway skill in the obstacle task's hallway",
+}
+
+
+def _inputs_line(part: Mapping[str, Any]) -> str:
+    """The sentence of report.md that says which skills experiment 3 sequenced, and where."""
+    src = str(part["skills_source"])
+    sizes = ", ".join(f"{k} {v['srus']} SRUs" for k, v in part["skills"].items())
+    world = part.get("world") or {}
+    where = ", ".join(f"{k} {v}" for k, v in world.items()) or "the default hallway"
+    return (f"Skills: {_SOURCES.get(src, f'given by the caller ({src})')} ({sizes}). "
+            f"The obstacle hallway: {where} (`robot.envs.HallwayObstacleEnv`).")
+
+
 def _report_experiment3(r: Experiment3Result) -> list[str]:
     part = r.summary()
     s, rep = part["summary"], part["reported_test"]
@@ -868,10 +909,10 @@ def _report_experiment3(r: Experiment3Result) -> list[str]:
         "algorithm (`planner.synthesize`, nested Q-learning), which creates new SRUs in "
         "singular states; readings in `docs/readings/synthesis.md` and "
         "`docs/readings/experiment3.md` "
-        "(among them: the obstacle hallway is 3 m wide, since in a 2 m one the robot cannot "
-        "pass beside the obstacle even under the demonstrator, the hallway skill is learned "
-        "from experiment 1's demonstrator in that hallway without the obstacle, and the "
-        "states are a grid over the stimuli rather than the most activated SRU).",
+        "(among them: the states are a grid over the stimuli rather than the most activated "
+        "SRU).",
+        "",
+        _inputs_line(part),
         "",
         *sos_table(part),
         "",
@@ -890,7 +931,8 @@ def _report_experiment3(r: Experiment3Result) -> list[str]:
         "Files: `experiment3/` holds the skills (`hallway.rules`, `circle.rules`), the new SRUs "
         "(`new_srus.rules`, when there are any), the reported test's synthesized skill "
         "(`obstacle_pass.composite`, `obstacle_pass.composite.json`: `fuzzy-skills simulate "
-        "experiment3/obstacle_pass.composite --task obstacle --width 3` runs it greedily), "
+        "experiment3/obstacle_pass.composite --task obstacle --width 2.5 --obstacle-y -0.4` "
+        "runs it greedily in the default world), "
         "the skill graph with the skill-to-skill "
         "switches it learned (`skill_graph.graphml`, node-link `skill_graph.json`; with a grid "
         "of states, the grid cells are not graph nodes, so only the switches are edges), "
