@@ -47,6 +47,8 @@ Readings of the paper taken here (each a decision record in ``docs/readings/refi
 - Every trial is a learning trial with exploration on, the successful one included (the
   paper's Fig. 13 passes on a trial of the reinforcement stage).  :func:`evaluate` runs one
   greedy episode without learning for "does it pass on the first trial".
+  ``RefineParams(greedy_first_trial=True)`` runs a test's first trial greedily instead
+  (the critic learning, the actor still), so exploration starts from the first failure.
 - A timeout is punished like a failure by default (``punish_timeout``): the paper's episodes
   end in a collision or at the hallway's end, and a robot that learned to stop would
   otherwise never be corrected.
@@ -109,6 +111,7 @@ _REFINE_CONSTRAINTS: dict[str, Any] = {
     "time_step": [None, Interval(float, 0, None, closed="neither")],
     "response_exploration": [None, Tuple(Interval(float, 0, None),
                                          text="a non-empty sequence of finite numbers >= 0")],
+    "greedy_first_trial": Boolean(),
 }
 
 
@@ -220,6 +223,15 @@ class RefineParams:
         premise sets still move by the other responses' pseudo-errors.  A learner rewarded
         only for not failing finds that a slower robot fails later; holding the speed keeps
         the demonstrated one.
+    greedy_first_trial : bool
+        True: the first trial of a test runs the skill as given, with no exploration noise
+        (none is drawn); exploration starts from the second trial, i.e. after the first
+        failure (a test stops at its first success).  The critic learns during that trial
+        as usual; the actor has no perturbation to credit (``yhat - y = 0``,
+        :meth:`FuzzyAHC.actor` is skipped at ``sigma_e = 0``), so a skill that passes
+        greedily is returned unchanged after one trial.  False (the paper's reading of
+        every trial as a trial of the reinforcement stage): every trial explores
+        (``docs/readings/refinement.md`` section 15).
     """
 
     rate_response_mean: float = 0.3
@@ -242,6 +254,7 @@ class RefineParams:
     punish_timeout: bool = True
     time_step: float | None = None
     response_exploration: tuple[float, ...] | None = None
+    greedy_first_trial: bool = False
 
     @classmethod
     def paper(cls) -> RefineParams:
@@ -252,7 +265,8 @@ class RefineParams:
                    max_step=math.inf, premise_step="plain", actor_trace=0.0, critic_terms=0,
                    critic_tiles=0, critic_tilings=8, clipped_reference=False,
                    noise_correlation=0.0,
-                   punish_timeout=True, time_step=None, response_exploration=None)
+                   punish_timeout=True, time_step=None, response_exploration=None,
+                   greedy_first_trial=False)
 
     def per_step(self, dt: float | None) -> RefineParams:
         """These parameters with ``gamma``, ``lam`` and ``actor_trace`` per control step of
@@ -494,6 +508,8 @@ class FuzzyAHC:
         ``x`` (1, p), ``fwd``, ``y`` (q,) and ``sigma`` are those of the previous step,
         ``yhat`` (q,) the action applied then (normalised).  Each array moves by
         ``-rate * gradients(..., dY=-e)``; widths are floored at ``params.min_sigma``.
+        At ``sigma <= 0`` (a greedy step, no perturbation to credit) nothing moves, the
+        actor's trace included.
         """
         if sigma <= 0.0:
             return
@@ -584,6 +600,7 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
     punish_timeout = params.punish_timeout
     clip_reference = params.clipped_reference
     rho = params.noise_correlation
+    greedy_first = params.greedy_first_trial
     rho_c = math.sqrt(1.0 - rho * rho)
     dtype = env.action_space.dtype
     scale = params.response_exploration
@@ -601,17 +618,22 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
         u = None  # the correlated exploration restarts
         x = binding.normalised_stimuli(obs)
         fwd, phibar, p = ahc.forward(x)
+        greedy = greedy_first and trial == 0  # no noise drawn; the actor is skipped at sig 0
         n = 0
         while True:
-            sig = exploration_sigma(p, k)
             y = fwd.y[0]
-            eps = rng.standard_normal(y.shape[0])
-            if rho:
-                u = eps if u is None else rho * u + rho_c * eps
-                eps = u
-            if scale is not None:
-                eps = eps * scale
-            a, yhat = binding.normalised_action(y + sig * eps)
+            if greedy:
+                sig = 0.0
+                a, yhat = binding.normalised_action(y)
+            else:
+                sig = exploration_sigma(p, k)
+                eps = rng.standard_normal(y.shape[0])
+                if rho:
+                    u = eps if u is None else rho * u + rho_c * eps
+                    eps = u
+                if scale is not None:
+                    eps = eps * scale
+                a, yhat = binding.normalised_action(y + sig * eps)
             if clip_reference:  # the perturbation actually applied: noise past a bound is none
                 y = binding.normalised_action(y)[1]
             ahc.trace(phibar)

@@ -55,7 +55,8 @@ def test_params_default_to_the_one_set_of_the_readings():
                                 {"premise_step": "fisher"}, {"actor_trace": 1.5},
                                 {"response_exploration": (1.0, -1.0)},
                                 {"response_exploration": (float("nan"),)},
-                                {"response_exploration": ()}, {"response_exploration": "10"}])
+                                {"response_exploration": ()}, {"response_exploration": "10"},
+                                {"greedy_first_trial": "yes"}, {"greedy_first_trial": 1}])
 def test_params_reject_bad_values(kw):
     with pytest.raises(ValueError, match="expected"):
         RefineParams(**kw)
@@ -318,6 +319,60 @@ def test_exploration_is_independent_per_response_and_scaled_by_its_range():
     np.testing.assert_allclose(noise.mean(axis=0), [0.0, 0.0], atol=0.03)
     np.testing.assert_allclose(noise.std(axis=0), [0.05 * 2, 0.05 * 10], rtol=0.05)
     assert abs(np.corrcoef(noise.T)[0, 1]) < 0.06
+
+
+def _constant_skill() -> Skill:
+    x = Variable("x", 0.0, 1.0)
+    u0, u1 = Variable("u0", -1.0, 1.0), Variable("u1", 0.0, 10.0)
+    return Skill("const", (x,), (u0, u1),
+                 (SRU((Gaussian(0.5, 0.3),), (Gaussian(0.0, 0.2), Gaussian(5.0, 1.0)), "only"),))
+
+
+def test_greedy_first_trial_runs_the_skill_as_given_then_explores():
+    skill = _constant_skill()
+    assert not RefineParams.paper().greedy_first_trial
+    greedy = RefineParams(greedy_first_trial=True)
+    # trial 1 (a timeout, punished): every action is the skill's own, no noise drawn; the
+    # critic learns from the -1, the actor has nothing to credit
+    env = _Recorder()
+    one = refine(skill, env, max_trials=1, max_steps=50, seed=1, params=greedy)
+    assert one.outcomes == ("timeout",)
+    np.testing.assert_array_equal(np.array(env.actions), np.tile([0.0, 5.0], (50, 1)))
+    assert one.skill == skill
+    assert any(v < 0 for v in one.critic)
+    # trial 2 explores: its actions are perturbed and the skill moves
+    env = _Recorder()
+    two = refine(skill, env, max_trials=2, max_steps=50, seed=1, params=greedy)
+    assert two.outcomes == ("timeout",) * 2
+    noise = np.array(env.actions[50:]) - np.array([0.0, 5.0])
+    assert np.all(noise[:, 0] != 0.0) and np.all(noise[:, 1] != 0.0)
+    assert two.skill != skill
+    # with the field off, trial 1 already draws noise
+    env = _Recorder()
+    refine(skill, env, max_trials=1, max_steps=50, seed=1,
+           params=replace(greedy, greedy_first_trial=False))
+    assert np.all(np.array(env.actions) != np.array([0.0, 5.0]))
+
+
+def test_greedy_first_trial_returns_a_passing_skill_unchanged_after_one_trial():
+    skill = drifting_skill(1, push=-0.4)  # cancels the drift: passes greedily
+    env = BandEnv(1)
+    assert evaluate(skill, env, seed=0)[0] == "success"
+    for seed in range(5):
+        result = refine(skill, env, max_trials=20, seed=seed,
+                        params=RefineParams(greedy_first_trial=True))
+        assert result.success and result.trials_used == 1
+        assert result.skill == skill
+        assert result.steps == (env.horizon,)
+
+
+def test_greedy_first_trial_still_refines_a_failing_skill():
+    skill = drifting_skill(1)
+    env = BandEnv(1)
+    results = [refine(skill, env, max_trials=60, seed=s,
+                      params=RefineParams(greedy_first_trial=True)) for s in range(10)]
+    assert all(r.outcomes[0] == "failure" for r in results)
+    assert sum(r.success for r in results) >= 7
 
 
 def test_response_exploration_scales_each_response_and_zero_holds_it():
