@@ -123,8 +123,9 @@ class RefineParams:
     the paper's learning rates (0.3) and discount (0.95) with a critic linear in a tile
     coding of the stimuli (``critic_tiles=6``, ``beta=0.5``, ``lam=0.8``), the ASE's actor
     trace (``actor_trace=0.9``), the clipped reference, natural premise steps, an
-    exploration of 0.3 correlated at 0.5 from step to step, and each update capped at
-    0.1.  :meth:`paper` gives the paper's values (falcon.md section 3.2); each field below
+    exploration of 0.3 correlated at 0.5 from step to step, each update capped at 0.1,
+    and the first trial of a test run greedily (``greedy_first_trial``, section 15).
+    :meth:`paper` gives the paper's values (falcon.md section 3.2); each field below
     names the paper's value where it differs.
 
     Parameters
@@ -229,9 +230,9 @@ class RefineParams:
         failure (a test stops at its first success).  The critic learns during that trial
         as usual; the actor has no perturbation to credit (``yhat - y = 0``,
         :meth:`FuzzyAHC.actor` is skipped at ``sigma_e = 0``), so a skill that passes
-        greedily is returned unchanged after one trial.  False (the paper's reading of
-        every trial as a trial of the reinforcement stage): every trial explores
-        (``docs/readings/refinement.md`` section 15).
+        greedily is returned unchanged after one trial.  Default True; False (the
+        paper's reading of every trial as a trial of the reinforcement stage): every trial
+        explores (``docs/readings/refinement.md`` section 15).
     """
 
     rate_response_mean: float = 0.3
@@ -254,7 +255,7 @@ class RefineParams:
     punish_timeout: bool = True
     time_step: float | None = None
     response_exploration: tuple[float, ...] | None = None
-    greedy_first_trial: bool = False
+    greedy_first_trial: bool = True
 
     @classmethod
     def paper(cls) -> RefineParams:

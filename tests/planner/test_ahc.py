@@ -46,7 +46,7 @@ def test_params_default_to_the_one_set_of_the_readings():
     assert (p.clipped_reference, p.premise_step, p.noise_correlation, p.max_step) == (
         True, "natural", 0.5, 0.1)
     assert (p.critic_terms, p.time_step, p.response_exploration) == (0, None, None)
-    assert p.punish_timeout
+    assert p.punish_timeout and p.greedy_first_trial
 
 
 @pytest.mark.parametrize("kw", [{"gamma": 1.5}, {"beta": -0.1}, {"lam": float("nan")},
@@ -311,7 +311,8 @@ def test_exploration_is_independent_per_response_and_scaled_by_its_range():
                   (SRU((Gaussian(0.5, 0.3),), (Gaussian(0.0, 0.2), Gaussian(5.0, 1.0)), "only"),))
     # no learning at all: sigma_e stays k / 2 (the critic stays at 0)
     frozen = RefineParams(rate_response_mean=0, rate_response_sigma=0, rate_stimulus_mean=0,
-                          rate_stimulus_sigma=0, beta=0, exploration=0.1)
+                          rate_stimulus_sigma=0, beta=0, exploration=0.1,
+                          greedy_first_trial=False)
     env = _Recorder()
     result = refine(skill, env, max_trials=1, max_steps=4000, seed=1, params=frozen)
     assert result.skill == skill
@@ -382,7 +383,7 @@ def test_response_exploration_scales_each_response_and_zero_holds_it():
                   (SRU((Gaussian(0.5, 0.3),), (Gaussian(0.0, 0.2), Gaussian(5.0, 1.0)), "only"),))
     frozen = RefineParams(rate_response_mean=0, rate_response_sigma=0, rate_stimulus_mean=0,
                           rate_stimulus_sigma=0, beta=0, exploration=0.1,
-                          response_exploration=(2.0, 0.0))
+                          response_exploration=(2.0, 0.0), greedy_first_trial=False)
     env = _Recorder()
     refine(skill, env, max_trials=1, max_steps=4000, seed=1, params=frozen)
     noise = np.array(env.actions) - np.array([0.0, 5.0])
@@ -390,7 +391,8 @@ def test_response_exploration_scales_each_response_and_zero_holds_it():
     assert np.all(noise[:, 1] == 0.0)
     # learning: the held response's consequents never move, the explored one's do
     learning = RefineParams(rate_response_mean=1.0, rate_response_sigma=1.0, exploration=0.3,
-                            clipped_reference=True, response_exploration=(1.0, 0.0))
+                            clipped_reference=True, response_exploration=(1.0, 0.0),
+                            greedy_first_trial=False)
     base = skill.arrays()
     for seed in range(3):
         tuned = refine(skill, _Recorder(), max_trials=1, max_steps=200, seed=seed,
@@ -497,7 +499,7 @@ def test_clipped_reference_keeps_consequents_in_range():
 def test_correlated_exploration_is_still_unit_per_step_and_checked():
     skill = drifting_skill(1, push=0.0)
     frozen = {"rate_response_mean": 0.0, "rate_response_sigma": 0.0, "rate_stimulus_mean": 0.0,
-              "rate_stimulus_sigma": 0.0}
+              "rate_stimulus_sigma": 0.0, "greedy_first_trial": False}
 
     class Record(BandEnv):
         def step(self, action):
