@@ -46,7 +46,7 @@ def test_params_default_to_the_one_set_of_the_readings():
     assert (p.clipped_reference, p.premise_step, p.noise_correlation, p.max_step) == (
         True, "natural", 0.5, 0.1)
     assert (p.critic_terms, p.time_step, p.response_exploration) == (0, None, None)
-    assert p.punish_timeout
+    assert p.punish_timeout and p.greedy_first_trial
 
 
 @pytest.mark.parametrize("kw", [{"gamma": 1.5}, {"beta": -0.1}, {"lam": float("nan")},
@@ -55,7 +55,8 @@ def test_params_default_to_the_one_set_of_the_readings():
                                 {"premise_step": "fisher"}, {"actor_trace": 1.5},
                                 {"response_exploration": (1.0, -1.0)},
                                 {"response_exploration": (float("nan"),)},
-                                {"response_exploration": ()}, {"response_exploration": "10"}])
+                                {"response_exploration": ()}, {"response_exploration": "10"},
+                                {"greedy_first_trial": "yes"}, {"greedy_first_trial": 1}])
 def test_params_reject_bad_values(kw):
     with pytest.raises(ValueError, match="expected"):
         RefineParams(**kw)
@@ -310,7 +311,8 @@ def test_exploration_is_independent_per_response_and_scaled_by_its_range():
                   (SRU((Gaussian(0.5, 0.3),), (Gaussian(0.0, 0.2), Gaussian(5.0, 1.0)), "only"),))
     # no learning at all: sigma_e stays k / 2 (the critic stays at 0)
     frozen = RefineParams(rate_response_mean=0, rate_response_sigma=0, rate_stimulus_mean=0,
-                          rate_stimulus_sigma=0, beta=0, exploration=0.1)
+                          rate_stimulus_sigma=0, beta=0, exploration=0.1,
+                          greedy_first_trial=False)
     env = _Recorder()
     result = refine(skill, env, max_trials=1, max_steps=4000, seed=1, params=frozen)
     assert result.skill == skill
@@ -320,6 +322,60 @@ def test_exploration_is_independent_per_response_and_scaled_by_its_range():
     assert abs(np.corrcoef(noise.T)[0, 1]) < 0.06
 
 
+def _constant_skill() -> Skill:
+    x = Variable("x", 0.0, 1.0)
+    u0, u1 = Variable("u0", -1.0, 1.0), Variable("u1", 0.0, 10.0)
+    return Skill("const", (x,), (u0, u1),
+                 (SRU((Gaussian(0.5, 0.3),), (Gaussian(0.0, 0.2), Gaussian(5.0, 1.0)), "only"),))
+
+
+def test_greedy_first_trial_runs_the_skill_as_given_then_explores():
+    skill = _constant_skill()
+    assert not RefineParams.paper().greedy_first_trial
+    greedy = RefineParams(greedy_first_trial=True)
+    # trial 1 (a timeout, punished): every action is the skill's own, no noise drawn; the
+    # critic learns from the -1, the actor has nothing to credit
+    env = _Recorder()
+    one = refine(skill, env, max_trials=1, max_steps=50, seed=1, params=greedy)
+    assert one.outcomes == ("timeout",)
+    np.testing.assert_array_equal(np.array(env.actions), np.tile([0.0, 5.0], (50, 1)))
+    assert one.skill == skill
+    assert any(v < 0 for v in one.critic)
+    # trial 2 explores: its actions are perturbed and the skill moves
+    env = _Recorder()
+    two = refine(skill, env, max_trials=2, max_steps=50, seed=1, params=greedy)
+    assert two.outcomes == ("timeout",) * 2
+    noise = np.array(env.actions[50:]) - np.array([0.0, 5.0])
+    assert np.all(noise[:, 0] != 0.0) and np.all(noise[:, 1] != 0.0)
+    assert two.skill != skill
+    # with the field off, trial 1 already draws noise
+    env = _Recorder()
+    refine(skill, env, max_trials=1, max_steps=50, seed=1,
+           params=replace(greedy, greedy_first_trial=False))
+    assert np.all(np.array(env.actions) != np.array([0.0, 5.0]))
+
+
+def test_greedy_first_trial_returns_a_passing_skill_unchanged_after_one_trial():
+    skill = drifting_skill(1, push=-0.4)  # cancels the drift: passes greedily
+    env = BandEnv(1)
+    assert evaluate(skill, env, seed=0)[0] == "success"
+    for seed in range(5):
+        result = refine(skill, env, max_trials=20, seed=seed,
+                        params=RefineParams(greedy_first_trial=True))
+        assert result.success and result.trials_used == 1
+        assert result.skill == skill
+        assert result.steps == (env.horizon,)
+
+
+def test_greedy_first_trial_still_refines_a_failing_skill():
+    skill = drifting_skill(1)
+    env = BandEnv(1)
+    results = [refine(skill, env, max_trials=60, seed=s,
+                      params=RefineParams(greedy_first_trial=True)) for s in range(10)]
+    assert all(r.outcomes[0] == "failure" for r in results)
+    assert sum(r.success for r in results) >= 7
+
+
 def test_response_exploration_scales_each_response_and_zero_holds_it():
     x = Variable("x", 0.0, 1.0)
     u0, u1 = Variable("u0", -1.0, 1.0), Variable("u1", 0.0, 10.0)
@@ -327,7 +383,7 @@ def test_response_exploration_scales_each_response_and_zero_holds_it():
                   (SRU((Gaussian(0.5, 0.3),), (Gaussian(0.0, 0.2), Gaussian(5.0, 1.0)), "only"),))
     frozen = RefineParams(rate_response_mean=0, rate_response_sigma=0, rate_stimulus_mean=0,
                           rate_stimulus_sigma=0, beta=0, exploration=0.1,
-                          response_exploration=(2.0, 0.0))
+                          response_exploration=(2.0, 0.0), greedy_first_trial=False)
     env = _Recorder()
     refine(skill, env, max_trials=1, max_steps=4000, seed=1, params=frozen)
     noise = np.array(env.actions) - np.array([0.0, 5.0])
@@ -335,7 +391,8 @@ def test_response_exploration_scales_each_response_and_zero_holds_it():
     assert np.all(noise[:, 1] == 0.0)
     # learning: the held response's consequents never move, the explored one's do
     learning = RefineParams(rate_response_mean=1.0, rate_response_sigma=1.0, exploration=0.3,
-                            clipped_reference=True, response_exploration=(1.0, 0.0))
+                            clipped_reference=True, response_exploration=(1.0, 0.0),
+                            greedy_first_trial=False)
     base = skill.arrays()
     for seed in range(3):
         tuned = refine(skill, _Recorder(), max_trials=1, max_steps=200, seed=seed,
@@ -442,7 +499,7 @@ def test_clipped_reference_keeps_consequents_in_range():
 def test_correlated_exploration_is_still_unit_per_step_and_checked():
     skill = drifting_skill(1, push=0.0)
     frozen = {"rate_response_mean": 0.0, "rate_response_sigma": 0.0, "rate_stimulus_mean": 0.0,
-              "rate_stimulus_sigma": 0.0}
+              "rate_stimulus_sigma": 0.0, "greedy_first_trial": False}
 
     class Record(BandEnv):
         def step(self, action):
