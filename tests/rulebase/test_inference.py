@@ -285,6 +285,23 @@ def test_forward_and_gradients_are_bit_identical_to_the_plain_formulas(and_op):
             assert got.shape == want.shape and _bits(got) == _bits(want), (trial, k, p, n)
 
 
+def _hard_case(rng: np.random.Generator, trial: int, k: int, p: int, q: int, n: int,
+               infinite: bool = False) -> tuple[SkillArrays, np.ndarray]:
+    """Random arrays and stimuli for bit-identity checks: every third trial with ties
+    (rounded centres and stimuli, unit widths), every fourth a NaN stimulus and, with
+    ``infinite``, every fifth an infinite one."""
+    a = random_arrays(trial, k=k, p=p, q=q, shared=False)
+    X = rng.normal(size=(n, p))
+    if trial % 3 == 0:
+        X = np.round(X)
+        a = SkillArrays(np.round(a[0]), np.ones_like(a[1]), a[2], a[3])
+    if trial % 4 == 1:
+        X[rng.integers(0, n), rng.integers(0, p)] = np.nan
+    if infinite and trial % 5 == 2:
+        X[rng.integers(0, n), rng.integers(0, p)] = np.inf
+    return a, X
+
+
 @pytest.mark.parametrize("and_op", ["min", "product"])
 def test_forward_rows_is_bit_identical_to_forward(and_op):
     """forward_rows (no checks, for a step's one sample) gives forward's bits, on both of
@@ -295,15 +312,7 @@ def test_forward_rows_is_bit_identical_to_forward(and_op):
     for trial in range(60):
         k, p = int(rng.integers(1, 80)), int(rng.integers(1, 6))
         n = int(rng.choice([1, 1, 2, 7]))
-        a = random_arrays(trial, k=k, p=p, q=int(rng.integers(1, 3)), shared=False)
-        X = rng.normal(size=(n, p))
-        if trial % 3 == 0:
-            X = np.round(X)
-            a = SkillArrays(np.round(a[0]), np.ones_like(a[1]), a[2], a[3])
-        if trial % 4 == 1:
-            X[rng.integers(0, n), rng.integers(0, p)] = np.nan
-        if trial % 5 == 2:
-            X[rng.integers(0, n), rng.integers(0, p)] = np.inf
+        a, X = _hard_case(rng, trial, k, p, int(rng.integers(1, 3)), n, infinite=True)
         with np.errstate(all="ignore"):
             want = forward(a, X, and_op)
             got = forward_rows(a, X, and_op)
@@ -326,13 +335,7 @@ def test_forward_without_activations_gives_the_same_outputs():
     for trial in range(40):
         k, p = int(rng.integers(1, 120)), int(rng.integers(1, 6))
         n = int(rng.choice([1, 7, 64, 300]))
-        a = random_arrays(trial, k=k, p=p, q=2, shared=False)
-        X = rng.normal(size=(n, p))
-        if trial % 3 == 0:
-            X = np.round(X)
-            a = SkillArrays(np.round(a[0]), np.ones_like(a[1]), a[2], a[3])
-        if trial % 4 == 1:
-            X[rng.integers(0, n), rng.integers(0, p)] = np.nan
+        a, X = _hard_case(rng, trial, k, p, 2, n)
         with np.errstate(all="ignore"):
             want = forward(a, X, "min")
             got = forward(a, X, "min", activations=False)
