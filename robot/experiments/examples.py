@@ -5,12 +5,13 @@ skill (the tuned skill of its circle's first successful refinement test).
 
 Experiment 3 runs on them when it runs without experiments 1 and 2
 (:func:`robot.experiments.experiment3.example_skills`; docs/readings/experiment3.md, "The
-paper's inputs").  Remake them with::
+paper's inputs").  The shipped ones were made, and are remade, with::
 
-    python -m robot.experiments.examples --seed 0 --out rulebase/examples
+    python -m robot.experiments.examples --seed 0 --quick --out rulebase/examples
 
-(``--quick``: experiments 1 and 2 on their quick settings; ``--workers N``: where their
-tests run, which does not change the skills).
+(``--quick``: experiments 1 and 2 on their quick settings, without it their full ones;
+``--workers N``: where their tests run, which does not change the skills).  A slow test
+checks that the shipped files are what this command makes.
 """
 
 from __future__ import annotations

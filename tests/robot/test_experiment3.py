@@ -276,3 +276,20 @@ def test_the_papers_hallway_skill_runs_into_the_obstacle_and_the_circle_skill_fi
     reason, x, passed = outcomes["default"]
     assert reason == "collision" and 9.0 < x < 10.5 and passed, outcomes
     assert not outcomes["3 m"][2], outcomes
+
+
+@pytest.mark.slow
+def test_the_shipped_examples_are_what_their_command_makes():
+    """The example skills of experiment 3's inputs are what ``python -m
+    robot.experiments.examples --seed 0 --quick`` makes from experiments 1 and 2 as they are
+    now: a change to those experiments that changes their skills shows here, so the examples
+    cannot silently fall behind the code."""
+    from robot.experiments.examples import example_texts, paper_inputs
+    from robot.experiments.experiment3 import EXAMPLE_SKILLS
+    from rulebase.io import example_path
+
+    hallway, circle = paper_inputs(0, quick=True)
+    texts = example_texts(hallway, circle, seed=0, quick=True)
+    for key in ("hallway", "circle"):
+        stem = EXAMPLE_SKILLS[key]
+        assert example_path(stem).read_text() == texts[stem], stem
