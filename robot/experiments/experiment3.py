@@ -29,10 +29,12 @@ says what each measured):
   2 (``Exp3Config.skills_from="paper"``): experiment 1's final 8 SRUs, learned in its
   straight hallway (they never met the turn at the end), and experiment 2's refined circle
   skill, which keeps 0.8 m from the edge of a circle of radius 1 m;
-- the obstacle hallway is widened for them, not the skills retuned: 2.5 m wide, the
-  obstacle (radius 0.45 m) 0.4 m right of the centre line (``Exp3Config.obstacle_env``), so
-  that the circle skill's orbit fits in the 1.2 m on its left, and the hallway skill, which
-  meets the walls it knows up to a 3 m hallway, runs into the obstacle when alone;
+- the obstacle hallway is widened for them from experiment 1's 2 m, not the skills
+  retuned: 2.5 m wide, the obstacle (radius 0.45 m) 0.4 m right of the centre line
+  (``Exp3Config.obstacle_env``), so that the circle skill's orbit fits in the 1.2 m on its
+  left, and the hallway skill, which meets the walls it knows up to a 3 m hallway, runs into
+  the obstacle when alone (measured with the shipped example skills; another hallway skill
+  may pass it alone);
 - with ``skills_from="learned"`` (:meth:`Exp3Config.learned`: the 3 m hallway, the obstacle
   centred), the hallway skill is learned from experiment 1's demonstrator (the rule graded
   as a person steers) in the hallway where it is used, the obstacle task's without the
