@@ -44,11 +44,12 @@ Readings of the paper taken here (each a decision record in ``docs/readings/refi
   parameters and critic weights carrying over between trials.  The test stops at the first
   successful trial; ``trials_used`` is its 1-based index (the paper's "trials to finish the
   task").
-- Every trial is a learning trial with exploration on, the successful one included (the
-  paper's Fig. 13 passes on a trial of the reinforcement stage).  :func:`evaluate` runs one
-  greedy episode without learning for "does it pass on the first trial".
-  ``RefineParams(greedy_first_trial=True)`` runs a test's first trial greedily instead
-  (the critic learning, the actor still), so exploration starts from the first failure.
+- Every trial is a learning trial, the successful one included (the paper's Fig. 13 passes
+  on a trial of the reinforcement stage).  By default (``greedy_first_trial``, section 15)
+  a test's first trial runs the skill as given, without exploration (the critic learns, the
+  actor does not move), and exploration starts from the first failure; under
+  :meth:`RefineParams.paper` every trial explores.  :func:`evaluate` runs one greedy episode
+  without learning for "does it pass on the first trial".
 - A timeout is punished like a failure by default (``punish_timeout``): the paper's episodes
   end in a collision or at the hallway's end, and a robot that learned to stop would
   otherwise never be corrected.
