@@ -321,17 +321,33 @@ def forward(arrays: SkillArrays, X: Any, and_op: str = "min", *,
         z, L, win = _min_by_stimulus(X, np.asarray(pm), np.asarray(ps), activations)
     else:
         with np.errstate(over="ignore"):
-            z = (X[:, None, :] - pm[None, :, :]) / ps[None, :, :]
-        # clipped to [-Z_MAX, Z_MAX] (as np.clip, NaN kept): z^2 is finite for finite input
-        np.minimum(np.maximum(z, -Z_MAX, out=z), Z_MAX, out=z)
-        z2 = z * z
-        if and_op == "min":
-            win = np.argmax(z2, axis=2)
-            L = -np.maximum.reduce(z2, axis=2)  # the value at win (NaN where a NaN won)
-        else:
-            win = None
-            L = -z2.sum(axis=2)
+            z, L, win = _firing(X, pm, ps, and_op)
+    return _outputs(z, L, win, cm, cs)
+
+
+def _firing(X: FloatArray, pm: Any, ps: Any, and_op: str
+            ) -> tuple[FloatArray, FloatArray, IntArray | None]:
+    """:func:`forward`'s ``z``, ``L`` and winners on ``(n, K, p)`` arrays (its general
+    path; :func:`_min_by_stimulus` gives the same values for large min-AND inputs)."""
+    z = (X[:, None, :] - pm[None, :, :]) / ps[None, :, :]
+    # clipped to [-Z_MAX, Z_MAX] (as np.clip, NaN kept): z^2 is finite for finite input
+    np.minimum(np.maximum(z, -Z_MAX, out=z), Z_MAX, out=z)
+    z2 = z * z
+    if and_op == "min":
+        win = np.argmax(z2, axis=2)
+        L = -np.maximum.reduce(z2, axis=2)  # the value at win (NaN where a NaN won)
+    else:
+        win = None
+        L = -z2.sum(axis=2)
+    return z, L, win
+
+
+def _outputs(z: Any, L: FloatArray, win: Any, cm: Any, cs: Any,
+             outputs: bool = True) -> Forward:
+    """The normalised firing ``W`` and, with ``outputs``, ``S`` and ``y`` from ``L``."""
     W = np.exp(L - L.max(axis=1, keepdims=True))
+    if not outputs:
+        return Forward(z, L, W, win, None, None)  # type: ignore[arg-type]
     S = W @ cs
     y = (W @ (cm * cs)) / S
     return Forward(z, L, W, win, S, y)
@@ -351,21 +367,7 @@ def forward_rows(arrays: SkillArrays, X: FloatArray, and_op: str = "min",
     pm, ps, cm, cs = arrays
     if and_op == "min" and X.size * pm.shape[0] >= _BY_STIMULUS:
         return forward(arrays, X, and_op)
-    z = (X[:, None, :] - pm[None, :, :]) / ps[None, :, :]
-    np.minimum(np.maximum(z, -Z_MAX, out=z), Z_MAX, out=z)
-    z2 = z * z
-    if and_op == "min":
-        win = np.argmax(z2, axis=2)
-        L = -np.maximum.reduce(z2, axis=2)
-    else:
-        win = None
-        L = -z2.sum(axis=2)
-    W = np.exp(L - L.max(axis=1, keepdims=True))
-    if not outputs:
-        return Forward(z, L, W, win, None, None)  # type: ignore[arg-type]
-    S = W @ cs
-    y = (W @ (cm * cs)) / S
-    return Forward(z, L, W, win, S, y)
+    return _outputs(*_firing(X, pm, ps, and_op), cm, cs, outputs)
 
 
 def _min_by_stimulus(X: FloatArray, pm: FloatArray, ps: FloatArray, keep: bool = True
@@ -380,7 +382,7 @@ def _min_by_stimulus(X: FloatArray, pm: FloatArray, ps: FloatArray, keep: bool =
     dtype = np.result_type(X, pm, ps)
     z = np.empty((n, K, p), dtype=dtype) if keep else None
     top = np.empty((n, K), dtype=dtype)
-    win = np.zeros((n, K), dtype=np.intp) if keep else np.zeros((1, K), dtype=np.intp)
+    win = np.zeros((n, K), dtype=np.intp) if keep else None
     rows = max(1, _BY_STIMULUS_CELLS // (K * p))
     zt = np.empty((p, min(rows, n), K), dtype=dtype)
     z2 = np.empty_like(zt)
