@@ -542,10 +542,26 @@ def planned_stages(config: Exp3Config) -> dict[str, int]:
     return {"skills": 1, "tests": config.n_tests, "report": 1}
 
 
+def start(config: Exp3Config, *, seed: int = 0, executor: cf.Executor | None = None
+          ) -> cf.Future | None:
+    """Submit what depends on ``config`` and ``seed`` alone, for :func:`run`'s ``started``:
+    on learned skills (``skills_from="learned"``) their learning (:func:`learn_skills`, with
+    the seed :func:`run` would give it), so that
+    :func:`~robot.experiments.report.reproduce` starts it while the experiments before this
+    one run.  None on the paper's inputs, which wait for experiments 1 and 2 (or are the
+    shipped examples)."""
+    seed = check_run(config, Exp3Config, seed)
+    if config.skills_from != "learned":
+        return None
+    ex = executor if executor is not None else InlineExecutor()
+    return ex.submit(learn_skills, config, stage_seeds(seed)[0])
+
+
 def run(config: Exp3Config, *, seed: int = 0, executor: cf.Executor | None = None,
         progress: Progress | None = None,
         skills: tuple[Skill, Skill] | None = None,
-        skills_source: str = "given") -> Experiment3Result:
+        skills_source: str = "given",
+        started: cf.Future | None = None) -> Experiment3Result:
     """Run experiment 3 (no files: :func:`write` writes them).
 
     Parameters
@@ -565,6 +581,9 @@ def run(config: Exp3Config, *, seed: int = 0, executor: cf.Executor | None = Non
         What the result records as the given skills' source (``skills_source``; e.g.
         ``"experiments 1 and 2"`` when :func:`robot.experiments.report.reproduce` hands over
         those of the same run); without ``skills``: ``"examples"`` or ``"learned"``.
+    started : Future, optional
+        What :func:`start` returned for the same ``config`` and ``seed``: the learned skills
+        (``skills_from="learned"`` only; ignored when ``skills`` is given).
 
     Raises
     ------
@@ -574,12 +593,16 @@ def run(config: Exp3Config, *, seed: int = 0, executor: cf.Executor | None = Non
     seed = check_run(config, Exp3Config, seed)
     tick = progress or no_progress
     s_skills, s_eval, s_tests = stage_seeds(seed)
+    if started is not None and config.skills_from != "learned":
+        raise ValueError(f"started: expected None with skills_from={config.skills_from!r} "
+                         f"(start() submits nothing then), but got {started!r}")
     # 1. the learned skills
     if skills is not None:
         hallway, circle = _given(skills)
         source = str(skills_source)
     elif config.skills_from == "learned":
-        hallway, circle = learn_skills(config, s_skills)
+        hallway, circle = (learn_skills(config, s_skills) if started is None
+                           else started.result())
         source = "learned"
     else:
         hallway, circle = example_skills()

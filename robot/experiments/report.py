@@ -263,7 +263,7 @@ def reproduce(
     try:
         # the work that depends on an experiment's config and seed alone goes to the workers
         # first, to run while the experiments before it run in this process
-        started = {name: _start(name, EXPERIMENTS[name].load(), cfg, seed, executor)
+        started = {name: _start(EXPERIMENTS[name].load(), cfg, seed, executor)
                    for name, cfg in configs.items()}
         files = {}
         for name, cfg in configs.items():
@@ -273,7 +273,7 @@ def reproduce(
                 tick = _with_hook(tick, stage_hook, name)
             t0 = time.perf_counter()
             try:
-                results[name] = _run_started(name, module, cfg, seed, executor, tick,
+                results[name] = _run_started(module, cfg, seed, executor, tick,
                                              started[name], _inputs(name, cfg, results))
             finally:
                 close()
@@ -322,32 +322,21 @@ def _timed(fn: Callable[..., object], *args: object) -> float:
     return time.perf_counter() - t0
 
 
-def _start(name: str, module: ModuleType, cfg: object, seed: int, executor: Any) -> object:
-    """Submit the work of experiment ``name`` that depends on its config and seed alone:
-    its module's ``start(config, seed=, executor=)`` (experiment 2: the tasks' learning),
-    or, for experiment 3 on learned skills (``skills_from="learned"``), their learning
-    (``experiment3.learn_skills`` with the seed its ``run`` would give it).  None when there
-    is nothing to start (experiment 3 on the paper's inputs waits for experiments 1 and 2)."""
-    if name == "experiment3" and getattr(cfg, "skills_from", None) == "learned":
-        s_skills = module.stage_seeds(seed)[0]
-        return executor.submit(module.learn_skills, cfg, s_skills)
+def _start(module: ModuleType, cfg: object, seed: int, executor: Any) -> object:
+    """Submit the work of an experiment that depends on its config and seed alone: its
+    module's optional ``start(config, seed=, executor=)`` (experiment 2: the tasks' learning;
+    experiment 3 on learned skills: their learning).  None when there is nothing to start."""
     begin = getattr(module, "start", None)
     return None if begin is None else begin(cfg, seed=seed, executor=executor)
 
 
-def _run_started(name: str, module: ModuleType, cfg: object, seed: int, executor: Any,
+def _run_started(module: ModuleType, cfg: object, seed: int, executor: Any,
                  tick: Callable[[str, int], None], started: object,
                  inputs: Mapping[str, object]) -> Any:
     """``module.run`` with what :func:`_start` submitted for it, or with ``inputs``
-    (:func:`_inputs`) when nothing was started.  Experiment 3 on learned skills gets the
-    skills learned ahead as ``skills`` (the very skills its ``run`` would learn, from the same
-    config and seed), so its result says ``skills_source="learned"`` as without them."""
+    (:func:`_inputs`) when nothing was started."""
     if started is None:
         return module.run(cfg, seed=seed, executor=executor, progress=tick, **inputs)
-    if name == "experiment3":
-        result = module.run(cfg, seed=seed, executor=executor, progress=tick,
-                            skills=started.result())  # type: ignore[attr-defined]
-        return dataclasses.replace(result, skills_source="learned")
     return module.run(cfg, seed=seed, executor=executor, progress=tick, started=started)
 
 

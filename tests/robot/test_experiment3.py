@@ -60,6 +60,20 @@ def _public(result):
     return result.summary()
 
 
+def test_start_submits_the_learned_skills_and_run_takes_them(tiny):
+    """``start`` submits the learning of the skills (``skills_from="learned"``); ``run`` with
+    what it returned gives the result of a plain ``run``.  On the paper's inputs there is
+    nothing to start, and a ``started`` is refused."""
+    result, _, _ = tiny
+    started = experiment3.start(TINY, seed=3, executor=InlineExecutor())
+    again = experiment3.run(TINY, seed=3, started=started)
+    assert again.summary() == result.summary()
+    paper = replace(TINY, skills_from="paper")
+    assert experiment3.start(paper, seed=3) is None
+    with pytest.raises(ValueError, match="started: expected None"):
+        experiment3.run(paper, seed=3, started=started)
+
+
 def test_result_is_json_ready_with_the_papers_figures(tiny):
     result, _, ticks = tiny
     d = _public(result)

@@ -115,6 +115,10 @@ def test_an_experiment_alone_and_unknown_names(tmp_path):
     assert "experiment1" not in summary and "experiment3" in summary
     assert summary["experiment3"]["skills_source"] == "examples"  # the shipped examples
     assert "## Experiment 1" not in (tmp_path / "report.md").read_text()
+    # on learned skills, their learning is started ahead and the result says so
+    learned = reproduce(tmp_path / "learned", seed=3, workers=0, progress=False,
+                        config={"experiment3": TINY3}, experiments=["experiment3"])
+    assert learned["experiment3"]["skills_source"] == "learned"
     with pytest.raises(ValueError, match="experiment9"):
         reproduce(tmp_path, progress=False, experiments=["experiment9"])
     with pytest.raises(ValueError, match="experiment9"):
