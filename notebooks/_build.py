@@ -269,8 +269,11 @@ state) an inner loop learns new SRUs from 16 candidate actions.  The result is a
 `CompositeSkill`: the skills, the new SRUs and the learned switching policy, which can be read,
 saved, loaded, drawn and run.
 
-The hallway skill here is experiment 1's refined 8-SRU skill (the shipped example
-`hallway_refined_8`), learned in a straight hallway: it has never seen the obstacle.
+The two skills are the paper's inputs, as experiment 3 takes them when it runs alone: the
+shipped examples of experiment 1's final 8-SRU hallway skill, learned and refined in a straight
+hallway (it has never seen the obstacle), and experiment 2's refined 8-SRU circle skill
+(`experiment3.example_skills()`). The world is experiment 3's: a 2.5 m hallway with the
+obstacle 0.4 m right of the centre line (`docs/readings/experiment3.md`).
 `SMALL = True` keeps every step short (the tests run this notebook).""",
     ),
     (
@@ -285,12 +288,8 @@ import matplotlib.pyplot as plt
 import robot  # noqa: F401  (registers the Gymnasium environments)
 from planner.composite import CompositeSkill, compress_decisions, count_switches, load_composite
 from planner.sos import synthesize
-from robot.envs import make_env
 from robot.experiments import experiment3
-from robot.experiments.stages import demonstrate, learn
 from robot.plotting import plot_trajectories
-from rulebase import load_skill
-from rulebase.io import example_path
 
 SMALL = os.environ.get("FUZZY_SKILLS_SMALL", "1") == "1"
 SEED = 0
@@ -299,13 +298,7 @@ c3 = experiment3.Exp3Config()""",
     ("md", "## 1. The learned skills: hallway passing (8 SRUs) and circle traveling"),
     (
         "code",
-        """hallway = load_skill(example_path("hallway_refined_8"))
-hallway = type(hallway)("hallway", hallway.stimuli, hallway.responses, hallway.srus)
-demos = demonstrate("circle", seconds=40.0 if SMALL else c3.circle_demo_seconds, seed=SEED,
-                    demonstrator=c3.circle_demonstrator, env_kwargs=c3.circle_env,
-                    start_angles=c3.circle_angles)
-cenv = make_env("circle", **c3.circle_env)
-circle = learn(demos, cenv, name="circle", seed=SEED, params=c3.circle_learner).skill_
+        """hallway, circle = experiment3.example_skills()
 print(hallway.name, hallway.n_srus, "SRUs over", hallway.stimulus_names)
 print(circle.name, circle.n_srus, "SRUs over", circle.stimulus_names)""",
     ),
