@@ -115,6 +115,7 @@ _REFINE_CONSTRAINTS: dict[str, Any] = {
     "response_exploration": [None, Tuple(Interval(float, 0, None),
                                          text="a non-empty sequence of finite numbers >= 0")],
     "greedy_first_trial": Boolean(),
+    "beta_per_visit": Boolean(),
 }
 
 
@@ -236,6 +237,17 @@ class RefineParams:
         greedily is returned unchanged after one trial.  Default True; False (the
         paper's reading of every trial as a trial of the reinforcement stage): every trial
         explores (``docs/readings/refinement.md`` section 15).
+    beta_per_visit : bool
+        How ``beta`` is read with the tile critic (``critic_tiles > 0``).  False: the weights
+        move by ``beta rhat xbar`` over features that sum to 1, so one visit of a state
+        moves the prediction there by ``beta (1 - lambda) rhat / critic_tilings`` (the
+        squared norm of the features is ``1 / critic_tilings``).  True: the update is
+        multiplied by ``critic_tilings``, so that one visit moves the prediction by
+        ``beta (1 - lambda) rhat`` whatever the number of tilings, as one visit of a box of
+        Barto, Sutton and Anderson's ACE (one feature of value 1) does with the same
+        ``beta`` (``docs/readings/refinement.md`` section 16; with hashed tiles that
+        collide the squared norm is larger).  Default False.  Only for the tile critic:
+        True with ``critic_tiles=0`` is a ValueError.
     """
 
     rate_response_mean: float = 0.3
@@ -259,6 +271,7 @@ class RefineParams:
     time_step: float | None = None
     response_exploration: tuple[float, ...] | None = None
     greedy_first_trial: bool = True
+    beta_per_visit: bool = False
 
     @classmethod
     def paper(cls) -> RefineParams:
@@ -270,7 +283,7 @@ class RefineParams:
                    critic_tiles=0, critic_tilings=8, clipped_reference=False,
                    noise_correlation=0.0,
                    punish_timeout=True, time_step=None, response_exploration=None,
-                   greedy_first_trial=False)
+                   greedy_first_trial=False, beta_per_visit=False)
 
     def per_step(self, dt: float | None) -> RefineParams:
         """These parameters with ``gamma``, ``lam`` and ``actor_trace`` per control step of
@@ -307,6 +320,11 @@ class RefineParams:
                 f"(the critic over the SRUs and stimulus terms, or the tile critic), but got "
                 f"critic_terms={self.critic_terms!r} and critic_tiles={self.critic_tiles!r}; "
                 f"for the terms' critic pass critic_tiles=0")
+        if self.beta_per_visit and not self.critic_tiles:
+            raise ValueError(
+                f"RefineParams beta_per_visit: expected it only with the tile critic "
+                f"(critic_tiles > 0), but got beta_per_visit=True and "
+                f"critic_tiles={self.critic_tiles!r}")
 
 
 @dataclass(frozen=True, slots=True)
@@ -408,6 +426,9 @@ class FuzzyAHC:
         Critic weights, starting at 0.
     xbar : ndarray of shape (K,)
         Critic eligibility traces.
+    beta : float
+        The critic's rate on its weights: ``params.beta``, times ``critic_tilings`` with
+        ``params.beta_per_visit``.
 
     Notes
     -----
@@ -419,8 +440,8 @@ class FuzzyAHC:
     so the sparse updates compute the same floats as the dense ones.
     """
 
-    __slots__ = ("and_op", "arrays", "centres", "coder", "etrace", "floor", "params", "rates",
-                 "seen", "touched", "v", "width", "xbar")
+    __slots__ = ("and_op", "arrays", "beta", "centres", "coder", "etrace", "floor", "params",
+                 "rates", "seen", "touched", "v", "width", "xbar")
 
     def __init__(self, arrays: Any, and_op: str, params: RefineParams) -> None:
         self.arrays = [np.array(a, dtype=np.float64) for a in arrays]
@@ -435,9 +456,12 @@ class FuzzyAHC:
         self.width = 1.0 / (n - 1) if n > 1 else 1.0
         k += n_stim * n
         self.coder = None
+        self.beta = params.beta  # the critic's rate on its weights
         if params.critic_tiles and not n:  # critic_terms > 0 selects the terms' critic
             self.coder = TileCoder(n_stim, params.critic_tiles, params.critic_tilings)
             k = self.coder.size
+            if params.beta_per_visit:
+                self.beta = params.beta * params.critic_tilings
         self.v = np.zeros(k)
         self.xbar = np.zeros(k)
         self.seen = np.zeros(k, dtype=bool)  # tiles fed to the trace since the last reset
@@ -527,16 +551,17 @@ class FuzzyAHC:
         self.xbar[index] += (1.0 - lam) * value
 
     def critic(self, r: float, p_new: float, p_old: float) -> float:
-        """Internal reinforcement ``rhat = r + gamma p_new - p_old``; ``v += beta rhat xbar``.
+        """Internal reinforcement ``rhat = r + gamma p_new - p_old``; ``v += beta rhat xbar``
+        (``beta`` times ``critic_tilings`` with ``params.beta_per_visit``).
 
         Pass ``p_new = 0`` at the end of a terminated episode.
         """
         rhat = r + self.params.gamma * p_new - p_old
         if self.coder is None:
-            self.v += self.params.beta * rhat * self.xbar
+            self.v += self.beta * rhat * self.xbar
         else:  # the other traces are 0
             t = self.touched
-            self.v[t] += self.params.beta * rhat * self.xbar[t]
+            self.v[t] += self.beta * rhat * self.xbar[t]
         return rhat
 
     def actor(self, x: np.ndarray, fwd: Forward, yhat: np.ndarray, y: np.ndarray, sigma: float,

@@ -47,6 +47,7 @@ def test_params_default_to_the_one_set_of_the_readings():
         True, "natural", 0.5, 0.1)
     assert (p.critic_terms, p.time_step, p.response_exploration) == (0, None, None)
     assert p.punish_timeout and p.greedy_first_trial
+    assert not p.beta_per_visit
 
 
 @pytest.mark.parametrize("kw", [{"gamma": 1.5}, {"beta": -0.1}, {"lam": float("nan")},
@@ -56,7 +57,8 @@ def test_params_default_to_the_one_set_of_the_readings():
                                 {"response_exploration": (1.0, -1.0)},
                                 {"response_exploration": (float("nan"),)},
                                 {"response_exploration": ()}, {"response_exploration": "10"},
-                                {"greedy_first_trial": "yes"}, {"greedy_first_trial": 1}])
+                                {"greedy_first_trial": "yes"}, {"greedy_first_trial": 1},
+                                {"beta_per_visit": 1}])
 def test_params_reject_bad_values(kw):
     with pytest.raises(ValueError, match="expected"):
         RefineParams(**kw)
@@ -585,6 +587,43 @@ def test_tile_critic_sparse_updates_equal_the_dense_ace(max_size):
         np.testing.assert_array_equal(ahc.v, v)
         p_old = p
     assert v.any()
+
+
+@pytest.mark.parametrize("tilings", [1, 4, 8])
+def test_beta_per_visit_moves_the_prediction_at_a_visited_state_by_beta_whatever_the_tilings(
+        tilings):
+    beta, lam = 0.5, 0.8
+    x = np.array([[0.3]])
+    moved = {}
+    for per_visit in (False, True):
+        params = RefineParams(critic_tiles=4, critic_tilings=tilings, beta=beta, lam=lam,
+                              beta_per_visit=per_visit)
+        ahc = _one_rule_ahc(params)
+        _, feats, p = ahc.forward(x)
+        ahc.trace(feats)
+        rhat = ahc.critic(-1.0, 0.0, p)
+        moved[per_visit] = ahc.forward(x)[2] - p
+        assert rhat == -1.0
+    # features sum to 1, squared norm 1 / tilings: the plain update is beta (1 - lam) / tilings
+    assert moved[False] == pytest.approx(-beta * (1 - lam) / tilings)
+    assert moved[True] == pytest.approx(-beta * (1 - lam))  # as one box of the ACE
+    # the same as beta times the tilings
+    a = _one_rule_ahc(RefineParams(critic_tiles=4, critic_tilings=tilings, beta_per_visit=True))
+    b = _one_rule_ahc(RefineParams(critic_tiles=4, critic_tilings=tilings, beta=0.5 * tilings))
+    for ahc in (a, b):
+        ahc.trace(ahc.forward(x)[1])
+        ahc.critic(-1.0, 0.0, 0.0)
+    np.testing.assert_array_equal(a.v, b.v)
+    assert a.beta == b.beta == 0.5 * tilings
+
+
+def test_beta_per_visit_is_only_for_the_tile_critic():
+    with pytest.raises(ValueError, match=r"beta_per_visit.*critic_tiles > 0.*critic_tiles=0"):
+        RefineParams(critic_tiles=0, beta_per_visit=True)
+    with pytest.raises(ValueError, match=r"beta_per_visit.*critic_tiles=0"):
+        replace(RefineParams.paper(), beta_per_visit=True)
+    assert not RefineParams.paper().beta_per_visit
+    assert _one_rule_ahc(RefineParams.paper()).beta == RefineParams.paper().beta
 
 
 def test_refine_with_a_tile_critic_learns_and_repeats():
