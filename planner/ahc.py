@@ -246,8 +246,9 @@ class RefineParams:
         ``beta (1 - lambda) rhat`` whatever the number of tilings, as one visit of a box of
         Barto, Sutton and Anderson's ACE (one feature of value 1) does with the same
         ``beta`` (``docs/readings/refinement.md`` section 16; with hashed tiles that
-        collide the squared norm is larger).  Default False.  Only for the tile critic:
-        True with ``critic_tiles=0`` is a ValueError.
+        collide the squared norm is larger).  Default False.  Used only by the tile critic,
+        as ``critic_tilings`` is: the critic over the SRUs (``critic_tiles=0``) takes
+        ``beta`` as it is.
     """
 
     rate_response_mean: float = 0.3
@@ -320,11 +321,6 @@ class RefineParams:
                 f"(the critic over the SRUs and stimulus terms, or the tile critic), but got "
                 f"critic_terms={self.critic_terms!r} and critic_tiles={self.critic_tiles!r}; "
                 f"for the terms' critic pass critic_tiles=0")
-        if self.beta_per_visit and not self.critic_tiles:
-            raise ValueError(
-                f"RefineParams beta_per_visit: expected it only with the tile critic "
-                f"(critic_tiles > 0), but got beta_per_visit=True and "
-                f"critic_tiles={self.critic_tiles!r}")
 
 
 @dataclass(frozen=True, slots=True)

@@ -617,13 +617,17 @@ def test_beta_per_visit_moves_the_prediction_at_a_visited_state_by_beta_whatever
     assert a.beta == b.beta == 0.5 * tilings
 
 
-def test_beta_per_visit_is_only_for_the_tile_critic():
-    with pytest.raises(ValueError, match=r"beta_per_visit.*critic_tiles > 0.*critic_tiles=0"):
-        RefineParams(critic_tiles=0, beta_per_visit=True)
-    with pytest.raises(ValueError, match=r"beta_per_visit.*critic_tiles=0"):
-        replace(RefineParams.paper(), beta_per_visit=True)
+def test_beta_per_visit_is_used_only_by_the_tile_critic():
     assert not RefineParams.paper().beta_per_visit
-    assert _one_rule_ahc(RefineParams.paper()).beta == RefineParams.paper().beta
+    params = replace(RefineParams.paper(), beta_per_visit=True)  # critic_tiles=0: unused
+    ahc, plain = _one_rule_ahc(params), _one_rule_ahc(RefineParams.paper())
+    assert ahc.coder is None and ahc.beta == plain.beta == RefineParams.paper().beta
+    for a in (ahc, plain):
+        a.trace(a.forward(np.array([[0.3]]))[1])
+        a.critic(-1.0, 0.0, 0.0)
+    np.testing.assert_array_equal(ahc.v, plain.v)
+    terms = RefineParams(critic_tiles=0, critic_terms=3, beta_per_visit=True)
+    assert _one_rule_ahc(terms).beta == terms.beta
 
 
 def test_refine_with_a_tile_critic_learns_and_repeats():
