@@ -60,11 +60,13 @@ Options beyond the paper (:meth:`RefineParams.paper` names the paper's values):
 of the literal reading at a bound), ``premise_step="natural"`` (steps a fraction of a set's
 width), ``critic_terms`` (the critic also sees the stimuli), ``critic_tiles`` (the critic
 linear in a tile coding of the stimuli), ``actor_trace`` (the ASE's eligibility trace),
-``noise_correlation`` (temporally correlated exploration), ``max_step`` (a cap on each update)
-and ``time_step`` (gamma and the traces per second).  The default :class:`RefineParams` takes
-several of them (the tile critic, the actor trace, the clipped reference, natural premise
-steps, correlated exploration of 0.3, steps capped) with the paper's rates; what each
-measured, and with which command, is in ``docs/readings/refinement.md``.
+``noise_correlation`` (temporally correlated exploration), ``max_step`` (a cap on each update),
+``time_step`` (gamma and the traces per second), ``greedy_first_trial`` and ``beta_per_visit``
+(the tile critic's ``beta`` per visit of a state).  The default :class:`RefineParams` takes
+several of them (the tile critic with ``beta`` per visit, the actor trace, the clipped
+reference, natural premise steps, correlated exploration of 0.3, steps capped, the greedy first
+trial) with the paper's rates; what each measured, and with which command, is in
+``docs/readings/refinement.md``.
 """
 
 from __future__ import annotations
@@ -128,7 +130,9 @@ class RefineParams:
     coding of the stimuli (``critic_tiles=6``, ``beta=0.5``, ``lam=0.8``), the ASE's actor
     trace (``actor_trace=0.9``), the clipped reference, natural premise steps, an
     exploration of 0.3 correlated at 0.5 from step to step, each update capped at 0.1,
-    and the first trial of a test run greedily (``greedy_first_trial``, section 15).
+    the first trial of a test run greedily (``greedy_first_trial``, section 15), and
+    ``beta`` read per visit of a state, as for one box of the ACE (``beta_per_visit``,
+    section 16).
     :meth:`paper` gives the paper's values (falcon.md section 3.2); each field below
     names the paper's value where it differs.
 
@@ -145,7 +149,7 @@ class RefineParams:
     gamma : float
         Discount of the internal reinforcement.  Paper: 0.95.
     beta : float
-        Critic learning rate.  Paper: 0.1; default 0.5.
+        Critic learning rate.  Paper: 0.1; default 0.5 (per visit, ``beta_per_visit``).
     lam : float
         Critic trace decay ``lambda``.  Paper: 0.1 (the OCR also shows BSA's 0.8); default
         0.8.
@@ -246,7 +250,8 @@ class RefineParams:
         ``beta (1 - lambda) rhat`` whatever the number of tilings, as one visit of a box of
         Barto, Sutton and Anderson's ACE (one feature of value 1) does with the same
         ``beta`` (``docs/readings/refinement.md`` section 16; with hashed tiles that
-        collide the squared norm is larger).  Default False.  Used only by the tile critic,
+        collide the squared norm is larger).  Default True (with the default 8 tilings the
+        weights move by ``4 rhat xbar``); :meth:`paper` False.  Used only by the tile critic,
         as ``critic_tilings`` is: the critic over the SRUs (``critic_tiles=0``) takes
         ``beta`` as it is.
     """
@@ -272,7 +277,7 @@ class RefineParams:
     time_step: float | None = None
     response_exploration: tuple[float, ...] | None = None
     greedy_first_trial: bool = True
-    beta_per_visit: bool = False
+    beta_per_visit: bool = True
 
     @classmethod
     def paper(cls) -> RefineParams:

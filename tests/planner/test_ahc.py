@@ -47,7 +47,7 @@ def test_params_default_to_the_one_set_of_the_readings():
         True, "natural", 0.5, 0.1)
     assert (p.critic_terms, p.time_step, p.response_exploration) == (0, None, None)
     assert p.punish_timeout and p.greedy_first_trial
-    assert not p.beta_per_visit
+    assert p.beta_per_visit
 
 
 @pytest.mark.parametrize("kw", [{"gamma": 1.5}, {"beta": -0.1}, {"lam": float("nan")},
@@ -561,7 +561,8 @@ def test_critic_tiles_see_the_state_through_a_tile_coding():
 def test_tile_critic_sparse_updates_equal_the_dense_ace(max_size):
     from planner.features import TileCoder
 
-    params = RefineParams(critic_tiles=5, critic_tilings=4, lam=0.7, beta=0.3, gamma=0.9)
+    params = RefineParams(critic_tiles=5, critic_tilings=4, lam=0.7, beta=0.3, gamma=0.9,
+                          beta_per_visit=False)  # the dense ACE below moves v by beta
     ahc = FuzzyAHC(_one_rule_ahc(params).arrays, "min", params)
     ahc.coder = TileCoder(1, 5, 4, max_size=max_size)
     for name in ("v", "xbar", "seen"):
@@ -609,7 +610,8 @@ def test_beta_per_visit_moves_the_prediction_at_a_visited_state_by_beta_whatever
     assert moved[True] == pytest.approx(-beta * (1 - lam))  # as one box of the ACE
     # the same as beta times the tilings
     a = _one_rule_ahc(RefineParams(critic_tiles=4, critic_tilings=tilings, beta_per_visit=True))
-    b = _one_rule_ahc(RefineParams(critic_tiles=4, critic_tilings=tilings, beta=0.5 * tilings))
+    b = _one_rule_ahc(RefineParams(critic_tiles=4, critic_tilings=tilings, beta=0.5 * tilings,
+                                   beta_per_visit=False))
     for ahc in (a, b):
         ahc.trace(ahc.forward(x)[1])
         ahc.critic(-1.0, 0.0, 0.0)
