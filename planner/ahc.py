@@ -60,11 +60,13 @@ Options beyond the paper (:meth:`RefineParams.paper` names the paper's values):
 of the literal reading at a bound), ``premise_step="natural"`` (steps a fraction of a set's
 width), ``critic_terms`` (the critic also sees the stimuli), ``critic_tiles`` (the critic
 linear in a tile coding of the stimuli), ``actor_trace`` (the ASE's eligibility trace),
-``noise_correlation`` (temporally correlated exploration), ``max_step`` (a cap on each update)
-and ``time_step`` (gamma and the traces per second).  The default :class:`RefineParams` takes
-several of them (the tile critic, the actor trace, the clipped reference, natural premise
-steps, correlated exploration of 0.3, steps capped) with the paper's rates; what each
-measured, and with which command, is in ``docs/readings/refinement.md``.
+``noise_correlation`` (temporally correlated exploration), ``max_step`` (a cap on each update),
+``time_step`` (gamma and the traces per second), ``greedy_first_trial`` and ``beta_per_visit``
+(the tile critic's ``beta`` per visit of a state).  The default :class:`RefineParams` takes
+several of them (the tile critic with ``beta`` per visit, the actor trace, the clipped
+reference, natural premise steps, correlated exploration of 0.3, steps capped, the greedy first
+trial) with the paper's rates; what each measured, and with which command, is in
+``docs/readings/refinement.md``.
 """
 
 from __future__ import annotations
@@ -115,6 +117,7 @@ _REFINE_CONSTRAINTS: dict[str, Any] = {
     "response_exploration": [None, Tuple(Interval(float, 0, None),
                                          text="a non-empty sequence of finite numbers >= 0")],
     "greedy_first_trial": Boolean(),
+    "beta_per_visit": Boolean(),
 }
 
 
@@ -127,7 +130,9 @@ class RefineParams:
     coding of the stimuli (``critic_tiles=6``, ``beta=0.5``, ``lam=0.8``), the ASE's actor
     trace (``actor_trace=0.9``), the clipped reference, natural premise steps, an
     exploration of 0.3 correlated at 0.5 from step to step, each update capped at 0.1,
-    and the first trial of a test run greedily (``greedy_first_trial``, section 15).
+    the first trial of a test run greedily (``greedy_first_trial``, section 15), and
+    ``beta`` read per visit of a state, as for one box of the ACE (``beta_per_visit``,
+    section 16).
     :meth:`paper` gives the paper's values (falcon.md section 3.2); each field below
     names the paper's value where it differs.
 
@@ -144,7 +149,7 @@ class RefineParams:
     gamma : float
         Discount of the internal reinforcement.  Paper: 0.95.
     beta : float
-        Critic learning rate.  Paper: 0.1; default 0.5.
+        Critic learning rate.  Paper: 0.1; default 0.5 (per visit, ``beta_per_visit``).
     lam : float
         Critic trace decay ``lambda``.  Paper: 0.1 (the OCR also shows BSA's 0.8); default
         0.8.
@@ -236,6 +241,19 @@ class RefineParams:
         greedily is returned unchanged after one trial.  Default True; False (the
         paper's reading of every trial as a trial of the reinforcement stage): every trial
         explores (``docs/readings/refinement.md`` section 15).
+    beta_per_visit : bool
+        How ``beta`` is read with the tile critic (``critic_tiles > 0``).  False: the weights
+        move by ``beta rhat xbar`` over features that sum to 1, so one visit of a state
+        moves the prediction there by ``beta (1 - lambda) rhat / critic_tilings`` (the
+        squared norm of the features is ``1 / critic_tilings``).  True: the update is
+        multiplied by ``critic_tilings``, so that one visit moves the prediction by
+        ``beta (1 - lambda) rhat`` whatever the number of tilings, as one visit of a box of
+        Barto, Sutton and Anderson's ACE (one feature of value 1) does with the same
+        ``beta`` (``docs/readings/refinement.md`` section 16; with hashed tiles that
+        collide the squared norm is larger).  Default True (with the default 8 tilings the
+        weights move by ``4 rhat xbar``); :meth:`paper` False.  Used only by the tile critic,
+        as ``critic_tilings`` is: the critic over the SRUs (``critic_tiles=0``) takes
+        ``beta`` as it is.
     """
 
     rate_response_mean: float = 0.3
@@ -259,6 +277,7 @@ class RefineParams:
     time_step: float | None = None
     response_exploration: tuple[float, ...] | None = None
     greedy_first_trial: bool = True
+    beta_per_visit: bool = True
 
     @classmethod
     def paper(cls) -> RefineParams:
@@ -270,7 +289,7 @@ class RefineParams:
                    critic_tiles=0, critic_tilings=8, clipped_reference=False,
                    noise_correlation=0.0,
                    punish_timeout=True, time_step=None, response_exploration=None,
-                   greedy_first_trial=False)
+                   greedy_first_trial=False, beta_per_visit=False)
 
     def per_step(self, dt: float | None) -> RefineParams:
         """These parameters with ``gamma``, ``lam`` and ``actor_trace`` per control step of
@@ -408,6 +427,9 @@ class FuzzyAHC:
         Critic weights, starting at 0.
     xbar : ndarray of shape (K,)
         Critic eligibility traces.
+    beta : float
+        The critic's rate on its weights: ``params.beta``, times ``critic_tilings`` with
+        ``params.beta_per_visit``.
 
     Notes
     -----
@@ -419,8 +441,8 @@ class FuzzyAHC:
     so the sparse updates compute the same floats as the dense ones.
     """
 
-    __slots__ = ("and_op", "arrays", "centres", "coder", "etrace", "floor", "params", "rates",
-                 "seen", "touched", "v", "width", "xbar")
+    __slots__ = ("and_op", "arrays", "beta", "centres", "coder", "etrace", "floor", "params",
+                 "rates", "seen", "touched", "v", "width", "xbar")
 
     def __init__(self, arrays: Any, and_op: str, params: RefineParams) -> None:
         self.arrays = [np.array(a, dtype=np.float64) for a in arrays]
@@ -435,9 +457,12 @@ class FuzzyAHC:
         self.width = 1.0 / (n - 1) if n > 1 else 1.0
         k += n_stim * n
         self.coder = None
+        self.beta = params.beta  # the critic's rate on its weights
         if params.critic_tiles and not n:  # critic_terms > 0 selects the terms' critic
             self.coder = TileCoder(n_stim, params.critic_tiles, params.critic_tilings)
             k = self.coder.size
+            if params.beta_per_visit:
+                self.beta = params.beta * params.critic_tilings
         self.v = np.zeros(k)
         self.xbar = np.zeros(k)
         self.seen = np.zeros(k, dtype=bool)  # tiles fed to the trace since the last reset
@@ -527,16 +552,17 @@ class FuzzyAHC:
         self.xbar[index] += (1.0 - lam) * value
 
     def critic(self, r: float, p_new: float, p_old: float) -> float:
-        """Internal reinforcement ``rhat = r + gamma p_new - p_old``; ``v += beta rhat xbar``.
+        """Internal reinforcement ``rhat = r + gamma p_new - p_old``; ``v += beta rhat xbar``
+        (``beta`` times ``critic_tilings`` with ``params.beta_per_visit``).
 
         Pass ``p_new = 0`` at the end of a terminated episode.
         """
         rhat = r + self.params.gamma * p_new - p_old
         if self.coder is None:
-            self.v += self.params.beta * rhat * self.xbar
+            self.v += self.beta * rhat * self.xbar
         else:  # the other traces are 0
             t = self.touched
-            self.v[t] += self.params.beta * rhat * self.xbar[t]
+            self.v[t] += self.beta * rhat * self.xbar[t]
         return rhat
 
     def actor(self, x: np.ndarray, fwd: Forward, yhat: np.ndarray, y: np.ndarray, sigma: float,
