@@ -46,7 +46,9 @@ Readings of the paper taken here; each is a decision record in ``docs/readings/s
   first success (S12), or after ``passes_to_stop`` consecutive ones, unless
   ``stop_at_success=False``.  With ``restart_at_singular`` (S7, ``s <- s_new``) a trial that
   failed after the inner loop acted in a singular state is followed by one from the pose
-  where the robot entered it; its success is not a pass.
+  where the robot entered it; its success is not a pass.  With ``confirm_greedy`` the trials
+  after a pass run without exploration until one does not pass (a pass confirmed greedily);
+  with ``confirm_runs`` a test stops only once the values learned pass that many greedy runs.
 - *Greedy runs* [9]: ``greedy_ties`` breaks ties while learning as the greedy run does, so
   that a trial without exploration is the greedy run of the values it started with
   (:attr:`SOSResult.q_pass`).  Outcomes:
@@ -175,6 +177,8 @@ _SOS_CONSTRAINTS: dict[str, Any] = {
     "keep_option": Boolean(),
     "greedy_ties": Boolean(),
     "restart_at_singular": Boolean(),
+    "confirm_greedy": Boolean(),
+    "confirm_runs": Interval(int, 0, None),
 }
 
 
@@ -273,6 +277,22 @@ class SOSParams:
         ``options["start_pose"]``, the pose read from ``env.unwrapped.pose``).  Such a
         trial is listed in :attr:`SOSResult.restarted` and its success is not a pass of the
         task (:attr:`SOSResult.first_success`).
+    confirm_greedy : bool
+        False: every trial explores (``epsilon``, ``epsilon_new``).  True (a pass confirmed
+        greedily, docs/readings/synthesis.md section 10): once a trial from the
+        environment's start has passed, the trials that follow run without exploration
+        (learning as usual) until one does not pass, so that with ``passes_to_stop`` of
+        ``k`` a test ends on ``k - 1`` greedy passes, the last of them the greedy run of
+        the values it started with (:attr:`SOSResult.q_pass`).
+    confirm_runs : int
+        0: a test stops on its passes alone (``passes_to_stop``).  ``k > 0`` (the task
+        passed with the learned new skill, docs/readings/synthesis.md section 10): when
+        the passes would stop the test, the values learned so far are first run greedily
+        ``k`` times from the environment's start, without learning, each with a fresh
+        reset seed (a stream of its own), as the saved synthesized skill runs them (a
+        singular state still without a new SRU left to the learned skills); the test
+        stops only if all ``k`` pass, else the trials go on and the check is made again
+        after the next pass (:attr:`SOSResult.confirmations`).
     """
 
     alpha: float = 0.5
@@ -301,6 +321,8 @@ class SOSParams:
     keep_option: bool = False
     greedy_ties: bool = False
     restart_at_singular: bool = False
+    confirm_greedy: bool = False
+    confirm_runs: int = 0
 
     def __post_init__(self) -> None:
         validate(self, _SOS_CONSTRAINTS, "SOSParams")
@@ -411,6 +433,9 @@ class SOSResult:
     params : SOSParams
     restarted : tuple of int
         The trials that started in a singular state (``restart_at_singular``).
+    confirmations : tuple of (int, int)
+        With ``confirm_runs``: per check, the trial after which it was made and how many
+        of its greedy runs passed.
     q_pass : ndarray of shape (n_states, n_skills + 1), or None
         ``Q(s, m)`` at the start of the last trial that passed from the environment's start
         (the values whose greedy choices that trial made, outside exploration), None if no
@@ -452,6 +477,7 @@ class SOSResult:
     graph: SkillGraph
     restarted: tuple[int, ...] = ()
     q_pass: FloatArray | None = None
+    confirmations: tuple[tuple[int, int], ...] = ()
 
     @property
     def trials(self) -> int:
@@ -739,11 +765,13 @@ def _episode(mach: SOSMachine, st: _State | None, env: Any, reset_seed: int | No
              options: dict[str, Any] | None, max_steps: int | None,
              rng: np.random.Generator | None, learn: bool, q: FloatArray | None = None,
              new_srus: dict[int, int] | None = None, pending: set[int] | None = None,
-             q_new: FloatArray | None = None
+             q_new: FloatArray | None = None, explore: bool = True
              ) -> tuple[str, int, list[str], list[int], set[int]]:
-    """Run one episode; learn (update ``st``) if ``learn``.  Returns the outcome, steps,
-    merged option sequence, decision states and the states where the inner loop acted."""
+    """Run one episode; learn (update ``st``) if ``learn``, with epsilon-greedy choices if
+    also ``explore``.  Returns the outcome, steps, merged option sequence, decision states
+    and the states where the inner loop acted."""
     p = mach.params
+    eps, eps_new = (p.epsilon, p.epsilon_new) if learn and explore else (0.0, 0.0)
     qt = st.q if st is not None else q
     qn = st.q_new if st is not None else q_new
     news = st.new_srus if st is not None else (new_srus or {})
@@ -763,7 +791,7 @@ def _episode(mach: SOSMachine, st: _State | None, env: Any, reset_seed: int | No
         inner = p.create_srus and s in pend
         if inner:
             A = qn.shape[1]
-            a = _choose(qn[s], range(A), p.epsilon_new if learn else 0.0, rng,
+            a = _choose(qn[s], range(A), eps_new, rng,
                         first_ties=p.greedy_ties)
             option, name = mach.new + 1 + a, "candidate"
             inner_here.add(s)
@@ -777,7 +805,7 @@ def _episode(mach: SOSMachine, st: _State | None, env: Any, reset_seed: int | No
             allowed = mach.applicable(s, best)
             if s in news:
                 allowed = [*allowed, mach.new]
-            m = _choose(qt[s], allowed, p.epsilon if learn else 0.0, rng,
+            m = _choose(qt[s], allowed, eps, rng,
                         last_option if p.keep_option else None, p.greedy_ties)
             option, name = m, mach.option_names[m]
             if st is not None and last_option is not None and last_option < mach.new \
@@ -997,6 +1025,8 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
     q_pass: FloatArray | None = None
     restart: tuple[float, ...] | None = None  # S7: the pose of s_new for the next trial
     restarted: list[int] = []
+    confirm_rng: np.random.Generator | None = None  # the reset seeds of confirm_runs
+    confirmations: list[tuple[int, int]] = []
     base = getattr(env, "unwrapped", env)
     if params.restart_at_singular and not (hasattr(type(base), "pose") or hasattr(base, "pose")):
         raise ValueError("restart_at_singular: expected an environment with a pose "
@@ -1012,8 +1042,9 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
         q_start = st.q.copy()
         if restart is not None:
             restarted.append(trial)
+        explore = not (params.confirm_greedy and run > 0)
         outcome, n, seq, _dec, inner_here = _episode(mach, st, env, reset_seed, opts,
-                                                     max_steps, rng, True)
+                                                     max_steps, rng, True, explore=explore)
         outcomes.append(outcome)
         steps.append(n)
         sequences.append(tuple(seq))
@@ -1071,6 +1102,18 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
             run = run + 1 if outcome == "success" else 0
             if outcome == "success":
                 q_pass = q_start
+        if stop_at_success and run >= passes_to_stop and params.confirm_runs \
+                and not terminated:
+            if confirm_rng is None:
+                confirm_rng = np.random.default_rng(ss.spawn(1)[0])
+            passed = sum(
+                _episode(mach, None, env, int(confirm_rng.integers(2**31 - 1)), options,
+                         max_steps, None, False, q=st.q, new_srus=st.new_srus,
+                         pending=set(), q_new=st.q_new)[0] == "success"
+                for _ in range(params.confirm_runs))
+            confirmations.append((trial, passed))
+            if passed < params.confirm_runs:
+                continue
         if terminated or (stop_at_success and run >= passes_to_stop):
             break
     new_skill = _new_skill(mach, st, new_skill_name)
@@ -1104,6 +1147,7 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
         graph=_graph(mach, st, new_skill),
         restarted=tuple(restarted),
         q_pass=q_pass,
+        confirmations=tuple(confirmations),
     )
 
 

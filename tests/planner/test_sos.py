@@ -456,6 +456,75 @@ def test_passes_to_stop_runs_until_that_many_consecutive_passes():
     assert "sss" not in runs
 
 
+def _reset_seeds(seed: int, n: int) -> list[int]:
+    """The reset seeds ``synthesize(seed=seed)`` gives its first ``n`` trials."""
+    _outer, env_ss = np.random.SeedSequence(seed).spawn(2)
+    rng = np.random.default_rng(env_ss)
+    return [int(rng.integers(2**31 - 1)) for _ in range(n)]
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_confirm_greedy_ends_on_a_greedy_pass_of_the_values_it_started_with(seed):
+    from planner.composite import CompositeSkill
+
+    params = SOSParams(**{**GREEDY, "epsilon": 0.3, "epsilon_new": 0.3}, confirm_greedy=True)
+    r = synthesize([EAST, NORTH], TrackEnv(), max_trials=90, seed=seed, params=params,
+                   passes_to_stop=2, **KW)
+    assert r.outcomes[-2:] == ("success", "success")
+    # the last trial ran without exploration: the greedy run of the values it started with
+    c = CompositeSkill.from_result(r, "track", values="pass")
+    last = _reset_seeds(seed, r.trials)[-1]
+    outcome, steps, _ = c.run(TrackEnv(), seed=last, stimulus_names=NAMES)
+    assert (outcome, steps) == ("success", r.steps[-1])
+
+
+def test_without_confirm_greedy_the_trials_after_a_pass_explore():
+    params = SOSParams(**{**GREEDY, "epsilon": 0.3, "epsilon_new": 0.3})
+    a = synthesize([EAST, NORTH], TrackEnv(), max_trials=90, seed=0, params=params,
+                   passes_to_stop=2, **KW)
+    b = synthesize([EAST, NORTH], TrackEnv(), max_trials=90, seed=0,
+                   params=SOSParams(**{**GREEDY, "epsilon": 0.3, "epsilon_new": 0.3},
+                                    confirm_greedy=True), passes_to_stop=2, **KW)
+    n = a.first_success
+    assert n == b.first_success  # the same trials up to the first pass
+    assert a.outcomes[:n] == b.outcomes[:n] and a.steps[:n] == b.steps[:n]
+    assert (a.trials, a.steps) != (b.trials, b.steps)
+
+
+@pytest.mark.parametrize(("seed", "readings"), [
+    (0, {**GREEDY, "epsilon": 0.2, "epsilon_new": 0.2}),
+    (1, {**GREEDY, "epsilon": 0.2, "epsilon_new": 0.2}),
+    # random ties: the first pass's values fail their greedy runs, and the test goes on
+    (0, {"epsilon": 0.0, "epsilon_new": 0.0, "record_on_escape": True}),
+    (1, {"epsilon": 0.0, "epsilon_new": 0.0, "record_on_escape": True}),
+])
+def test_confirm_runs_stops_once_the_values_pass_that_many_greedy_runs(seed, readings):
+    from planner.composite import CompositeSkill
+
+    k = 3
+    params = SOSParams(**readings, confirm_runs=k)
+    r = synthesize([EAST, NORTH], TrackEnv(), max_trials=90, seed=seed, params=params, **KW)
+    assert r.success and r.confirmations
+    # a check after each pass once the passes would stop the test; the last one passed all
+    assert r.confirmations[-1] == (r.trials, k)
+    assert all(n < k for _, n in r.confirmations[:-1])
+    assert [t for t, _ in r.confirmations] == sorted(
+        t for t, o in enumerate(r.outcomes, 1) if o == "success" and t >= r.first_success)
+    # the saved skill's greedy runs with the last check's reset seeds are those runs
+    rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(3)[2])
+    seeds = [int(rng.integers(2**31 - 1)) for _ in range(k * len(r.confirmations))][-k:]
+    c = CompositeSkill.from_text(CompositeSkill.from_result(r, "track").to_text())
+    assert [c.run(TrackEnv(), seed=sd, stimulus_names=NAMES)[0] for sd in seeds] == \
+        ["success"] * k
+
+
+def test_confirm_runs_off_is_the_plain_stop():
+    a = synthesize([EAST, NORTH], TrackEnv(), max_trials=90, seed=0,
+                   params=SOSParams(**GREEDY), **KW)
+    assert a.confirmations == () and a.outcomes[-1] == "success"
+    assert a.trials == a.first_success
+
+
 class PoseTrackEnv(TrackEnv):
     """The track with a pose and a ``start_pose`` reset option (as the robot's worlds)."""
 
