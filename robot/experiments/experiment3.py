@@ -50,7 +50,9 @@ says what each measured):
   ``min_segment_steps=5``, ``charge_steps=20``, S7 and S10 as written
   (``restart_at_singular``, ``record_on_escape``), and a test runs until two consecutive
   trials pass (``Exp3Config.passes_to_stop``; its trials to pass are still its first
-  pass's);
+  pass's) and then only once the values learned pass 3 greedy runs from the start, each
+  with a fresh reset seed, as the saved skill runs them (``confirm_runs``; synthesis.md
+  section 10: the task passed "with the learned new skill");
 - every trial starts at the hallway's default pose (x = 1 m, on the centre line, heading
   along it);
 - a test is one call of :func:`planner.sos.synthesize` with the seed
@@ -139,11 +141,13 @@ def default_sos_params() -> SOSParams:
     a singular state without escape abandoned rather than ending the test; ``Q`` from 0,
     ties broken in learning as in the greedy run, the running skill kept on ties, options
     run at least 5 control steps, a failure charged to the decision 20 steps before it, and
-    S7 and S10 as written (``restart_at_singular``, ``record_on_escape``)."""
+    S7 and S10 as written (``restart_at_singular``, ``record_on_escape``), and a test that
+    would stop goes on unless the values learned pass 3 greedy runs from the start
+    (``confirm_runs``, docs/readings/synthesis.md section 10)."""
     return SOSParams(state_grid=STATE_GRID, applicable_firing=None, epsilon=0.01,
                      give_up=False, q_init=0.0, greedy_ties=True, keep_option=True,
                      min_segment_steps=5, charge_steps=20, restart_at_singular=True,
-                     record_on_escape=True)
+                     record_on_escape=True, confirm_runs=3)
 
 
 @dataclass(frozen=True)
@@ -348,6 +352,7 @@ def _test_row(r: SOSResult, i: int) -> dict[str, object]:
         "singular": bool(r.singular_states),
         **{k: f[k] for k in ("singular_states", "singular_trials", "new_srus", "new_sru_trials",
                              "new_sru_actions", "terminated", "abandoned_states")},
+        "confirmations": [list(c) for c in r.confirmations],
         "trials_using": {name: sum(name in s for s in r.sequences) for name in r.options},
         "seed": f["seed"],
     }
