@@ -814,7 +814,31 @@ def sos_table(part: Mapping[str, Any]) -> list[str]:
         f"{_count(int(s['terminated']), n)} | - |",
         f"| candidate new SRUs | {paper.candidates} | {s['candidates']} | "
         f"{verdict_equal(s['candidates'], paper.candidates)} |",
+        *_greedy_rows(part),
     ]
+
+
+def _greedy_rows(part: Mapping[str, Any]) -> list[str]:
+    """The rows of the saved synthesized skills' greedy runs and of the trials each test
+    ran (to its stop, after its first pass; synthesis.md sections 9-10), where the summary
+    has them."""
+    out = []
+    rows = part["tests"]
+    if rows and all("trials" in t for t in rows):
+        ran = [int(t["trials"]) for t in rows if t["success"]]
+        if ran:
+            out.append(f"| trials run per passing test, to its stop (mean) | - | "
+                       f"{sum(ran) / len(ran):.2f} | - |")
+    runs = part.get("composite_runs")
+    if runs and runs.get("of"):
+        passing = [r for r in runs["runs"] if r["outcome"] == "success"]
+        sw = sorted({int(r["switches"]) for r in passing})
+        per = "" if not sw else (f"; {sw[0]} switches per pass" if len(sw) == 1 else
+                                 f"; {sw[0]}-{sw[-1]} switches per pass")
+        out.append(f"| saved synthesized skills that pass greedily | - | "
+                   f"{_count(int(runs['passes']), int(runs['of']))}"
+                   f"{per} | - |")
+    return out
 
 
 def compress_runs(runs: Sequence[tuple[str, int]], *, head: int = 4, tail: int = 3) -> str:

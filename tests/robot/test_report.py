@@ -127,6 +127,20 @@ def test_experiment3_counts_where_counts_are_meant():
         "-", "differs: no trial created new SRUs"]
 
 
+def test_experiment3_reports_the_saved_skills_greedy_runs_and_the_trials_run():
+    part = _sos_part(n=3, passed=2, singular=0, new=())
+    assert not any("greedily" in line or "trials run" in line for line in sos_table(part))
+    for i, t in enumerate(part["tests"]):
+        t["trials"] = 12 + 4 * i
+    part["composite_runs"] = {"passes": 1, "of": 2, "runs": [
+        {"test": 0, "outcome": "success", "switches": 2},
+        {"test": 1, "outcome": "failure", "switches": 1}]}
+    table = sos_table(part)
+    assert _row(table, ["trials run per passing test, to its stop (mean)"])[2] == "14.00"
+    assert _row(table, ["saved synthesized skills that pass greedily"])[2] == \
+        "1 of 2; 2 switches per pass"
+
+
 def test_experiment2_thresholds_and_pool_have_verdicts():
     table = threshold_table([(0.41, 1), (0.38, 1)])
     assert _row(table, ["0.41"])[1:] == ["1", "0", "differs: ours 1, the paper's 0"]
