@@ -71,7 +71,7 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Generator
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -87,7 +87,7 @@ from .binding import OUTCOMES, SkillBinding, check_count, episode_outcome, seed_
 from .features import TileCoder
 
 __all__ = ["OUTCOMES", "FuzzyAHC", "RefineParams", "RefineResult", "bind_for_refine", "evaluate",
-           "exploration_sigma", "refine"]
+           "exploration_sigma", "refine", "refine_steps"]
 
 log = logging.getLogger(__name__)
 
@@ -618,6 +618,37 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
     ValueError
         If the spaces do not match the skill, or an argument is out of range.
     """
+    test = refine_steps(skill, env, max_trials=max_trials, params=params, seed=seed,
+                        options=options, max_steps=max_steps, callback=callback)
+    try:
+        request = next(test)
+        while True:
+            if request[0] == "step":
+                request = test.send(env.step(request[1]))
+            else:
+                request = test.send(env.reset(seed=request[1], options=request[2]))
+    except StopIteration as stop:
+        return stop.value
+
+
+def refine_steps(skill: Skill, env: Any, *, max_trials: int = 100,
+                 params: RefineParams | None = None, seed: Any = None,
+                 options: dict[str, Any] | None = None, max_steps: int | None = None,
+                 callback: Callable[[int, str, int], Any] | None = None,
+                 ) -> Generator[tuple[Any, ...], Any, RefineResult]:
+    """:func:`refine` as a generator that asks for the environment's calls instead of
+    making them, so that a caller can step many tests together (:func:`planner.run_tests`
+    through :class:`robot.vector_env.RobotVectorEnv`).
+
+    The arguments are checked, and ``env`` is bound (its spaces, ``env.unwrapped.dt``),
+    when this is called; ``env`` is not reset or stepped.  The generator yields
+    ``("reset", seed, options)``, to be answered by ``send`` of ``env.reset(seed=seed,
+    options=options)``'s return value, and ``("step", action)``, answered by
+    ``env.step(action)``'s; it returns (``StopIteration.value``) the test's
+    :class:`RefineResult`.  :func:`refine` is this generator driven by one environment, so
+    any environment that answers the same requests with the same values gives the same
+    result, bit for bit.
+    """
     params = RefineParams() if params is None else params
     if not isinstance(params, RefineParams):
         raise TypeError(f"params: expected RefineParams, but got {params!r}")
@@ -634,24 +665,35 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
     env_rng = np.random.default_rng(env_ss)  # one draw per trial: trial i's seed is the same
     # whatever max_trials is
     ahc = FuzzyAHC(binding.to_normalised(skill.arrays()), skill.and_op, params)
+    scale = params.response_exploration
+    if scale is not None and len(scale) != len(skill.responses):
+        raise ValueError(
+            f"RefineParams response_exploration: expected {len(skill.responses)} factors (the "
+            f"skill's responses {list(skill.response_names)}), but got {len(scale)}")
+
+    return _refine_loop(skill, binding, ahc, params, env_rng, rng, options, max_trials,
+                        max_steps, callback, seed_value, env.action_space.dtype)
+
+
+def _refine_loop(skill: Skill, binding: SkillBinding, ahc: FuzzyAHC, params: RefineParams,
+                 env_rng: np.random.Generator, rng: np.random.Generator,
+                 options: dict[str, Any] | None, max_trials: int, max_steps: int | None,
+                 callback: Callable[[int, str, int], Any] | None, seed_value: int,
+                 dtype: Any) -> Generator[tuple[Any, ...], Any, RefineResult]:
+    """The trials of :func:`refine_steps` (the generator it returns)."""
     k = params.exploration
     punish_timeout = params.punish_timeout
     clip_reference = params.clipped_reference
     rho = params.noise_correlation
     greedy_first = params.greedy_first_trial
     rho_c = math.sqrt(1.0 - rho * rho)
-    dtype = env.action_space.dtype
     scale = params.response_exploration
-    if scale is not None and len(scale) != len(skill.responses):
-        raise ValueError(
-            f"RefineParams response_exploration: expected {len(skill.responses)} factors (the "
-            f"skill's responses {list(skill.response_names)}), but got {len(scale)}")
     scale = None if scale is None else np.asarray(scale)
 
     steps: list[int] = []
     outcomes: list[str] = []
     for trial in range(max_trials):
-        obs, _ = env.reset(seed=int(env_rng.integers(2**31 - 1)), options=options)
+        obs, _ = yield ("reset", int(env_rng.integers(2**31 - 1)), options)
         ahc.reset_traces()
         u = None  # the correlated exploration restarts
         x = binding.normalised_stimuli(obs)
@@ -675,7 +717,7 @@ def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParam
             if clip_reference:  # the perturbation actually applied: noise past a bound is none
                 y = binding.normalised_action(y)[1]
             ahc.trace(phibar)
-            obs, _, terminated, truncated, info = env.step(a.astype(dtype))
+            obs, _, terminated, truncated, info = yield ("step", a.astype(dtype))
             n += 1
             done = terminated or truncated or (max_steps is not None and n >= max_steps)
             success = bool(info.get("success"))
