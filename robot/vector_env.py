@@ -32,6 +32,7 @@ from operator import itemgetter
 from typing import Any, ClassVar
 
 import numpy as np
+from gymnasium.spaces import Box
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
@@ -114,9 +115,85 @@ class RobotVectorEnv(VectorEnv):
                 f"autoreset_mode: expected one of {[m.value for m in AutoresetMode]}, but got "
                 f"{autoreset_mode!r}"
             ) from None
-        self.num_envs = int(num_envs)
-        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
-        self.envs: list[RobotEnv] = [self.env_class(**kwargs) for _ in range(self.num_envs)]
+        self._setup([self.env_class(**kwargs) for _ in range(int(num_envs))],
+                    None if max_episode_steps is None else int(max_episode_steps))
+
+    @classmethod
+    def from_envs(
+        cls,
+        envs: Sequence[RobotEnv],
+        max_episode_steps: int | None = None,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.DISABLED,
+    ) -> RobotVectorEnv:
+        """A vector environment over existing single environments ``envs`` of one task.
+
+        The robots are ``envs`` themselves (each keeps its pymunk body, ``np_random`` and
+        record); the first one's laser, world and stimuli are used for all of them, so they
+        must be of one class with equal worlds, lasers, robots and task settings.  Called
+        on :class:`RobotVectorEnv` the class is the task's (e.g.
+        :class:`HallwayPassVectorEnv`); on a task's class the environments must be of its
+        ``env_class``.  ``autoreset_mode`` defaults to ``DISABLED``: the caller resets
+        robots (:meth:`reset_rows`).
+
+        Raises
+        ------
+        ValueError
+            If ``envs`` is empty, mixes classes or settings, or is not of a robot task.
+        """
+        envs = list(envs)
+        if not envs:
+            raise ValueError("envs: expected at least one RobotEnv, but got none")
+        kind = type(envs[0])
+        if not isinstance(envs[0], RobotEnv):
+            raise ValueError(f"envs: expected RobotEnv instances, but got {kind.__name__}")
+        if cls is RobotVectorEnv:
+            match = [c for c in _VECTOR_CLASSES if issubclass(kind, c.env_class)]
+            if not match:
+                raise ValueError(f"envs: expected environments of a robot task "
+                                 f"({[c.env_class.__name__ for c in _VECTOR_CLASSES]}), but got "
+                                 f"{kind.__name__}")
+            cls = match[0]
+        elif not issubclass(kind, cls.env_class):
+            raise ValueError(f"envs: expected {cls.env_class.__name__} environments for "
+                             f"{cls.__name__}, but got {kind.__name__}")
+        settings = _settings(envs[0])
+        for j, e in enumerate(envs[1:], 1):
+            if type(e) is not kind:
+                raise ValueError(f"envs: expected every environment of class {kind.__name__}, "
+                                 f"but envs[{j}] is {type(e).__name__}")
+            if e is envs[0] or any(e is f for f in envs[:j]):
+                raise ValueError(f"envs: expected distinct environments, but envs[{j}] repeats "
+                                 "one before it")
+            other = _settings(e)
+            diff = sorted(k for k in settings.keys() | other.keys()
+                          if k not in settings or k not in other or not _same(settings[k], other[k]))
+            if diff:
+                raise ValueError(f"envs: expected one task's settings for every robot, but "
+                                 f"envs[{j}] differs from envs[0] in {diff}")
+        if max_episode_steps is not None and (
+            isinstance(max_episode_steps, bool)
+            or not isinstance(max_episode_steps, (int, np.integer))
+            or max_episode_steps < 1
+        ):
+            raise ValueError(
+                f"max_episode_steps: expected an int >= 1 or None, but got {max_episode_steps!r}"
+            )
+        self = cls.__new__(cls)
+        try:
+            self.autoreset_mode = AutoresetMode(autoreset_mode)
+        except ValueError:
+            raise ValueError(
+                f"autoreset_mode: expected one of {[m.value for m in AutoresetMode]}, but got "
+                f"{autoreset_mode!r}"
+            ) from None
+        self._setup(envs, None if max_episode_steps is None else int(max_episode_steps))
+        return self
+
+    def _setup(self, envs: list[RobotEnv], max_episode_steps: int | None) -> None:
+        """The state common to :meth:`__init__` and :meth:`from_envs` (robots ``envs``)."""
+        self.num_envs = len(envs)
+        self.max_episode_steps = max_episode_steps
+        self.envs: list[RobotEnv] = envs
         proto = self.envs[0]
         self._proto = proto
         self.render_mode = proto.render_mode
@@ -256,37 +333,10 @@ class RobotVectorEnv(VectorEnv):
             resetting = np.zeros(n, dtype=bool)
         active = np.flatnonzero(~resetting).tolist()
         if active:
-            envs = self.envs if len(active) == n else [self.envs[i] for i in active]
-            acts = a[active].tolist()  # floats, as the single env's sim.step takes them
-            hits, poses = [], []
-            for e, (w, v) in zip(envs, acts, strict=True):
-                sim = e.sim
-                hits.append(sim.step(w, v))
-                poses.append(sim.pose)
-            pose = np.array(poses)
-            rngs = [e.np_random for e in envs]
-            ranges = self._proto.caster.scan_many(pose[:, 0], pose[:, 1], pose[:, 2], rngs)
-            raw = self._proto._stimuli_many(pose, ranges, rngs)
-            obs = self._proto._clip_observation(raw)
-            obs64 = obs.astype(np.float64)
-            self._proto._prepare_judgements(envs, pose)
-            out_r, out_te, out_tr = [], [], []
-            for j, e in enumerate(envs):
-                e.ranges = ranges[j]
-                _o, r, te, tr, infos[active[j]] = e._conclude(
-                    acts[j], hits[j], poses[j], obs[j], obs64[j]
-                )
-                out_r.append(r)
-                out_te.append(te)
-                out_tr.append(tr)
             rows: slice | list[int] = slice(None) if len(active) == n else active
-            self._obs[rows] = obs
-            rewards[rows] = out_r
-            terminated[rows] = out_te
-            truncated[rows] = out_tr
-            self._steps[rows] += 1
-            if self.max_episode_steps is not None:
-                truncated[rows] |= self._steps[rows] >= self.max_episode_steps
+            _o, rewards[rows], terminated[rows], truncated[rows] = self._step_robots(
+                active, a[active].tolist(), infos
+            )
         done = terminated | truncated
         out: dict[str, Any] = {}
         if self.autoreset_mode is AutoresetMode.SAME_STEP and done.any():
@@ -306,6 +356,106 @@ class RobotVectorEnv(VectorEnv):
             self._done = done
         out.update(self._batch_infos(infos))
         return self._obs.copy(), rewards, terminated, truncated, out
+
+    def _step_robots(
+        self, active: list[int], acts: list[list[float]], infos: list[dict[str, Any] | None]
+    ) -> tuple[np.ndarray, list[float], list[bool], list[bool]]:
+        """Step the robots ``active`` (rows, in increasing order) by the clipped commands
+        ``acts`` (one ``[turn_rate, speed]`` of floats each): every body moves, then all
+        their beams are cast and stimuli computed together, and each robot is judged by its
+        own ``_conclude`` (bit-identical to its :meth:`RobotEnv.step`).  Fills ``infos`` at
+        those rows and returns their observations, rewards, terminated and truncated (with
+        ``max_episode_steps``)."""
+        n = self.num_envs
+        envs = self.envs if len(active) == n else [self.envs[i] for i in active]
+        hits, poses = [], []
+        for e, (w, v) in zip(envs, acts, strict=True):
+            sim = e.sim
+            hits.append(sim.step(w, v))
+            poses.append(sim.pose)
+        pose = np.array(poses)
+        rngs = [e.np_random for e in envs]
+        ranges = self._proto.caster.scan_many(pose[:, 0], pose[:, 1], pose[:, 2], rngs)
+        raw = self._proto._stimuli_many(pose, ranges, rngs)
+        obs = self._proto._clip_observation(raw)
+        obs64 = obs.astype(np.float64)
+        self._proto._prepare_judgements(envs, pose)
+        out_r, out_te, out_tr = [], [], []
+        for j, e in enumerate(envs):
+            e.ranges = ranges[j]
+            _o, r, te, tr, infos[active[j]] = e._conclude(
+                acts[j], hits[j], poses[j], obs[j], obs64[j]
+            )
+            out_r.append(r)
+            out_te.append(te)
+            out_tr.append(tr)
+        rows: slice | list[int] = slice(None) if len(active) == n else active
+        self._obs[rows] = obs
+        self._steps[rows] += 1
+        if self.max_episode_steps is not None:
+            limit = self._steps[rows] >= self.max_episode_steps
+            out_tr = [bool(t or lim) for t, lim in zip(out_tr, limit.tolist(), strict=True)]
+        return obs, out_r, out_te, out_tr
+
+    def reset_rows(
+        self,
+        rows: Sequence[int],
+        seeds: Sequence[int | None],
+        options: Sequence[dict[str, Any] | None],
+    ) -> tuple[np.ndarray, list[dict[str, Any]]]:
+        """Reset only the robots ``rows`` (distinct, increasing), robot ``rows[j]`` as
+        ``envs[rows[j]].reset(seed=seeds[j], options=options[j])`` would.
+
+        Returns their observations (len(rows), n_stimuli) and their infos, one dict per
+        robot as the single environment gives it (no ``_key`` masks)."""
+        rows = self._check_rows(rows, "reset_rows")
+        if len(seeds) != len(rows) or len(options) != len(rows):
+            raise ValueError(f"reset_rows: expected a seed and options for each of the "
+                             f"{len(rows)} rows, but got {len(seeds)} seeds and "
+                             f"{len(options)} options")
+        infos: list[dict[str, Any] | None] = [None] * self.num_envs
+        self._reset_robots(rows, list(seeds), list(options), infos)
+        self._done[rows] = False
+        self._started[rows] = True
+        return self._obs[rows], [infos[i] for i in rows]  # type: ignore[misc]
+
+    def step_rows(
+        self, rows: Sequence[int], actions: Any
+    ) -> tuple[np.ndarray, list[float], list[bool], list[bool], list[dict[str, Any]]]:
+        """Step only the robots ``rows`` (distinct, increasing), robot ``rows[j]`` by
+        ``actions[j]``, as ``envs[rows[j]].step(actions[j])`` would (``max_episode_steps``
+        as a ``TimeLimit``); the other robots stand still.  No autoreset: a robot whose
+        episode ended must be reset (:meth:`reset_rows`) before it steps again.
+
+        Returns their observations (len(rows), n_stimuli), rewards, terminated and truncated
+        (lists), and infos (one dict per robot, as the single environment gives it)."""
+        rows = self._check_rows(rows, "step_rows")
+        a = np.asarray(actions, dtype=np.float64)
+        if a.shape != (len(rows), 2) or not np.isfinite(a).all():
+            raise ValueError(
+                f"step_rows actions: expected {len(rows)} rows of 2 finite numbers (turn_rate, "
+                f"speed), but got shape {a.shape}"
+                + ("" if a.shape != (len(rows), 2) else " with a non-finite value")
+            )
+        if not self._started[rows].all() or self._done[rows].any():
+            raise ValueError(f"step_rows: expected robots reset and running, but of rows "
+                             f"{rows} some are not reset or ended their episodes: reset them "
+                             "with reset_rows")
+        a = np.minimum(np.maximum(a, self._alo), self._ahi)
+        infos: list[dict[str, Any] | None] = [None] * self.num_envs
+        obs, r, te, tr = self._step_robots(rows, a.tolist(), infos)
+        self._done[rows] = [t or u for t, u in zip(te, tr, strict=True)]
+        return obs, r, te, tr, [infos[i] for i in rows]  # type: ignore[misc]
+
+    def _check_rows(self, rows: Sequence[int], what: str) -> list[int]:
+        """``rows`` as a list of ints, checked distinct, increasing and in range."""
+        out = [int(i) for i in rows]
+        if not out or any(b <= a for a, b in zip(out, out[1:])) or out[0] < 0 or (
+            out[-1] >= self.num_envs
+        ):
+            raise ValueError(f"{what} rows: expected distinct increasing robots in "
+                             f"[0, {self.num_envs}), at least one, but got {list(rows)!r}")
+        return out
 
     # ---------------------------------------------------------------- helpers
     def _batch_infos(self, infos: Sequence[dict[str, Any] | None]) -> dict[str, Any]:
@@ -362,3 +512,40 @@ class HallwayObstacleVectorEnv(RobotVectorEnv):
     """:class:`robot.envs.HallwayObstacleEnv`, N robots at once."""
 
     env_class = HallwayObstacleEnv
+
+
+#: The vector class of each task (:meth:`RobotVectorEnv.from_envs` picks the first whose
+#: ``env_class`` the environments are).
+_VECTOR_CLASSES: tuple[type[RobotVectorEnv], ...] = (
+    HallwayPassVectorEnv,
+    HallwayObstacleVectorEnv,
+    CircleTravelVectorEnv,
+    EllipseTravelVectorEnv,
+)
+
+
+#: The public attributes of a robot environment that are its state, not its settings.
+_STATE = frozenset({"sim", "caster", "ranges", "render_mode", "perceived_heading"})
+
+
+def _settings(env: RobotEnv) -> dict[str, Any]:
+    """What must be equal between the robots of one vector environment: the public
+    attributes of ``env`` (its task's settings: world, time limit, noise, spaces, ...; the
+    private ones, and those in :data:`_STATE`, are its state), its robot's and laser's specs
+    and control period."""
+    out = {k: v for k, v in vars(env).items() if not k.startswith("_") and k not in _STATE}
+    out["sim.spec"] = env.sim.spec
+    out["sim.dt"] = env.sim.dt
+    out["caster.spec"] = env.caster.spec
+    return out
+
+
+def _same(a: Any, b: Any) -> bool:
+    """Whether two settings are equal by value (arrays and Box spaces elementwise)."""
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return (isinstance(a, np.ndarray) and isinstance(b, np.ndarray)
+                and a.dtype == b.dtype and np.array_equal(a, b))
+    if isinstance(a, Box) or isinstance(b, Box):
+        return (isinstance(a, Box) and isinstance(b, Box) and a.dtype == b.dtype
+                and _same(a.low, b.low) and _same(a.high, b.high))
+    return bool(a == b)

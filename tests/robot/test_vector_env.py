@@ -191,3 +191,61 @@ def test_the_simulators_limit_chooses_as_min_and_max() -> None:
                 assert got == (w, v)
                 assert [math.copysign(1.0, g) for g in got] == [
                     math.copysign(1.0, w), math.copysign(1.0, v)]
+
+
+@pytest.mark.parametrize("task", ["hallway", "circle", "obstacle"])
+def test_rows_of_existing_envs_step_as_their_single_envs(task: str) -> None:
+    """from_envs over existing environments, robots reset and stepped a few at a time
+    (reset_rows, step_rows), each as its own twin stepped alone, records included."""
+    n, limit = 4, 40
+    twins = [gymnasium.make(IDS[["hallway", "circle", "ellipse", "obstacle"].index(task)],
+                            max_episode_steps=limit) for _ in range(n)]
+    vec = RobotVectorEnv.from_envs([make_env(task) for _ in range(n)], max_episode_steps=limit)
+    assert type(vec).env_class is type(twins[0].unwrapped) and vec.num_envs == n
+    opts = [{"start_angle_deg": a} for a in (0, 20, -25, 40)]
+    acts = _actions(n, 150, seed=5).astype(np.float32)  # as refine sends them
+    running = [False] * n
+    ends = 0
+    rng = np.random.default_rng(2)
+    for t in range(150):
+        due = [i for i in range(n) if not running[i]]
+        if due:
+            obs, infos = vec.reset_rows(due, [100 * t + i for i in due], [opts[i] for i in due])
+            for k, i in enumerate(due):
+                o, inf = twins[i].reset(seed=100 * t + i, options=opts[i])
+                assert np.array_equal(o, obs[k]) and inf == infos[k]
+                running[i] = True
+        rows = sorted(rng.choice(n, size=int(rng.integers(1, n + 1)), replace=False).tolist())
+        obs, rew, term, trunc, infos = vec.step_rows(rows, acts[t, rows])
+        for k, i in enumerate(rows):
+            o, r, te, tr, inf = twins[i].step(acts[t, i])
+            assert np.array_equal(o, obs[k])
+            assert (r, te, tr, inf) == (rew[k], term[k], trunc[k], infos[k])
+            if te or tr:
+                running[i] = False
+                ends += 1
+    assert ends >= n
+    for i in range(n):
+        assert np.array_equal(twins[i].unwrapped.trajectory.pose, vec.envs[i].trajectory.pose)
+
+
+def test_from_envs_and_rows_refuse_what_does_not_fit() -> None:
+    with pytest.raises(ValueError, match="at least one"):
+        RobotVectorEnv.from_envs([])
+    with pytest.raises(ValueError, match="every environment of class HallwayPassEnv"):
+        RobotVectorEnv.from_envs([make_env("hallway"), make_env("circle")])
+    with pytest.raises(ValueError, match=r"differs from envs\[0\] in \['time_limit'\]"):
+        RobotVectorEnv.from_envs([make_env("hallway"), make_env("hallway", time_limit=5.0)])
+    with pytest.raises(ValueError, match="expected HallwayPassEnv environments"):
+        HallwayPassVectorEnv.from_envs([make_env("circle")])
+    e = make_env("hallway")
+    with pytest.raises(ValueError, match="distinct"):
+        RobotVectorEnv.from_envs([e, e])
+    vec = RobotVectorEnv.from_envs([make_env("hallway"), make_env("hallway")])
+    with pytest.raises(ValueError, match="reset and running"):
+        vec.step_rows([0], [[0.0, 0.3]])
+    with pytest.raises(ValueError, match="distinct increasing"):
+        vec.reset_rows([1, 0], [0, 1], [None, None])
+    vec.reset_rows([0, 1], [0, 1], [None, None])
+    with pytest.raises(ValueError, match="1 rows of 2 finite numbers"):
+        vec.step_rows([1], [[0.0, math.nan]])
