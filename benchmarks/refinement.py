@@ -1,7 +1,18 @@
-"""Speed of AHC refinement: trials and control steps per second on one core, and the
-speed-up of ``planner.run_tests`` with 2 workers over 1.
+"""Speed of AHC refinement: trials and control steps per second on one core, tests per
+second batched (``planner.run_tests`` stepping a chunk of tests together through the vector
+environment) against one at a time, and the speed-up of ``planner.run_tests`` with 2
+workers over 1.
 
-Run: ``/work/venv/bin/python benchmarks/refinement.py [--tests N] [--seed S]``.
+Run: ``/work/venv/bin/python benchmarks/refinement.py [--tests N] [--seed S] [--batched-only]``;
+``--rules FILE --task TASK [--params experiment2] [--angle DEG] [--trials T]`` gives the
+batched rows alone for a skill of a reproduce run (e.g. experiment 2's
+``circle_shared.rules`` on ``circle``: its verification's sweep) on a task of
+:func:`robot.envs.make_env`.
+
+The batched rows run ``run_tests(..., workers=0, chunk_size=c)`` in this process for
+several ``c`` (1: one test at a time; the robot's tests of one chunk are stepped together)
+and give the CPU seconds (``time.process_time``), tests and control steps per CPU second,
+and whether the figures equal those of ``c = 1``.
 
 Tasks measured:
 
@@ -101,6 +112,26 @@ def one_core(name: str, skill: Any, factory: Any, n_tests: int, max_trials: int,
           f"({1e6 * dt / steps:.0f} us/step), {wins}/{n_tests} tests succeeded")
 
 
+def batched(name: str, skill: Any, factory: Any, n_tests: int, max_trials: int, seed: int,
+            options: Any = None, chunks: tuple[int, ...] = (1, 4, 8, 12, 24),
+            params: Any = None) -> None:
+    """Tests per CPU second of ``run_tests`` in this process by chunk size (1: one at a
+    time)."""
+    base = None
+    for c in sorted({min(c, n_tests) for c in chunks}):
+        t0 = time.process_time()
+        stats = planner.run_tests(skill, factory, n_tests=n_tests, seed=seed,
+                                  max_trials=max_trials, options=options, workers=0,
+                                  chunk_size=c, params=params)
+        dt = time.process_time() - t0
+        key = (stats.figures(), [(r.steps, r.outcomes, r.critic) for r in stats.results])
+        base = base or (key, dt)
+        steps = sum(r.total_steps for r in stats.results)
+        print(f"{name:8s} batched chunk {c:3d}: {n_tests} tests, {steps} steps in {dt:.2f} CPU s: "
+              f"{n_tests / dt:6.2f} tests/s, {steps / dt:6.0f} steps/s, "
+              f"{base[1] / dt:.2f}x one at a time (same results: {key == base[0]})")
+
+
 def speedup(name: str, skill: Any, factory: Any, n_tests: int, max_trials: int, seed: int,
             options: Any = None, repeats: int = 3) -> None:
     times = {}
@@ -125,7 +156,33 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--tests", type=int, default=40)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--batched-only", action="store_true",
+                    help="only the hallway's batched rows")
+    ap.add_argument("--rules", default=None, help="batched rows of this skill (with --task)")
+    ap.add_argument("--task", default="circle", help="make_env's task for --rules")
+    ap.add_argument("--params", default="default", choices=["default", "experiment2"],
+                    help="RefineParams() or experiment 2's default_refine_params()")
+    ap.add_argument("--angle", type=float, default=None, help="start_angle_deg for --rules")
+    ap.add_argument("--trials", type=int, default=100, help="max_trials for --rules")
+    ap.add_argument("--chunks", type=int, nargs="+", default=[1, 4, 8, 16])
     args = ap.parse_args()
+    if args.rules:
+        from robot.experiments.stages import task_env
+
+        params = None
+        if args.params == "experiment2":
+            from robot.experiments.experiment2 import default_refine_params
+
+            params = default_refine_params()
+        opts = None if args.angle is None else {"start_angle_deg": args.angle}
+        batched(Path(args.rules).stem[:8], load_skill(args.rules), task_env(args.task),
+                args.tests, args.trials, args.seed, opts, tuple(args.chunks), params)
+        return
+    if args.batched_only:
+        env = make_hallway()
+        batched("hallway", hallway_skill(env), make_hallway, args.tests, 4, args.seed,
+                {"start_angle_deg": 60})
+        return
 
     band = drifting_skill(1)
     one_core("band", band, make_band, args.tests, 100, args.seed)
@@ -147,6 +204,7 @@ def main() -> None:
         print(f"hallway  greedy example skill from {angle} deg: {outcome} after {steps} steps")
     opts = {"start_angle_deg": 60}
     one_core("hallway", skill, make_hallway, max(2, args.tests // 10), 10, args.seed, opts)
+    batched("hallway", skill, make_hallway, args.tests, 10, args.seed, opts)
     speedup("hallway", skill, make_hallway, max(4, args.tests // 4), 10, args.seed, opts)
 
 if __name__ == "__main__":

@@ -9,6 +9,13 @@ Seeds.  Test ``i`` of a sweep with seed ``s`` uses the integer
 :func:`sweep_seeds`), so a result depends only on ``(s, i)``, never on the executor, the
 number of workers or the chunking; each test also builds its own environment.
 
+Lockstep.  The tests of one chunk run one after the other by :func:`~planner.ahc.refine`,
+or, when their environments offer a vector environment over themselves (the robot's tasks:
+``RobotEnv.lockstep``), together: each test is a generator of requests
+(:func:`~planner.ahc.refine_steps`), and every round resets the robots that asked for it
+and steps those that asked to step, in one call each.  A test's requests are answered with
+the values its own environment would give, so its result is the same bit for bit.
+
 Executors.  :func:`make_executor` gives a local process pool (the default), an in-process
 serial executor (``workers=0``), or a Dask cluster's executor when a scheduler address is
 named (the optional ``dask`` extra; ``"local"`` starts a ``LocalCluster``).  Dask's traps
@@ -27,7 +34,7 @@ import concurrent.futures as cf
 import logging
 import math
 import os
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Generator, Iterable, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -36,7 +43,7 @@ import numpy as np
 from rulebase.constraints import Interval, check, validate
 from rulebase.skill import Skill
 
-from .ahc import RefineParams, RefineResult, bind_for_refine, refine
+from .ahc import RefineParams, RefineResult, bind_for_refine, refine, refine_steps
 
 __all__ = ["InlineExecutor", "PendingSweep", "SweepStats", "make_executor", "run_tests",
            "start_tests", "sweep_seeds"]
@@ -211,24 +218,132 @@ def sweep_seeds(seed: int, n_tests: int) -> list[int]:
 
 def _run_chunk(skill: Skill, env_factory: Callable[[], Any], indices: Sequence[int],
                seeds: Sequence[int], kwargs: dict[str, Any]) -> list[RefineResult]:
-    """Run the tests ``indices`` (one fresh environment each); keep the tuned skills of test 0
-    and of the successful tests only."""
-    out = []
-    for i, s in zip(indices, seeds, strict=True):
-        env = env_factory()
+    """Run the tests ``indices``, one fresh environment each; keep the tuned skills of test 0
+    and of the successful tests only.
+
+    When the environments offer a vector environment over themselves (:func:`_lockstep_env`:
+    the robot's tasks, :class:`robot.vector_env.RobotVectorEnv`), the tests are stepped
+    together through it (:func:`_run_lockstep`); otherwise one after the other by
+    :func:`~planner.ahc.refine`.  Either way test ``i`` gives the same result: its
+    requests (:func:`~planner.ahc.refine_steps`) are answered with the same values.
+    """
+    first = env_factory()
+    envs = [first]
+    try:
+        vec = _lockstep_env([first]) if len(indices) > 1 else None
+        if vec is not None:
+            envs += [env_factory() for _ in indices[1:]]
+            vec = _lockstep_env(envs)
+        if vec is not None:
+            results = _run_lockstep(
+                [refine_steps(skill, e, seed=s, **kwargs) for e, s in zip(envs, seeds, strict=True)],
+                vec)
+        else:
+            results = []
+            for j, s in enumerate(seeds):
+                if j:
+                    _close(envs.pop())
+                    envs.append(env_factory())
+                results.append(refine(skill, envs[-1], seed=s, **kwargs))
+    finally:
+        for env in envs:
+            _close(env)
+    return [r if i == 0 or r.success else replace(r, skill=None)
+            for i, r in zip(indices, results, strict=True)]
+
+
+def _close(env: Any) -> None:
+    close = getattr(env, "close", None)
+    if close is not None:
+        close()
+
+
+#: Gymnasium's wrappers that change nothing :func:`~planner.ahc.refine` sees of an
+#: environment (``gymnasium.make``'s checks); ``TimeLimit`` becomes the vector environment's
+#: ``max_episode_steps``.
+_TRANSPARENT_WRAPPERS = frozenset({"OrderEnforcing", "PassiveEnvChecker"})
+
+
+def _lockstep_core(env: Any) -> tuple[Any, int | None] | None:
+    """``(core, max_episode_steps)``: the environment inside ``env``'s Gymnasium
+    ``TimeLimit`` and checking wrappers (the limit None without one), if its class offers
+    ``lockstep``; None for any other wrapper or environment."""
+    limit = None
+    while type(env).__module__.split(".")[0] == "gymnasium" and hasattr(env, "env"):
+        name = type(env).__name__
+        if name == "TimeLimit" and limit is None:
+            limit = int(env._max_episode_steps)
+        elif name not in _TRANSPARENT_WRAPPERS:
+            return None
+        env = env.env
+    return (env, limit) if callable(getattr(type(env), "lockstep", None)) else None
+
+
+def _lockstep_env(envs: Sequence[Any]) -> Any:
+    """A vector environment that steps ``envs`` together, or None.
+
+    An environment class offers it by a classmethod ``lockstep(envs, max_episode_steps)``
+    (:meth:`robot.envs.RobotEnv.lockstep`) that returns an object whose
+    ``reset_rows(rows, seeds, options)`` and ``step_rows(rows, actions)`` answer, for the
+    robots ``rows``, what each environment's ``reset`` and ``step`` would (observations
+    ``(len(rows), p)``, then lists of rewards, terminated, truncated and infos), or None
+    when it cannot.  The environments may be under Gymnasium's ``TimeLimit`` (one limit for
+    all) and ``gymnasium.make``'s checking wrappers, which change none of the values."""
+    cores = [_lockstep_core(e) for e in envs]
+    if any(c is None for c in cores):
+        return None
+    kinds = {type(c[0]) for c in cores}  # type: ignore[index]
+    limits = {c[1] for c in cores}  # type: ignore[index]
+    if len(kinds) != 1 or len(limits) != 1:
+        return None
+    try:
+        return kinds.pop().lockstep([c[0] for c in cores],  # type: ignore[index]
+                                    max_episode_steps=limits.pop())
+    except ValueError:  # environments of different settings
+        return None
+
+
+def _run_lockstep(tests: list[Generator[tuple[Any, ...], Any, RefineResult]],
+                  vec: Any) -> list[RefineResult]:
+    """Drive the tests (generators of :func:`~planner.ahc.refine_steps`, test ``j`` on robot
+    ``j`` of ``vec``) together: each round resets the robots whose tests asked for a reset
+    (``vec.reset_rows``), then steps every robot whose test asks for a step
+    (``vec.step_rows``), until every test has returned its result."""
+    results: list[RefineResult | None] = [None] * len(tests)
+    requests: dict[int, tuple[Any, ...]] = {j: next(t) for j, t in enumerate(tests)}
+
+    def answer(j: int, value: Any) -> None:
         try:
-            r = refine(skill, env, seed=s, **kwargs)
-        finally:
-            close = getattr(env, "close", None)
-            if close is not None:
-                close()
-        out.append(r if i == 0 or r.success else replace(r, skill=None))
-    return out
+            requests[j] = tests[j].send(value)
+        except StopIteration as stop:
+            results[j] = stop.value
+            del requests[j]
+
+    while requests:
+        rows = [j for j in sorted(requests) if requests[j][0] == "reset"]
+        if rows:
+            obs, infos = vec.reset_rows(rows, [requests[j][1] for j in rows],
+                                        [requests[j][2] for j in rows])
+            for k, j in enumerate(rows):
+                answer(j, (obs[k], infos[k]))
+        rows = [j for j in sorted(requests) if requests[j][0] == "step"]
+        if rows:
+            obs, rew, term, trunc, infos = vec.step_rows(rows, [requests[j][1] for j in rows])
+            for k, j in enumerate(rows):
+                answer(j, (obs[k], rew[k], term[k], trunc[k], infos[k]))
+    return results  # type: ignore[return-value]
 
 
 def _chunks(n: int, size: int) -> Iterable[range]:
     return (range(i, min(n, i + size)) for i in range(0, n, size))
 
+
+#: Tests per chunk (at most) when a chunk's tests are stepped together through a vector
+#: environment (:func:`_lockstep_env`).  A chunk's robots step together while its tests
+#: last; as they end, the tail runs with fewer robots, and beyond this size a chunk gains
+#: little per test (``benchmarks/refinement.py``'s batched rows) while fewer chunks balance
+#: the workers worse.
+LOCKSTEP_CHUNK = 16
 
 #: The checked arguments of :func:`run_tests`.
 _RUN_TESTS_CONSTRAINTS = {"n_tests": Interval(int, 1, None), "max_trials": Interval(int, 1, None),
@@ -266,7 +381,10 @@ def start_tests(skill: Skill, env_factory: Callable[[], Any], *, n_tests: int, s
     workers : int, optional
         Worker count of the default executor.
     chunk_size : int, optional
-        Tests per task (default: about 16 tasks per worker); does not change the results.
+        Tests per task; does not change the results.  Default: for environments stepped
+        together (the robot's tasks: a chunk's tests run in lockstep through one vector
+        environment) ``min(LOCKSTEP_CHUNK, ceil(n_tests / workers))``, otherwise about 16
+        tasks per worker.
     progress : callable, optional
         Called as ``progress(k)`` when a chunk of ``k`` tests has finished.
     keep_skills : bool
@@ -289,6 +407,7 @@ def start_tests(skill: Skill, env_factory: Callable[[], Any], *, n_tests: int, s
     probe = env_factory()
     try:
         bind_for_refine(skill, probe)
+        lockstep = _lockstep_core(probe) is not None
     finally:
         if hasattr(probe, "close"):
             probe.close()
@@ -300,9 +419,15 @@ def start_tests(skill: Skill, env_factory: Callable[[], Any], *, n_tests: int, s
     try:
         if chunk_size is None:
             n_workers = workers or getattr(ex, "_max_workers", None) or os.cpu_count() or 1
-            # ~16 tasks per worker: balances tests of very different lengths (1 to max_trials
-            # trials) while keeping Dask's few ms of overhead per task negligible
-            chunk_size = max(1, math.ceil(n_tests / (16 * n_workers)))
+            if lockstep:
+                # tests stepped together: up to LOCKSTEP_CHUNK a chunk, the tests spread
+                # over every worker
+                chunk_size = max(1, min(LOCKSTEP_CHUNK, math.ceil(n_tests / n_workers)))
+            else:
+                # ~16 tasks per worker: balances tests of very different lengths (1 to
+                # max_trials trials) while keeping Dask's few ms of overhead per task
+                # negligible
+                chunk_size = max(1, math.ceil(n_tests / (16 * n_workers)))
         futures = {ex.submit(_run_chunk, skill, env_factory, list(c), [seeds[i] for i in c],
                              kwargs): c for c in _chunks(int(n_tests), int(chunk_size))}
     except BaseException:

@@ -198,6 +198,37 @@ class RobotEnv(gymnasium.Env):
         raise NotImplementedError
 
     _option_keys: ClassVar[frozenset[str]] = frozenset()
+    #: The task's vector environment (:mod:`robot.vector_env`) as an entry point string, as
+    #: Gymnasium's registry names it; None: none.
+    vector_entry_point: ClassVar[str | None] = None
+
+    @classmethod
+    def lockstep(
+        cls, envs: Sequence[RobotEnv], max_episode_steps: int | None = None
+    ) -> Any:
+        """A vector environment over ``envs`` (environments of this class, one task's
+        settings), for :func:`planner.run_tests` to step its tests together:
+        :meth:`robot.vector_env.RobotVectorEnv.from_envs`, whose ``reset_rows`` and
+        ``step_rows`` answer as each robot's ``reset`` and ``step``.  None if this class
+        steps or observes in its own way (the vector environment reproduces
+        :meth:`RobotEnv.step`), or has no vector environment.
+
+        Raises
+        ------
+        ValueError
+            As :meth:`~robot.vector_env.RobotVectorEnv.from_envs`: mixed classes or settings.
+        """
+        if (
+            cls.vector_entry_point is None
+            or cls.step is not RobotEnv.step
+            or cls._observe is not RobotEnv._observe
+        ):
+            return None
+        from gymnasium.envs.registration import load_env_creator
+
+        return load_env_creator(cls.vector_entry_point).from_envs(
+            envs, max_episode_steps=max_episode_steps
+        )
 
     # ----------------------------------------------------------- properties
     @property
@@ -439,6 +470,8 @@ class HallwayPassEnv(_HallwayBase):
         Passed to :func:`robot.world.hallway_world` (length, width, doors, ...).
     """
 
+    vector_entry_point = "robot.vector_env:HallwayPassVectorEnv"
+
     task = "hallway"
 
     def __init__(
@@ -478,6 +511,8 @@ class HallwayObstacleEnv(_HallwayBase):
     (``obstacle_distance, obstacle_heading``), so that both learned skills can run on it.
     ``**world`` goes to :func:`robot.world.hallway_obstacle_world`.
     """
+
+    vector_entry_point = "robot.vector_env:HallwayObstacleVectorEnv"
 
     task = "hallway-obstacle"
 
@@ -631,6 +666,8 @@ class CircleTravelEnv(_OrbitBase):
         Typical start distance from the edge (m).
     """
 
+    vector_entry_point = "robot.vector_env:CircleTravelVectorEnv"
+
     task = "circle"
 
     def __init__(
@@ -666,6 +703,8 @@ class EllipseTravelEnv(_OrbitBase):
 
     See :class:`CircleTravelEnv` for the other parameters.
     """
+
+    vector_entry_point = "robot.vector_env:EllipseTravelVectorEnv"
 
     task = "ellipse"
 

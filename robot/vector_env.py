@@ -363,10 +363,21 @@ class RobotVectorEnv(VectorEnv):
         """Step the robots ``active`` (rows, in increasing order) by the clipped commands
         ``acts`` (one ``[turn_rate, speed]`` of floats each): every body moves, then all
         their beams are cast and stimuli computed together, and each robot is judged by its
-        own ``_conclude`` (bit-identical to its :meth:`RobotEnv.step`).  Fills ``infos`` at
+        own ``_conclude`` (bit-identical to its :meth:`RobotEnv.step`; a single robot is
+        observed by its own scan, :meth:`RobotEnv._observe`).  Fills ``infos`` at
         those rows and returns their observations, rewards, terminated and truncated (with
         ``max_episode_steps``)."""
         n = self.num_envs
+        if len(active) == 1:  # one robot: its own step's scan (a batch of one costs more)
+            e = self.envs[active[0]]
+            hit = e.sim.step(*acts[0])
+            pose = e.sim.pose
+            o, r, te, tr, infos[active[0]] = e._conclude(acts[0], hit, pose, e._observe(pose))
+            self._obs[active[0]] = o
+            self._steps[active[0]] += 1
+            if self.max_episode_steps is not None:
+                tr = tr or bool(self._steps[active[0]] >= self.max_episode_steps)
+            return o[None, :], [r], [te], [tr]
         envs = self.envs if len(active) == n else [self.envs[i] for i in active]
         hits, poses = [], []
         for e, (w, v) in zip(envs, acts, strict=True):
