@@ -54,7 +54,8 @@ class TileCoder:
     (1.0, 8)
     """
 
-    __slots__ = ("hashed", "n_dims", "offsets", "size", "strides", "tiles", "tilings")
+    __slots__ = ("_blocks", "_value", "hashed", "n_dims", "offsets", "size", "strides", "tiles",
+                 "tilings")
 
     def __init__(self, n_dims: int, tiles: int, tilings: int, max_size: int = 2**16) -> None:
         self.n_dims = check(n_dims, Interval(int, 1, None), "TileCoder n_dims")
@@ -69,17 +70,20 @@ class TileCoder:
         disp = (np.arange(self.tilings)[:, None] * (2 * np.arange(self.n_dims) + 1)[None, :])
         self.offsets = (disp % self.tilings) / (self.tilings * self.tiles)
         self.strides = per ** np.arange(self.n_dims)
+        self._blocks = np.arange(self.tilings) * cells  # the first index of each tiling's cells
+        self._value = np.full(self.tilings, 1.0 / self.tilings)  # sparse's values, unhashed
+        self._value.flags.writeable = False
 
     def active(self, x: FloatArray) -> IntArray:
         """The index of the active feature of each tiling, shape ``(tilings,)``."""
-        z = np.clip(np.asarray(x, dtype=np.float64).reshape(-1), 0.0, 1.0)
+        z = np.asarray(x, dtype=np.float64).reshape(-1)
         if z.shape != (self.n_dims,):
             raise ValueError(f"TileCoder: expected a point of {self.n_dims} values, but got "
                              f"shape {np.shape(x)}")
+        z = np.minimum(np.maximum(z, 0.0), 1.0)  # np.clip's values (NaN kept), cheaper
         cell = np.floor((z[None, :] + self.offsets) * self.tiles).astype(np.int64)
         if not self.hashed:
-            return (cell @ self.strides
-                    + np.arange(self.tilings) * (self.tiles + 1) ** self.n_dims)
+            return cell @ self.strides + self._blocks
         primes = _PRIMES[np.arange(self.n_dims + 1) % _PRIMES.size]
         keys = cell.astype(np.uint64) * primes[None, :self.n_dims]
         h = np.bitwise_xor.reduce(keys, axis=1) ^ (np.arange(self.tilings, dtype=np.uint64)
@@ -95,7 +99,8 @@ class TileCoder:
 
     def sparse(self, x: FloatArray) -> tuple[IntArray, FloatArray]:
         """The nonzero entries of :meth:`features`: their indices (distinct, ascending) and
-        values, each value the same float as ``features(x)`` holds there.
+        values, each value the same float as ``features(x)`` holds there (unhashed, the
+        values are one read-only array shared by every call).
 
         Examples
         --------
@@ -104,8 +109,9 @@ class TileCoder:
         ([0, 4], [0.5, 0.5])
         """
         active = self.active(x)
-        if not self.hashed:  # one cell per tiling, each in its own block: no collision
-            return np.sort(active), np.full(self.tilings, 1.0 / self.tilings)
+        if not self.hashed:  # one cell per tiling, each in its own block of indices, the
+            # blocks in tiling order: distinct and ascending already
+            return active, self._value
         index, inverse = np.unique(active, return_inverse=True)
         value = np.zeros(index.size)
         np.add.at(value, inverse, 1.0 / self.tilings)  # the same sums as features()
