@@ -715,7 +715,7 @@ def _refine_loop(skill: Skill, binding: SkillBinding, ahc: FuzzyAHC, params: Ref
                     eps = eps * scale
                 a, yhat = binding.normalised_action(y + sig * eps)
             if clip_reference:  # the perturbation actually applied: noise past a bound is none
-                y = binding.normalised_action(y)[1]
+                y = binding.clipped_normalised(y)
             ahc.trace(phibar)
             obs, _, terminated, truncated, info = yield ("step", a.astype(dtype))
             n += 1

@@ -314,7 +314,7 @@ class SkillBinding:
             If a value is not finite.
         """
         x = (self.observe(obs) - self.s_low) / self.s_span
-        if not np.all(np.isfinite(x)):
+        if not np.isfinite(x).all():
             raise ValueError(f"environment observation: expected finite values, but got {obs!r}")
         return x[None, :]
 
@@ -340,6 +340,13 @@ class SkillBinding:
         a = clip(self.r_low + y_norm * self.r_span, self.act_low[self.outputs],
                     self.act_high[self.outputs])
         return self.place(a), (a - self.r_low) / self.r_span
+
+    def clipped_normalised(self, y_norm: FloatArray) -> FloatArray:
+        """``normalised_action(y_norm)[1]`` alone: the normalised responses clipped to the
+        action space."""
+        a = clip(self.r_low + y_norm * self.r_span, self.act_low[self.outputs],
+                    self.act_high[self.outputs])
+        return (a - self.r_low) / self.r_span
 
     # ---- parameters
     def to_normalised(self, a: SkillArrays) -> list[FloatArray]:
