@@ -30,7 +30,7 @@ WORLD = {"length": 5.0, "doors": (), "turn_length": 0.0}
 BARE = functools.partial(make_env, "hallway", **WORLD)
 WRAPPED = functools.partial(gymnasium.make, "fuzzy_skills/HallwayPass-v0", max_episode_steps=250,
                             **WORLD)  # TimeLimit, OrderEnforcing, PassiveEnvChecker
-PARAMS = RefineParams(greedy_first_trial=False, exploration=1.0)
+PARAMS = RefineParams(greedy_first_trial=False, exploration=1.0, beta_per_visit=False)
 KW = {"n_tests": 5, "seed": 0, "max_trials": 3, "options": {"start_angle_deg": 80},
       "params": PARAMS}
 
