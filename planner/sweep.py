@@ -235,9 +235,9 @@ def _run_chunk(skill: Skill, env_factory: Callable[[], Any], indices: Sequence[i
             envs += [env_factory() for _ in indices[1:]]
             vec = _lockstep_env(envs)
         if vec is not None:
-            results = _run_lockstep(
-                [refine_steps(skill, e, seed=s, **kwargs) for e, s in zip(envs, seeds, strict=True)],
-                vec)
+            steps = [refine_steps(skill, e, seed=s, **kwargs)
+                     for e, s in zip(envs, seeds, strict=True)]
+            results = _run_lockstep(steps, vec)
         else:
             results = []
             for j, s in enumerate(seeds):

@@ -27,6 +27,7 @@ give them; ``info["pose"]`` is an array of shape (N, 3).
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from operator import itemgetter
 from typing import Any, ClassVar
@@ -65,6 +66,30 @@ _EMPTY_INFO: dict[str, Any] = {
 }
 
 
+def _episode_limit(max_episode_steps: Any) -> int | None:
+    """``max_episode_steps`` checked: an int >= 1, or None."""
+    if max_episode_steps is not None and (
+        isinstance(max_episode_steps, bool)
+        or not isinstance(max_episode_steps, (int, np.integer))
+        or max_episode_steps < 1
+    ):
+        raise ValueError(
+            f"max_episode_steps: expected an int >= 1 or None, but got {max_episode_steps!r}"
+        )
+    return None if max_episode_steps is None else int(max_episode_steps)
+
+
+def _autoreset_mode(autoreset_mode: Any) -> AutoresetMode:
+    """``autoreset_mode`` checked, as an :class:`~gymnasium.vector.AutoresetMode`."""
+    try:
+        return AutoresetMode(autoreset_mode)
+    except ValueError:
+        raise ValueError(
+            f"autoreset_mode: expected one of {[m.value for m in AutoresetMode]}, but got "
+            f"{autoreset_mode!r}"
+        ) from None
+
+
 class RobotVectorEnv(VectorEnv):
     """``num_envs`` robots of one task, stepped together.
 
@@ -100,23 +125,10 @@ class RobotVectorEnv(VectorEnv):
             num_envs < 1
         ):
             raise ValueError(f"num_envs: expected an int >= 1, but got {num_envs!r}")
-        if max_episode_steps is not None and (
-            isinstance(max_episode_steps, bool)
-            or not isinstance(max_episode_steps, (int, np.integer))
-            or max_episode_steps < 1
-        ):
-            raise ValueError(
-                f"max_episode_steps: expected an int >= 1 or None, but got {max_episode_steps!r}"
-            )
-        try:
-            self.autoreset_mode = AutoresetMode(autoreset_mode)
-        except ValueError:
-            raise ValueError(
-                f"autoreset_mode: expected one of {[m.value for m in AutoresetMode]}, but got "
-                f"{autoreset_mode!r}"
-            ) from None
+        max_episode_steps = _episode_limit(max_episode_steps)
+        self.autoreset_mode = _autoreset_mode(autoreset_mode)
         self._setup([self.env_class(**kwargs) for _ in range(int(num_envs))],
-                    None if max_episode_steps is None else int(max_episode_steps))
+                    max_episode_steps)
 
     @classmethod
     def from_envs(
@@ -166,27 +178,15 @@ class RobotVectorEnv(VectorEnv):
                                  "one before it")
             other = _settings(e)
             diff = sorted(k for k in settings.keys() | other.keys()
-                          if k not in settings or k not in other or not _same(settings[k], other[k]))
+                          if k not in settings or k not in other
+                          or not _same(settings[k], other[k]))
             if diff:
                 raise ValueError(f"envs: expected one task's settings for every robot, but "
                                  f"envs[{j}] differs from envs[0] in {diff}")
-        if max_episode_steps is not None and (
-            isinstance(max_episode_steps, bool)
-            or not isinstance(max_episode_steps, (int, np.integer))
-            or max_episode_steps < 1
-        ):
-            raise ValueError(
-                f"max_episode_steps: expected an int >= 1 or None, but got {max_episode_steps!r}"
-            )
+        max_episode_steps = _episode_limit(max_episode_steps)
         self = cls.__new__(cls)
-        try:
-            self.autoreset_mode = AutoresetMode(autoreset_mode)
-        except ValueError:
-            raise ValueError(
-                f"autoreset_mode: expected one of {[m.value for m in AutoresetMode]}, but got "
-                f"{autoreset_mode!r}"
-            ) from None
-        self._setup(envs, None if max_episode_steps is None else int(max_episode_steps))
+        self.autoreset_mode = _autoreset_mode(autoreset_mode)
+        self._setup(envs, max_episode_steps)
         return self
 
     def _setup(self, envs: list[RobotEnv], max_episode_steps: int | None) -> None:
@@ -461,7 +461,7 @@ class RobotVectorEnv(VectorEnv):
     def _check_rows(self, rows: Sequence[int], what: str) -> list[int]:
         """``rows`` as a list of ints, checked distinct, increasing and in range."""
         out = [int(i) for i in rows]
-        if not out or any(b <= a for a, b in zip(out, out[1:])) or out[0] < 0 or (
+        if not out or any(b <= a for a, b in itertools.pairwise(out)) or out[0] < 0 or (
             out[-1] >= self.num_envs
         ):
             raise ValueError(f"{what} rows: expected distinct increasing robots in "

@@ -16,9 +16,9 @@ import pytest
 import robot  # noqa: F401  (registers the ids)
 from planner import RefineParams, refine, run_tests, sweep_seeds
 from planner.sweep import _lockstep_env
-from rulebase import load_skill
 from robot.envs import make_env
 from robot.vector_env import HallwayPassVectorEnv
+from rulebase import load_skill
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tests" / "planner"))
