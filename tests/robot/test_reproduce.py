@@ -99,7 +99,13 @@ def test_summary_has_the_documented_shape(tmp_path, monkeypatch):
             "figures/sos_learning.png", "figures/replay.png", "logs/replay.mcap"} <= e3_files
     replay = e3["reported_test"]["replay"]  # the options that commanded each step, in runs
     assert sum(steps for _, steps in replay["runs"]) == replay["steps"]
-    assert [name for name, _ in replay["runs"]] == replay["sequence"]
+    # a candidate's crisp action and a new SRU's are both candidate centres, so the replay's
+    # runs (experiment3.replay_options) name both NEW_OPTION
+    from itertools import groupby
+
+    from planner.sos import NEW_OPTION
+    named = [NEW_OPTION if n == "candidate" else n for n in replay["sequence"]]
+    assert [name for name, _ in replay["runs"]] == [n for n, _ in groupby(named)]
     log = summarise(tmp_path / "experiment3" / "logs" / "replay.mcap")
     assert log.channel_counts["/responses"] == replay["steps"]  # the same episode, logged
     for name in ("figures/sos_learning.png", "figures/replay.png", "logs/replay.mcap",
