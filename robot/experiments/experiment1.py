@@ -29,8 +29,8 @@ the readings considered, what each measured and with which command):
   the distance to the nearer wall, nothing that turns it back to the hallway's direction;
 - the tree's distance is normalised over the demonstrations' range (Table I is "normalized
   by real data"), :attr:`Exp1Config.rbt_ranges`;
-- the AHC runs with ``RefineParams()``, the one set of :mod:`planner.ahc` for every task
-  (docs/readings/refinement.md sections 12-16);
+- the AHC runs with the options of :mod:`planner.ahc` listed at
+  :func:`default_refine_params`;
 - the "final" 8-SRU skill (Table I, the other angles) is, of the tuned skills of the
   successful refinement tests, the one that passes greedily from the most start angles, then
   sweeps least (:func:`final_skill`);
@@ -123,7 +123,7 @@ ACTIVATION_THRESHOLD = 0.5
 
 
 def default_refine_params() -> RefineParams:
-    """Experiment 1's former AHC parameters (the default is now ``RefineParams()``).
+    """Experiment 1's AHC parameters.
 
     :meth:`planner.RefineParams.paper` (the paper's rates, gamma and exploration schedule;
     not the library's default ``RefineParams()``, under which this experiment's 4- and 2-SRU
@@ -165,9 +165,8 @@ class Exp1Config:
         demonstrator's speeds takes, so a robot that has learned to stop or to spin on the
         spot does not run to the environment's 120 s.
     refine_params : RefineParams or None
-        The AHC's parameters (None or the default: ``RefineParams()``, the one set for
-        every task, docs/readings/refinement.md sections 12-16; :func:`default_refine_params`
-        is the experiment's former set).
+        The AHC's parameters (None: ``RefineParams()``; default
+        :func:`default_refine_params`).
     demonstrator : HallwayDemonstratorParams
         Parameters of :class:`robot.demonstrators.HallwayDemonstrator`: the paper's rule,
         memoryless and graded as a person steers (:data:`~robot.experiments.stages.GRADED_RULE`).
@@ -189,7 +188,7 @@ class Exp1Config:
     other_tests: int = 100
     learner: LearnerParams = field(default_factory=LearnerParams)
     max_steps: int | None = 900
-    refine_params: RefineParams | None = field(default_factory=RefineParams)
+    refine_params: RefineParams | None = field(default_factory=default_refine_params)
     demonstrator: HallwayDemonstratorParams = field(
         default_factory=lambda: HallwayDemonstratorParams.of(GRADED_RULE))
     world: HallwayWorldParams = field(default_factory=HallwayWorldParams)

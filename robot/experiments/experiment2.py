@@ -34,8 +34,9 @@ Readings of the paper taken here (docs/readings/experiment2.md):
   (the smaller on a tie);
 - every trial of a refinement or verification test starts from a random pose drawn from the
   trial's seed (the environments' default), not from one fixed pose;
-- the AHC's parameters are ``RefineParams()``, the one set of :mod:`planner.ahc` for every
-  task (docs/readings/refinement.md sections 12-16);
+- the AHC's parameters are :func:`default_refine_params`: not experiment 1's (this one has
+  an actor trace of 0.9, explores both responses at the paper's 0.1 with white noise, and
+  caps no update);
 - the threshold table counts the greedy one-to-one candidates of the two refined skills
   before verification, at every 0.01 from the highest ``S_rule`` down to 0 and at the
   paper's four thresholds.
@@ -118,10 +119,9 @@ SMALLER_SCALE = 0.6
 
 
 def default_refine_params() -> RefineParams:
-    """Experiment 2's former AHC parameters (the default is now ``RefineParams()``): the
-    paper's rates, gamma and exploration, with the clipped reference, stimulus terms in the
-    critic (7), natural-gradient premise steps, an actor trace of 0.9, the critic's lambda
-    0.8 and beta 0.5 (docs/readings/experiment2.md)."""
+    """Experiment 2's AHC parameters: the paper's rates, gamma and exploration, with the
+    clipped reference, stimulus terms in the critic (7), natural-gradient premise steps, an
+    actor trace of 0.9, the critic's lambda 0.8 and beta 0.5 (docs/readings/experiment2.md)."""
     return replace(RefineParams.paper(), clipped_reference=True, critic_terms=7,
                    premise_step="natural", actor_trace=0.9, lam=0.8, beta=0.5)
 
@@ -169,9 +169,7 @@ class Exp2Config:
     demonstrator : OrbitDemonstratorParams
         Parameters of :class:`robot.demonstrators.OrbitFollower` (a dict is built into one).
     refine_params : RefineParams or None
-        The AHC's parameters (None or the default: ``RefineParams()``, the one set for
-        every task, docs/readings/refinement.md sections 12-16; :func:`default_refine_params`
-        is the experiment's former set).
+        The AHC's parameters (None: ``RefineParams()``); default :func:`default_refine_params`.
     method : {"lin-lee", "exact"}
         ``|A n B|`` of ``S_rule``.
     verify_thresholds : tuple of float or None
@@ -193,7 +191,7 @@ class Exp2Config:
     max_steps: int | None = None
     learner: LearnerParams = field(default_factory=LearnerParams)
     demonstrator: OrbitDemonstratorParams = field(default_factory=OrbitDemonstratorParams)
-    refine_params: RefineParams | None = field(default_factory=RefineParams)
+    refine_params: RefineParams | None = field(default_factory=default_refine_params)
     method: str = "lin-lee"
     verify_thresholds: tuple[float, ...] | None = None
     rematch: bool = False

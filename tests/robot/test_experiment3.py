@@ -266,10 +266,9 @@ def test_the_papers_inputs_are_the_shipped_examples_when_it_runs_alone(tmp_path)
 
 def test_the_papers_hallway_skill_runs_into_the_obstacle_and_the_circle_skill_fits_beside_it():
     """The default world (docs/readings/experiment3.md, "The paper's inputs"): alone, the
-    example hallway skill collides beside the obstacle, before it is past, so the task needs
-    the circle skill; in the 3 m hallway with the obstacle centred the circle skill's orbit
-    does not fit (switched to it 1 m before the obstacle's edge and back past it, the robot
-    collides)."""
+    example hallway skill hits the obstacle; switched to the circle skill 1 m before the
+    obstacle's edge and back past it, the two pass; in the 3 m hallway with the obstacle
+    centred the circle skill's orbit does not fit (the same switch collides)."""
     from robot.simulate import run_episode
 
     spec = importlib.util.spec_from_file_location("exp3_worlds", BENCH / "exp3_worlds.py")
@@ -288,8 +287,8 @@ def test_the_papers_hallway_skill_runs_into_the_obstacle_and_the_circle_skill_fi
         finally:
             env.close()
         outcomes[name] = (alone.reason, float(alone.trajectory.x[-1]), switched.success)
-    reason, x, _ = outcomes["default"]
-    assert reason == "collision" and 8.5 < x < 10.5, outcomes
+    reason, x, passed = outcomes["default"]
+    assert reason == "collision" and 9.0 < x < 10.5 and passed, outcomes
     assert not outcomes["3 m"][2], outcomes
 
 
