@@ -337,16 +337,18 @@ class SkillBinding:
     def normalised_action(self, y_norm: FloatArray) -> tuple[FloatArray, FloatArray]:
         """The action vector of the normalised responses ``y_norm``, clipped to the action
         space, and the same clipped responses normalised again (skill order)."""
-        a = clip(self.r_low + y_norm * self.r_span, self.act_low[self.outputs],
-                    self.act_high[self.outputs])
+        a = self._clipped(y_norm)
         return self.place(a), (a - self.r_low) / self.r_span
 
     def clipped_normalised(self, y_norm: FloatArray) -> FloatArray:
         """``normalised_action(y_norm)[1]`` alone: the normalised responses clipped to the
         action space."""
-        a = clip(self.r_low + y_norm * self.r_span, self.act_low[self.outputs],
+        return (self._clipped(y_norm) - self.r_low) / self.r_span
+
+    def _clipped(self, y_norm: FloatArray) -> FloatArray:
+        """The responses of ``y_norm`` in physical units, clipped to the action space."""
+        return clip(self.r_low + y_norm * self.r_span, self.act_low[self.outputs],
                     self.act_high[self.outputs])
-        return (a - self.r_low) / self.r_span
 
     # ---- parameters
     def to_normalised(self, a: SkillArrays) -> list[FloatArray]:
