@@ -80,7 +80,7 @@ from typing import Any
 import numpy as np
 
 from rulebase.constraints import Boolean, Interval, Options, Tuple, validate
-from rulebase.inference import forward_rows
+from rulebase.inference import Z_MAX, forward_rows
 from rulebase.network import Forward, gradients
 from rulebase.skill import Skill, SkillArrays
 from rulebase.types import clip
@@ -92,6 +92,12 @@ __all__ = ["OUTCOMES", "FuzzyAHC", "RefineParams", "RefineResult", "bind_for_ref
            "exploration_sigma", "refine", "refine_steps"]
 
 log = logging.getLogger(__name__)
+
+#: Below this many SRUs x stimuli (and SRUs), :func:`rulebase.inference.forward_rows` and
+#: :func:`rulebase.network.gradients` take their general paths on one sample, which
+#: :class:`FuzzyAHC`'s lean path repeats on 2-D arrays (their thresholds for the paths by
+#: stimulus and by column; tests/planner/test_ahc.py checks the lean path against both).
+_LEAN_CELLS = 256
 
 #: The declared constraint of each RefineParams field (:func:`rulebase.constraints.validate`).
 _REFINE_CONSTRAINTS: dict[str, Any] = {
@@ -441,12 +447,48 @@ class FuzzyAHC:
     so the sparse updates compute the same floats as the dense ones.
     """
 
-    __slots__ = ("and_op", "arrays", "beta", "centres", "coder", "etrace", "floor", "params",
-                 "rates", "seen", "touched", "v", "width", "xbar")
+    __slots__ = ("_ar_p", "_buf", "_cm", "_cs", "_ebuf", "_gbuf", "_grad", "_lean", "_min",
+                 "_ps", "_rate_buf", "_widths", "and_op", "arrays", "beta", "centres", "coder",
+                 "etrace", "floor", "params", "rates", "seen", "touched", "v", "width", "xbar")
 
     def __init__(self, arrays: Any, and_op: str, params: RefineParams) -> None:
-        self.arrays = [np.array(a, dtype=np.float64) for a in arrays]
+        # the four arrays are views of one buffer laid out [pm, cm, ps, cs] (the etrace and
+        # gradients alike), so that the actor's elementwise updates run on all of them in
+        # one numpy call each, and the widths on one slice
+        arrays = [np.asarray(a, dtype=np.float64) for a in arrays]
+        k0, p0 = arrays[0].shape
+        q0 = arrays[2].shape[1] if arrays[2].ndim == 2 else 0
+        shapes_ok = (arrays[1].shape == (k0, p0) and arrays[2].shape == (k0, q0)
+                     and arrays[3].shape == (k0, q0))
+        if shapes_ok:
+            self._buf = np.empty(k0 * (2 * p0 + 2 * q0))
+            self.arrays = self._views(self._buf, k0, p0, q0)
+            for a, b in zip(self.arrays, arrays, strict=True):
+                a[...] = b
+            self._ebuf = np.zeros_like(self._buf)
+            self.etrace = self._views(self._ebuf, k0, p0, q0)
+            self._gbuf = np.empty_like(self._buf)
+            self._grad = self._views(self._gbuf, k0, p0, q0)
+            self._widths = self._buf[k0 * (p0 + q0):]
+            self._rate_buf = np.empty_like(self._buf)
+            for r, rate in zip(self._views(self._rate_buf, k0, p0, q0),
+                               (params.rate_stimulus_mean, params.rate_stimulus_sigma,
+                                params.rate_response_mean, params.rate_response_sigma),
+                               strict=True):
+                r[...] = rate
+        else:  # shapes the lean path does not take: separate arrays, the general path
+            self._buf = self._ebuf = self._gbuf = self._grad = self._widths = None
+            self._rate_buf = None
+            self.arrays = [np.array(a, dtype=np.float64) for a in arrays]
         self.and_op = and_op
+        self._min = and_op == "min"
+        # the lean one-sample path (_fire, _lean_gradients) where forward_rows and gradients
+        # take their general paths on (1, K, p) arrays: the same operations on the same
+        # operands, on (K, p) arrays
+        self._lean = bool(shapes_ok and and_op in ("min", "product") and k0 >= 1
+                          and k0 * p0 < _LEAN_CELLS and k0 < _LEAN_CELLS)
+        self._ar_p = np.arange(p0)
+        self._ps, self._cm, self._cs = self.arrays[1], self.arrays[2], self.arrays[3]
         self.params = params
         self.rates = (params.rate_stimulus_mean, params.rate_stimulus_sigma,
                       params.rate_response_mean, params.rate_response_sigma)
@@ -467,7 +509,72 @@ class FuzzyAHC:
         self.xbar = np.zeros(k)
         self.seen = np.zeros(k, dtype=bool)  # tiles fed to the trace since the last reset
         self.touched = np.zeros(0, dtype=np.int64)  # their indices
-        self.etrace = [np.zeros_like(a) for a in self.arrays]
+        if self._ebuf is None:
+            self.etrace = [np.zeros_like(a) for a in self.arrays]
+
+    @staticmethod
+    def _views(buf: np.ndarray, k: int, p: int, q: int) -> list[np.ndarray]:
+        """``[pm, ps, cm, cs]`` as views of ``buf`` laid out ``[pm, cm, ps, cs]``."""
+        a, b, c = k * p, k * (p + q), k * (2 * p + q)
+        return [buf[:a].reshape(k, p), buf[b:c].reshape(k, p), buf[a:b].reshape(k, q),
+                buf[c:].reshape(k, q)]
+
+    def _fire(self, x0: np.ndarray, outputs: bool = True) -> Forward:
+        """:func:`rulebase.inference.forward_rows` on the one sample ``x0`` (p,) with the
+        lean path's arrays: each value the same operation on the same operands as its
+        general path (``_firing`` and ``_outputs``) on ``(1, K, p)`` arrays, here on
+        ``(K, p)`` ones (the reductions over the stimuli are the same; the products with
+        the consequents keep their (1, K) operands)."""
+        pm, ps = self.arrays[0], self._ps
+        z = x0 - pm
+        z /= ps
+        clip(z, -Z_MAX, Z_MAX, out=z)  # np.clip's ufunc: maximum then minimum, NaN kept
+        z2 = z * z
+        if self._min:
+            win = z2.argmax(axis=1) if outputs else None
+            L = np.maximum.reduce(z2, axis=1)
+        else:
+            win = None
+            L = np.add.reduce(z2, axis=1)
+        np.negative(L, out=L)
+        W = L - L.max()
+        np.exp(W, out=W)
+        W = W[None, :]
+        L = L[None, :]
+        z = z[None]
+        if not outputs:  # predict: the weights alone (no winners)
+            return Forward(z, L, W, None, None, None)  # type: ignore[arg-type]
+        if win is not None:
+            win = win[None, :]
+        cs = self._cs
+        S = W @ cs
+        y = (W @ (self._cm * cs)) / S
+        return Forward(z, L, W, win, S, y)
+
+    def _lean_gradients(self, fwd: Forward, dY: np.ndarray) -> list[np.ndarray]:
+        """:func:`rulebase.network.gradients` for one sample (its general path), written
+        into the gradient buffer: the same operations on the same operands on (K, q) and
+        (K, p) arrays; the sums over the one sample are ``0.0 + a`` as numpy's are."""
+        ps, cm, cs = self._ps, self._cm, self._cs
+        g_pm, g_ps, g_cm, g_cs = self._grad
+        W = fwd.weights
+        G = dY / fwd.S  # (1, q)
+        np.multiply(cs, W.T @ G, out=g_cm)
+        WGd = W.T * G  # (K, q): w_k G_o
+        WGd *= cm - fwd.y
+        np.add(WGd, 0.0, out=g_cs)
+        WGd *= cs
+        dL = np.add.reduce(WGd, axis=1)  # (K,)
+        coef = dL[:, None] * (2.0 / ps)
+        win = fwd.winner_stimulus
+        if win is not None:
+            coef = coef * (win[0][:, None] == self._ar_p)
+        z = fwd.z[0]
+        coef *= z
+        np.add(coef, 0.0, out=g_pm)
+        coef *= z
+        np.add(coef, 0.0, out=g_ps)
+        return self._grad
 
     def forward(self, x: np.ndarray, terms: Any = None) -> tuple[Forward, Any, float]:
         """Forward pass on one sample ``x`` of shape (1, p).
@@ -480,7 +587,10 @@ class FuzzyAHC:
         ``terms``: the features of ``x`` that depend on ``x`` alone, as :meth:`predict`
         returned them for this ``x`` (the same values, not computed again).
         """
-        f = forward_rows(SkillArrays(*self.arrays), x, self.and_op)
+        if self._lean and x.shape[0] == 1:
+            f = self._fire(x[0])
+        else:
+            f = forward_rows(SkillArrays(*self.arrays), x, self.and_op)
         features = self._features(x, f.weights[0], terms)
         return f, features, self._prediction(features)
 
@@ -492,7 +602,10 @@ class FuzzyAHC:
         terms = self._terms(x)
         if self.coder is not None:
             return self._prediction(terms), terms
-        f = forward_rows(SkillArrays(*self.arrays), x, self.and_op, outputs=False)
+        if self._lean and x.shape[0] == 1:
+            f = self._fire(x[0], outputs=False)
+        else:
+            f = forward_rows(SkillArrays(*self.arrays), x, self.and_op, outputs=False)
         return self._prediction(self._features(x, f.weights[0], terms)), terms
 
     def _terms(self, x: np.ndarray) -> Any:
@@ -502,10 +615,14 @@ class FuzzyAHC:
             return self.coder.sparse(x[0])
         if not self.centres.size:
             return None
-        z = (x[0][:, None] - self.centres[None, :]) / self.width
-        g = np.exp(-np.minimum(z * z, 700.0))
-        g /= g.sum(axis=1, keepdims=True)
-        return g
+        z = x[0][:, None] - self.centres[None, :]
+        z /= self.width
+        np.multiply(z, z, out=z)
+        np.minimum(z, 700.0, out=z)
+        np.negative(z, out=z)
+        np.exp(z, out=z)  # exp(-min(z^2, 700))
+        z /= np.add.reduce(z, axis=1, keepdims=True)
+        return z
 
     def _features(self, x: np.ndarray, w: np.ndarray, terms: Any) -> Any:
         """The critic's features at ``x`` from the firing weights ``w`` (K,) there."""
@@ -513,9 +630,13 @@ class FuzzyAHC:
             terms = self._terms(x)
         if self.coder is not None:
             return terms
-        phibar = w / w.sum()
-        if terms is not None:
-            phibar = np.concatenate([phibar, terms.ravel()]) / (1 + x.shape[1])
+        if terms is None:
+            return w / np.add.reduce(w)  # ndarray.sum's reduction
+        k = w.shape[0]
+        phibar = np.empty(k + terms.size)
+        np.divide(w, np.add.reduce(w), out=phibar[:k])
+        phibar[k:] = terms.ravel()
+        phibar /= 1 + x.shape[1]  # concatenate([w / w.sum(), terms]) / (1 + p)
         return phibar
 
     def _prediction(self, features: Any) -> float:
@@ -530,8 +651,11 @@ class FuzzyAHC:
         self.xbar[:] = 0.0
         self.seen[self.touched] = False
         self.touched = self.touched[:0]
-        for e in self.etrace:
-            e[:] = 0.0
+        if self._ebuf is not None:
+            self._ebuf[:] = 0.0
+        else:
+            for e in self.etrace:
+                e[:] = 0.0
 
     def trace(self, phibar: Any) -> None:
         """Add the state of the step being taken: ``xbar <- lambda xbar + (1 - lambda) phibar``.
@@ -579,6 +703,9 @@ class FuzzyAHC:
             return
         delta = self.params.actor_trace
         z = (yhat - y) / sigma
+        if self._lean and fwd.z.shape[0] == 1:
+            self._lean_actor(fwd, z, rhat, delta)
+            return
         if delta > 0.0:
             g = gradients(SkillArrays(*self.arrays), x, -z[None, :], self.and_op, fwd)
             for e, ga in zip(self.etrace, g, strict=True):
@@ -603,6 +730,50 @@ class FuzzyAHC:
                     np.maximum(a, self.floor, out=a)
                 elif i == 2 and self.params.clipped_reference:  # consequent means
                     clip(a, 0.0, 1.0, out=a)
+
+    def _lean_actor(self, fwd: Forward, z: np.ndarray, rhat: float, delta: float) -> None:
+        """:meth:`actor`'s update on the lean path, on the whole buffers at once: every
+        element the same operations on the same operands as the loop over the four arrays
+        (each rate times its array's elements; widths floored, consequent means clipped)."""
+        if delta > 0.0:
+            self._lean_gradients(fwd, -z[None, :])
+            e = self._ebuf
+            e *= delta
+            e += (1.0 - delta) * self._gbuf
+            g = rhat * e
+        else:
+            self._lean_gradients(fwd, -(rhat * z)[None, :])
+            g = self._gbuf
+        if self.params.premise_step == "natural":
+            k, n_p = self._ps.shape
+            g_pm, g_ps = g[:k * n_p], g[k * (n_p + self._cm.shape[1]):-self._cm.size]
+            ps2 = self._ps.ravel() * self._ps.ravel()
+            g_pm *= ps2
+            ps2 *= 0.5
+            g_ps *= ps2  # g[0] * ps2 and g[1] * (0.5 * ps2)
+        if not all(self.rates):  # an array held: the loop of actor, which skips it
+            cap = self.params.max_step
+            for i, (a, ga, rate) in enumerate(zip(
+                    self.arrays, self._views(g, *self._ps.shape, self._cm.shape[1]),
+                    self.rates, strict=True)):
+                if rate:
+                    step = rate * ga
+                    if cap < math.inf:
+                        clip(step, -cap, cap, out=step)
+                    a -= step
+                    if i % 2:  # widths
+                        np.maximum(a, self.floor, out=a)
+                    elif i == 2 and self.params.clipped_reference:  # consequent means
+                        clip(a, 0.0, 1.0, out=a)
+            return
+        step = self._rate_buf * g
+        cap = self.params.max_step
+        if cap < math.inf:
+            clip(step, -cap, cap, out=step)
+        self._buf -= step
+        np.maximum(self._widths, self.floor, out=self._widths)
+        if self.params.clipped_reference:
+            clip(self._cm, 0.0, 1.0, out=self._cm)
 
 
 def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParams | None = None,

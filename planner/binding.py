@@ -222,8 +222,9 @@ class SkillBinding:
     paper's learning rates act (falcon.md section 5, item 4).
     """
 
-    __slots__ = ("act_high", "act_low", "columns", "default", "dtype", "n_actions", "outputs",
-                 "r_low", "r_span", "s_low", "s_span", "skill")
+    __slots__ = ("_out_high", "_out_low", "_placed", "act_high", "act_low", "columns",
+                 "default", "dtype", "n_actions", "outputs", "r_low", "r_span", "s_low",
+                 "s_span", "skill")
 
     def __init__(self, skill: Skill, env: Any, *, stimuli: Sequence[Variable] | None = None,
                  responses: Sequence[Variable] | None = None, complete: bool = False,
@@ -280,6 +281,12 @@ class SkillBinding:
         self.act_low = np.asarray(act.low, dtype=np.float64)
         self.act_high = np.asarray(act.high, dtype=np.float64)
         self.dtype = act.dtype
+        # the bounds of the skill's responses, and whether the responses are the action
+        # vector in order (then place(y) is a copy of y)
+        self._out_low = self.act_low[self.outputs]
+        self._out_high = self.act_high[self.outputs]
+        self._placed = self.default is None and np.array_equal(
+            self.outputs, np.arange(self.n_actions))
 
     def _match(self, wanted: Sequence[str], have: Sequence[Variable] | None, n: int,
                what: str) -> IntArray:
@@ -313,8 +320,11 @@ class SkillBinding:
         ValueError
             If a value is not finite.
         """
-        x = (self.observe(obs) - self.s_low) / self.s_span
-        if not np.isfinite(x).all():
+        x = np.asarray(obs, dtype=np.float64).reshape(-1)[self.columns]  # observe(obs)
+        x -= self.s_low
+        x /= self.s_span
+        # the sum is finite when every value is (an overflow of it: the full check)
+        if not math.isfinite(np.add.reduce(x)) and not np.isfinite(x).all():
             raise ValueError(f"environment observation: expected finite values, but got {obs!r}")
         return x[None, :]
 
@@ -338,7 +348,7 @@ class SkillBinding:
         """The action vector of the normalised responses ``y_norm``, clipped to the action
         space, and the same clipped responses normalised again (skill order)."""
         a = self._clipped(y_norm)
-        return self.place(a), (a - self.r_low) / self.r_span
+        return (a if self._placed else self.place(a)), (a - self.r_low) / self.r_span
 
     def clipped_normalised(self, y_norm: FloatArray) -> FloatArray:
         """``normalised_action(y_norm)[1]`` alone: the normalised responses clipped to the
@@ -347,8 +357,9 @@ class SkillBinding:
 
     def _clipped(self, y_norm: FloatArray) -> FloatArray:
         """The responses of ``y_norm`` in physical units, clipped to the action space."""
-        return clip(self.r_low + y_norm * self.r_span, self.act_low[self.outputs],
-                    self.act_high[self.outputs])
+        a = y_norm * self.r_span
+        a += self.r_low  # r_low + y_norm * r_span
+        return clip(a, self._out_low, self._out_high, out=a)
 
     # ---- parameters
     def to_normalised(self, a: SkillArrays) -> list[FloatArray]:

@@ -698,3 +698,82 @@ def test_predict_gives_forwards_prediction_and_its_terms_the_same_features(kw):
             assert feats.tobytes() == feats3.tobytes()
         assert all(a.tobytes() == b.tobytes() for a, b in zip(f[:4], f3[:4], strict=True))
         assert f.y.tobytes() == f3.y.tobytes()
+
+
+def _reference_actor(arrays, and_op, params, x, fwd, yhat, y, sigma, rhat, etrace):
+    """:meth:`FuzzyAHC.actor`'s update written on separate arrays with
+    :func:`rulebase.network.gradients` (its general path): the reference of the lean path."""
+    from rulebase.network import gradients
+    from rulebase.skill import SkillArrays
+    from rulebase.types import clip
+
+    z = (yhat - y) / sigma
+    delta = params.actor_trace
+    if delta > 0.0:
+        g = gradients(SkillArrays(*arrays), x, -z[None, :], and_op, fwd)
+        for e, ga in zip(etrace, g, strict=True):
+            e *= delta
+            e += (1.0 - delta) * ga
+        g = [rhat * e for e in etrace]
+    else:
+        g = list(gradients(SkillArrays(*arrays), x, -(rhat * z)[None, :], and_op, fwd))
+    if params.premise_step == "natural":
+        ps2 = arrays[1] * arrays[1]
+        g[0] = g[0] * ps2
+        g[1] = g[1] * (0.5 * ps2)
+    rates = (params.rate_stimulus_mean, params.rate_stimulus_sigma, params.rate_response_mean,
+             params.rate_response_sigma)
+    for i, (a, ga, rate) in enumerate(zip(arrays, g, rates, strict=True)):
+        if rate:
+            step = rate * ga
+            if params.max_step < math.inf:
+                clip(step, -params.max_step, params.max_step, out=step)
+            a -= step
+            if i % 2:
+                np.maximum(a, params.min_sigma, out=a)
+            elif i == 2 and params.clipped_reference:
+                clip(a, 0.0, 1.0, out=a)
+
+
+@pytest.mark.parametrize("and_op", ["min", "product"])
+@pytest.mark.parametrize("kw", [{}, {"premise_step": "plain", "actor_trace": 0.0,
+                                     "max_step": math.inf, "clipped_reference": False},
+                                {"rate_stimulus_sigma": 0.0, "critic_terms": 3,
+                                 "critic_tiles": 0}])
+@pytest.mark.parametrize("shape", [(1, 1, 1), (3, 2, 2), (8, 4, 2), (16, 2, 3), (70, 4, 2)])
+def test_the_lean_one_sample_path_equals_the_general_functions_bit_for_bit(and_op, kw, shape):
+    """FuzzyAHC's forward, predict and actor on one sample (its lean path on (K, p) arrays,
+    the arrays views of one buffer) give the floats of rulebase's forward_rows and
+    gradients (their general paths on (1, K, p) arrays) and of actor's loop over the four
+    arrays, step after step; with inputs far from every set and signed zeros in the
+    consequents.  The last size is beyond the lean path (the general code on the views)."""
+    from rulebase.inference import forward_rows
+    from rulebase.skill import SkillArrays
+
+    K, p, q = shape
+    params = replace(RefineParams(), **kw)
+    rng = np.random.default_rng(K * 100 + p * 10 + q)
+    arrays = [rng.random((K, p)), 0.05 + rng.random((K, p)) * 0.3, rng.random((K, q)),
+              0.05 + rng.random((K, q)) * 0.3]
+    arrays[2][0, 0] = -0.0
+    ahc = FuzzyAHC(arrays, and_op, params)
+    assert ahc._lean == (K * p < 256)  # noqa: SLF001 (beyond: forward_rows' and actor's own)
+    ref = [a.copy() for a in arrays]
+    etrace = [np.zeros_like(a) for a in ref]
+    for step in range(30):
+        x = rng.random((1, p)) * (3.0 if step % 7 else 40.0) - (1.0 if step % 7 else 20.0)
+        f, feats, pred = ahc.forward(x)
+        g = forward_rows(SkillArrays(*ref), x, and_op)
+        for a, b in zip(f, g, strict=True):
+            assert (a is None and b is None) or a.tobytes() == b.tobytes()
+        p2, _ = ahc.predict(x)
+        assert p2 == pred
+        y = g.y[0]
+        yhat = np.clip(y + rng.normal(size=q) * 0.1, 0.0, 1.0)
+        rhat = float(rng.normal())
+        ahc.actor(x, f, yhat, y, 0.05, rhat)
+        _reference_actor(ref, and_op, params, x, g, yhat, y, 0.05, rhat, etrace)
+        for a, b in zip(ahc.arrays, ref, strict=True):
+            assert a.tobytes() == b.tobytes()
+        for a, b in zip(ahc.etrace, etrace, strict=True):
+            assert a.tobytes() == b.tobytes()
