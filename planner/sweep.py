@@ -44,6 +44,7 @@ from rulebase.constraints import Interval, check, validate
 from rulebase.skill import Skill
 
 from .ahc import RefineParams, RefineResult, bind_for_refine, refine, refine_steps
+from .lockstep import refine_lockstep
 
 __all__ = ["InlineExecutor", "PendingSweep", "SweepStats", "make_executor", "run_tests",
            "start_tests", "sweep_seeds"]
@@ -235,9 +236,11 @@ def _run_chunk(skill: Skill, env_factory: Callable[[], Any], indices: Sequence[i
             envs += [env_factory() for _ in indices[1:]]
             vec = _lockstep_env(envs)
         if vec is not None:
-            steps = [refine_steps(skill, e, seed=s, **kwargs)
+            steps = [refine_steps(skill, e, seed=s, **kwargs)  # the arguments checked
                      for e, s in zip(envs, seeds, strict=True)]
-            results = _run_lockstep(steps, vec)
+            results = refine_lockstep(skill, envs, vec, seeds, **kwargs)
+            if results is None:  # parameters the stacked loop does not cover
+                results = _run_lockstep(steps, vec)
         else:
             results = []
             for j, s in enumerate(seeds):
