@@ -54,7 +54,7 @@ from gymnasium import spaces
 from rulebase.sets import Variable
 from rulebase.types import FloatArray, clip
 
-from ._registry import ENV_IDS, register_envs
+from ._registry import ENV_IDS, VECTOR_ENTRY_POINTS, register_envs
 from .laser import (
     HALLWAY_STIMULI,
     ORBIT_STIMULI,
@@ -106,6 +106,20 @@ def as_observation(raw: FloatArray, low: np.ndarray, high: np.ndarray) -> np.nda
     obs = np.asarray(raw).astype(np.float32)
     clip(obs, low, high, out=obs)
     return obs
+
+
+class _RegisteredVectorEntryPoint:
+    """``RobotEnv.vector_entry_point`` read from the registry: the vector entry point of
+    the first class in the environment class's MRO whose entry point
+    (``"module:Class"``) :data:`ENV_IDS` registers, or None."""
+
+    def __get__(self, obj: Any, owner: type) -> str | None:
+        ids = {entry: env_id for env_id, entry in ENV_IDS.items()}
+        for c in owner.__mro__:
+            env_id = ids.get(f"{c.__module__}:{c.__qualname__}")
+            if env_id is not None:
+                return VECTOR_ENTRY_POINTS.get(env_id)
+        return None
 
 
 class RobotEnv(gymnasium.Env):
@@ -199,8 +213,10 @@ class RobotEnv(gymnasium.Env):
 
     _option_keys: ClassVar[frozenset[str]] = frozenset()
     #: The task's vector environment (:mod:`robot.vector_env`) as an entry point string, as
-    #: Gymnasium's registry names it; None: none.
-    vector_entry_point: ClassVar[str | None] = None
+    #: Gymnasium's registry names it: the one :data:`robot._registry.VECTOR_ENTRY_POINTS`
+    #: registers for the id of this class, or of its nearest registered base class
+    #: (:class:`_RegisteredVectorEntryPoint`); None: none.  A subclass may assign its own.
+    vector_entry_point: ClassVar[str | None] = _RegisteredVectorEntryPoint()  # type: ignore[assignment]
 
     @classmethod
     def lockstep(
@@ -470,8 +486,6 @@ class HallwayPassEnv(_HallwayBase):
         Passed to :func:`robot.world.hallway_world` (length, width, doors, ...).
     """
 
-    vector_entry_point = "robot.vector_env:HallwayPassVectorEnv"
-
     task = "hallway"
 
     def __init__(
@@ -511,8 +525,6 @@ class HallwayObstacleEnv(_HallwayBase):
     (``obstacle_distance, obstacle_heading``), so that both learned skills can run on it.
     ``**world`` goes to :func:`robot.world.hallway_obstacle_world`.
     """
-
-    vector_entry_point = "robot.vector_env:HallwayObstacleVectorEnv"
 
     task = "hallway-obstacle"
 
@@ -666,8 +678,6 @@ class CircleTravelEnv(_OrbitBase):
         Typical start distance from the edge (m).
     """
 
-    vector_entry_point = "robot.vector_env:CircleTravelVectorEnv"
-
     task = "circle"
 
     def __init__(
@@ -703,8 +713,6 @@ class EllipseTravelEnv(_OrbitBase):
 
     See :class:`CircleTravelEnv` for the other parameters.
     """
-
-    vector_entry_point = "robot.vector_env:EllipseTravelVectorEnv"
 
     task = "ellipse"
 

@@ -249,3 +249,26 @@ def test_from_envs_and_rows_refuse_what_does_not_fit() -> None:
     vec.reset_rows([0, 1], [0, 1], [None, None])
     with pytest.raises(ValueError, match="1 rows of 2 finite numbers"):
         vec.step_rows([1], [[0.0, math.nan]])
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_each_task_class_names_the_vector_entry_point_its_id_registers(env_id):
+    """``vector_entry_point`` is read from robot._registry (one string per id), also by a
+    subclass that does not register an id of its own."""
+    from gymnasium.envs.registration import load_env_creator
+
+    from robot._registry import ENV_IDS, VECTOR_ENTRY_POINTS
+
+    cls = load_env_creator(ENV_IDS[env_id])
+    assert cls.vector_entry_point == VECTOR_ENTRY_POINTS[env_id]
+    assert gymnasium.spec(env_id).vector_entry_point == cls.vector_entry_point
+    sub = type("Sub", (cls,), {})
+    assert sub.vector_entry_point == VECTOR_ENTRY_POINTS[env_id]
+    assert sub().vector_entry_point == VECTOR_ENTRY_POINTS[env_id]
+    assert type(cls.lockstep([cls(), cls()])).__name__ == VECTOR_ENTRY_POINTS[env_id].split(":")[1]
+
+
+def test_a_class_outside_the_registry_has_no_vector_entry_point():
+    from robot.envs import RobotEnv
+
+    assert RobotEnv.vector_entry_point is None
