@@ -14,7 +14,10 @@ or, when their environments offer a vector environment over themselves (the robo
 ``RobotEnv.lockstep``), together: each test is a generator of requests
 (:func:`~planner.ahc.refine_steps`), and every round resets the robots that asked for it
 and steps those that asked to step, in one call each.  A test's requests are answered with
-the values its own environment would give, so its result is the same bit for bit.
+the values its own environment would give, so its result is the same bit for bit.  Under
+the options :func:`planner.lockstep.refine_lockstep` covers (the experiments' critic over
+the SRUs and stimulus terms), the tests' AHC arithmetic is stacked too, one numpy pass over
+the chunk's tests for each step (the same values per test).
 
 Executors.  :func:`make_executor` gives a local process pool (the default), an in-process
 serial executor (``workers=0``), or a Dask cluster's executor when a scheduler address is
@@ -224,9 +227,11 @@ def _run_chunk(skill: Skill, env_factory: Callable[[], Any], indices: Sequence[i
 
     When the environments offer a vector environment over themselves (:func:`_lockstep_env`:
     the robot's tasks, :class:`robot.vector_env.RobotVectorEnv`), the tests are stepped
-    together through it (:func:`_run_lockstep`); otherwise one after the other by
-    :func:`~planner.ahc.refine`.  Either way test ``i`` gives the same result: its
-    requests (:func:`~planner.ahc.refine_steps`) are answered with the same values.
+    together through it, their AHCs stacked (:func:`planner.lockstep.refine_lockstep`) or,
+    for options that loop does not cover, one generator each (:func:`_run_lockstep`);
+    otherwise one after the other by :func:`~planner.ahc.refine`.  Either way test ``i``
+    gives the same result: its requests (:func:`~planner.ahc.refine_steps`) are answered
+    with the same values, and the stacked arithmetic computes each test's values.
     """
     first = env_factory()
     envs = [first]
