@@ -42,7 +42,8 @@ __all__ = ["HANDLED_PARAMS", "refine_lockstep"]
 log = logging.getLogger("planner.ahc")  # the messages of refine's trials
 
 #: The :class:`planner.ahc.RefineParams` fields this loop reads as :func:`planner.ahc.refine`
-#: does; a field beyond them (a new option) sends the tests to the generators.
+#: does; a field beyond them (a new option) set to other than its default sends the tests to
+#: the generators (at its default it must leave refine as it was).
 HANDLED_PARAMS = frozenset({
     "rate_response_mean", "rate_response_sigma", "rate_stimulus_mean", "rate_stimulus_sigma",
     "exploration", "gamma", "beta", "lam", "min_sigma", "max_step", "premise_step",
@@ -78,8 +79,9 @@ def refine_lockstep(skill: Skill, envs: Sequence[Any], vec: Any, seeds: Sequence
     :func:`planner.ahc.refine` gives.
     """
     params = RefineParams() if params is None else params
-    fields = {f.name for f in dataclasses.fields(params)}
-    if not fields <= HANDLED_PARAMS or type(params) is not RefineParams:
+    if type(params) is not RefineParams or any(
+            f.name not in HANDLED_PARAMS and getattr(params, f.name) != f.default
+            for f in dataclasses.fields(params)):  # an option this loop does not know, set
         return None
     if params.critic_tiles and not params.critic_terms:  # the tile critic
         return None

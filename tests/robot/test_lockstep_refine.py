@@ -98,6 +98,21 @@ def test_options_the_stacked_loop_does_not_cover_go_to_the_generators(params):
 
 def test_the_stacked_loop_knows_every_refine_option():
     """A new RefineParams field must be read by the stacked loop as refine reads it, then
-    named in HANDLED_PARAMS (until then its tests go to the generators)."""
+    named in HANDLED_PARAMS (until then, set to other than its default, its tests go to the
+    generators)."""
     assert {f.name for f in dataclasses.fields(RefineParams)} == HANDLED_PARAMS
     assert np.isfinite(EXP2.beta)
+
+
+def test_an_unknown_option_at_its_default_keeps_the_stacked_loop(monkeypatch):
+    """A field outside HANDLED_PARAMS at its default (which must leave refine as it was)
+    keeps the stacked loop; set otherwise, the tests go to the generators."""
+    import planner.lockstep as lockstep
+
+    envs = [BARE() for _ in range(2)]
+    seeds = sweep_seeds(0, 2)
+    kw = {"max_trials": 1, "options": OPTIONS, "max_steps": 50}
+    monkeypatch.setattr(lockstep, "HANDLED_PARAMS", HANDLED_PARAMS - {"exploration"})
+    assert refine_lockstep(SKILL, envs, _lockstep_env(envs), seeds, params=replace(
+        EXP2, exploration=RefineParams().exploration), **kw) is not None
+    assert refine_lockstep(SKILL, envs, _lockstep_env(envs), seeds, params=EXP2, **kw) is None
