@@ -106,6 +106,7 @@ _REFINE_CONSTRAINTS: dict[str, Any] = {
     "min_sigma": Interval(float, 0, None, closed="neither"),
     "max_step": Interval(float, 0, None, closed="neither", inf=True),
     "premise_step": Options("plain", "natural"),
+    "response_width_step": Options("plain", "natural"),
     "actor_trace": Interval(float, 0, 1),
     "critic_terms": Interval(int, 0, None),
     "critic_tiles": Interval(int, 0, None),
@@ -168,6 +169,15 @@ class RefineParams:
         ``sigma <- sigma - alpha (sigma^2 / 2) dE/dsigma``: a step is then a fraction of
         the set's own width, whatever the width (the plain step grows as ``1 / sigma``).
         Default ``"natural"``.
+    response_width_step : {"plain", "natural"}
+        How the consequent (response) sets' widths move.  In the network's centre-of-area
+        output ``y_o = sum_k w_k s_ko c_ko / sum_k w_k s_ko`` a width ``s_ko`` is its SRU's
+        weight, and ``dy_o/ds_ko = w_k (c_ko - y_o) / S_o`` does not shrink with ``s_ko``:
+        a plain step moves a narrow set's weight by many times itself.  ``"plain"`` (the
+        paper, and the default): ``s <- s - alpha dE/ds``.  ``"natural"``: the width's step
+        of ``premise_step="natural"``, ``s <- s - alpha (s^2 / 2) dE/ds``, a fraction of the
+        set's own width (``docs/readings/refinement.md`` section 18).  The consequent means
+        keep plain steps either way.
     actor_trace : float
         ``delta`` of an eligibility trace of the actor in the manner of Barto, Sutton and
         Anderson's ASE: ``E <- delta E + (1 - delta) g(t-1)`` with ``g`` the gradient of
@@ -267,6 +277,7 @@ class RefineParams:
     min_sigma: float = 1e-3
     max_step: float = 0.1
     premise_step: str = "natural"
+    response_width_step: str = "plain"
     actor_trace: float = 0.9
     critic_terms: int = 0
     critic_tiles: int = 6
@@ -285,7 +296,8 @@ class RefineParams:
         beta 0.1, lambda 0.1, plain gradient steps, no actor trace."""
         return cls(rate_response_mean=0.3, rate_response_sigma=0.3, rate_stimulus_mean=0.3,
                    rate_stimulus_sigma=0.3, exploration=0.1, gamma=0.95, beta=0.1, lam=0.1,
-                   max_step=math.inf, premise_step="plain", actor_trace=0.0, critic_terms=0,
+                   max_step=math.inf, premise_step="plain", response_width_step="plain",
+                   actor_trace=0.0, critic_terms=0,
                    critic_tiles=0, critic_tilings=8, clipped_reference=False,
                    noise_correlation=0.0,
                    punish_timeout=True, time_step=None, response_exploration=None,
@@ -592,6 +604,8 @@ class FuzzyAHC:
             ps2 = self.arrays[1] * self.arrays[1]
             g[0] = g[0] * ps2
             g[1] = g[1] * (0.5 * ps2)
+        if self.params.response_width_step == "natural":
+            g[3] = g[3] * (0.5 * self.arrays[3] * self.arrays[3])
         cap = self.params.max_step
         for i, (a, ga, rate) in enumerate(zip(self.arrays, g, self.rates, strict=True)):
             if rate:

@@ -48,6 +48,7 @@ def test_params_default_to_the_one_set_of_the_readings():
     assert (p.critic_terms, p.time_step, p.response_exploration) == (0, None, None)
     assert p.punish_timeout and p.greedy_first_trial
     assert p.beta_per_visit
+    assert p.response_width_step == "plain"
 
 
 @pytest.mark.parametrize("kw", [{"gamma": 1.5}, {"beta": -0.1}, {"lam": float("nan")},
@@ -58,7 +59,8 @@ def test_params_default_to_the_one_set_of_the_readings():
                                 {"response_exploration": (float("nan"),)},
                                 {"response_exploration": ()}, {"response_exploration": "10"},
                                 {"greedy_first_trial": "yes"}, {"greedy_first_trial": 1},
-                                {"beta_per_visit": 1}])
+                                {"beta_per_visit": 1}, {"response_width_step": "fisher"},
+                                {"response_width_step": None}])
 def test_params_reject_bad_values(kw):
     with pytest.raises(ValueError, match="expected"):
         RefineParams(**kw)
@@ -150,6 +152,7 @@ def test_paper_params_are_the_papers():
     assert (p.premise_step, p.actor_trace, p.max_step) == ("plain", 0.0, math.inf)
     assert (p.critic_terms, p.critic_tiles, p.noise_correlation) == (0, 0, 0.0)
     assert not p.clipped_reference and p.time_step is None
+    assert p.response_width_step == "plain"
     assert p != RefineParams()
 
 
@@ -162,6 +165,17 @@ def test_natural_premise_step_is_the_plain_one_times_the_inverse_fisher():
     np.testing.assert_allclose(moves[natural][1], 0.5 * s2 * moves[plain][1], atol=1e-15)
     np.testing.assert_allclose(moves[natural][2], moves[plain][2])  # consequents unchanged
     np.testing.assert_allclose(moves[natural][3], moves[plain][3])
+
+
+def test_natural_response_width_step_scales_only_the_consequent_widths():
+    plain = _one_rule_ahc(RefineParams.paper())
+    natural = _one_rule_ahc(_paper(response_width_step="natural"))
+    moves = {net: _actor_moves(net, rhat=0.5) for net in (plain, natural)}
+    s2 = 0.2**2  # every consequent width of _one_rule_ahc
+    assert np.abs(moves[plain][3]).max() > 0
+    np.testing.assert_allclose(moves[natural][3], 0.5 * s2 * moves[plain][3], rtol=1e-12)
+    for i in range(3):  # premises and consequent means as the plain step moves them
+        np.testing.assert_array_equal(moves[natural][i], moves[plain][i])
 
 
 def test_actor_trace_credits_earlier_steps():
