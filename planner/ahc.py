@@ -107,6 +107,7 @@ _REFINE_CONSTRAINTS: dict[str, Any] = {
     "max_step": Interval(float, 0, None, closed="neither", inf=True),
     "premise_step": Options("plain", "natural"),
     "response_width_step": Options("plain", "natural"),
+    "response_mean_step": Options("plain", "normalised"),
     "actor_trace": Interval(float, 0, 1),
     "critic_terms": Interval(int, 0, None),
     "critic_tiles": Interval(int, 0, None),
@@ -177,7 +178,19 @@ class RefineParams:
         paper, and the default): ``s <- s - alpha dE/ds``.  ``"natural"``: the width's step
         of ``premise_step="natural"``, ``s <- s - alpha (s^2 / 2) dE/ds``, a fraction of the
         set's own width (``docs/readings/refinement.md`` section 18).  The consequent means
-        keep plain steps either way.
+        keep plain steps either way (``response_mean_step``).
+    response_mean_step : {"plain", "normalised"}
+        How the consequent (response) sets' means move.  The output is linear in them,
+        ``y_o = sum_k h_ko c_ko`` with the shares ``h_ko = w_k s_ko / S_o`` (summing to 1),
+        so a plain step ``c_ko <- c_ko + alpha e_o h_ko`` moves the output at that state by
+        ``alpha e_o sum_k h_ko^2``: by ``alpha e_o`` where one SRU fires, by ``alpha e_o / K``
+        where ``K`` SRUs share the state equally.  ``"plain"`` (the paper, and the default).
+        ``"normalised"``: the step of each response is divided by ``sum_k h_ko^2`` at the
+        state where it is taken (normalised least mean squares, the Gauss-Newton step of a
+        layer the output is linear in), so one step moves the output there by
+        ``alpha e_o`` whatever the number of SRUs sharing it, as ``beta_per_visit`` does
+        for the critic (``docs/readings/refinement.md`` section 18).  With ``actor_trace``
+        each step's gradient is normalised before it enters the trace.
     actor_trace : float
         ``delta`` of an eligibility trace of the actor in the manner of Barto, Sutton and
         Anderson's ASE: ``E <- delta E + (1 - delta) g(t-1)`` with ``g`` the gradient of
@@ -278,6 +291,7 @@ class RefineParams:
     max_step: float = 0.1
     premise_step: str = "natural"
     response_width_step: str = "plain"
+    response_mean_step: str = "plain"
     actor_trace: float = 0.9
     critic_terms: int = 0
     critic_tiles: int = 6
@@ -297,7 +311,7 @@ class RefineParams:
         return cls(rate_response_mean=0.3, rate_response_sigma=0.3, rate_stimulus_mean=0.3,
                    rate_stimulus_sigma=0.3, exploration=0.1, gamma=0.95, beta=0.1, lam=0.1,
                    max_step=math.inf, premise_step="plain", response_width_step="plain",
-                   actor_trace=0.0, critic_terms=0,
+                   response_mean_step="plain", actor_trace=0.0, critic_terms=0,
                    critic_tiles=0, critic_tilings=8, clipped_reference=False,
                    noise_correlation=0.0,
                    punish_timeout=True, time_step=None, response_exploration=None,
@@ -593,6 +607,8 @@ class FuzzyAHC:
         z = (yhat - y) / sigma
         if delta > 0.0:
             g = gradients(SkillArrays(*self.arrays), x, -z[None, :], self.and_op, fwd)
+            if self.params.response_mean_step == "normalised":
+                g = self._normalised_means(g, fwd)
             for e, ga in zip(self.etrace, g, strict=True):
                 e *= delta
                 e += (1.0 - delta) * ga
@@ -600,6 +616,8 @@ class FuzzyAHC:
         else:
             g = list(gradients(SkillArrays(*self.arrays), x, -(rhat * z)[None, :], self.and_op,
                                fwd))
+            if self.params.response_mean_step == "normalised":
+                g = self._normalised_means(g, fwd)
         if self.params.premise_step == "natural":
             ps2 = self.arrays[1] * self.arrays[1]
             g[0] = g[0] * ps2
@@ -617,6 +635,16 @@ class FuzzyAHC:
                     np.maximum(a, self.floor, out=a)
                 elif i == 2 and self.params.clipped_reference:  # consequent means
                     clip(a, 0.0, 1.0, out=a)
+
+
+    def _normalised_means(self, g: Any, fwd: Forward) -> list[Any]:
+        """``g`` with the consequent means' gradient of each response divided by the sum of
+        the squared shares ``h_ko = w_k s_ko / S_o`` at the state of ``fwd``
+        (``response_mean_step="normalised"``)."""
+        h = fwd.weights[0][:, None] * self.arrays[3] / fwd.S[0][None, :]
+        g = list(g)
+        g[2] = g[2] / (h * h).sum(axis=0)
+        return g
 
 
 def refine(skill: Skill, env: Any, *, max_trials: int = 100, params: RefineParams | None = None,

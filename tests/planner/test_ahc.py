@@ -48,7 +48,7 @@ def test_params_default_to_the_one_set_of_the_readings():
     assert (p.critic_terms, p.time_step, p.response_exploration) == (0, None, None)
     assert p.punish_timeout and p.greedy_first_trial
     assert p.beta_per_visit
-    assert p.response_width_step == "plain"
+    assert p.response_width_step == "plain" and p.response_mean_step == "plain"
 
 
 @pytest.mark.parametrize("kw", [{"gamma": 1.5}, {"beta": -0.1}, {"lam": float("nan")},
@@ -60,7 +60,8 @@ def test_params_default_to_the_one_set_of_the_readings():
                                 {"response_exploration": ()}, {"response_exploration": "10"},
                                 {"greedy_first_trial": "yes"}, {"greedy_first_trial": 1},
                                 {"beta_per_visit": 1}, {"response_width_step": "fisher"},
-                                {"response_width_step": None}])
+                                {"response_width_step": None},
+                                {"response_mean_step": "natural"}])
 def test_params_reject_bad_values(kw):
     with pytest.raises(ValueError, match="expected"):
         RefineParams(**kw)
@@ -152,7 +153,7 @@ def test_paper_params_are_the_papers():
     assert (p.premise_step, p.actor_trace, p.max_step) == ("plain", 0.0, math.inf)
     assert (p.critic_terms, p.critic_tiles, p.noise_correlation) == (0, 0, 0.0)
     assert not p.clipped_reference and p.time_step is None
-    assert p.response_width_step == "plain"
+    assert p.response_width_step == "plain" and p.response_mean_step == "plain"
     assert p != RefineParams()
 
 
@@ -176,6 +177,37 @@ def test_natural_response_width_step_scales_only_the_consequent_widths():
     np.testing.assert_allclose(moves[natural][3], 0.5 * s2 * moves[plain][3], rtol=1e-12)
     for i in range(3):  # premises and consequent means as the plain step moves them
         np.testing.assert_array_equal(moves[natural][i], moves[plain][i])
+
+
+@pytest.mark.parametrize("delta", [0.0, 0.9])
+def test_normalised_response_mean_step_moves_the_output_by_rate_times_pseudo_error(delta):
+    """Normalised steps divide the consequent means' step by the sum of the squared shares,
+    so that the output at the state moves by ``rate * e`` (to first order: exactly, as the
+    output is linear in the means); the other arrays move as under plain steps."""
+    rate, rhat, sigma, dy = 0.01, 0.5, 0.05, 0.01
+    fields = {"rate_response_mean": rate, "actor_trace": delta}
+    plain = _one_rule_ahc(_paper(**fields))
+    normalised = _one_rule_ahc(_paper(response_mean_step="normalised", **fields))
+    x = np.array([[0.3]])
+    moves, outputs = {}, {}
+    for net in (plain, normalised):
+        f, _, _ = net.forward(x)
+        y = f.y[0].copy()
+        before = [a.copy() for a in net.arrays]
+        net.actor(x, f, y + dy, y, sigma, rhat)
+        moves[net] = [a - b for a, b in zip(net.arrays, before, strict=True)]
+        # the output at x with only the consequent means moved
+        moved = [before[0], before[1], net.arrays[2], before[3]]
+        outputs[net] = float(forward(moved, x, "min").y[0, 0] - y[0])
+        h = f.weights[0] * before[3][:, 0] / f.S[0, 0]  # the shares at x
+    norm = float((h * h).sum())
+    assert 0.0 < norm < 1.0  # three SRUs share the state
+    np.testing.assert_allclose(moves[normalised][2], moves[plain][2] / norm, rtol=1e-9)
+    e = rhat * dy / sigma * (1.0 - delta)  # the pseudo-error (its trace's part at a fresh trace)
+    assert outputs[normalised] == pytest.approx(rate * e, rel=1e-9)
+    assert outputs[plain] == pytest.approx(rate * e * norm, rel=1e-9)
+    for i in (0, 1, 3):
+        np.testing.assert_array_equal(moves[normalised][i], moves[plain][i])
 
 
 def test_actor_trace_credits_earlier_steps():
