@@ -61,8 +61,9 @@ of the literal reading at a bound), ``premise_step="natural"`` (steps a fraction
 width), ``critic_terms`` (the critic also sees the stimuli), ``critic_tiles`` (the critic
 linear in a tile coding of the stimuli), ``actor_trace`` (the ASE's eligibility trace),
 ``noise_correlation`` (temporally correlated exploration), ``max_step`` (a cap on each update),
-``time_step`` (gamma and the traces per second), ``greedy_first_trial`` and ``beta_per_visit``
-(the tile critic's ``beta`` per visit of a state).  The default :class:`RefineParams` takes
+``time_step`` (gamma and the traces per second), ``greedy_first_trial``, ``beta_per_visit``
+(the tile critic's ``beta`` per visit of a state), ``response_width_step`` and
+``response_mean_step`` (the consequent sets' steps scaled to their widths and shares).  The default :class:`RefineParams` takes
 several of them (the tile critic with ``beta`` per visit, the actor trace, the clipped
 reference, natural premise steps, correlated exploration of 0.3, steps capped, the greedy first
 trial) with the paper's rates; what each measured, and with which command, is in
