@@ -512,7 +512,9 @@ class FuzzyAHC:
         # the lean one-sample path (_fire, _lean_gradients) where forward_rows and gradients
         # take their general paths on (1, K, p) arrays: the same operations on the same
         # operands, on (K, p) arrays
-        self._lean = bool(shapes_ok and and_op in ("min", "product") and k0 >= 1
+        # the consequent steps of section 18 (response_*_step) only on the general path
+        plain = params.response_width_step == "plain" and params.response_mean_step == "plain"
+        self._lean = bool(shapes_ok and plain and and_op in ("min", "product") and k0 >= 1
                           and k0 * p0 < _LEAN_CELLS and k0 < _LEAN_CELLS)
         self._ar_p = np.arange(p0)
         self._ps, self._cm, self._cs = self.arrays[1], self.arrays[2], self.arrays[3]

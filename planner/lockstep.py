@@ -37,7 +37,7 @@ from rulebase.types import clip
 from .ahc import RefineParams, RefineResult, bind_for_refine, exploration_sigma
 from .binding import episode_outcome, seed_sequence
 
-__all__ = ["HANDLED_PARAMS", "refine_lockstep"]
+__all__ = ["DECLINED_PARAMS", "HANDLED_PARAMS", "refine_lockstep"]
 
 log = logging.getLogger("planner.ahc")  # the messages of refine's trials
 
@@ -50,6 +50,10 @@ HANDLED_PARAMS = frozenset({
     "actor_trace", "critic_terms", "critic_tiles", "critic_tilings", "clipped_reference",
     "noise_correlation", "punish_timeout", "time_step", "response_exploration",
     "greedy_first_trial", "beta_per_visit"})
+
+#: The fields this loop does not implement: set to other than their defaults, the tests go
+#: to the generators (the consequent steps of ``docs/readings/refinement.md`` section 18).
+DECLINED_PARAMS = frozenset({"response_width_step", "response_mean_step"})
 
 #: Sizes of FuzzyAHC's lean path (SRUs x stimuli, and SRUs, below it).
 _LEAN_CELLS = 256

@@ -13,7 +13,7 @@ import pytest
 from test_lockstep_sweep import BARE, SKILL, WRAPPED
 
 from planner import RefineParams, refine, run_tests, sweep_seeds
-from planner.lockstep import HANDLED_PARAMS, refine_lockstep
+from planner.lockstep import DECLINED_PARAMS, HANDLED_PARAMS, refine_lockstep
 from planner.sweep import _lockstep_env
 
 #: Experiment 2's reading (the critic over SRUs and stimulus terms, the actor trace), with
@@ -98,9 +98,10 @@ def test_options_the_stacked_loop_does_not_cover_go_to_the_generators(params):
 
 def test_the_stacked_loop_knows_every_refine_option():
     """A new RefineParams field must be read by the stacked loop as refine reads it, then
-    named in HANDLED_PARAMS (until then, set to other than its default, its tests go to the
-    generators)."""
-    assert {f.name for f in dataclasses.fields(RefineParams)} == HANDLED_PARAMS
+    named in HANDLED_PARAMS, or named in DECLINED_PARAMS (set to other than its default, its
+    tests go to the generators)."""
+    assert {f.name for f in dataclasses.fields(RefineParams)} == HANDLED_PARAMS | DECLINED_PARAMS
+    assert not HANDLED_PARAMS & DECLINED_PARAMS
     assert np.isfinite(EXP2.beta)
 
 
