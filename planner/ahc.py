@@ -63,18 +63,18 @@ linear in a tile coding of the stimuli), ``actor_trace`` (the ASE's eligibility 
 ``noise_correlation`` (temporally correlated exploration), ``max_step`` (a cap on each update),
 ``time_step`` (gamma and the traces per second), ``greedy_first_trial``, ``beta_per_visit``
 (the tile critic's ``beta`` per visit of a state), ``response_width_step`` and
-``response_mean_step`` (the consequent sets' steps scaled to their widths and shares).  The default :class:`RefineParams` takes
-several of them (the tile critic with ``beta`` per visit, the actor trace, the clipped
-reference, natural premise steps, correlated exploration of 0.3, steps capped, the greedy first
-trial) with the paper's rates; what each measured, and with which command, is in
-``docs/readings/refinement.md``.
+``response_mean_step`` (the consequent sets' steps scaled to their widths and shares).
+The default :class:`RefineParams` takes several of them (the tile critic with ``beta`` per
+visit, the actor trace, the clipped reference, natural premise steps, correlated exploration
+of 0.3, steps capped, the greedy first trial) with the paper's rates; what each measured,
+and with which command, is in ``docs/readings/refinement.md``.
 """
 
 from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Callable, Generator
+from collections.abc import Callable, Generator, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -754,6 +754,12 @@ class FuzzyAHC:
             g[1] = g[1] * (0.5 * ps2)
         if self.params.response_width_step == "natural":
             g[3] = g[3] * (0.5 * self.arrays[3] * self.arrays[3])
+        self._step_arrays(g)
+
+    def _step_arrays(self, g: Sequence[np.ndarray]) -> None:
+        """Each of the four arrays whose rate is not 0 moves by ``-rate * g`` (each step
+        capped at ``params.max_step``); widths are floored at ``params.min_sigma``, the
+        consequent means clipped to [0, 1] with ``clipped_reference``."""
         cap = self.params.max_step
         for i, (a, ga, rate) in enumerate(zip(self.arrays, g, self.rates, strict=True)):
             if rate:
@@ -787,19 +793,7 @@ class FuzzyAHC:
             ps2 *= 0.5
             g_ps *= ps2  # g[0] * ps2 and g[1] * (0.5 * ps2)
         if not all(self.rates):  # an array held: the loop of actor, which skips it
-            cap = self.params.max_step
-            for i, (a, ga, rate) in enumerate(zip(
-                    self.arrays, self._views(g, *self._ps.shape, self._cm.shape[1]),
-                    self.rates, strict=True)):
-                if rate:
-                    step = rate * ga
-                    if cap < math.inf:
-                        clip(step, -cap, cap, out=step)
-                    a -= step
-                    if i % 2:  # widths
-                        np.maximum(a, self.floor, out=a)
-                    elif i == 2 and self.params.clipped_reference:  # consequent means
-                        clip(a, 0.0, 1.0, out=a)
+            self._step_arrays(self._views(g, *self._ps.shape, self._cm.shape[1]))
             return
         step = self._rate_buf * g
         cap = self.params.max_step

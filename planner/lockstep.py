@@ -303,9 +303,9 @@ class _Lockstep:
                 self.SIG[j] = 0.0
         a = Yn * b.r_span
         a += b.r_low
-        clip(a, b._out_low, b._out_high, out=a)  # noqa: SLF001 (the binding's bounds)
+        clip(a, b._out_low, b._out_high, out=a)
         yhat = (a - b.r_low) / b.r_span
-        if b._placed:  # noqa: SLF001
+        if b._placed:
             self.A[idx] = a
         else:
             full = np.empty((len(rows), b.n_actions)) if b.default is None else np.tile(
@@ -316,7 +316,7 @@ class _Lockstep:
         if self.params.clipped_reference:
             r = Y * b.r_span
             r += b.r_low
-            clip(r, b._out_low, b._out_high, out=r)  # noqa: SLF001
+            clip(r, b._out_low, b._out_high, out=r)
             r -= b.r_low
             r /= b.r_span
             self.YREF[idx] = r
@@ -334,7 +334,7 @@ class _Lockstep:
         K, p, q = self.K, self.p, self.q
         params = self.params
         Psub = self.P[idx]
-        pm, ps, cm, cs = _views(Psub, K, p, q)
+        _pm, ps, cm, cs = _views(Psub, K, p, q)
         z = (self.YHAT[idx] - self.YREF[idx]) / self.SIG[idx][:, None]
         delta = params.actor_trace
         dY = -z if delta > 0.0 else -(rhat[:, None] * z)
@@ -428,7 +428,7 @@ class _Lockstep:
                 rows, self.A[idx].astype(self.dtype))
             R = len(rows)
             r = np.zeros(R)
-            ended, cont, cont_pos = [], [], []
+            cont, cont_pos = [], []
             dones = []
             for i, j in enumerate(rows):
                 self.n[j] += 1

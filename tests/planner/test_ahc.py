@@ -803,12 +803,12 @@ def test_the_lean_one_sample_path_equals_the_general_functions_bit_for_bit(and_o
               0.05 + rng.random((K, q)) * 0.3]
     arrays[2][0, 0] = -0.0
     ahc = FuzzyAHC(arrays, and_op, params)
-    assert ahc._lean == (K * p < 256)  # noqa: SLF001 (beyond: forward_rows' and actor's own)
+    assert ahc._lean == (K * p < 256)
     ref = [a.copy() for a in arrays]
     etrace = [np.zeros_like(a) for a in ref]
     for step in range(30):
         x = rng.random((1, p)) * (3.0 if step % 7 else 40.0) - (1.0 if step % 7 else 20.0)
-        f, feats, pred = ahc.forward(x)
+        f, _feats, pred = ahc.forward(x)
         g = forward_rows(SkillArrays(*ref), x, and_op)
         for a, b in zip(f, g, strict=True):
             assert (a is None and b is None) or a.tobytes() == b.tobytes()
