@@ -34,7 +34,9 @@ Readings of the paper taken here; each is a decision record in ``docs/readings/s
   largest ``Q(s', m)`` over the options applicable at ``s'``.  Epsilon-greedy choices, ties at
   random (seeded).
 - *Singular states* [5]: ``n(s)`` counts the failures charged to the last decision state (or,
-  with ``charge_steps=k``, to the last one whose option began ``k`` steps before); at
+  with ``charge_steps=k``, to the last one whose option began ``k`` steps before; with
+  ``charge_escape`` [11], to the latest one from whose recorded pose a replayed candidate
+  gets away); at
   ``n_accept`` a state becomes singular, once, if every learned skill taken in it has a
   negative ``Q(s, m)`` (``all_fail``; ``direct_fail``: a failure charged to ``(s, m)``).
 - *New SRUs* [6]: in a singular state without a new SRU the inner loop chooses among the
@@ -179,6 +181,8 @@ _SOS_CONSTRAINTS: dict[str, Any] = {
     "restart_at_singular": Boolean(),
     "confirm_greedy": Boolean(),
     "confirm_runs": Interval(int, 0, None),
+    "charge_escape": Interval(int, 0, None),
+    "escape_lookback": Interval(int, 1, None),
 }
 
 
@@ -293,6 +297,21 @@ class SOSParams:
         singular state still without a new SRU left to the learned skills); the test
         stops only if all ``k`` pass, else the trials go on and the check is made again
         after the next pass (:attr:`SOSResult.confirmations`).
+    charge_escape : int
+        0: a failure is charged as ``charge_steps`` says.  ``H > 0`` (a failure charged
+        where an action could still have saved the robot, docs/readings/synthesis.md
+        section 11): on a collision, the decisions of the trial that began at most
+        ``escape_lookback`` control steps before it are replayed, the latest first, from
+        the pose the robot had there (``env.reset`` with ``options["start_pose"]``, at rest,
+        with the trial's reset seed): each of S6's candidates in turn for one option's
+        execution, then the greedy policy of the values learned so far, without learning.
+        The failure is charged (``n(s)`` and the failure count of ``(s, m)``) to the state
+        and option of the latest decision from which some candidate then goes ``H`` control
+        steps without a failure (the trial's success counts as one); if none does, as
+        ``charge_steps`` says.  Timeouts are charged as ``charge_steps`` says.
+    escape_lookback : int
+        With ``charge_escape``: how many control steps before the collision the replayed
+        decisions may begin.  50.
     """
 
     alpha: float = 0.5
@@ -323,6 +342,8 @@ class SOSParams:
     restart_at_singular: bool = False
     confirm_greedy: bool = False
     confirm_runs: int = 0
+    charge_escape: int = 0
+    escape_lookback: int = 50
 
     def __post_init__(self) -> None:
         validate(self, _SOS_CONSTRAINTS, "SOSParams")
@@ -765,11 +786,13 @@ def _episode(mach: SOSMachine, st: _State | None, env: Any, reset_seed: int | No
              options: dict[str, Any] | None, max_steps: int | None,
              rng: np.random.Generator | None, learn: bool, q: FloatArray | None = None,
              new_srus: dict[int, int] | None = None, pending: set[int] | None = None,
-             q_new: FloatArray | None = None, explore: bool = True
+             q_new: FloatArray | None = None, explore: bool = True,
+             first: int | None = None
              ) -> tuple[str, int, list[str], list[int], set[int]]:
     """Run one episode; learn (update ``st``) if ``learn``, with epsilon-greedy choices if
-    also ``explore``.  Returns the outcome, steps, merged option sequence, decision states
-    and the states where the inner loop acted."""
+    also ``explore``; ``first``: the candidate the first decision takes (the replays of
+    ``charge_escape``).  Returns the outcome, steps, merged option sequence, decision
+    states and the states where the inner loop acted."""
     p = mach.params
     eps, eps_new = (p.epsilon, p.epsilon_new) if learn and explore else (0.0, 0.0)
     qt = st.q if st is not None else q
@@ -783,13 +806,17 @@ def _episode(mach: SOSMachine, st: _State | None, env: Any, reset_seed: int | No
     decisions: list[int] = []
     inner_here: set[int] = set()
     starts: list[tuple[int, int, int]] = []  # (step, state, option) of each decision
+    escape = st is not None and learn and p.charge_escape > 0
+    poses: list[tuple[float, ...]] = []  # the pose at each decision (charge_escape)
     last_option: int | None = None
     seg_cap = p.max_segment_steps
     seg_min = min(p.min_segment_steps, seg_cap)
     while True:
         # ---- decide (S3 outer, S8 inner) -------------------------------------------
-        inner = p.create_srus and s in pend
-        if inner:
+        inner = p.create_srus and s in pend and first is None
+        if first is not None:  # a replay of charge_escape: the candidate given
+            option, name, first = mach.new + 1 + first, "candidate", None
+        elif inner:
             A = qn.shape[1]
             a = _choose(qn[s], range(A), eps_new, rng,
                         first_ties=p.greedy_ties)
@@ -813,6 +840,8 @@ def _episode(mach: SOSMachine, st: _State | None, env: Any, reset_seed: int | No
                 st.switches.setdefault((last_option, m), []).append(float(qt[s, m]))
         decisions.append(s)
         starts.append((n, s, option))
+        if escape:
+            poses.append(tuple(float(v) for v in getattr(env, "unwrapped", env).pose))
         _merge(seq, name)
         if st is not None:
             st.visits[s, option] += 1
@@ -851,7 +880,11 @@ def _episode(mach: SOSMachine, st: _State | None, env: Any, reset_seed: int | No
             if failed:
                 # S5: charged to the last decision state (or the one charge_steps before)
                 cs, co = s, option
-                if p.charge_steps > 0:
+                saved = (_escapable(mach, st, env, reset_seed, options, starts, poses, n)
+                         if escape and outcome == "failure" else None)
+                if saved is not None:
+                    cs, co = saved
+                elif p.charge_steps > 0:
                     cs, co = starts[0][1], starts[0][2]
                     for n0, s0, o0 in reversed(starts):
                         if n - n0 >= p.charge_steps:
@@ -864,6 +897,29 @@ def _episode(mach: SOSMachine, st: _State | None, env: Any, reset_seed: int | No
             return outcome, n, seq, decisions, inner_here
         last_option = option if option < mach.new else None
         s = s2
+
+
+def _escapable(mach: SOSMachine, st: _State, env: Any, reset_seed: int | None,
+               options: dict[str, Any] | None, starts: list[tuple[int, int, int]],
+               poses: list[tuple[float, ...]], contact: int) -> tuple[int, int] | None:
+    """``charge_escape``: the (state, option) of the latest decision, begun at most
+    ``escape_lookback`` steps before the collision at step ``contact``, from whose pose some
+    candidate (one option's execution, then the greedy policy of ``st``'s values) goes
+    ``charge_escape`` steps without a failure; None if none does.  Replays only: nothing
+    is learned, and the episode they follow has ended (the environment is reset)."""
+    p = mach.params
+    for j in range(len(starts) - 1, -1, -1):
+        n0, s0, o0 = starts[j]
+        if contact - n0 > p.escape_lookback:
+            break
+        opts = {**(options or {}), "start_pose": poses[j]}
+        for a in range(mach.centres.shape[0]):
+            outcome = _episode(mach, None, env, reset_seed, opts, p.charge_escape, None,
+                               False, q=st.q, new_srus=st.new_srus, pending=set(),
+                               q_new=st.q_new, first=a)[0]
+            if outcome != "failure":
+                return s0, o0
+    return None
 
 
 def _new_skill(mach: SOSMachine, st: _State, name: str) -> Skill | None:
@@ -1030,6 +1086,10 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
     base = getattr(env, "unwrapped", env)
     if params.restart_at_singular and not (hasattr(type(base), "pose") or hasattr(base, "pose")):
         raise ValueError("restart_at_singular: expected an environment with a pose "
+                         "(env.unwrapped.pose) and a start_pose reset option, but "
+                         f"{type(env).__name__} has no pose")
+    if params.charge_escape and not (hasattr(type(base), "pose") or hasattr(base, "pose")):
+        raise ValueError("charge_escape: expected an environment with a pose "
                          "(env.unwrapped.pose) and a start_pose reset option, but "
                          f"{type(env).__name__} has no pose")
     for trial in range(1, max_trials + 1):

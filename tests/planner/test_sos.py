@@ -567,3 +567,54 @@ def test_restart_at_singular_puts_the_robot_back_in_s_new():
     plain = synthesize([EAST, NORTH], TrackEnv(), max_trials=90, seed=1, stop_at_success=False,
                        **KW)
     assert r.new_sru_trials[0] < plain.new_sru_trials[0]
+
+
+ESCAPE = {"create_srus": False, "charge_escape": 6, "escape_lookback": 20}
+
+
+def test_charge_escape_moves_the_charge_not_what_is_learned():
+    kw = {**KW, "max_trials": 12, "seed": 1, "stop_at_success": False}
+    env = PoseTrackEnv()
+    r = synthesize([EAST, NORTH], env, params=SOSParams(**ESCAPE), **kw)
+    plain = synthesize([EAST, NORTH], PoseTrackEnv(),
+                       params=SOSParams(create_srus=False), **kw)
+    # the replays neither learn nor draw from the trials' streams
+    assert r.outcomes == plain.outcomes and np.array_equal(r.q, plain.q)
+    fails = r.outcomes.count("failure") + r.outcomes.count("timeout")
+    assert fails > 0 and r.failures.sum() == plain.failures.sum() == fails
+    # the collisions were replayed from the trials' recorded poses, after the trial ended
+    replays = [s for s in env.starts if s is not None]
+    assert len(env.starts) == r.trials + len(replays) and replays
+    again = synthesize([EAST, NORTH], PoseTrackEnv(), params=SOSParams(**ESCAPE), **kw)
+    assert np.array_equal(again.failures, r.failures)
+
+
+def test_charge_escape_charges_a_state_a_candidate_gets_away_from():
+    # east alone leaves the track past its first corner (x = 2.4); every step is a decision;
+    # a replay is one step of a candidate, then east again, so from a decision at x a
+    # candidate going back west stays on the track about 1 + (2.475 - x) / 0.1 steps
+    kw = {**KW, "max_trials": 3, "seed": 0, "stop_at_success": False}
+    grid = {"state_grid": (("x", 32, -1.0, 7.0), ("y", 6, -1.0, 5.0)),
+            "applicable_firing": None, "min_segment_steps": 1, "max_segment_steps": 1}
+
+    def run(**p: Any):
+        r = synthesize([EAST], PoseTrackEnv(), params=SOSParams(create_srus=False, **grid, **p),
+                       **kw)
+        assert r.outcomes == ("failure",) * 3 and r.failures.sum() == 3
+        return r, sorted({int(r.states[i][5:].split(",")[0]) for i in np.flatnonzero(r.failures)})
+
+    plain, last = run()
+    assert last == [13]  # x in [2.25, 2.5): the last decision before leaving the track
+    short, xs = run(charge_escape=2, escape_lookback=30)  # the last decision still escapes
+    assert np.array_equal(short.failures, plain.failures)
+    _, xs = run(charge_escape=8, escape_lookback=30)
+    assert xs and max(xs) <= 11  # x < 1.75: 8 steps away from the contact
+    blind, _ = run(charge_escape=8, escape_lookback=2)  # no escape within 2 steps: as before
+    assert np.array_equal(blind.failures, plain.failures)
+
+
+def test_charge_escape_needs_a_pose():
+    with pytest.raises(ValueError, match="charge_escape: expected an environment with a pose"):
+        synthesize([EAST, NORTH], TrackEnv(), params=SOSParams(charge_escape=5), **KW)
+    with pytest.raises(ValueError, match="escape_lookback"):
+        SOSParams(escape_lookback=0)
