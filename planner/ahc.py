@@ -417,6 +417,31 @@ def exploration_sigma(p: float, k: float) -> float:
     return k / (1.0 + math.exp(z))
 
 
+def lean_firing(pm: np.ndarray, ps: np.ndarray, x: np.ndarray, min_and: bool, winners: bool
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
+    """The firing of SRUs with premise means ``pm`` and widths ``ps`` (..., K, p) at the
+    stimuli ``x`` (broadcast against them): ``z`` (the clipped standardised distances), the
+    log-weights ``L``, the weights ``W`` scaled by the largest (..., K) and, for the min AND
+    with ``winners``, the stimulus each SRU's weight comes from.  Each value the same
+    operations on the same operands as :func:`rulebase.inference.forward_rows` (the
+    reductions over the stimuli, the last axis); FuzzyAHC's lean path and
+    :mod:`planner.lockstep` take it."""
+    z = x - pm
+    z /= ps
+    clip(z, -Z_MAX, Z_MAX, out=z)  # np.clip's ufunc: maximum then minimum, NaN kept
+    z2 = z * z
+    if min_and:
+        win = z2.argmax(axis=-1) if winners else None
+        L = np.maximum.reduce(z2, axis=-1)
+    else:
+        win = None
+        L = np.add.reduce(z2, axis=-1)
+    np.negative(L, out=L)
+    W = L - L.max(axis=-1, keepdims=True)
+    np.exp(W, out=W)
+    return z, L, W, win
+
+
 def bind_for_refine(skill: Skill, env: Any) -> SkillBinding:
     """Bind ``skill`` to ``env`` as :func:`refine` and :func:`evaluate` need it.
 
@@ -554,20 +579,7 @@ class FuzzyAHC:
         general path (``_firing`` and ``_outputs``) on ``(1, K, p)`` arrays, here on
         ``(K, p)`` ones (the reductions over the stimuli are the same; the products with
         the consequents keep their (1, K) operands)."""
-        pm, ps = self.arrays[0], self._ps
-        z = x0 - pm
-        z /= ps
-        clip(z, -Z_MAX, Z_MAX, out=z)  # np.clip's ufunc: maximum then minimum, NaN kept
-        z2 = z * z
-        if self._min:
-            win = z2.argmax(axis=1) if outputs else None
-            L = np.maximum.reduce(z2, axis=1)
-        else:
-            win = None
-            L = np.add.reduce(z2, axis=1)
-        np.negative(L, out=L)
-        W = L - L.max()
-        np.exp(W, out=W)
+        z, L, W, win = lean_firing(self.arrays[0], self._ps, x0, self._min, outputs)
         W = W[None, :]
         L = L[None, :]
         z = z[None]

@@ -30,11 +30,10 @@ from typing import Any
 
 import numpy as np
 
-from rulebase.inference import Z_MAX
 from rulebase.skill import Skill
 from rulebase.types import clip
 
-from .ahc import RefineParams, RefineResult, bind_for_refine, exploration_sigma
+from .ahc import RefineParams, RefineResult, bind_for_refine, exploration_sigma, lean_firing
 from .binding import episode_outcome, seed_sequence
 
 __all__ = ["DECLINED_PARAMS", "HANDLED_PARAMS", "refine_lockstep"]
@@ -216,19 +215,7 @@ class _Lockstep:
     def _fire(self, idx: Any, x: np.ndarray, outputs: bool) -> tuple[Any, ...]:
         """FuzzyAHC._fire of the rows ``idx`` at ``x`` (R, p): z, W, winners, S, y."""
         pm, ps, cm, cs = _views(self.P[idx], self.K, self.p, self.q)
-        z = x[:, None, :] - pm
-        z /= ps
-        clip(z, -Z_MAX, Z_MAX, out=z)
-        z2 = z * z
-        if self.min:
-            win = z2.argmax(axis=2) if outputs else None
-            L = np.maximum.reduce(z2, axis=2)
-        else:
-            win = None
-            L = np.add.reduce(z2, axis=2)
-        np.negative(L, out=L)
-        W = L - L.max(axis=1, keepdims=True)
-        np.exp(W, out=W)
+        z, _L, W, win = lean_firing(pm, ps, x[:, None, :], self.min, outputs)
         if not outputs:
             return z, W, None, None, None
         W3 = W[:, None, :]
