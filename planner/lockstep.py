@@ -11,7 +11,7 @@ tests that take it.  Every row's values are the same operations on the same oper
 same per element, each reduction runs over the same axis of one row (a sample's
 stimuli, SRUs, responses), and each product with the consequents or the critic is numpy's
 stacked matmul, which computes one row as the two-dimensional product does
-(``tests/planner/test_lockstep.py`` checks the results against :func:`planner.ahc.refine`
+(``tests/robot/test_lockstep_refine.py`` checks the results against :func:`planner.ahc.refine`
 bit for bit).  Each test keeps its own random streams, trial counter and robot.
 
 It covers the critic over the SRUs (and stimulus terms) of the experiments' parameters;
