@@ -33,14 +33,7 @@ import numpy as np
 from rulebase.skill import Skill
 from rulebase.types import clip
 
-from .ahc import (
-    _LEAN_CELLS,
-    RefineParams,
-    RefineResult,
-    bind_for_refine,
-    exploration_sigma,
-    lean_firing,
-)
+from .ahc import RefineParams, RefineResult, bind_for_refine, exploration_sigma, lean_firing
 from .binding import episode_outcome, seed_sequence
 
 __all__ = ["DECLINED_PARAMS", "HANDLED_PARAMS", "refine_lockstep"]
@@ -61,6 +54,8 @@ HANDLED_PARAMS = frozenset({
 #: to the generators (the consequent steps of ``docs/readings/refinement.md`` section 18).
 DECLINED_PARAMS = frozenset({"response_width_step", "response_mean_step"})
 
+#: Sizes of FuzzyAHC's lean path (SRUs x stimuli, and SRUs, below it).
+_LEAN_CELLS = 256
 
 
 def _views(buf: np.ndarray, k: int, p: int, q: int) -> list[np.ndarray]:
