@@ -98,7 +98,7 @@ log = logging.getLogger(__name__)
 #: :func:`rulebase.network.gradients` take their general paths on one sample, which
 #: :class:`FuzzyAHC`'s lean path repeats on 2-D arrays (their thresholds for the paths by
 #: stimulus and by column; tests/planner/test_ahc.py checks the lean path against both).
-_LEAN_CELLS = 256
+LEAN_CELLS = 256
 
 #: The declared constraint of each RefineParams field (:func:`rulebase.constraints.validate`).
 _REFINE_CONSTRAINTS: dict[str, Any] = {
@@ -540,7 +540,7 @@ class FuzzyAHC:
         # the consequent steps of section 18 (response_*_step) only on the general path
         plain = params.response_width_step == "plain" and params.response_mean_step == "plain"
         self._lean = bool(shapes_ok and plain and and_op in ("min", "product") and k0 >= 1
-                          and k0 * p0 < _LEAN_CELLS and k0 < _LEAN_CELLS)
+                          and k0 * p0 < LEAN_CELLS and k0 < LEAN_CELLS)
         self._ar_p = np.arange(p0)
         self._ps, self._cm, self._cs = self.arrays[1], self.arrays[2], self.arrays[3]
         self.params = params

@@ -33,7 +33,14 @@ import numpy as np
 from rulebase.skill import Skill
 from rulebase.types import clip
 
-from .ahc import RefineParams, RefineResult, bind_for_refine, exploration_sigma, lean_firing
+from .ahc import (
+    LEAN_CELLS,
+    RefineParams,
+    RefineResult,
+    bind_for_refine,
+    exploration_sigma,
+    lean_firing,
+)
 from .binding import episode_outcome, seed_sequence
 
 __all__ = ["DECLINED_PARAMS", "HANDLED_PARAMS", "refine_lockstep"]
@@ -53,10 +60,6 @@ HANDLED_PARAMS = frozenset({
 #: The fields this loop does not implement: set to other than their defaults, the tests go
 #: to the generators (the consequent steps of ``docs/readings/refinement.md`` section 18).
 DECLINED_PARAMS = frozenset({"response_width_step", "response_mean_step"})
-
-#: Sizes of FuzzyAHC's lean path (SRUs x stimuli, and SRUs, below it).
-_LEAN_CELLS = 256
-
 
 def _views(buf: np.ndarray, k: int, p: int, q: int) -> list[np.ndarray]:
     """``[pm, ps, cm, cs]`` of every row of ``buf`` (B, K (2p + 2q)), laid out
@@ -109,7 +112,7 @@ def refine_lockstep(skill: Skill, envs: Sequence[Any], vec: Any, seeds: Sequence
         return None
     arrays = [np.asarray(a, dtype=np.float64) for a in binding.to_normalised(skill.arrays())]
     K, p = arrays[0].shape
-    if not (K * p < _LEAN_CELLS and K < _LEAN_CELLS):
+    if not (K * p < LEAN_CELLS and K < LEAN_CELLS):
         return None
     return _Lockstep(skill, binding, arrays, params, rates, seeds, vec, options, max_trials,
                      max_steps, callback, dtypes.pop()).run()

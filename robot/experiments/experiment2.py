@@ -35,7 +35,7 @@ Readings of the paper taken here (docs/readings/experiment2.md):
 - every trial of a refinement or verification test starts from a random pose drawn from the
   trial's seed (the environments' default), not from one fixed pose;
 - the AHC's parameters are :func:`default_refine_params`: not experiment 1's (this one has
-  an actor trace of 0.9, explores both responses at the paper's 0.1 with white noise, and
+  an actor trace, explores both responses with white noise at the paper's exploration, and
   caps no update);
 - the threshold table counts the greedy one-to-one candidates of the two refined skills
   before verification, at every 0.01 from the highest ``S_rule`` down to 0 and at the

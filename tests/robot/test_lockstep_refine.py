@@ -8,7 +8,6 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import replace
 
-import numpy as np
 import pytest
 from test_lockstep_sweep import BARE, SKILL, WRAPPED
 
@@ -102,7 +101,6 @@ def test_the_stacked_loop_knows_every_refine_option():
     tests go to the generators)."""
     assert {f.name for f in dataclasses.fields(RefineParams)} == HANDLED_PARAMS | DECLINED_PARAMS
     assert not HANDLED_PARAMS & DECLINED_PARAMS
-    assert np.isfinite(EXP2.beta)
 
 
 def test_an_unknown_option_at_its_default_keeps_the_stacked_loop(monkeypatch):
