@@ -417,6 +417,26 @@ def exploration_sigma(p: float, k: float) -> float:
     return k / (1.0 + math.exp(z))
 
 
+def term_grid(n: int) -> tuple[np.ndarray, float]:
+    """The centres and width of the critic's ``n`` stimulus terms over [0, 1]
+    (``RefineParams.critic_terms``): evenly spaced, one at 0.5 when ``n == 1``."""
+    centres = np.linspace(0.0, 1.0, n) if n > 1 else np.full(n, 0.5)
+    return centres, (1.0 / (n - 1) if n > 1 else 1.0)
+
+
+def stimulus_terms(x: np.ndarray, centres: np.ndarray, width: float) -> np.ndarray:
+    """The critic's stimulus terms of ``x`` (..., p): shape (..., p, n), Gaussian terms
+    ``exp(-min(((x - c) / width)^2, 700))`` normalised over the ``n`` terms of each stimulus."""
+    z = x[..., None] - centres
+    z /= width
+    np.multiply(z, z, out=z)
+    np.minimum(z, 700.0, out=z)
+    np.negative(z, out=z)
+    np.exp(z, out=z)
+    z /= np.add.reduce(z, axis=-1, keepdims=True)
+    return z
+
+
 def lean_firing(pm: np.ndarray, ps: np.ndarray, x: np.ndarray, min_and: bool, winners: bool
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
     """The firing of SRUs with premise means ``pm`` and widths ``ps`` (..., K, p) at the
@@ -549,8 +569,7 @@ class FuzzyAHC:
         self.floor = params.min_sigma
         k, n_stim = self.arrays[0].shape
         n = params.critic_terms
-        self.centres = np.linspace(0.0, 1.0, n) if n > 1 else np.full(n, 0.5)
-        self.width = 1.0 / (n - 1) if n > 1 else 1.0
+        self.centres, self.width = term_grid(n)
         k += n_stim * n
         self.coder = None
         self.beta = params.beta  # the critic's rate on its weights
@@ -656,14 +675,7 @@ class FuzzyAHC:
             return self.coder.sparse(x[0])
         if not self.centres.size:
             return None
-        z = x[0][:, None] - self.centres[None, :]
-        z /= self.width
-        np.multiply(z, z, out=z)
-        np.minimum(z, 700.0, out=z)
-        np.negative(z, out=z)
-        np.exp(z, out=z)  # exp(-min(z^2, 700))
-        z /= np.add.reduce(z, axis=1, keepdims=True)
-        return z
+        return stimulus_terms(x[0], self.centres, self.width)
 
     def _features(self, x: np.ndarray, w: np.ndarray, terms: Any) -> Any:
         """The critic's features at ``x`` from the firing weights ``w`` (K,) there."""

@@ -40,6 +40,8 @@ from .ahc import (
     bind_for_refine,
     exploration_sigma,
     lean_firing,
+    stimulus_terms,
+    term_grid,
 )
 from .binding import episode_outcome, seed_sequence
 
@@ -143,8 +145,7 @@ class _Lockstep:
         for r, rate in zip(_views(self.rate[None, :], K, p, q), rates, strict=True):
             r[...] = rate
         n = params.critic_terms
-        self.centres = np.linspace(0.0, 1.0, n) if n > 1 else np.full(n, 0.5)
-        self.width = 1.0 / (n - 1) if n > 1 else 1.0
+        self.centres, self.width = term_grid(n)
         self.F = K + p * n
         self.v = np.zeros((B, self.F))
         self.xbar = np.zeros((B, self.F))
@@ -206,14 +207,7 @@ class _Lockstep:
         """FuzzyAHC._terms of each row of ``x`` (R, p): (R, p, n), or None."""
         if not self.centres.size:
             return None
-        z = x[:, :, None] - self.centres
-        z /= self.width
-        np.multiply(z, z, out=z)
-        np.minimum(z, 700.0, out=z)
-        np.negative(z, out=z)
-        np.exp(z, out=z)
-        z /= np.add.reduce(z, axis=2, keepdims=True)
-        return z
+        return stimulus_terms(x, self.centres, self.width)
 
     def _fire(self, idx: Any, x: np.ndarray, outputs: bool) -> tuple[Any, ...]:
         """FuzzyAHC._fire of the rows ``idx`` at ``x`` (R, p): z, W, winners, S, y."""
