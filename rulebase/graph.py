@@ -40,11 +40,14 @@ Edges:
   ``rbt_level`` (int; resolution control, the level of the merged SRU) or ``threshold``
   and ``similarity`` (floats; common SRUs, the S_rule threshold of the search and the
   pair's S_rule).
-State nodes (a state of the SOS planner that is not an SRU, e.g. a grid cell), id = the
-state's id: ``kind="state"``, ``name`` (str, the id).
-
 - ``kind="transition"``, any node -> any node, ``q`` (float) and optional scalar
   attributes: the Q-values that the SOS planner learns (e.g. state SRU -> skill).
+
+State nodes (a state of the SOS planner that is not an SRU, e.g. a grid cell), id = the
+state's id: ``kind="state"``, ``name`` (str, the id), and further scalar attributes
+(:meth:`SkillGraph.with_states`; the planner's are listed in :mod:`planner.sos`: the row of
+the state in its Q-table, a grid cell's bounds per stimulus, its failure count).  SRU nodes
+that serve as the planner's states carry the same scalar attributes beside their SRU.
 
 Examples
 --------
@@ -321,6 +324,53 @@ class SkillGraph:
             data.update(kind="transition", q=float(qv))
             H.add_edge(u, v, **data)
         return SkillGraph(H)
+
+    def with_states(self, states: Iterable[tuple[Any, Mapping[str, Any]]]) -> SkillGraph:
+        """A new graph with planner states added, or their scalar attributes set.
+
+        Parameters
+        ----------
+        states : iterable of (node id, attrs)
+            An id not in the graph becomes a ``state`` node (``kind="state"``, ``name`` = the
+            id) with ``attrs``; an existing ``state`` or ``sru`` node gets ``attrs`` set
+            (values replaced, other attributes kept).  ``attrs`` maps names to scalars
+            (str, int, float, bool).
+
+        Raises ``ValueError`` for a skill node's id, and for an attribute that a node keeps
+        for itself (``kind``, ``name``, and an SRU node's ``origin``, ``sru``, ``premise``,
+        ``consequent``); ``TypeError`` for a value that is not a scalar.
+        """
+        H = self.to_networkx()
+        for item in states:
+            if len(item) != 2:
+                raise ValueError(
+                    f"with_states: expected (node id, attrs) pairs, but got {item!r}"
+                )
+            n, attrs = item
+            data = {k: _scalar(v, f"state node {n!r} attribute {k!r}")
+                    for k, v in dict(attrs).items()}
+            kind = H.nodes[n]["kind"] if n in H else "state"
+            reserved = _SRU_KEYS if kind == "sru" else frozenset({"kind", "name"})
+            if kind == "skill":
+                raise ValueError(
+                    f"with_states: expected a state or SRU node id, but {n!r} is a skill"
+                )
+            clash = sorted(reserved & set(data))
+            if clash:
+                raise ValueError(
+                    f"with_states: state node {n!r}: expected attribute names other than "
+                    f"{sorted(reserved)}, but got {clash}"
+                )
+            if n in H:
+                H.nodes[n].update(data)
+            else:
+                H.add_node(n, kind="state", name=str(n), **data)
+        return SkillGraph(H)
+
+    def states(self) -> tuple[str, ...]:
+        """Ids of the ``state`` nodes, in the order they were added (SRU states not
+        included: they are in :meth:`pool`)."""
+        return tuple(n for n, d in self.graph.nodes(data=True) if d["kind"] == "state")
 
     def to_networkx(self) -> nx.DiGraph:
         """A mutable copy of the underlying graph."""

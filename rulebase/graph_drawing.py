@@ -3,6 +3,8 @@
 :func:`layout` places the nodes in rows: skills on top, the pool of SRUs in the middle,
 SRUs that only provenance reaches below; :func:`draw` draws them on an axes and
 :func:`to_png` renders a figure to PNG bytes (the graph's ``_repr_png_`` in Jupyter).
+:func:`draw_policy` draws the policy an SOS run learned over grid cells: the cells on their
+grid (:func:`grid_layout`), each with its greedy edge, and the new SRUs.
 matplotlib is imported only when something is drawn.
 """
 
@@ -15,7 +17,7 @@ from typing import Any, Protocol
 import networkx as nx
 import numpy as np
 
-__all__ = ["SkillGraphLike", "draw", "layout", "to_png"]
+__all__ = ["SkillGraphLike", "draw", "draw_policy", "grid_layout", "layout", "to_png"]
 
 
 class SkillGraphLike(Protocol):
@@ -207,6 +209,105 @@ def _fit_limits(ax: Any, pos: dict[str, tuple[float, float]], sizes: dict[str, i
     a = np.array(items, dtype=float)
     ax.set_xlim(*_span(a[:, 0], a[:, 2], a[:, 3], box.width))
     ax.set_ylim(*_span(a[:, 1], a[:, 4], a[:, 5], box.height))
+
+
+def _axis(values: dict[str, dict[str, float]], names: tuple[str, ...]) -> dict[str, int]:
+    """Per node, its place along one axis of the grid: the cell index of the first name,
+    blocks of it (one cell apart) for each index of the next name, and so on."""
+    place = {n: 0 for n in values}
+    block = 1
+    for name in names:
+        lows = sorted({d[name] for d in values.values()})
+        rank = {v: i for i, v in enumerate(lows)}
+        for n, d in values.items():
+            place[n] += block * rank[d[name]]
+        block *= len(lows) + 1
+    return place
+
+
+def grid_layout(graph: SkillGraphLike, x: tuple[str, ...] | str, y: tuple[str, ...] | str
+                ) -> dict[str, tuple[float, float]]:
+    """The state nodes on their grid: ``x`` and ``y`` name stimuli whose ``<name>_low``
+    attributes place a cell; with several names per axis, the first varies fastest and each
+    further one repeats the block of those before it (a gap of one cell between blocks).
+
+    Raises ``ValueError`` if a state node lacks one of the attributes.
+    """
+    xs = (x,) if isinstance(x, str) else tuple(x)
+    ys = (y,) if isinstance(y, str) else tuple(y)
+    G = graph.graph
+    states = {n: d for n, d in G.nodes(data=True) if d["kind"] == "state"}
+    if not states:
+        raise ValueError("grid_layout: expected a graph with state nodes, but it has none")
+    lows: dict[str, dict[str, float]] = {n: {} for n in states}
+    for n, d in states.items():
+        for name in (*xs, *ys):
+            if f"{name}_low" not in d:
+                raise ValueError(f"grid_layout: expected state node {n!r} to have "
+                                 f"{name + '_low'!r}, but it has {sorted(d)}")
+            lows[n][name] = d[f"{name}_low"]
+    px = _axis(lows, xs)
+    py = _axis(lows, ys)
+    return {n: (float(px[n]), float(py[n])) for n in states}
+
+
+def draw_policy(graph: SkillGraphLike, x: tuple[str, ...] | str, y: tuple[str, ...] | str,
+                ax: Any = None) -> Any:
+    """Draw a policy learned over grid cells and return the axes.
+
+    The state nodes with a greedy ``transition`` edge (``greedy=True``) are squares on their
+    grid (:func:`grid_layout`), coloured by the option that edge goes to; the other cells
+    are light grey dots.  The skills are squares in a row above the grid, each greedy edge a faint
+    line from its cell to its skill, the switches between skills (``role="switch"``) curved
+    arrows with their counts, and each new SRU a star on the cell it was born in
+    (``role="new_sru_state"``), with its name.
+    """
+    import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
+
+    if ax is None:
+        _, ax = plt.subplots(figsize=(9, 7))
+    G = graph.graph
+    cells = grid_layout(graph, x, y)
+    greedy = {u: v for u, v, d in G.edges(data=True)
+              if d["kind"] == "transition" and d.get("greedy") is True and u in cells}
+    skills = list(graph.skills())
+    colour = {s: f"C{i % 10}" for i, s in enumerate(skills)}
+    width = max((p[0] for p in cells.values()), default=0.0)
+    top = max((p[1] for p in cells.values()), default=0.0)
+    pos = {n: cells[n] for n in greedy}
+    for i, s in enumerate(skills):
+        pos[s] = ((i + 0.5) / len(skills) * width, top + 0.3 * top + 3.0)
+    lines = [(u, v) for u, v in greedy.items()]
+    nx.draw_networkx_edges(G, pos, edgelist=lines, ax=ax, arrows=False, width=0.5, alpha=0.25,
+                           edge_color=[colour.get(v, "0.5") for _, v in lines])
+    switches = [(u, v) for u, v, d in G.edges(data=True) if d.get("role") == "switch"]
+    nx.draw_networkx_edges(G, pos, edgelist=switches, ax=ax, arrows=True, width=1.2,
+                           connectionstyle="arc3,rad=0.3", edge_color="0.2", node_size=900)
+    nx.draw_networkx_edge_labels(G, pos, edge_labels={(u, v): G.edges[u, v].get("count", "")
+                                                      for u, v in switches},
+                                 ax=ax, font_size=7, connectionstyle="arc3,rad=0.3")
+    ax.scatter([p[0] for p in cells.values()], [p[1] for p in cells.values()], s=4,
+               marker="s", color="0.88", zorder=0)  # every cell, for the grid's shape
+    nx.draw_networkx_nodes(G, pos, nodelist=list(greedy), ax=ax, node_shape="s", node_size=40,
+                           node_color=[colour.get(v, "0.5") for v in greedy.values()])
+    nx.draw_networkx_nodes(G, pos, nodelist=skills, ax=ax, node_shape="s", node_size=900,
+                           node_color=[colour[s] for s in skills])
+    nx.draw_networkx_labels(G, pos, labels={s: s for s in skills}, ax=ax, font_size=8)
+    born = [(u, v) for u, v, d in G.edges(data=True)
+            if d.get("role") == "new_sru_state" and v in cells]
+    for u, v in born:
+        cx, cy = cells[v]
+        ax.plot([cx], [cy], marker="*", markersize=14, color="k", zorder=5)
+        ax.annotate(G.nodes[u]["name"], (cx, cy), xytext=(4, 4), textcoords="offset points",
+                    fontsize=7)
+    names = lambda v: " x ".join((v,) if isinstance(v, str) else v)  # noqa: E731
+    ax.set_title(f"greedy option of {len(greedy)} cells (x: {names(x)}, y: {names(y)}), "
+                 f"{len(born)} new SRUs (stars)", fontsize=9)
+    ax.legend(handles=[Line2D([], [], marker="s", ls="", color=colour[s], label=s)
+                       for s in skills], fontsize=7, loc="lower right")
+    ax.set_axis_off()
+    return ax
 
 
 def to_png(graph: SkillGraphLike) -> bytes:

@@ -209,6 +209,63 @@ def test_transitions_are_sanitised_and_checked():
         g.with_transitions([("circle/r0", "ellipse")])
 
 
+def test_states_are_nodes_with_scalar_attributes_that_survive_both_exports(tmp_path):
+    g = two_skill_graph()
+    before = graph_data(g.graph)
+    h = g.with_states([("grid/0,1", {"state_index": np.int64(0), "x_low": 0.1 + 0.2}),
+                       ("circle/r0", {"state_index": 1, "singular": True})])
+    assert graph_data(g.graph) == before  # the input is left as it was
+    assert h.states() == ("grid/0,1",)
+    assert h.graph.nodes["grid/0,1"] == {"kind": "state", "name": "grid/0,1", "state_index": 0,
+                                         "x_low": 0.30000000000000004}
+    d = h.graph.nodes["circle/r0"]
+    assert d["singular"] is True and d["sru"] == g.sru("circle/r0")  # the SRU kept
+    h = h.with_states([("grid/0,1", {"state_index": 7})]).with_transitions(
+        [("grid/0,1", "circle", -2.5, {"role": "policy", "greedy": True})])
+    assert h.graph.nodes["grid/0,1"]["state_index"] == 7 and h.graph.nodes["grid/0,1"]["x_low"]
+    h.to_graphml(tmp_path / "s.graphml")
+    assert SkillGraph.read_graphml(tmp_path / "s.graphml") == h
+    assert SkillGraph.from_node_link(h.to_node_link(tmp_path / "s.json")) == h
+    with pytest.raises(ValueError, match="is a skill"):
+        g.with_states([("circle", {"x": 1})])
+    with pytest.raises(ValueError, match=r"other than .*'origin'"):
+        g.with_states([("circle/r0", {"origin": "x"})])
+    with pytest.raises(ValueError, match=r"other than \['kind', 'name'\]"):
+        g.with_states([("grid/0", {"kind": "sru"})])
+    with pytest.raises(TypeError, match="str, int, float or bool"):
+        g.with_states([("grid/0", {"bounds": (0, 1)})])
+    with pytest.raises(ValueError, match=r"\(node id, attrs\) pairs"):
+        g.with_states([("grid/0",)])
+
+
+def test_a_policy_over_grid_cells_is_drawn_on_its_grid():
+    from matplotlib.figure import Figure
+
+    from rulebase.graph_drawing import draw_policy, grid_layout
+
+    g = SkillGraph.from_skills(labelled_skill(), replace(labelled_skill(), name="other"))
+    cells = [(f"grid/{i},{j},{k}", {"x_low": 0.5 * i, "y_low": -1.0 + j, "z_low": float(k)})
+             for i in range(3) for j in range(2) for k in range(2)]
+    g = g.with_states(cells).with_transitions([
+        ("grid/0,0,0", "wall_follow", 1.0, {"role": "policy", "greedy": True}),
+        ("grid/0,0,0", "other", 0.5, {"role": "policy", "greedy": False}),
+        ("grid/2,1,1", "other", -1.0, {"role": "policy", "greedy": True}),
+        ("wall_follow/a.1", "grid/2,1,1", 0.0, {"role": "new_sru_state"}),
+        ("wall_follow", "other", -0.5, {"role": "switch", "count": 3}),
+    ])
+    pos = grid_layout(g, x=("x", "z"), y="y")
+    # x: the cell of x, then blocks of 3 cells and a gap per z; y: the cell of y
+    assert pos["grid/0,0,0"] == (0.0, 0.0) and pos["grid/2,1,1"] == (2.0 + 4.0, 1.0)
+    assert pos["grid/1,0,1"] == (5.0, 0.0)
+    ax = Figure().add_subplot()
+    assert draw_policy(g, x=("x", "z"), y="y", ax=ax) is ax
+    assert "greedy option of 2 cells" in ax.get_title() and "1 new SRUs" in ax.get_title()
+    with pytest.raises(ValueError, match="'w_low'"):
+        grid_layout(g, x="w", y="y")
+    with pytest.raises(ValueError, match="with state nodes, but it has none"):
+        grid_layout(two_skill_graph(), x="x", y="y")
+
+
 def test_shared_srus_after_merging():
     g = two_skill_graph()
     shared = g.shared_srus("circle", "ellipse")
