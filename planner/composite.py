@@ -57,6 +57,7 @@ from rulebase.files import check_output, write_text
 from rulebase.formats import json as skill_json
 from rulebase.formats import rules as skill_rules
 from rulebase.graph import SkillGraph
+from rulebase.sets import Variable
 from rulebase.skill import Skill
 from rulebase.types import FloatArray
 
@@ -146,7 +147,7 @@ class CompositeSkill:
         passing trial started with (:attr:`~planner.sos.SOSResult.q_pass`; the new SRUs'
         option keeps its final value), the policy that passed.
         """
-        from .sos import NEW_OPTION
+        from .sos import policy_rows
 
         if values not in ("final", "pass"):
             raise ValueError(f"values: expected 'final' or 'pass', but got {values!r}")
@@ -158,18 +159,11 @@ class CompositeSkill:
             q = result.q_pass.copy()
             q[:, -1] = result.q[:, -1]
 
-        opts = [o for o in result.options if o != NEW_OPTION]
         new = result.new_skill
-        names = [*opts] if new is None else [*opts, new.name]
-        n_opt = len(result.options)
-        policy: dict[str, dict[str, float]] = {}
-        for s, node in enumerate(result.states):
-            row = {names[o]: float(q[s, o]) for o in range(len(opts))
-                   if result.visits[s, o] > 0}
-            if new is not None and s in result.new_states:
-                row[new.name] = float(q[s, n_opt - 1])
-            if row:
-                policy[node] = row
+        names = result.option_nodes()
+        rows = policy_rows(result.states, result.options, q, result.visits, result.new_states)
+        policy = {result.states[s]: {names[o]: float(q[s, o]) for o in opts}
+                  for s, opts in rows.items()}
         new_states = {} if new is None else {
             sru.name: result.states[s] for sru, s in zip(new.srus, result.new_states, strict=True)}
         p = result.params
@@ -289,31 +283,31 @@ class CompositeSkill:
         return outcome, n, tuple(pol.decisions)
 
     # ------------------------------------------------------------------ the graph
-    def graph(self) -> SkillGraph:
-        """The skill graph: the skills (and new SRUs), a skill node per state, and
-        ``transition`` edges state -> option (``q``, ``greedy``) and new SRU -> its state.
+    def graph(self, stimuli: Sequence[Variable] | None = None) -> SkillGraph:
+        """The skill graph of the synthesized skill (:func:`planner.sos.policy_graph`, as
+        :attr:`planner.sos.SOSResult.graph` of the run it came from, without the run's
+        counts): the skills and the new skill, the states as nodes (grid cells as ``state``
+        nodes with their bounds, or the skills' SRU nodes), ``transition`` edges state ->
+        option (``q``, ``role="policy"``, ``greedy``) and new SRU -> its state.
 
-        Grid cells are ``state`` nodes; with SRU states the SRU nodes are the states.
+        ``stimuli``: the variables whose ranges bound the grid's entries without bounds
+        (default: the new skill's stimuli, which are the environment's, else the skills').
         """
-        g = SkillGraph.from_skills(*self.skills)
-        if self.new_skill is not None:
-            g = g.add_skill(self.new_skill)
-        H = g.to_networkx()
-        for s in self.policy:
-            if s not in H:
-                H.add_node(s, kind="state", name=s)
-        g = SkillGraph(H)
-        greedy = self.greedy()
-        edges: list[tuple[Any, ...]] = []
-        for s, row in self.policy.items():
-            for o, q in row.items():
-                edges.append((s, o, q, {"role": "policy", "greedy": greedy.get(s) == o}))
-        if self.new_skill is not None:
-            for sru, s in self.new_states.items():
-                node = f"{self.new_skill.name}/{sru}"
-                if s in g.graph:
-                    edges.append((node, s, 0.0, {"role": "new_sru_state"}))
-        return g.with_transitions(edges)
+        from .sos import SOSMachine, policy_graph, state_nodes
+
+        if stimuli is None:
+            stimuli = [] if self.new_skill is None else list(self.new_skill.stimuli)
+            stimuli += [v for sk in self.skills for v in sk.stimuli]
+        # the states in the machine's order: the rows of its Q-table
+        states = (SOSMachine.pool_states(SkillGraph.from_skills(*self.skills))
+                  if self.state_grid is None else self.state_ids())
+        base = SkillGraph.from_skills(*self.skills).with_states(
+            state_nodes(states, self.state_grid, stimuli))
+        opts = self.options
+        rows = {s: {o: (row[o], {}) for o in sorted(row, key=opts.index)}
+                for s, row in self.policy.items()}
+        born = {sru: (s, {}) for sru, s in self.new_states.items()}
+        return policy_graph(base, rows, self.new_skill, born)
 
     # ------------------------------------------------------------------ text
     def to_text(self) -> str:

@@ -20,6 +20,12 @@ Readings of the paper taken here; each is a decision record in ``docs/readings/s
   order.  Given a :class:`rulebase.SkillGraph`, a common SRU is one state owned by both skills.
   ``SOSParams.state_grid`` takes the cells of a uniform grid instead (the paper's Fig. 9;
   cell ids ``"grid/i,j,..."``), which no skill owns.
+- *The skill graph* [12]: the machine learns over a :class:`rulebase.SkillGraph`: its states
+  are nodes of it (the SRU nodes, or the grid's cells added as ``state`` nodes with their
+  bounds, :func:`state_nodes`), each with ``state_index``, its row of the Q-table; its
+  options are the graph's skill nodes, then the new skill.  The arithmetic runs on arrays;
+  :attr:`SOSResult.graph` is the graph with the learned values on its edges
+  (:func:`policy_graph`), from which :meth:`SOSResult.values_from_graph` reads ``Q`` back.
 - *I(m)* [2]: ``s`` is in ``I(m)`` when ``m`` owns the winner SRU or its own strongest SRU
   fires at least ``SOSParams.applicable_firing`` at the observation (None: the owner only; on
   a grid, every skill).  The new skill is applicable in the states that have a new SRU.  The
@@ -61,7 +67,7 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from itertools import product
 from typing import Any
@@ -77,7 +83,7 @@ from rulebase.constraints import (
     check,
     validate,
 )
-from rulebase.graph import SkillGraph
+from rulebase.graph import SkillGraph, sru_node_id
 from rulebase.sets import Gaussian, Variable
 from rulebase.skill import SRU, Skill
 from rulebase.types import FloatArray, IntArray
@@ -92,7 +98,8 @@ from .binding import (
 )
 
 __all__ = ["NEW_OPTION", "PolicyRun", "SOSMachine", "SOSParams", "SOSResult",
-           "candidate_actions", "check_skills", "run_policy", "synthesize"]
+           "candidate_actions", "check_skills", "policy_graph", "policy_rows", "q_from_graph",
+           "run_policy", "state_nodes", "synthesize"]
 
 log = logging.getLogger(__name__)
 
@@ -462,11 +469,19 @@ class SOSResult:
         (the values whose greedy choices that trial made, outside exploration), None if no
         trial passed.
     graph : SkillGraph
-        The skills and the new skill, with ``transition`` edges: state SRU -> option
-        (``q = Q(s, m)``, attributes ``role="policy"``, ``visits``, ``greedy``) for every
-        option taken at least once, and skill -> skill (``q`` = mean ``Q(s', m')`` of the
-        switches observed, ``role="switch"``, ``count``) for every switch from one option
-        to another.
+        The graph learned over, with what was learned (:func:`policy_graph`): the skills
+        and the new skill; the states as nodes (the SRU nodes, or with ``state_grid`` the
+        cells as ``state`` nodes with ``<stimulus>_low``, ``<stimulus>_high``), each with
+        ``state_index`` (its row of :attr:`q`), ``failures`` (``n(s)``), ``singular``
+        (bool) and ``inner_trials`` (``n_new(s)``); ``transition`` edges state -> option
+        (``q = Q(s, m)``, ``role="policy"``, ``visits``, ``failures`` charged to ``(s, m)``,
+        ``greedy``: the first option of largest ``q``, :meth:`policy`) for every option
+        taken at least once in the state and the new SRUs' option in the states of
+        :attr:`new_states`; new SRU -> the state it was born in (``role="new_sru_state"``,
+        ``q = 0``, ``trial``, ``candidate``); skill -> skill (``q`` = mean ``Q(s', m')`` of
+        the switches observed, ``role="switch"``, ``count``) for every switch from one
+        learned skill to another.  ``Q_new`` stays in :attr:`q_new` (the candidates are not
+        nodes).
     """
 
     skills: tuple[Skill, ...]
@@ -519,17 +534,25 @@ class SOSResult:
                      if o == "success" and t not in skip), None)
 
     def policy(self) -> dict[str, str]:
-        """The greedy option per visited state: ``{state node id: option name}``."""
-        out = {}
-        n_opt = len(self.options)
-        for s, node in enumerate(self.states):
-            seen = self.visits[s, :n_opt] > 0
-            if s in self.new_states:
-                seen[-1] = True
-            if seen.any():
-                q = np.where(seen, self.q[s], -np.inf)
-                out[node] = self.options[int(np.argmax(q))]
-        return out
+        """The greedy option per visited state: ``{state node id: option name}`` (the
+        targets of the ``greedy`` edges of :attr:`graph`)."""
+        rows = policy_rows(self.states, self.options, self.q, self.visits, self.new_states)
+        return {self.states[s]: self.options[max(opts, key=lambda o: self.q[s, o])]
+                for s, opts in rows.items()}
+
+    def option_nodes(self) -> tuple[str, ...]:
+        """The options as node ids of :attr:`graph`: the skills' names, then the new skill's
+        (:data:`NEW_OPTION` when there is none)."""
+        if self.new_skill is None:
+            return self.options
+        return (*self.options[:-1], self.new_skill.name)
+
+    def values_from_graph(self, graph: SkillGraph | None = None) -> FloatArray:
+        """``Q(s, m)`` read back from the policy edges of ``graph`` (default :attr:`graph`;
+        e.g. one read from its GraphML file): equal to :attr:`q`
+        (:func:`q_from_graph`)."""
+        return q_from_graph(self.graph if graph is None else graph, self.option_nodes(),
+                            self.params.q_init)
 
     def figures(self) -> dict[str, Any]:
         """JSON-ready figures of the run."""
@@ -608,7 +631,12 @@ def _as_graph(skills: Any) -> SkillGraph:
 
 class SOSMachine:
     """Everything fixed during a synthesis: columns, states, options, candidates (also the
-    state space of a :class:`planner.composite.CompositeSkill`'s greedy runs)."""
+    state space of a :class:`planner.composite.CompositeSkill`'s greedy runs).
+
+    :attr:`graph` is the graph learned over: the given one with the states as nodes
+    (:func:`state_nodes`; the grid's cells added as ``state`` nodes), :attr:`states` their
+    node ids in the order of the Q-table's rows, :attr:`option_names` the graph's skills
+    in order, then :data:`NEW_OPTION`."""
 
     def __init__(self, graph: SkillGraph, env: Any, stimulus_names: Any,
                  params: SOSParams) -> None:
@@ -628,7 +656,7 @@ class SOSMachine:
         self.dtype = self.bindings[0].dtype
         # states: the pool of SRUs, each fired through its owners
         # the pool in skill order (a common SRU once, where its first owner has it)
-        pool = tuple(dict.fromkeys(s for n in names for s in graph.srus(n)))
+        pool = self.pool_states(graph)
         pos = {node: i for i, node in enumerate(pool)}
         self.slots = [np.array([pos[node] for node in graph.srus(n)], dtype=np.intp)
                       for n in names]
@@ -652,6 +680,8 @@ class SOSMachine:
             cells = list(product(*(range(int(b)) for b in self.grid_bins)))
             self.states = tuple("grid/" + ",".join(map(str, c)) for c in cells)
             self.owners = tuple(() for _ in cells)
+        # the states are nodes of the graph learned over, each with its row of the Q-table
+        self.graph = graph.with_states(state_nodes(self.states, self.grid, self.stimuli))
         self.n_states = len(self.states)
         self.n_pool = len(pool)
         self.n_skills = len(self.skills)
@@ -662,6 +692,12 @@ class SOSMachine:
         self.log_threshold = (None if params.applicable_firing is None
                               else (math.log(params.applicable_firing)
                                     if params.applicable_firing > 0 else -math.inf))
+
+    @staticmethod
+    def pool_states(graph: SkillGraph) -> tuple[str, ...]:
+        """The SRU states of ``graph``: its pool in skill order, a common SRU once, where
+        its first owner has it (the rows of the Q-table without ``state_grid``)."""
+        return tuple(dict.fromkeys(s for n in graph.skills() for s in graph.srus(n)))
 
     def observe(self, obs: Any) -> tuple[FloatArray, int, FloatArray]:
         """Stimuli ``x``, the state, and each skill's largest log firing."""
@@ -945,28 +981,169 @@ def _new_skill(mach: SOSMachine, st: _State, name: str) -> Skill | None:
     return Skill(name, mach.stimuli, mach.responses, tuple(srus))
 
 
-def _graph(mach: SOSMachine, st: _State, new_skill: Skill | None) -> SkillGraph:
-    g = mach.graph
+def state_nodes(states: Sequence[str], grid: Sequence[tuple[Any, ...]] | None = None,
+                stimuli: Sequence[Variable] = ()) -> list[tuple[str, dict[str, Any]]]:
+    """The states as skill-graph nodes: ``(node id, attrs)`` for
+    :meth:`rulebase.SkillGraph.with_states`.
+
+    Every state gets ``state_index``, its row of the Q-table (the order of ``states``).  With
+    a ``grid`` (:attr:`SOSParams.state_grid`; ``states`` its cells in row-major order) each
+    cell also gets, per stimulus of the grid, ``<stimulus>_low`` and ``<stimulus>_high``: its
+    part of ``[low, high]`` (``stimuli`` give the ranges of the entries whose bounds are
+    None; values outside the range fall into the end cells).
+    """
+    if grid is None:
+        return [(node, {"state_index": i}) for i, node in enumerate(states)]
+    by_name = {v.name: v for v in stimuli}
+    axes = []
+    for e in grid:
+        name, bins = e[0], int(e[1])
+        lo, hi = (e[2], e[3]) if len(e) == 4 and e[2] is not None else (None, None)
+        if lo is None:
+            if name not in by_name:
+                raise ValueError(f"state grid: expected the range of stimulus {name!r} "
+                                 f"among {list(by_name)}, but it is missing")
+            lo, hi = by_name[name].low, by_name[name].high
+        w = (float(hi) - float(lo)) / bins
+        axes.append([(f"{name}_low", float(lo) + k * w, f"{name}_high",
+                      float(hi) if k + 1 == bins else float(lo) + (k + 1) * w)
+                     for k in range(bins)])
+    cells = list(product(*axes))
+    if len(cells) != len(states):
+        raise ValueError(f"state grid: expected {len(cells)} cells, but got {len(states)} "
+                         f"states")
+    out = []
+    for i, (node, cell) in enumerate(zip(states, cells, strict=True)):
+        attrs: dict[str, Any] = {"state_index": i}
+        for k_lo, v_lo, k_hi, v_hi in cell:
+            attrs[k_lo] = v_lo
+            attrs[k_hi] = v_hi
+        out.append((node, attrs))
+    return out
+
+
+def policy_rows(states: Sequence[str], options: Sequence[str], q: FloatArray,
+                visits: IntArray, new_states: Sequence[int]
+                ) -> dict[int, list[int]]:
+    """The (state, option) pairs of a learned policy: ``{state row: [option columns]}``.
+
+    A state's options are those taken there at least once (``visits[s, o] > 0`` among the
+    ``len(options)`` option columns), and the new SRUs' option (the last column) in the
+    states of :attr:`SOSResult.new_states`; states with none are left out.  The greedy
+    option of a row is its first of largest ``q``.
+    """
+    n_opt = len(options)
+    news = set(new_states)
+    out: dict[int, list[int]] = {}
+    for s in range(len(states)):
+        seen = [o for o in range(n_opt) if visits[s, o] > 0 or (o == n_opt - 1 and s in news)]
+        if seen:
+            out[s] = seen
+    return out
+
+
+def policy_graph(graph: SkillGraph,
+                 rows: Mapping[str, Mapping[str, tuple[float, Mapping[str, Any]]]],
+                 new_skill: Skill | None = None,
+                 new_states: Mapping[str, tuple[str, Mapping[str, Any]]] | None = None,
+                 state_attrs: Iterable[tuple[str, Mapping[str, Any]]] = (),
+                 switches: Iterable[tuple[str, str, float, Mapping[str, Any]]] = ()
+                 ) -> SkillGraph:
+    """The skill graph of a learned policy (docs/readings/synthesis.md section 12).
+
+    :attr:`SOSResult.graph` and :meth:`planner.composite.CompositeSkill.graph` are this
+    function of what they hold.
+
+    Parameters
+    ----------
+    graph : SkillGraph
+        The graph learned over: the skills and the states (:func:`state_nodes`).
+    rows : mapping
+        ``{state id: {option node id: (q, attrs)}}``, options in option order: one
+        ``transition`` edge state -> option each, ``q``, ``role="policy"``, ``greedy``
+        (the first option of largest ``q`` in the row) and ``attrs``.
+    new_skill : Skill, optional
+        The new SRUs, added as a skill.
+    new_states : mapping, optional
+        ``{new SRU name: (state id, attrs)}``: a ``transition`` edge from the new SRU's node
+        to the state it was born in, ``role="new_sru_state"``, ``q=0`` (no value is learned
+        on it) and ``attrs``.
+    state_attrs : iterable of (state id, attrs)
+        Scalar attributes set on state nodes (:meth:`rulebase.SkillGraph.with_states`).
+    switches : iterable of (skill, skill, q, attrs)
+        ``transition`` edges skill -> skill, ``role="switch"``.
+    """
+    g = graph
     if new_skill is not None:
         g = g.add_skill(new_skill)
-    names = mach.option_names
+    g = g.with_states(state_attrs)
     edges: list[tuple[Any, ...]] = []
-    for s, node in enumerate(mach.states if mach.grid is None else ()):
-        seen = [o for o in range(mach.n_skills + 1) if st.visits[s, o] > 0]
-        if not seen:
+    for s, row in rows.items():
+        if not row:
             continue
-        greedy = max(seen, key=lambda o: st.q[s, o])
-        for o in seen:
-            target = new_skill.name if o == mach.new and new_skill is not None else names[o]
-            if o == mach.new and new_skill is None:
-                continue
-            edges.append((node, target, float(st.q[s, o]),
-                          {"role": "policy", "visits": int(st.visits[s, o]),
-                           "greedy": bool(o == greedy)}))
-    for (a, b), qs in sorted(st.switches.items()):
-        edges.append((names[a], names[b], float(np.mean(qs)),
-                      {"role": "switch", "count": len(qs)}))
+        greedy = max(row, key=lambda o: row[o][0])  # the first of largest q
+        for o, (qv, attrs) in row.items():
+            edges.append((s, o, qv, {"role": "policy", **attrs, "greedy": o == greedy}))
+    for sru, (s, attrs) in (new_states or {}).items():
+        if new_skill is None:
+            raise ValueError(f"policy_graph: expected a new skill with the new SRUs, but "
+                             f"got None for {sru!r}")
+        edges.append((sru_node_id(new_skill.name, sru), s, 0.0,
+                      {"role": "new_sru_state", **attrs}))
+    for a, b, qv, attrs in switches:
+        edges.append((a, b, qv, {"role": "switch", **attrs}))
     return g.with_transitions(edges)
+
+
+def q_from_graph(graph: SkillGraph, options: Sequence[str], q_init: float) -> FloatArray:
+    """The Q-table read back from a policy graph's edges (the inverse of
+    :func:`policy_graph` on :attr:`SOSResult.graph`).
+
+    Rows: the nodes with a ``state_index``, in its order; columns: ``options`` (node ids of
+    the options, in column order); each ``role="policy"`` edge state -> option gives its
+    ``q``, every other entry is ``q_init``.
+    """
+    G = graph.graph
+    found = sorted((d["state_index"], n) for n, d in G.nodes(data=True) if "state_index" in d)
+    index = [i for i, _ in found]
+    if index != list(range(len(found))):
+        raise ValueError(f"q_from_graph: expected state_index 0..{len(found) - 1} once each, "
+                         f"but got {index[:12]}")
+    rows = {i: n for i, n in found}
+    col = {o: j for j, o in enumerate(options)}
+    q = np.full((len(rows), len(options)), float(q_init))
+    for i, n in rows.items():
+        for _, o, d in G.out_edges(n, data=True):
+            if d["kind"] == "transition" and d.get("role") == "policy":
+                if o not in col:
+                    raise ValueError(f"q_from_graph: expected options among {list(options)}, "
+                                     f"but state {n!r} has an edge to {o!r}")
+                q[i, col[o]] = d["q"]
+    return q
+
+
+def _graph(mach: SOSMachine, st: _State, new_skill: Skill | None) -> SkillGraph:
+    """:attr:`SOSResult.graph` (:func:`policy_graph` of the learning state)."""
+    names = mach.option_names
+    if new_skill is not None:
+        names = (*names[:-1], new_skill.name)
+    new_states = [s for s, _, _ in st.new_order]
+    rows = {mach.states[s]: {names[o]: (float(st.q[s, o]),
+                                        {"visits": int(st.visits[s, o]),
+                                         "failures": int(st.charged[s, o])})
+                             for o in opts}
+            for s, opts in policy_rows(mach.states, mach.option_names, st.q, st.visits,
+                                       new_states).items()}
+    singular = {s for s, _ in st.singular}
+    state_attrs = [(node, {"failures": int(st.failures[s]), "singular": s in singular,
+                           "inner_trials": int(st.inner_trials[s])})
+                   for s, node in enumerate(mach.states)]
+    born = {} if new_skill is None else {
+        sru.name: (mach.states[s], {"trial": int(t), "candidate": int(a)})
+        for sru, (s, a, t) in zip(new_skill.srus, st.new_order, strict=True)}
+    switches = [(names[a], names[b], float(np.mean(qs)), {"count": len(qs)})
+                for (a, b), qs in sorted(st.switches.items())]
+    return policy_graph(mach.graph, rows, new_skill, born, state_attrs, switches)
 
 
 # --------------------------------------------------------------------------- public
@@ -1258,11 +1435,12 @@ def run_policy(result: SOSResult, env: Any, *, seed: Any = None,
 
 
 def _pool_graph(result: SOSResult) -> SkillGraph:
-    """The learned skills' part of the result's graph (with its common SRUs)."""
+    """The learned skills' part of the result's graph (with its common SRUs; the grid's
+    state nodes are made again by the machine)."""
     H = result.graph.to_networkx()
     keep = set(n for n in result.options if n != NEW_OPTION)
     drop = [n for n, d in H.nodes(data=True)
-            if (d["kind"] == "skill" and n not in keep)
+            if d["kind"] == "state" or (d["kind"] == "skill" and n not in keep)
             or (d["kind"] == "sru" and not any(u in keep for u in H.predecessors(n)
                                                if H.nodes[u]["kind"] == "skill"))]
     H.remove_nodes_from(drop)

@@ -78,8 +78,7 @@ def test_grid_composite_round_trip_and_graph(tmp_path):
     for suffix in (".composite", ".composite.json"):
         assert load_composite(c.save(tmp_path / f"g{suffix}")) == c
     g = c.graph()
-    states = [n for n, d in g.graph.nodes(data=True) if d["kind"] == "state"]
-    assert sorted(states) == sorted(c.policy)
+    assert g.states() == c.state_ids() and set(c.policy) < set(g.states())  # every cell
     edges = {(u, v): d for u, v, d in g.graph.edges(data=True) if d["kind"] == "transition"}
     s, row = next(iter(c.policy.items()))
     for o, q in row.items():

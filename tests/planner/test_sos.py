@@ -298,9 +298,14 @@ def test_partitions_must_match_the_responses():
 GRID = (("x", 12, 0.0, 6.0), ("y", 8, 0.0, 4.0))  # cells of 0.5 x 0.5
 
 
-def test_grid_states_are_cells_where_every_skill_applies():
-    r = synthesize([EAST, NORTH], TrackEnv(), max_trials=90, seed=1, stop_at_success=False,
-                   params=SOSParams(state_grid=GRID, applicable_firing=None), **KW)
+@pytest.fixture(scope="module")
+def on_grid():
+    return synthesize([EAST, NORTH], TrackEnv(), max_trials=90, seed=1, stop_at_success=False,
+                      params=SOSParams(state_grid=GRID, applicable_firing=None), **KW)
+
+
+def test_grid_states_are_cells_where_every_skill_applies(on_grid):
+    r = on_grid
     assert len(r.states) == 96 and r.states[0] == "grid/0,0" and r.states[-1] == "grid/11,7"
     assert r.owners == ((),) * 96 and r.q.shape == (96, 3)
     start = r.states.index("grid/0,0")
@@ -313,9 +318,9 @@ def test_grid_states_are_cells_where_every_skill_applies():
     assert [g.sigma for g in sru.premise] == [0.25, 0.25]
     i, j = map(int, r.states[r.new_states[0]][5:].split(","))
     assert 4 <= i <= 8 and 4 <= j <= 7 and abs(i - j - 1) <= 2  # y = x - 2 on the diagonal
-    # the cells are not graph nodes: only the switch transitions are recorded
-    assert all(d["role"] == "switch" for *_, d in r.graph.graph.edges(data=True)
-               if d.get("kind") == "transition")
+    # the cells are state nodes of the graph, with the policy's edges
+    assert r.graph.states() == r.states
+    assert r.graph.graph.edges[r.states[start], "east"]["role"] == "policy"
     run = run_policy(r, TrackEnv(), seed=3, **KW)
     assert run.states[0] == start and run.outcome in ("success", "failure", "timeout")
 
