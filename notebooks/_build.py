@@ -334,12 +334,36 @@ print(outcome, "after", steps, "steps,", count_switches(decisions), "switches:",
       compress_decisions(decisions))
 plot_trajectories(env.world, env.trajectory, title="the synthesized skill, greedy");""",
     ),
-    ("md", "## 4. The skill graph: skills, SRUs, the visited states and the learned values"),
+    (
+        "md",
+        """## 4. The skill graph: the states, the learned values on its edges, the new SRUs
+
+SOS learns over a skill graph: the grid's cells are `state` nodes (with their bounds per
+stimulus), the options are its skill nodes. The result is that graph with what was learned:
+an edge from each visited cell to each option taken there, carrying `Q(s, m)`, its visits and
+whether it is the greedy one; per cell its failure count `n(s)` and whether it became
+singular; each new SRU linked to the cell it was born in; the switches between skills. The
+`Q` table read back from the edges is the one learned, also from the GraphML file.""",
+    ),
     (
         "code",
-        """g = composite.graph()
-print(len(g.skills()), "skills,", len(g.transitions()), "transitions")
-g.draw(labels=False);""",
+        """import numpy as np
+
+from rulebase import SkillGraph
+from rulebase.graph_drawing import draw_policy
+
+g = result.graph
+policy = [(u, v, d) for u, v, d in g.graph.edges(data=True) if d.get("role") == "policy"]
+print(len(g.states()), "cells as state nodes,", len(policy), "policy edges,",
+      sum(d["greedy"] for *_, d in policy), "of them greedy")
+print("a cell:", g.graph.nodes[g.states()[0]])
+g.to_graphml(folder / "skill_graph.graphml")
+back = SkillGraph.read_graphml(folder / "skill_graph.graphml")
+assert back == g and np.array_equal(result.values_from_graph(back), result.q)
+assert composite.graph().states() == g.states()  # the composite's graph: the same function
+fig, ax = plt.subplots(figsize=(9, 7))
+draw_policy(g, x=("obstacle_distance", "right_wall"), y=("obstacle_heading", "left_wall"),
+            ax=ax);""",
     ),
 ]
 
