@@ -990,11 +990,13 @@ def state_nodes(states: Sequence[str], grid: Sequence[tuple[Any, ...]] | None = 
     a ``grid`` (:attr:`SOSParams.state_grid`; ``states`` its cells in row-major order) each
     cell also gets, per stimulus of the grid, ``<stimulus>_low`` and ``<stimulus>_high``: its
     part of ``[low, high]`` (``stimuli`` give the ranges of the entries whose bounds are
-    None; values outside the range fall into the end cells).
+    None, the first of each name; values outside the range fall into the end cells).
     """
     if grid is None:
         return [(node, {"state_index": i}) for i, node in enumerate(states)]
-    by_name = {v.name: v for v in stimuli}
+    by_name: dict[str, Variable] = {}
+    for v in stimuli:  # the first variable of a name counts
+        by_name.setdefault(v.name, v)
     axes = []
     for e in grid:
         name, bins = e[0], int(e[1])
