@@ -90,6 +90,7 @@ from planner.sos import (
 )
 from rulebase import Skill
 from rulebase.constraints import Interval, Options, Tuple, validate
+from rulebase.graph_drawing import draw_policy
 
 from ..envs import make_env
 from ..trajectory import Trajectory
@@ -519,6 +520,7 @@ class Experiment3Result:
                        "runs": [[n, c] for n, c in option_runs(self.replay_options)]},
             "files": {"new_srus": "new_srus.rules" if new is not None else None,
                       "graphml": "skill_graph.graphml", "node_link": "skill_graph.json",
+                      "graph_figure": "figures/skill_graph.png",
                       "skills": ["hallway.rules", "circle.rules"]},
         }
 
@@ -696,6 +698,24 @@ def _plot_learning(result: Experiment3Result) -> Figure:
     return fig
 
 
+def _plot_graph(result: Experiment3Result) -> Figure:
+    """The reported test's skill graph: with a grid of states, each visited cell on its grid
+    coloured by its greedy option, the switches and the new SRUs
+    (:func:`rulebase.graph_drawing.draw_policy`, the grid's stimuli taken in turn for x and
+    y); with SRU states, the whole graph."""
+    rep = result.reported_result
+    fig = Figure(figsize=(9.0, 7.0))
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    grid = rep.params.state_grid
+    if grid is None:
+        rep.graph.draw(ax=ax, labels=False)
+    else:
+        names = tuple(e[0] for e in grid)
+        draw_policy(rep.graph, x=names[0::2], y=names[1::2], ax=ax)
+    return fig
+
+
 def _plot_replay(result: Experiment3Result, world: object) -> Figure:
     """The greedy replay's path over the map, coloured by the option that commanded it."""
     from ..plotting import plot_trajectories
@@ -731,6 +751,7 @@ def write(result: Experiment3Result, out: Path) -> None:
     ``fuzzy-skills simulate FILE --task obstacle --width 2.5 --obstacle-y -0.4`` runs greedily in
     the default world), its skill graph, the
     figures (``figures/sos_learning.png``: every test's trials and the trials to pass;
+    ``figures/skill_graph.png``: the skill graph, its greedy policy on the grid's cells;
     ``figures/replay.png``: the greedy replay's path coloured by option) and the MCAP log of
     the greedy replay (``logs/replay.mcap``, each switch an event)."""
     c = result.config
@@ -741,6 +762,7 @@ def write(result: Experiment3Result, out: Path) -> None:
     files.composite("obstacle_pass", _composite(result.reported_result, c))
     files.graph(result.reported_result.graph)
     files.figure("sos_learning", _plot_learning(result))
+    files.figure("skill_graph", _plot_graph(result))
     env = obstacle_env(**c.obstacle_env)
     try:
         if result.replay_trajectory is not None:

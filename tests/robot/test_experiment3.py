@@ -111,6 +111,9 @@ def test_files_read_back(tiny):
     g = SkillGraph.read_graphml(out / "skill_graph.graphml")
     assert g == rep.graph and g.skills()[:2] == ("hallway", "circle")
     assert SkillGraph.from_node_link(out / "skill_graph.json") == g
+    np.testing.assert_array_equal(rep.values_from_graph(g), rep.q)  # Q on the edges
+    png = out / result.summary()["reported_test"]["files"]["graph_figure"]
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert any(u.startswith(("hallway/", "circle/")) for u, _, _ in g.transitions())
     d = result.summary()["reported_test"]
     if rep.new_skill is not None:
