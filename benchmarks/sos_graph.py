@@ -6,7 +6,8 @@ example skills, ``synthesize`` as experiment 3 calls it): its CPU seconds
 the outcomes, steps, sequences and new SRUs, so that two versions of the code can be compared
 (a refactor leaves the fingerprints alone).  Then the CPU milliseconds of setting up the
 machine (:class:`planner.sos.SOSMachine`, which adds the grid's cells to the skill graph) and
-of building the result's graph (``planner.sos._graph``), each the mean of ``--repeat`` runs
+of building a result's graph (:func:`planner.sos.policy_graph`, through
+:meth:`planner.composite.CompositeSkill.graph` of the last test), each the mean of ``--repeat`` runs
 (docs/readings/synthesis.md section 12).
 
 Run::
@@ -24,6 +25,7 @@ import numpy as np
 
 import robot  # noqa: F401  (registers the environments)
 from planner import sos
+from planner.composite import CompositeSkill
 from robot.experiments import experiment3
 from rulebase import SkillGraph
 
@@ -53,14 +55,13 @@ def main() -> None:
     g = SkillGraph.from_skills(hallway, circle)
     t = time.process_time()
     for _ in range(args.repeat):
-        mach = sos.SOSMachine(g, env, None, c.sos_params)
+        sos.SOSMachine(g, env, None, c.sos_params)
     print(f"SOSMachine set-up: {(time.process_time() - t) / args.repeat * 1e3:.1f} ms CPU")
     if r is not None:
-        st = sos._State(mach, c.sos_params)
-        st.q[:], st.visits[:] = r.q, r.visits
+        composite = CompositeSkill.from_result(r)
         t = time.process_time()
         for _ in range(args.repeat):
-            sos._graph(mach, st, r.new_skill)
+            composite.graph()
         print(f"result graph: {(time.process_time() - t) / args.repeat * 1e3:.1f} ms CPU")
     env.close()
 
