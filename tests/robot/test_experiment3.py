@@ -307,3 +307,21 @@ def test_the_shipped_examples_are_what_their_command_makes():
     for key in ("hallway", "circle"):
         stem = EXAMPLE_SKILLS[key]
         assert example_path(stem).read_text() == texts[stem], stem
+
+
+def test_paper_inputs_refined_as_named():
+    """``paper_inputs`` refines with each experiment's own set or ``RefineParams()``, and
+    names anything else with the choices; the files made with ``RefineParams()`` say so in
+    the command of their header."""
+    from robot.experiments.examples import REFINE_CHOICES, example_texts, paper_inputs
+
+    with pytest.raises(ValueError, match=r"refine: expected one of \('own', 'default'\)"):
+        paper_inputs(0, quick=True, refine="paper")
+    assert REFINE_CHOICES == ("own", "default")
+    hallway, circle = example_skills()
+    own = example_texts(hallway, circle, seed=1, quick=True)
+    default = example_texts(hallway, circle, seed=1, quick=True, refine="default")
+    for stem, text in default.items():
+        assert "--seed 1 --quick --refine-params default --out" in text, stem
+        assert "--refine-params" not in own[stem], stem
+        assert text.split("\n\n", 1)[1] == own[stem].split("\n\n", 1)[1], stem
