@@ -82,3 +82,48 @@ def test_refinement_orbits_rejects_bad_arguments(capsys):
         with pytest.raises(SystemExit):
             bench.main(argv)
         assert message in capsys.readouterr().err
+
+
+def test_exp3_worlds_measures_a_world_for_each_hallway_skill(capsys, tmp_path):
+    """benchmarks/exp3_worlds.py on the default world with the shipped hallway skill given as
+    a file: it hits the obstacle alone from every reset seed, and the figures printed are the
+    ones written."""
+    import json
+
+    from rulebase.io import example_path
+
+    bench = _load("exp3_worlds")
+    out = tmp_path / "worlds.json"
+    hallway = example_path("experiment3_hallway")
+    assert bench.main(["--seeds", "2", "--after", "--hallway", f"ex={hallway}", "--json",
+                       str(out), '{"width": 2.5, "obstacle_y": -0.4}']) == 0
+    (m,) = json.loads(out.read_text())
+    assert m["hallway_skill"] == "ex" and m["world"] == {"width": 2.5, "obstacle_y": -0.4}
+    assert not m["hallway_alone_passes"] and m["hallway_alone"].startswith("collision")
+    assert (m["hallway_alone_seeds"], m["hallway_alone_seeds_pass"]) == (2, 0)
+    assert m["by_hand_of"] == 21 and 0 < m["by_hand_pass"] <= m["by_hand_past"] <= 21
+    assert m["after_of"] == 12 and m["after_pass"] + m["after_fail_at_end"] <= 12
+    printed = capsys.readouterr().out
+    assert f"by hand {m['by_hand_pass']} of 21 pass, {m['by_hand_past']} 2 m past" in printed
+    with pytest.raises(SystemExit):
+        bench.main(["--hallway", "no-label", "{}"])
+    assert "--hallway: expected LABEL=FILE, but got 'no-label'" in capsys.readouterr().err
+
+
+def test_exp3_screen_reports_the_experiments_tests(tmp_path):
+    """benchmarks/exp3_screen.py's figures are experiment 3's own, from one test."""
+    import json
+
+    from robot.experiments import experiment3
+    from robot.experiments.experiment3 import Exp3Config, example_skills
+
+    bench = _load("exp3_screen")
+    out = tmp_path / "screen.json"
+    world = {"width": 2.5, "obstacle_y": -0.4}
+    assert bench.main(["--tests", "1", "--seed", "0", "--json", str(out), json.dumps(world)]) == 0
+    f = json.loads(out.read_text())
+    r = experiment3.run(Exp3Config(n_tests=1), seed=0, skills=example_skills()).tests[0]
+    assert f["first_success"] == [r.first_success] and f["trials_run"] == [len(r.outcomes)]
+    assert f["passes"] == int(r.success) and f["greedy_of"] == int(r.success)
+    assert f["singular_tests"] == int(bool(r.singular_states))
+    assert f["new_sru_tests"] == int(bool(r.new_states))
