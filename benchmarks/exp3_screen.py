@@ -9,7 +9,7 @@ FILE`` also writes them with each test's row (docs/readings/experiment3.md, "A w
 any hallway skill").  Run::
 
     PYTHONPATH=. /work/venv/bin/python benchmarks/exp3_screen.py --tests 6 --seed 0 \\
-        --hallway /tmp/skills/default0/experiment3_hallway.rules '{"width": 2.5, "obstacle_y": -0.4}'
+        --hallway DIR/experiment3_hallway.rules '{"width": 2.5, "obstacle_y": -0.4}'
 """
 
 from __future__ import annotations

@@ -88,7 +88,7 @@ def measure(world: dict, hallway, circle, *, after: bool = False, seeds: int = 1
     try:
         check_skills([hallway, circle], env, params=default_sos_params())
         spec = env.unwrapped.world.hallway
-        ox, oy, rad = env.unwrapped.world.circles[0]
+        ox, _oy, rad = env.unwrapped.world.circles[0]
         start = {"start_angle_deg": 0.0}
         alone = {name: run_episode(sk, env, seed=0, options=start, max_steps=1500)
                  for name, sk in (("hallway", hallway), ("circle", circle))}

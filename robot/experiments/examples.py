@@ -22,9 +22,8 @@ from __future__ import annotations
 
 import argparse
 import concurrent.futures as cf
-from pathlib import Path
-
 from dataclasses import replace
+from pathlib import Path
 
 from planner import RefineParams
 from rulebase import Skill
