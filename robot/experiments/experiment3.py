@@ -93,6 +93,7 @@ from rulebase.constraints import Interval, Options, Tuple, validate
 from rulebase.graph_drawing import draw_policy
 
 from ..envs import make_env
+from ..simulate import run_episode
 from ..trajectory import Trajectory
 from .artefacts import Artefacts
 from .paper import PAPER
@@ -438,6 +439,9 @@ class Experiment3Result:
         Per test that succeeded, ``(test, run)``: its synthesized skill
         (:meth:`planner.sos.SOSResult.composite`) read back from its text form and run
         greedily once: outcome, steps, decisions, switches and the compressed sequence.
+    skills_alone : tuple of (str, dict)
+        Each given skill run alone in the obstacle hallway (:func:`skills_alone`): whether
+        the task needs sequencing at all with these skills.
     """
 
     config: Exp3Config
@@ -451,6 +455,7 @@ class Experiment3Result:
     replay_options: tuple[str, ...] = ()
     replay_seed: int = 0
     composite_runs: tuple[tuple[int, dict[str, object]], ...] = ()
+    skills_alone: tuple[tuple[str, dict[str, object]], ...] = ()
 
     @property
     def reported_result(self) -> SOSResult:
@@ -496,6 +501,7 @@ class Experiment3Result:
                 "of": len(self.composite_runs),
                 "runs": [{"test": i, **run} for i, run in self.composite_runs],
             },
+            "skills_alone": {name: dict(run) for name, run in self.skills_alone},
         }
 
     def _reported_summary(self) -> dict[str, object]:
@@ -535,6 +541,31 @@ def _given(skills: object) -> tuple[Skill, Skill]:
         if not isinstance(sk, Skill):
             raise TypeError(f"skills: expected rulebase.Skill objects, but got {sk!r}")
     return hallway, circle
+
+
+def skills_alone(skills: tuple[Skill, Skill], config: Exp3Config, seed: int
+                 ) -> tuple[tuple[str, dict[str, object]], ...]:
+    """Each skill run alone, greedily, in the obstacle hallway from the trials' start
+    (``config.options``, reset seed ``seed``, at most ``config.max_steps``): ``(name,
+    {"outcome", "reason", "steps", "x", "y"})``, the last two the robot's final position (m).
+
+    A hallway skill that passes alone needs no sequencing in this world, and SOS's figures
+    then say nothing about sequencing (docs/readings/experiment3.md, "A world for any
+    hallway skill")."""
+    env = obstacle_env(**config.obstacle_env)
+    out = []
+    try:
+        for sk in skills:
+            r = run_episode(sk, env, seed=seed, options=dict(config.options),
+                            max_steps=config.max_steps)
+            outcome = "success" if r.success else "failure" if r.failure else "timeout"
+            t = r.trajectory
+            out.append((sk.name, {"outcome": outcome, "reason": r.reason, "steps": r.steps,
+                                  "x": round(float(t.x[-1]), 3),
+                                  "y": round(float(t.y[-1]), 3)}))
+    finally:
+        env.close()
+    return tuple(out)
 
 
 def planned_stages(config: Exp3Config) -> dict[str, int]:
@@ -647,10 +678,11 @@ def run(config: Exp3Config, *, seed: int = 0, executor: cf.Executor | None = Non
     composite_runs = tuple(
         (i, _composite_run(r, config, s_eval))
         for i, r in enumerate(ordered) if r.success)
+    alone = skills_alone((hallway, circle), config, int(s_eval))
     tick("report", 1)
     return Experiment3Result(config, source, hallway, circle,
                              ordered, pick, replay, path, steps, int(s_eval),
-                             composite_runs)
+                             composite_runs, alone)
 
 
 #: Colours of the options in the replay's figure.

@@ -912,6 +912,23 @@ def _inputs_line(part: Mapping[str, Any]) -> str:
             f"The obstacle hallway: {where} (`robot.envs.HallwayObstacleEnv`).")
 
 
+def alone_line(part: Mapping[str, Any]) -> str | None:
+    """The sentence of report.md that says how each given skill fares alone in the obstacle
+    hallway, and whether the task needs sequencing; None for a summary without it."""
+    alone = part.get("skills_alone")
+    if not alone:
+        return None
+    ends = "; ".join(
+        f"{name}: {run['outcome']} ({run['reason']}) after {run['steps']} steps at "
+        f"x = {float(run['x']):.2f} m" for name, run in alone.items())
+    passing = [name for name, run in alone.items() if run["outcome"] == "success"]
+    verdict = (f"The {' and '.join(passing)} skill passes alone here: the task needs no "
+               "sequencing, and the figures above say nothing about SOS" if passing else
+               "Neither passes alone: the task needs them sequenced")
+    return (f"Each skill alone, greedily from the trials' start: {ends}. {verdict} "
+            "(`docs/readings/experiment3.md`, \"A world for any hallway skill\").")
+
+
 def _report_experiment3(r: Experiment3Result) -> list[str]:
     part = r.summary()
     s, rep = part["summary"], part["reported_test"]
@@ -930,6 +947,9 @@ def _report_experiment3(r: Experiment3Result) -> list[str]:
         *sos_table(part),
         "",
     ]
+    alone = alone_line(part)
+    if alone is not None:
+        lines += [alone, ""]
     if not s["achievement_rate"]:
         lines += ["No test of SOS passed the hallway with the obstacle: experiment 3 is not "
                   "reproduced.", ""]

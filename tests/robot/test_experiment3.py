@@ -265,6 +265,26 @@ def test_the_papers_inputs_are_the_shipped_examples_when_it_runs_alone(tmp_path)
     assert {k: v["srus"] for k, v in d["skills"].items()} == {"hallway": 8, "circle": 8}
     assert (result.hallway, result.circle) == (hallway, circle)
     assert load_skill(tmp_path / "hallway.rules") == hallway
+    # alone, neither example skill passes the default world: the hallway skill hits the
+    # obstacle, so the task needs the two sequenced
+    alone = d["skills_alone"]
+    assert list(alone) == ["hallway", "circle"]
+    assert alone["hallway"]["outcome"] == "failure", alone
+    assert alone["hallway"]["reason"] == "collision" and 9.0 < alone["hallway"]["x"] < 10.5
+    assert alone["circle"]["outcome"] == "failure", alone
+
+
+def test_the_report_says_when_a_skill_passes_alone():
+    from robot.experiments.report import alone_line
+
+    run = {"outcome": "failure", "reason": "collision", "steps": 181, "x": 9.523, "y": 0.1}
+    both_fail = alone_line({"skills_alone": {"hallway": run, "circle": run}})
+    assert both_fail.startswith("Each skill alone") and "Neither passes alone" in both_fail
+    assert "x = 9.52 m" in both_fail
+    passes = dict(run, outcome="success", reason="passed the turn")
+    one = alone_line({"skills_alone": {"hallway": passes, "circle": run}})
+    assert "The hallway skill passes alone here: the task needs no sequencing" in one
+    assert alone_line({}) is None
 
 
 def test_the_papers_hallway_skill_runs_into_the_obstacle_and_the_circle_skill_fits_beside_it():
