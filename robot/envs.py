@@ -24,8 +24,14 @@ The start pose comes from ``reset(options=...)``:
   ``start_distance`` (m from the obstacle's edge), ``start_polar_deg`` (where around the
   obstacle, 0 = +x side), or ``start_pose``.
 
+Every task also takes ``start_speed`` (m/s) and ``start_turn_rate`` (rad/s): the velocity
+command the robot holds at the start (default 0, at rest), within its limits.  With
+``start_pose`` they put the robot back where a run was: ``env.pose`` and ``env.motion`` read
+after a step, given to a reset, give the same next steps (bit for bit, the commands being
+the same; the sensor noise comes from the reset's seed).
+
 Options not given take their defaults (hallway: ``x = 1``, ``y = 0``, angle 0; orbit:
-the task's distance, polar angle -90, angle 0).  Without any options the start is drawn
+the task's distance, polar angle -90, angle 0).  Without any pose options the start is drawn
 from the seeded ``np_random`` (hallway: ``y`` in [-0.3, 0.3] m and angle in [-45, 45] deg;
 orbit: anywhere around, distance +-0.15 m, angle in [-20, 20] deg).
 
@@ -82,6 +88,9 @@ __all__ = [
 ]
 
 _DEG = math.pi / 180.0
+#: The reset options of the robot's start motion (:meth:`RobotEnv._start_motion`), which do not
+#: take part in the start pose.
+_MOTION_KEYS = frozenset({"start_speed", "start_turn_rate"})
 
 #: Experiment 1's hallway (:class:`HallwayPassEnv` arguments): straight, open at its far end,
 #: passed 1.5 m before it; a robot that has turned more than 90 degrees from the hallway's
@@ -106,6 +115,25 @@ def as_observation(raw: FloatArray, low: np.ndarray, high: np.ndarray) -> np.nda
     obs = np.asarray(raw).astype(np.float32)
     clip(obs, low, high, out=obs)
     return obs
+
+
+def _start_pose_option(value: Any) -> tuple[float, float, float]:
+    """The reset option ``start_pose``: three finite real numbers ``(x, y, theta_rad)``."""
+    try:
+        items = tuple(value)
+    except TypeError:
+        items = ()
+    if len(items) != 3 or any(
+        isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating))
+        for v in items
+    ):
+        raise ValueError(f"start_pose: expected (x, y, theta) of 3 real numbers, but got "
+                         f"{value!r}")
+    x, y, th = (float(v) for v in items)
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(th)):
+        raise ValueError(f"start_pose: expected finite numbers (x, y, theta), but got "
+                         f"{value!r}")
+    return x, y, th
 
 
 class _RegisteredVectorEntryPoint:
@@ -252,6 +280,14 @@ class RobotEnv(gymnasium.Env):
         return self.sim.pose
 
     @property
+    def motion(self) -> tuple[float, float]:
+        """``(speed, turn_rate)``: the velocity command the robot holds (m/s, rad/s, after
+        the drive's limits), the one its next step's acceleration limits start from.  With
+        :attr:`pose`, the robot's state: ``reset(options={"start_pose": pose,
+        "start_speed": speed, "start_turn_rate": turn_rate})`` puts it back there."""
+        return self.sim.v, self.sim.omega
+
+    @property
     def trajectory(self) -> Trajectory:
         return self._recorder.build()
 
@@ -288,16 +324,34 @@ class RobotEnv(gymnasium.Env):
                 f"{sorted(self._option_keys)}, but got {unknown}"
             )
         if "start_pose" in opts:
-            try:
-                x, y, th = (float(v) for v in opts["start_pose"])
-            except (TypeError, ValueError):
-                raise ValueError(
-                    f"start_pose: expected (x, y, theta), but got {opts['start_pose']!r}"
-                ) from None
+            x, y, th = _start_pose_option(opts["start_pose"])
         else:
-            x, y, th = self._start_pose(opts)
-        self.sim.reset(x, y, th)
+            x, y, th = self._start_pose({k: v for k, v in opts.items() if k not in _MOTION_KEYS})
+        v, w = self._start_motion(opts)
+        self.sim.reset(x, y, th, v, w)
         self._reset_task(x, y, th)
+
+    def _start_motion(self, options: Mapping[str, Any]) -> tuple[float, float]:
+        """``(speed, turn_rate)`` of the reset options ``start_speed`` (m/s) and
+        ``start_turn_rate`` (rad/s), 0 each when not given: the velocity command the robot
+        holds at the start, within the robot's limits (:attr:`motion` reads it back)."""
+        s = self.sim.spec
+        out = []
+        for key, lo, hi in (("start_speed", s.min_speed, s.max_speed),
+                            ("start_turn_rate", -s.max_turn_rate, s.max_turn_rate)):
+            if key not in options:
+                out.append(0.0)
+                continue
+            value = options[key]
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.integer,
+                                                                 np.floating)):
+                raise TypeError(f"{key}: expected a real number, but got {value!r}")
+            v = float(value)
+            if not lo <= v <= hi:  # NaN fails too
+                raise ValueError(f"{key}: expected a finite number in [{lo!r}, {hi!r}] "
+                                 f"(the robot's limits), but got {v!r}")
+            out.append(v)
+        return out[0], out[1]
 
     def _reset_info(self, obs: np.ndarray, obs64: np.ndarray | None = None) -> dict[str, Any]:
         """:meth:`reset` after the first observation ``obs`` (``obs64``: as float64 if the
@@ -433,7 +487,8 @@ class _HallwayBase(RobotEnv):
     """
 
     perceived_heading: float = 0.0
-    _option_keys = frozenset({"start_angle_deg", "start_x", "start_y", "start_pose"})
+    _option_keys = frozenset({"start_angle_deg", "start_x", "start_y", "start_pose",
+                              "start_speed", "start_turn_rate"})
     #: Heading (rad, from the hallway's first leg) beyond which the robot has turned back
     #: and failed; None: never.
     _turn_back: float | None = None
@@ -563,7 +618,8 @@ class HallwayObstacleEnv(_HallwayBase):
 class _OrbitBase(RobotEnv):
     """Travel around the world's target obstacle: success after ``laps`` laps."""
 
-    _option_keys = frozenset({"start_angle_deg", "start_distance", "start_polar_deg", "start_pose"})
+    _option_keys = frozenset({"start_angle_deg", "start_distance", "start_polar_deg", "start_pose",
+                              "start_speed", "start_turn_rate"})
 
     def __init__(
         self,

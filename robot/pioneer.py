@@ -231,14 +231,34 @@ class Simulator:
         return float(p.x), float(p.y), float(cp.lib.cpBodyGetAngle(cp.body))
 
     def reset(self, x: float, y: float, theta: float, v: float = 0.0, omega: float = 0.0) -> None:
-        """Place the robot at rest (or at the given velocity) at ``(x, y, theta)``."""
+        """Place the robot at ``(x, y, theta)``, at rest or holding the velocity command
+        ``(v, omega)`` (m/s, rad/s; :attr:`v` and :attr:`omega`, from which the next step's
+        acceleration limits start; the body moves at it).
+
+        The pose and command are the whole of the robot's state between steps without a
+        contact: a fresh space, placed at the pose and command a run had after some step,
+        takes the same next steps as that run (the physics is deterministic and keeps no
+        contact cache away from the walls).
+
+        Raises
+        ------
+        TypeError, ValueError
+            A value that is not a finite real number, or a pose that overlaps the geometry.
+        """
+        x, y, theta = (as_finite_float(x, "reset x"), as_finite_float(y, "reset y"),
+                       as_finite_float(theta, "reset theta"))
+        v, omega = as_finite_float(v, "reset v"), as_finite_float(omega, "reset omega")
         self._build()
-        self.body.position = (float(x), float(y))
-        self.body.angle = float(theta)
-        self.body.velocity = (0.0, 0.0)
-        self.body.angular_velocity = 0.0
-        self.v = float(v)
-        self.omega = float(omega)
+        self.body.position = (x, y)
+        self.body.angle = theta
+        if v or omega:
+            self.body.velocity = (v * math.cos(theta), v * math.sin(theta))
+            self.body.angular_velocity = omega
+        else:
+            self.body.velocity = (0.0, 0.0)
+            self.body.angular_velocity = 0.0
+        self.v = v
+        self.omega = omega
         self.collided = False
         self.time = 0.0
         self._n_last = 1

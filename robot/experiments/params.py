@@ -265,11 +265,15 @@ class CircleEnvParams(Part):
 
 @dataclass(frozen=True, repr=False)
 class ResetOptions(Part):
-    """``reset`` options of an episode (:class:`robot.envs.HallwayPassEnv` and kin)."""
+    """``reset`` options of an episode (:class:`robot.envs.HallwayPassEnv` and kin): the start
+    pose's, and the velocity command the robot starts with (``start_speed`` m/s,
+    ``start_turn_rate`` rad/s; at rest when not set)."""
 
     start_angle_deg: float | Unset = UNSET
     start_x: float | Unset = UNSET
     start_y: float | Unset = UNSET
+    start_speed: float | Unset = UNSET
+    start_turn_rate: float | Unset = UNSET
 
 
 _HALLWAY: Mapping[str, Any] = {
@@ -309,5 +313,6 @@ TABLES: Mapping[type[Part], Mapping[str, Any]] = {
         "distance": _NONNEG, "time_limit": [None, _POSITIVE], "heading_noise": _NONNEG,
         "clockwise": Boolean(),
     },
-    ResetOptions: {"start_angle_deg": _NUMBER, "start_x": _NUMBER, "start_y": _NUMBER},
+    ResetOptions: {"start_angle_deg": _NUMBER, "start_x": _NUMBER, "start_y": _NUMBER,
+                   "start_speed": _NUMBER, "start_turn_rate": _NUMBER},
 }
