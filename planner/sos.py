@@ -78,6 +78,7 @@ from rulebase.constraints import (
     Boolean,
     Custom,
     Interval,
+    Options,
     ParameterError,
     Tuple,
     check,
@@ -190,6 +191,7 @@ _SOS_CONSTRAINTS: dict[str, Any] = {
     "confirm_runs": Interval(int, 0, None),
     "charge_escape": Interval(int, 0, None),
     "escape_lookback": Interval(int, 1, None),
+    "escape_motion": Options("rest", "recorded"),
 }
 
 
@@ -319,6 +321,12 @@ class SOSParams:
     escape_lookback : int
         With ``charge_escape``: how many control steps before the collision the replayed
         decisions may begin.  50.
+    escape_motion : {"rest", "recorded"}
+        With ``charge_escape``: how a replay starts at the recorded pose.  ``"rest"``: at
+        rest.  ``"recorded"`` (docs/readings/synthesis.md section 11d): with the velocity
+        command the robot held at that decision (``env.unwrapped.motion``, given back as
+        the reset options ``start_speed`` and ``start_turn_rate``), so that the replay
+        starts where the trial was, its speed included.
     """
 
     alpha: float = 0.5
@@ -351,6 +359,7 @@ class SOSParams:
     confirm_runs: int = 0
     charge_escape: int = 0
     escape_lookback: int = 50
+    escape_motion: str = "rest"
 
     def __post_init__(self) -> None:
         validate(self, _SOS_CONSTRAINTS, "SOSParams")
@@ -843,7 +852,10 @@ def _episode(mach: SOSMachine, st: _State | None, env: Any, reset_seed: int | No
     inner_here: set[int] = set()
     starts: list[tuple[int, int, int]] = []  # (step, state, option) of each decision
     escape = st is not None and learn and p.charge_escape > 0
-    poses: list[tuple[float, ...]] = []  # the pose at each decision (charge_escape)
+    # the pose at each decision (charge_escape), and with escape_motion="recorded" the
+    # motion the robot held there: (x, y, theta[, speed, turn_rate])
+    poses: list[tuple[float, ...]] = []
+    motion = escape and p.escape_motion == "recorded"
     last_option: int | None = None
     seg_cap = p.max_segment_steps
     seg_min = min(p.min_segment_steps, seg_cap)
@@ -877,7 +889,8 @@ def _episode(mach: SOSMachine, st: _State | None, env: Any, reset_seed: int | No
         decisions.append(s)
         starts.append((n, s, option))
         if escape:
-            poses.append(tuple(float(v) for v in getattr(env, "unwrapped", env).pose))
+            base = getattr(env, "unwrapped", env)
+            poses.append(tuple(float(v) for v in (*base.pose, *(base.motion if motion else ()))))
         _merge(seq, name)
         if st is not None:
             st.visits[s, option] += 1
@@ -948,7 +961,9 @@ def _escapable(mach: SOSMachine, st: _State, env: Any, reset_seed: int | None,
         n0, s0, o0 = starts[j]
         if contact - n0 > p.escape_lookback:
             break
-        opts = {**(options or {}), "start_pose": poses[j]}
+        opts = {**(options or {}), "start_pose": poses[j][:3]}
+        if len(poses[j]) > 3:  # escape_motion="recorded": the speed the robot had there
+            opts["start_speed"], opts["start_turn_rate"] = poses[j][3], poses[j][4]
         for a in range(mach.centres.shape[0]):
             outcome = _episode(mach, None, env, reset_seed, opts, p.charge_escape, None,
                                False, q=st.q, new_srus=st.new_srus, pending=set(),
@@ -1271,6 +1286,12 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
         raise ValueError("charge_escape: expected an environment with a pose "
                          "(env.unwrapped.pose) and a start_pose reset option, but "
                          f"{type(env).__name__} has no pose")
+    if params.charge_escape and params.escape_motion == "recorded" and not (
+            hasattr(type(base), "motion") or hasattr(base, "motion")):
+        raise ValueError("escape_motion='recorded': expected an environment with a motion "
+                         "(env.unwrapped.motion, (speed, turn_rate)) and start_speed and "
+                         "start_turn_rate reset options, but "
+                         f"{type(env).__name__} has no motion")
     for trial in range(1, max_trials + 1):
         reset_seed = int(env_rng.integers(2**31 - 1))
         st.trial = trial

@@ -618,6 +618,65 @@ def test_charge_escape_charges_a_state_a_candidate_gets_away_from():
     assert np.array_equal(blind.failures, plain.failures)
 
 
+class MotionTrackEnv(PoseTrackEnv):
+    """The track with inertia: a step moves by the mean of the last command and this one, so
+    that the command held (``motion``, as the robot's ``(speed, turn_rate)``) is part of the
+    state, and the ``start_speed``/``start_turn_rate`` reset options set it."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self.options: list[dict[str, Any]] = []
+        self.states: set[tuple[float, ...]] = set()  # every (pose, motion) reached
+
+    @property
+    def motion(self) -> tuple[float, float]:
+        return float(self._u[0]), float(self._u[1])
+
+    def reset(self, *, seed=None, options=None):
+        out = super().reset(seed=seed, options=options)
+        opts = dict(options or {})
+        self.options.append(opts)
+        self._u = np.array([opts.get("start_speed", 0.0), opts.get("start_turn_rate", 0.0)])
+        self.states.add((*self.pose, *self.motion))
+        return out
+
+    def step(self, action):
+        u = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
+        mean, self._u = 0.5 * (self._u + u), u
+        out = super().step(mean)
+        self.states.add((*self.pose, *self.motion))
+        return out
+
+
+def test_escape_motion_recorded_replays_from_the_pose_and_motion_of_a_decision():
+    kw = {**KW, "max_trials": 12, "seed": 1, "stop_at_success": False}
+    env = MotionTrackEnv()
+    r = synthesize([EAST, NORTH], env, params=SOSParams(**ESCAPE, escape_motion="recorded"),
+                   **kw)
+    rest_env = MotionTrackEnv()
+    rest = synthesize([EAST, NORTH], rest_env, params=SOSParams(**ESCAPE), **kw)
+    # the replays learn nothing, whatever their start
+    assert r.outcomes == rest.outcomes and np.array_equal(r.q, rest.q)
+    replays = [o for o in env.options if "start_pose" in o]
+    assert replays and len(env.options) == r.trials + len(replays)
+    for o in replays:  # each starts where a trial was, moving as it moved there
+        assert set(o) >= {"start_pose", "start_speed", "start_turn_rate"}
+        assert (*o["start_pose"], o["start_speed"], o["start_turn_rate"]) in env.states
+    assert any(o["start_speed"] or o["start_turn_rate"] for o in replays)
+    # "rest" (the default) gives the pose alone, as before the option
+    rest_replays = [o for o in rest_env.options if "start_pose" in o]
+    assert rest_replays and all(set(o) == {"start_pose"} for o in rest_replays)
+
+
+def test_escape_motion_recorded_needs_a_motion():
+    with pytest.raises(ValueError, match="escape_motion='recorded': expected an environment "
+                                         "with a motion"):
+        synthesize([EAST, NORTH], PoseTrackEnv(),
+                   params=SOSParams(charge_escape=5, escape_motion="recorded"), **KW)
+    with pytest.raises(ValueError, match="escape_motion: expected 'rest' or 'recorded'"):
+        SOSParams(escape_motion="moving")
+
+
 def test_charge_escape_needs_a_pose():
     with pytest.raises(ValueError, match="charge_escape: expected an environment with a pose"):
         synthesize([EAST, NORTH], TrackEnv(), params=SOSParams(charge_escape=5), **KW)
