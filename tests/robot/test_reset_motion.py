@@ -157,3 +157,23 @@ def test_simulator_reset_at_a_motion_moves_the_body_at_it():
     vx, vy = sim.body.velocity
     assert (vx, vy) == pytest.approx((0.8 * math.cos(math.pi / 4), 0.8 * math.sin(math.pi / 4)))
     assert sim.body.angular_velocity == -0.3 and (sim.v, sim.omega) == (0.8, -0.3)
+
+
+def test_a_vector_environments_robots_take_their_start_motion():
+    # the lockstep environment resets each robot through the robot's own reset: a replay of
+    # the recorded pose and motion there steps as the single environment does
+    from robot.vector_env import RobotVectorEnv
+
+    env = HallwayObstacleEnv()
+    env.reset(seed=3, options={"start_angle_deg": 0.0})
+    acts = _actions(30)
+    poses, motions, _ = _run(env, acts)
+    v, w = motions[9]
+    vec = RobotVectorEnv.from_envs([HallwayObstacleEnv(), HallwayObstacleEnv()])
+    vec.reset_rows([0, 1], [7, 8], [{"start_pose": poses[9], "start_speed": v,
+                                     "start_turn_rate": w}, None])
+    for a, pose in zip(acts[10:], poses[10:], strict=True):
+        vec.step_rows([0], [a])
+        assert vec.envs[0].pose == pose
+    with pytest.raises(ValueError, match="start_speed: expected"):
+        vec.reset_rows([1], [0], [{"start_speed": float("nan")}])

@@ -128,7 +128,7 @@ def test_bad_input_is_refused_with_what_was_expected() -> None:
     with pytest.raises(ValueError, match="env_options: expected 2"):
         vec.reset(options={"env_options": [None]})
     with pytest.raises(ValueError, match="expected keys among"):
-        vec.reset(options={"start_speed": 1.0})
+        vec.reset(options={"start_velocity": 1.0})
 
 
 def test_batch_scan_rows_equal_single_scans_in_every_world() -> None:
