@@ -1183,6 +1183,24 @@ def check_skills(skills: Sequence[Skill] | SkillGraph, env: Any, *,
     return tuple(SOSMachine(_as_graph(skills), env, stimulus_names, params).states)
 
 
+def _check_state_access(env: Any, params: SOSParams) -> None:
+    """A clear error when an option that puts the robot back where it was
+    (``restart_at_singular``, ``charge_escape``, ``escape_motion="recorded"``) meets an
+    environment that cannot say where it is."""
+    base = getattr(env, "unwrapped", env)
+    needs = [(opt, "pose", "(env.unwrapped.pose) and a start_pose reset option")
+             for opt, on in (("restart_at_singular", params.restart_at_singular),
+                             ("charge_escape", params.charge_escape)) if on]
+    if params.charge_escape and params.escape_motion == "recorded":
+        needs.append(("escape_motion='recorded'", "motion",
+                      "(env.unwrapped.motion, (speed, turn_rate)) and start_speed and "
+                      "start_turn_rate reset options"))
+    for opt, attr, what in needs:
+        if not (hasattr(type(base), attr) or hasattr(base, attr)):
+            raise ValueError(f"{opt}: expected an environment with a {attr} {what}, but "
+                             f"{type(env).__name__} has no {attr}")
+
+
 def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: int = 100,
                params: SOSParams | None = None, seed: Any = None,
                options: dict[str, Any] | None = None, max_steps: int | None = None,
@@ -1277,21 +1295,7 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
     restarted: list[int] = []
     confirm_rng: np.random.Generator | None = None  # the reset seeds of confirm_runs
     confirmations: list[tuple[int, int]] = []
-    base = getattr(env, "unwrapped", env)
-    if params.restart_at_singular and not (hasattr(type(base), "pose") or hasattr(base, "pose")):
-        raise ValueError("restart_at_singular: expected an environment with a pose "
-                         "(env.unwrapped.pose) and a start_pose reset option, but "
-                         f"{type(env).__name__} has no pose")
-    if params.charge_escape and not (hasattr(type(base), "pose") or hasattr(base, "pose")):
-        raise ValueError("charge_escape: expected an environment with a pose "
-                         "(env.unwrapped.pose) and a start_pose reset option, but "
-                         f"{type(env).__name__} has no pose")
-    if params.charge_escape and params.escape_motion == "recorded" and not (
-            hasattr(type(base), "motion") or hasattr(base, "motion")):
-        raise ValueError("escape_motion='recorded': expected an environment with a motion "
-                         "(env.unwrapped.motion, (speed, turn_rate)) and start_speed and "
-                         "start_turn_rate reset options, but "
-                         f"{type(env).__name__} has no motion")
+    _check_state_access(env, params)
     for trial in range(1, max_trials + 1):
         reset_seed = int(env_rng.integers(2**31 - 1))
         st.trial = trial
