@@ -7,8 +7,9 @@ fields), with :func:`robot.experiments.experiment3.default_sos_params` changed b
 observe it) to record, per collision, how many control steps before the contact the last
 decision began and the charged one began (None: no replay got away, the ``charge_steps``
 fallback), their states, and the poses there (with ``"escape_motion": "recorded"`` in
-``PARAMS``, each pose followed by the speed and turn rate the replays start with).  Prints, per test, its trials, singular
-states and new SRUs, and a count of the (last, charged) step pairs.  Run::
+``PARAMS``, each pose followed by the speed and turn rate the replays start with).  Prints,
+per test, its trials, singular states and new SRUs, and a count of the (last, charged) step
+pairs.  Run::
 
     PYTHONPATH=$PWD /work/venv/bin/python benchmarks/exp3_charge.py \\
         '{"width": 2.75, "obstacle_y": -0.4}' '{"charge_escape": 30}' 1,5

@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 import pytest
-from test_sos import EAST, GRID, KW, NORTH, TrackEnv
+from test_sos import EAST, GRID, KW, NORTH, TrackEnv, on_track
 
 from planner.composite import (
     CompositeSkill,
@@ -21,8 +21,7 @@ from rulebase.errors import FormatError, RuleSyntaxError
 
 @pytest.fixture(scope="module")
 def learned():
-    return synthesize([EAST, NORTH], TrackEnv(), max_trials=90, seed=1, stop_at_success=False,
-                      **KW)
+    return on_track()
 
 
 @pytest.fixture(scope="module")
@@ -71,8 +70,7 @@ def test_text_reads_as_rules_and_policy_lines(composite):
 
 
 def test_grid_composite_round_trip_and_graph(tmp_path):
-    r = synthesize([EAST, NORTH], TrackEnv(), max_trials=60, seed=1, stop_at_success=False,
-                   params=SOSParams(state_grid=GRID, applicable_firing=None), **KW)
+    r = on_track(60, params=SOSParams(state_grid=GRID, applicable_firing=None))
     c = CompositeSkill.from_result(r)
     assert c.state_grid is not None and set(c.policy) <= set(c.state_ids())
     for suffix in (".composite", ".composite.json"):
@@ -183,9 +181,7 @@ def test_policy_reports_the_active_skill(composite):
 
 
 def test_keep_option_keeps_the_running_skill_on_ties(tmp_path):
-    r = synthesize([EAST, NORTH], TrackEnv(), max_trials=60, seed=1, stop_at_success=False,
-                   params=SOSParams(state_grid=GRID, applicable_firing=None, keep_option=True),
-                   **KW)
+    r = on_track(60, params=SOSParams(state_grid=GRID, applicable_firing=None, keep_option=True))
     c = CompositeSkill.from_result(r)
     assert c.keep_option and "keep_option yes" in c.to_text()
     for suffix in (".composite", ".composite.json"):

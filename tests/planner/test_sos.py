@@ -78,10 +78,15 @@ NORTH = _skill("north", [(2.0, 1.0), (3.0, 3.0)], (0.0, 1.0))
 KW: dict[str, Any] = {"stimulus_names": NAMES}
 
 
+def on_track(max_trials: int = 90, **kw: Any) -> Any:
+    """SOS of the two track skills from seed 1 with every trial run (the tests' set-up)."""
+    return synthesize([EAST, NORTH], TrackEnv(), max_trials=max_trials, seed=1,
+                      stop_at_success=False, **KW, **kw)
+
+
 @pytest.fixture(scope="module")
 def learned():
-    return synthesize([EAST, NORTH], TrackEnv(), max_trials=90, seed=1, stop_at_success=False,
-                      **KW)
+    return on_track()
 
 
 def _state(result, node: str) -> int:
@@ -300,8 +305,7 @@ GRID = (("x", 12, 0.0, 6.0), ("y", 8, 0.0, 4.0))  # cells of 0.5 x 0.5
 
 @pytest.fixture(scope="module")
 def on_grid():
-    return synthesize([EAST, NORTH], TrackEnv(), max_trials=90, seed=1, stop_at_success=False,
-                      params=SOSParams(state_grid=GRID, applicable_firing=None), **KW)
+    return on_track(params=SOSParams(state_grid=GRID, applicable_firing=None))
 
 
 def test_grid_states_are_cells_where_every_skill_applies(on_grid):
@@ -368,8 +372,7 @@ def test_charge_steps_blames_an_earlier_decision_state():
 
 
 def test_direct_fail_still_finds_the_diagonal():
-    r = synthesize([EAST, NORTH], TrackEnv(), max_trials=60, seed=1, stop_at_success=False,
-                   params=SOSParams(direct_fail=True), **KW)
+    r = on_track(60, params=SOSParams(direct_fail=True))
     assert r.singular_states == (_state(r, "north/n2"),) and r.new_skill is not None
 
 
@@ -399,8 +402,7 @@ def test_grid_stimuli_must_be_the_environments():
 
 def test_record_on_escape_records_the_new_sru_when_the_robot_gets_away():
     p = SOSParams(record_on_escape=True)
-    r = synthesize([EAST, NORTH], TrackEnv(), max_trials=90, seed=1, stop_at_success=False,
-                   params=p, **KW)
+    r = on_track(params=p)
     n2 = r.states.index("north/n2")
     assert r.singular_states == (n2,) and r.new_states == (n2,)
     # recorded in the trial of the first escape, before n_accept_new inner trials
@@ -569,8 +571,7 @@ def test_restart_at_singular_puts_the_robot_back_in_s_new():
                                    if o == "success" and t not in r.restarted)
     assert r.new_states == (n2,)
     # the inner loop got its trials sooner than from the start
-    plain = synthesize([EAST, NORTH], TrackEnv(), max_trials=90, seed=1, stop_at_success=False,
-                       **KW)
+    plain = on_track()
     assert r.new_sru_trials[0] < plain.new_sru_trials[0]
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from test_sos import EAST, GRID, KW, NORTH, TrackEnv
+from test_sos import EAST, GRID, KW, NORTH, TrackEnv, on_track
 
 from planner.composite import CompositeSkill, load_composite
 from planner.sos import (
@@ -16,21 +16,18 @@ from planner.sos import (
     q_from_graph,
     run_policy,
     state_nodes,
-    synthesize,
 )
 from rulebase import SkillGraph
 
 
 @pytest.fixture(scope="module")
 def on_srus():
-    return synthesize([EAST, NORTH], TrackEnv(), max_trials=60, seed=1, stop_at_success=False,
-                      **KW)
+    return on_track(60)
 
 
 @pytest.fixture(scope="module")
 def on_grid():
-    return synthesize([EAST, NORTH], TrackEnv(), max_trials=90, seed=1, stop_at_success=False,
-                      params=SOSParams(state_grid=GRID, applicable_firing=None), **KW)
+    return on_track(params=SOSParams(state_grid=GRID, applicable_firing=None))
 
 
 def _policy_edges(g: SkillGraph) -> dict[tuple[str, str], dict]:

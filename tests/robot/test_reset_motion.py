@@ -76,7 +76,7 @@ def test_a_closed_loop_replay_without_noise_observes_the_same():
         if term or trunc:
             break
     assert len(record) >= 30
-    pose, motion, obs0, _ = record[20]
+    pose, motion, _obs0, _ = record[20]
     replay = HallwayObstacleEnv(**quiet)
     obs, _ = replay.reset(seed=5, options={"start_pose": pose, "start_speed": motion[0],
                                            "start_turn_rate": motion[1]})
@@ -102,7 +102,7 @@ def test_the_start_motion_is_held_as_the_first_steps_limits_start():
     env.reset(seed=0, options={"start_x": 3.0, "start_speed": 1.0, "start_turn_rate": 0.5})
     env.step([0.5, 1.0])
     assert env.motion == (1.0, 0.5)
-    x, y, th = env.pose
+    x, _y, th = env.pose
     assert x == pytest.approx(3.1, abs=2e-3) and th == pytest.approx(0.05, abs=1e-9)
 
 
@@ -147,7 +147,7 @@ def test_bad_start_pose_is_refused(bad):
 @pytest.mark.parametrize("v, omega", [(float("nan"), 0.0), (0.0, float("inf")), ("1", 0.0)])
 def test_simulator_reset_refuses_a_motion_that_is_not_finite(v, omega):
     sim = Simulator(hallway_world())
-    with pytest.raises((TypeError, ValueError), match="reset (v|omega): expected"):
+    with pytest.raises((TypeError, ValueError), match=r"reset (v|omega): expected"):
         sim.reset(2.0, 0.0, 0.0, v, omega)
 
 
