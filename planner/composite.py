@@ -299,10 +299,10 @@ class CompositeSkill:
             stimuli = [] if self.new_skill is None else list(self.new_skill.stimuli)
             stimuli += [v for sk in self.skills for v in sk.stimuli]
         # the states in the machine's order: the rows of its Q-table
-        states = (SOSMachine.pool_states(SkillGraph.from_skills(*self.skills))
-                  if self.state_grid is None else self.state_ids())
-        base = SkillGraph.from_skills(*self.skills).with_states(
-            state_nodes(states, self.state_grid, stimuli))
+        skills = SkillGraph.from_skills(*self.skills)
+        states = (SOSMachine.pool_states(skills) if self.state_grid is None
+                  else self.state_ids())
+        base = skills.with_states(state_nodes(states, self.state_grid, stimuli))
         opts = self.options
         rows = {s: {o: (row[o], {}) for o in sorted(row, key=opts.index)}
                 for s, row in self.policy.items()}

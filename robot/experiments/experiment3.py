@@ -78,6 +78,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from planner import InlineExecutor, sweep_seeds
+from planner.binding import episode_outcome
 from planner.composite import CompositeSkill, compress_decisions, count_switches
 from planner.sos import (
     NEW_OPTION,
@@ -558,7 +559,7 @@ def skills_alone(skills: tuple[Skill, Skill], config: Exp3Config, seed: int
         for sk in skills:
             r = run_episode(sk, env, seed=seed, options=dict(config.options),
                             max_steps=config.max_steps)
-            outcome = "success" if r.success else "failure" if r.failure else "timeout"
+            outcome = episode_outcome(r.failure, {"success": r.success})
             t = r.trajectory
             out.append((sk.name, {"outcome": outcome, "reason": r.reason, "steps": r.steps,
                                   "x": round(float(t.x[-1]), 3),
