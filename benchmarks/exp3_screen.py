@@ -4,9 +4,10 @@ states, new SRUs and where, greedy passes of the saved synthesized skills.
 Runs :func:`robot.experiments.experiment3.run` with ``Exp3Config(n_tests=N,
 obstacle_env=ObstacleEnvParams(**world))`` (every other field the default) on the hallway
 skill of ``--hallway FILE`` (default: the shipped example) and the circle skill of
-``--circle FILE`` (default: the shipped example), and prints one line of figures; ``--json
-FILE`` also writes them with each test's row (docs/readings/experiment3.md, "A world for
-any hallway skill").  Run::
+``--circle FILE`` (default: the shipped example), with ``--sos JSON`` fields of
+:func:`~robot.experiments.experiment3.default_sos_params` replaced, and prints one line of
+figures; ``--json FILE`` also writes them with each test's row
+(docs/readings/experiment3.md, "A world for any hallway skill").  Run::
 
     PYTHONPATH=. /work/venv/bin/python benchmarks/exp3_screen.py --tests 6 --seed 0 \\
         --hallway DIR/experiment3_hallway.rules '{"width": 2.5, "obstacle_y": -0.4}'
@@ -18,20 +19,29 @@ import argparse
 import collections
 import json
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from robot.experiments import experiment3
-from robot.experiments.experiment3 import Exp3Config, example_skills, paper_skills
+from robot.experiments.experiment3 import (
+    Exp3Config,
+    default_sos_params,
+    example_skills,
+    paper_skills,
+)
 from robot.experiments.params import ObstacleEnvParams
 from rulebase import load_skill
 from rulebase.files import write_text
 
 
-def screen(world: dict, hallway, circle, *, tests: int, seed: int) -> dict:
-    """The figures of ``tests`` SOS tests at ``seed`` in ``world`` on the two skills."""
-    config = Exp3Config(n_tests=tests, obstacle_env=ObstacleEnvParams(**world))
+def screen(world: dict, hallway, circle, *, tests: int, seed: int, sos: dict | None = None
+           ) -> dict:
+    """The figures of ``tests`` SOS tests at ``seed`` in ``world`` on the two skills, with
+    the ``sos`` fields of the default SOS parameters replaced."""
+    config = Exp3Config(n_tests=tests, obstacle_env=ObstacleEnvParams(**world),
+                        sos_params=replace(default_sos_params(), **(sos or {})))
     t0, c0 = time.perf_counter(), time.process_time()
     result = experiment3.run(config, seed=seed, skills=(hallway, circle),
                              skills_source="given")
@@ -45,7 +55,7 @@ def screen(world: dict, hallway, circle, *, tests: int, seed: int) -> dict:
     greedy = [run for _, run in result.composite_runs]
     passing = [g for g in greedy if g["outcome"] == "success"]
     return {
-        "world": world, "tests": tests, "seed": seed,
+        "world": world, "sos": sos or {}, "tests": tests, "seed": seed,
         "passes": len(firsts),
         "trials_mean": float(np.mean(firsts)) if firsts else None,
         "trials_var": float(np.var(firsts)) if firsts else None,
@@ -71,14 +81,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--circle", type=Path, default=None)
     p.add_argument("--tests", type=int, default=6)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--sos", type=json.loads, default=None)
     p.add_argument("--json", type=Path, default=None)
     args = p.parse_args(argv)
     hallway, circle = example_skills()
     hallway, circle = paper_skills(
         hallway if args.hallway is None else load_skill(args.hallway),
         circle if args.circle is None else load_skill(args.circle))
-    f = screen(args.world, hallway, circle, tests=args.tests, seed=args.seed)
-    print(json.dumps(args.world), f"hallway={args.hallway or 'example'}")
+    f = screen(args.world, hallway, circle, tests=args.tests, seed=args.seed, sos=args.sos)
+    print(json.dumps(args.world), json.dumps(args.sos or {}),
+          f"hallway={args.hallway or 'example'}")
     print(f"  passes {f['passes']} of {f['tests']}, trials {f['trials_mean']} "
           f"(var {f['trials_var']}), first passes {f['first_success']}, run {f['trials_run']}; "
           f"singular states in {f['singular_tests']} tests {f['singular_cells']} "

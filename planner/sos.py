@@ -184,6 +184,7 @@ _SOS_CONSTRAINTS: dict[str, Any] = {
     "direct_fail": Boolean(),
     "give_up": Boolean(),
     "record_on_escape": Boolean(),
+    "record_safe_steps": Interval(int, 0, None),
     "keep_option": Boolean(),
     "greedy_ties": Boolean(),
     "restart_at_singular": Boolean(),
@@ -272,6 +273,14 @@ class SOSParams:
         and the trial then did not fail (the action that took it from ``s_new`` back to
         safety); ``n_new(s)`` counts the trials in which the inner loop acted in ``s`` and
         that failed: at ``n_accept_new`` of them, S11 (``give_up``).
+    record_safe_steps : int
+        With ``record_on_escape``: when a trial in which a candidate left ``s`` counts as
+        one that "does not fail the task" for ``s``.  0: the trial's outcome is a success
+        (or a timeout when timeouts are not punished).  ``H > 0``
+        (docs/readings/synthesis.md section 13): also a trial that failed at least ``H``
+        control steps after the candidate left ``s``, its failure charged to a later
+        decision in a state other than ``s``: the robot was safe again when it left ``s``,
+        and what failed later is charged (and in time learned) where it happened.
     keep_option : bool
         True: at a decision the running learned skill keeps control unless another
         applicable option has a strictly larger ``Q(s, m)`` (ties, such as in a state never
@@ -352,6 +361,7 @@ class SOSParams:
     direct_fail: bool = False
     give_up: bool = True
     record_on_escape: bool = False
+    record_safe_steps: int = 0
     keep_option: bool = False
     greedy_ties: bool = False
     restart_at_singular: bool = False
@@ -781,6 +791,10 @@ class _State:
         self.inner_failures = np.zeros(S, dtype=np.intp)  # n_new(s) with record_on_escape
         self.trial = 0
         self.escaped: dict[int, int] = {}  # this trial's last escaping candidate per state
+        # record_safe_steps: per state, this trial's (decision index, step) after that
+        # escape; the (decision index, state, step) of the trial's charged failure
+        self.escaped_at: dict[int, tuple[int, int]] = {}
+        self.charged_at: tuple[int, int, int] | None = None
         self.entry_pose: dict[int, tuple[float, ...]] = {}  # this trial's pose entering s
         self.visits = np.zeros((S, M + 1 + A), dtype=np.intp)
         self.escapes = np.zeros((S, A), dtype=np.intp)
@@ -923,22 +937,21 @@ def _episode(mach: SOSMachine, st: _State | None, env: Any, reset_seed: int | No
                     st.escapes[s, a] += 1
                     if p.record_on_escape:  # S10: kept if the trial does not fail
                         st.escaped[s] = a
+                        st.escaped_at[s] = (len(starts), n)
             else:
                 target = r if done else r + p.gamma * _value(mach, st, s2, best)
                 st.q[s, option] += p.alpha * (target - st.q[s, option])
             if failed:
-                # S5: charged to the last decision state (or the one charge_steps before)
-                cs, co = s, option
-                saved = (_escapable(mach, st, env, reset_seed, options, starts, poses, n)
-                         if escape and outcome == "failure" else None)
-                if saved is not None:
-                    cs, co = saved
-                elif p.charge_steps > 0:
-                    cs, co = starts[0][1], starts[0][2]
-                    for n0, s0, o0 in reversed(starts):
-                        if n - n0 >= p.charge_steps:
-                            cs, co = s0, o0
-                            break
+                # S5: charged to the last decision (or the one charge_steps before)
+                j = (_escapable(mach, st, env, reset_seed, options, starts, poses, n)
+                     if escape and outcome == "failure" else None)
+                if j is None:
+                    j = len(starts) - 1
+                    if p.charge_steps > 0:
+                        j = next((i for i in range(len(starts) - 1, -1, -1)
+                                  if n - starts[i][0] >= p.charge_steps), 0)
+                _, cs, co = starts[j]
+                st.charged_at = (j, cs, n)
                 if not inner or cs != s:
                     st.failures[cs] += 1
                 st.charged[cs, co] += 1
@@ -950,16 +963,15 @@ def _episode(mach: SOSMachine, st: _State | None, env: Any, reset_seed: int | No
 
 def _escapable(mach: SOSMachine, st: _State, env: Any, reset_seed: int | None,
                options: dict[str, Any] | None, starts: list[tuple[int, int, int]],
-               poses: list[tuple[float, ...]], contact: int) -> tuple[int, int] | None:
-    """``charge_escape``: the (state, option) of the latest decision, begun at most
+               poses: list[tuple[float, ...]], contact: int) -> int | None:
+    """``charge_escape``: the index in ``starts`` of the latest decision, begun at most
     ``escape_lookback`` steps before the collision at step ``contact``, from whose pose some
     candidate (one option's execution, then the greedy policy of ``st``'s values) goes
     ``charge_escape`` steps without a failure; None if none does.  Replays only: nothing
     is learned, and the episode they follow has ended (the environment is reset)."""
     p = mach.params
     for j in range(len(starts) - 1, -1, -1):
-        n0, s0, o0 = starts[j]
-        if contact - n0 > p.escape_lookback:
+        if contact - starts[j][0] > p.escape_lookback:
             break
         opts = {**(options or {}), "start_pose": poses[j][:3]}
         if len(poses[j]) > 3:  # escape_motion="recorded": the speed the robot had there
@@ -969,7 +981,7 @@ def _escapable(mach: SOSMachine, st: _State, env: Any, reset_seed: int | None,
                                False, q=st.q, new_srus=st.new_srus, pending=set(),
                                q_new=st.q_new, first=a)[0]
             if outcome != "failure":
-                return s0, o0
+                return j
     return None
 
 
@@ -1300,6 +1312,8 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
         reset_seed = int(env_rng.integers(2**31 - 1))
         st.trial = trial
         st.escaped = {}
+        st.escaped_at = {}
+        st.charged_at = None
         st.entry_pose = {}
         before = st.failures.copy()
         opts = options if restart is None else {**(options or {}), "start_pose": restart}
@@ -1333,6 +1347,11 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
             if params.record_on_escape:  # n_new(s): the failed trials of the inner loop in s
                 safe = outcome == "success" or (outcome == "timeout" and
                                                 not params.punish_timeout)
+                if not safe and params.record_safe_steps and s in st.escaped \
+                        and st.charged_at is not None:
+                    (j_out, n_out), (j, cs, n_fail) = st.escaped_at[s], st.charged_at
+                    safe = (j >= j_out and cs != s
+                            and n_fail - n_out >= params.record_safe_steps)
                 if s in st.pending and s in st.escaped and safe:
                     _record(mach, st, s, st.escaped[s])
                     continue

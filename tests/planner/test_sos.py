@@ -427,6 +427,45 @@ def test_record_on_escape_gives_up_after_n_accept_new_failed_trials():
     assert set(r.outcomes) == {"failure"}
 
 
+def _short_track(horizon: int, safe_steps: int) -> Any:
+    # 70-80 steps take the point past the diagonal but not to the end: no trial passes, and
+    # a trial that gets through the diagonal times out on the last leg
+    return synthesize([EAST, NORTH], TrackEnv(horizon=horizon), max_trials=90, seed=1,
+                      stop_at_success=False, stimulus_names=NAMES,
+                      params=SOSParams(record_on_escape=True, record_safe_steps=safe_steps))
+
+
+def test_record_safe_steps_0_records_nothing_when_no_trial_passes():
+    r = _short_track(80, 0)
+    n2 = r.states.index("north/n2")
+    assert r.singular_states == (n2,) and r.new_states == ()
+    assert "success" not in r.outcomes
+
+
+def test_record_safe_steps_records_where_the_failure_came_later():
+    r = _short_track(80, 10)
+    n2 = r.states.index("north/n2")
+    assert "success" not in r.outcomes
+    # the diagonal's new SRU, recorded in a trial that timed out on the last leg
+    assert r.new_states == (n2,) and r.new_sru_trials[0] < r.singular_trials[0] + 10
+    vx, vy = r.candidates[r.new_actions[0]]
+    assert vx > 0 and vy > 0
+    # the timeouts are charged on the last leg, not to the diagonal
+    (later,) = (s for s in r.singular_states if s != n2)
+    assert r.failures[later] >= 10
+
+
+def test_record_safe_steps_a_failure_soon_after_the_escape_does_not_count():
+    r = _short_track(70, 1)
+    assert r.states.index("north/n2") in r.new_states
+    assert _short_track(70, 10).new_states == ()  # the timeout comes < 10 steps after
+
+
+def test_record_safe_steps_is_checked():
+    with pytest.raises(ValueError, match="record_safe_steps"):
+        SOSParams(record_safe_steps=-1)
+
+
 #: The readings that make a passing trial the greedy run of its values (docs/readings/
 #: synthesis.md section 9): ties broken as the greedy run does, Q from 0, S10 as written.
 GREEDY = {"epsilon": 0.0, "epsilon_new": 0.0, "greedy_ties": True, "q_init": 0.0,

@@ -120,8 +120,11 @@ def test_exp3_screen_reports_the_experiments_tests(tmp_path):
     bench = _load("exp3_screen")
     out = tmp_path / "screen.json"
     world = {"width": 2.5, "obstacle_y": -0.4}
-    assert bench.main(["--tests", "1", "--seed", "0", "--json", str(out), json.dumps(world)]) == 0
+    sos = {"record_safe_steps": 0}  # the default's value: the experiment's own figures
+    assert bench.main(["--tests", "1", "--seed", "0", "--json", str(out), "--sos",
+                       json.dumps(sos), json.dumps(world)]) == 0
     f = json.loads(out.read_text())
+    assert f["sos"] == sos
     r = experiment3.run(Exp3Config(n_tests=1), seed=0, skills=example_skills()).tests[0]
     assert f["first_success"] == [r.first_success] and f["trials_run"] == [len(r.outcomes)]
     assert f["passes"] == int(r.success) and f["greedy_of"] == int(r.success)
