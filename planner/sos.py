@@ -185,6 +185,7 @@ _SOS_CONSTRAINTS: dict[str, Any] = {
     "give_up": Boolean(),
     "record_on_escape": Boolean(),
     "record_safe_steps": Interval(int, 0, None),
+    "inner_chain": Boolean(),
     "keep_option": Boolean(),
     "greedy_ties": Boolean(),
     "restart_at_singular": Boolean(),
@@ -281,6 +282,16 @@ class SOSParams:
         control steps after the candidate left ``s``, its failure charged to a later
         decision in a state other than ``s``: the robot was safe again when it left ``s``,
         and what failed later is charged (and in time learned) where it happened.
+    inner_chain : bool
+        False: the inner loop acts only in singular states still learning their new SRU; a
+        candidate's execution that leaves such a state hands control back to the learned
+        skills.  True (S10's "record the actions from s_new to s as the set of new SRUs",
+        docs/readings/synthesis.md section 13): the inner loop keeps control in the states
+        it enters where every learned skill applicable has a negative ``Q(s, m)`` (the
+        robot is not yet in the ``I`` of a learned skill that has not failed there), until
+        it reaches a state where one has not; with ``record_on_escape``, each state of
+        such a chain that a candidate left gets its new SRU when the head's would (the
+        same test of "does not fail the task").
     keep_option : bool
         True: at a decision the running learned skill keeps control unless another
         applicable option has a strictly larger ``Q(s, m)`` (ties, such as in a state never
@@ -362,6 +373,7 @@ class SOSParams:
     give_up: bool = True
     record_on_escape: bool = False
     record_safe_steps: int = 0
+    inner_chain: bool = False
     keep_option: bool = False
     greedy_ties: bool = False
     restart_at_singular: bool = False
@@ -871,11 +883,16 @@ def _episode(mach: SOSMachine, st: _State | None, env: Any, reset_seed: int | No
     poses: list[tuple[float, ...]] = []
     motion = escape and p.escape_motion == "recorded"
     last_option: int | None = None
+    chain = st is not None and learn and p.inner_chain  # inner_chain: may go on
+    run: list[int] = []  # the states of the inner loop's decisions since it took control
     seg_cap = p.max_segment_steps
     seg_min = min(p.min_segment_steps, seg_cap)
     while True:
         # ---- decide (S3 outer, S8 inner) -------------------------------------------
-        inner = p.create_srus and s in pend and first is None
+        inner = p.create_srus and first is None and (
+            s in pend or (chain and bool(run) and s not in news
+                          and float(qt[s, mach.applicable(s, best)].max()) < 0.0))
+        run = [*run, s] if inner else []
         if first is not None:  # a replay of charge_escape: the candidate given
             option, name, first = mach.new + 1 + first, "candidate", None
         elif inner:
@@ -937,7 +954,8 @@ def _episode(mach: SOSMachine, st: _State | None, env: Any, reset_seed: int | No
                     st.escapes[s, a] += 1
                     if p.record_on_escape:  # S10: kept if the trial does not fail
                         st.escaped[s] = a
-                        st.escaped_at[s] = (len(starts), n)
+                        for c in run:  # the robot is out of the states the loop ran
+                            st.escaped_at[c] = (len(starts), n)
             else:
                 target = r if done else r + p.gamma * _value(mach, st, s2, best)
                 st.q[s, option] += p.alpha * (target - st.q[s, option])
@@ -1354,6 +1372,10 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
                             and n_fail - n_out >= params.record_safe_steps)
                 if s in st.pending and s in st.escaped and safe:
                     _record(mach, st, s, st.escaped[s])
+                    continue
+                if s not in st.pending:  # inner_chain: a state of a chain
+                    if safe and s in st.escaped and s not in st.new_srus:
+                        _record(mach, st, s, st.escaped[s])
                     continue
                 if not safe:
                     st.inner_failures[s] += 1

@@ -461,6 +461,27 @@ def test_record_safe_steps_a_failure_soon_after_the_escape_does_not_count():
     assert _short_track(70, 10).new_states == ()  # the timeout comes < 10 steps after
 
 
+def test_inner_chain_records_the_actions_from_s_new_to_safety():
+    # without the chain only the diagonal (the singular state) gets a new SRU; with it the
+    # inner loop keeps control in the state it enters where both skills have failed, and
+    # that state's candidate is recorded with the diagonal's, in the same trial
+    plain = on_track(params=SOSParams(record_on_escape=True))
+    n1, n2 = plain.states.index("north/n1"), plain.states.index("north/n2")
+    assert plain.new_states == (n2,)
+    r = on_track(params=SOSParams(record_on_escape=True, inner_chain=True))
+    assert r.singular_states == (n2,)
+    assert set(r.new_states) == {n1, n2} and len(set(r.new_sru_trials)) == 1
+    assert r.first_success == r.new_sru_trials[0]
+    assert run_policy(r, TrackEnv(), seed=3, **KW).outcome == "success"
+    vx, vy = r.candidates[r.new_actions[r.new_states.index(n2)]]
+    assert vx > 0 and vy > 0
+
+
+def test_inner_chain_is_checked():
+    with pytest.raises(ValueError, match="inner_chain"):
+        SOSParams(inner_chain=1)
+
+
 def test_record_safe_steps_is_checked():
     with pytest.raises(ValueError, match="record_safe_steps"):
         SOSParams(record_safe_steps=-1)
