@@ -130,3 +130,22 @@ def test_exp3_screen_reports_the_experiments_tests(tmp_path):
     assert f["passes"] == int(r.success) and f["greedy_of"] == int(r.success)
     assert f["singular_tests"] == int(bool(r.singular_states))
     assert f["new_sru_tests"] == int(bool(r.new_states))
+
+
+def test_exp3_candidates_runs_each_candidate_then_the_skill(capsys):
+    """benchmarks/exp3_candidates.py: one run per S6 candidate, the skill after it."""
+    from robot.experiments.experiment3 import example_skills
+
+    bench = _load("exp3_candidates")
+    world = {"width": 2.5, "obstacle_y": -0.4}
+    runs = bench.candidate_runs(world, *example_skills(), (8.0, 0.0, 0.0), 5, "hallway",
+                                max_steps=30)
+    assert len(runs) == 16 and {o for o, _ in runs} <= {"success", "failure", "timeout"}
+    assert all(x > 8.0 for _, x in runs)  # every candidate drives forward (speed > 0)
+    assert bench.main(["--pose", "8,0,0", "--steps", "5", "--max-steps", "30",
+                       '{"width": 2.5, "obstacle_y": -0.4}']) == 0
+    line = capsys.readouterr().out.splitlines()[-1]
+    assert line.strip().startswith("5 steps: 0:") and line.count(":") == 17
+    with pytest.raises(SystemExit):
+        bench.main(["--pose", "8,0", "{}"])
+    assert "expected 3 numbers, but got '8,0'" in capsys.readouterr().err
