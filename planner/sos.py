@@ -186,6 +186,7 @@ _SOS_CONSTRAINTS: dict[str, Any] = {
     "record_on_escape": Boolean(),
     "record_safe_steps": Interval(int, 0, None),
     "inner_chain": Boolean(),
+    "inner_random_ties": Boolean(),
     "keep_option": Boolean(),
     "greedy_ties": Boolean(),
     "restart_at_singular": Boolean(),
@@ -292,6 +293,12 @@ class SOSParams:
         it reaches a state where one has not; with ``record_on_escape``, each state of
         such a chain that a candidate left gets its new SRU when the head's would (the
         same test of "does not fail the task").
+    inner_random_ties : bool
+        False: the inner loop breaks ties of ``Q_new`` as ``greedy_ties`` says (with it, the
+        first candidate: untried candidates are tried in index order).  True
+        (docs/readings/synthesis.md section 13): at random while learning, whatever
+        ``greedy_ties`` (the candidates of equal value are tried in a random order, drawn
+        from the stream of the choices).
     keep_option : bool
         True: at a decision the running learned skill keeps control unless another
         applicable option has a strictly larger ``Q(s, m)`` (ties, such as in a state never
@@ -374,6 +381,7 @@ class SOSParams:
     record_on_escape: bool = False
     record_safe_steps: int = 0
     inner_chain: bool = False
+    inner_random_ties: bool = False
     keep_option: bool = False
     greedy_ties: bool = False
     restart_at_singular: bool = False
@@ -898,7 +906,7 @@ def _episode(mach: SOSMachine, st: _State | None, env: Any, reset_seed: int | No
         elif inner:
             A = qn.shape[1]
             a = _choose(qn[s], range(A), eps_new, rng,
-                        first_ties=p.greedy_ties)
+                        first_ties=p.greedy_ties and not p.inner_random_ties)
             option, name = mach.new + 1 + a, "candidate"
             inner_here.add(s)
             if st is not None and p.restart_at_singular and s not in st.entry_pose:

@@ -482,6 +482,20 @@ def test_inner_chain_is_checked():
         SOSParams(inner_chain=1)
 
 
+@pytest.mark.parametrize("random_ties", [False, True])
+def test_inner_random_ties_tries_the_candidates_out_of_index_order(random_ties):
+    p = SOSParams(record_on_escape=True, greedy_ties=True, epsilon_new=0.0, q_init=0.0,
+                  inner_random_ties=random_ties)
+    r = on_track(params=p)
+    n2 = r.states.index("north/n2")
+    tried = r.visits[n2, len(r.options):] > 0
+    in_order = bool(tried[:int(tried.sum())].all())  # a prefix of candidates 0, 1, ...
+    assert in_order != random_ties
+    assert r.new_states == (n2,)
+    vx, vy = r.candidates[r.new_actions[0]]
+    assert vx > 0 and vy > 0
+
+
 def test_record_safe_steps_is_checked():
     with pytest.raises(ValueError, match="record_safe_steps"):
         SOSParams(record_safe_steps=-1)
