@@ -284,15 +284,15 @@ class SOSParams:
         decision in a state other than ``s``: the robot was safe again when it left ``s``,
         and what failed later is charged (and in time learned) where it happened.
     inner_chain : bool
-        False: the inner loop acts only in singular states still learning their new SRU; a
-        candidate's execution that leaves such a state hands control back to the learned
-        skills.  True (S10's "record the actions from s_new to s as the set of new SRUs",
-        docs/readings/synthesis.md section 13): the inner loop keeps control in the states
-        it enters where every learned skill applicable has a negative ``Q(s, m)`` (the
-        robot is not yet in the ``I`` of a learned skill that has not failed there), until
-        it reaches a state where one has not; with ``record_on_escape``, each state of
-        such a chain that a candidate left gets its new SRU when the head's would (the
-        same test of "does not fail the task").
+        With ``record_on_escape``.  False: the inner loop acts only in singular states
+        still learning their new SRU; a candidate's execution that leaves such a state
+        hands control back to the learned skills.  True (S10's "record the actions from
+        s_new to s as the set of new SRUs", docs/readings/synthesis.md section 13): the
+        inner loop keeps control in the states it enters where every learned skill
+        applicable has a negative ``Q(s, m)`` (the robot is not yet in the ``I`` of a
+        learned skill that has not failed there), until it reaches a state where one has
+        not; each state of such a chain that a candidate left gets its new SRU when the
+        head's would (the same test of "does not fail the task").
     inner_random_ties : bool
         False: the inner loop breaks ties of ``Q_new`` as ``greedy_ties`` says (with it, the
         first candidate: untried candidates are tried in index order).  True
@@ -891,7 +891,7 @@ def _episode(mach: SOSMachine, st: _State | None, env: Any, reset_seed: int | No
     poses: list[tuple[float, ...]] = []
     motion = escape and p.escape_motion == "recorded"
     last_option: int | None = None
-    chain = st is not None and learn and p.inner_chain  # inner_chain: may go on
+    chain = st is not None and learn and p.inner_chain and p.record_on_escape
     run: list[int] = []  # the states of the inner loop's decisions since it took control
     seg_cap = p.max_segment_steps
     seg_min = min(p.min_segment_steps, seg_cap)
