@@ -184,6 +184,9 @@ _SOS_CONSTRAINTS: dict[str, Any] = {
     "direct_fail": Boolean(),
     "give_up": Boolean(),
     "record_on_escape": Boolean(),
+    "record_safe_steps": Interval(int, 0, None),
+    "inner_chain": Boolean(),
+    "inner_random_ties": Boolean(),
     "keep_option": Boolean(),
     "greedy_ties": Boolean(),
     "restart_at_singular": Boolean(),
@@ -272,6 +275,30 @@ class SOSParams:
         and the trial then did not fail (the action that took it from ``s_new`` back to
         safety); ``n_new(s)`` counts the trials in which the inner loop acted in ``s`` and
         that failed: at ``n_accept_new`` of them, S11 (``give_up``).
+    record_safe_steps : int
+        With ``record_on_escape``: when a trial in which a candidate left ``s`` counts as
+        one that "does not fail the task" for ``s``.  0: the trial's outcome is a success
+        (or a timeout when timeouts are not punished).  ``H > 0``
+        (docs/readings/synthesis.md section 13): also a trial that failed at least ``H``
+        control steps after the candidate left ``s``, its failure charged to a later
+        decision in a state other than ``s``: the robot was safe again when it left ``s``,
+        and what failed later is charged (and in time learned) where it happened.
+    inner_chain : bool
+        With ``record_on_escape``.  False: the inner loop acts only in singular states
+        still learning their new SRU; a candidate's execution that leaves such a state
+        hands control back to the learned skills.  True (S10's "record the actions from
+        s_new to s as the set of new SRUs", docs/readings/synthesis.md section 13): the
+        inner loop keeps control in the states it enters where every learned skill
+        applicable has a negative ``Q(s, m)`` (the robot is not yet in the ``I`` of a
+        learned skill that has not failed there), until it reaches a state where one has
+        not; each state of such a chain that a candidate left gets its new SRU when the
+        head's would (the same test of "does not fail the task").
+    inner_random_ties : bool
+        False: the inner loop breaks ties of ``Q_new`` as ``greedy_ties`` says (with it, the
+        first candidate: untried candidates are tried in index order).  True
+        (docs/readings/synthesis.md section 13): at random while learning, whatever
+        ``greedy_ties`` (the candidates of equal value are tried in a random order, drawn
+        from the stream of the choices).
     keep_option : bool
         True: at a decision the running learned skill keeps control unless another
         applicable option has a strictly larger ``Q(s, m)`` (ties, such as in a state never
@@ -352,6 +379,9 @@ class SOSParams:
     direct_fail: bool = False
     give_up: bool = True
     record_on_escape: bool = False
+    record_safe_steps: int = 0
+    inner_chain: bool = False
+    inner_random_ties: bool = False
     keep_option: bool = False
     greedy_ties: bool = False
     restart_at_singular: bool = False
@@ -781,6 +811,10 @@ class _State:
         self.inner_failures = np.zeros(S, dtype=np.intp)  # n_new(s) with record_on_escape
         self.trial = 0
         self.escaped: dict[int, int] = {}  # this trial's last escaping candidate per state
+        # record_safe_steps: per state, this trial's (decision index, step) after that
+        # escape; the (decision index, state, step) of the trial's charged failure
+        self.escaped_at: dict[int, tuple[int, int]] = {}
+        self.charged_at: tuple[int, int, int] | None = None
         self.entry_pose: dict[int, tuple[float, ...]] = {}  # this trial's pose entering s
         self.visits = np.zeros((S, M + 1 + A), dtype=np.intp)
         self.escapes = np.zeros((S, A), dtype=np.intp)
@@ -857,17 +891,22 @@ def _episode(mach: SOSMachine, st: _State | None, env: Any, reset_seed: int | No
     poses: list[tuple[float, ...]] = []
     motion = escape and p.escape_motion == "recorded"
     last_option: int | None = None
+    chain = st is not None and learn and p.inner_chain and p.record_on_escape
+    run: list[int] = []  # the states of the inner loop's decisions since it took control
     seg_cap = p.max_segment_steps
     seg_min = min(p.min_segment_steps, seg_cap)
     while True:
         # ---- decide (S3 outer, S8 inner) -------------------------------------------
-        inner = p.create_srus and s in pend and first is None
+        inner = p.create_srus and first is None and (
+            s in pend or (chain and bool(run) and s not in news
+                          and float(qt[s, mach.applicable(s, best)].max()) < 0.0))
+        run = [*run, s] if inner else []
         if first is not None:  # a replay of charge_escape: the candidate given
             option, name, first = mach.new + 1 + first, "candidate", None
         elif inner:
             A = qn.shape[1]
             a = _choose(qn[s], range(A), eps_new, rng,
-                        first_ties=p.greedy_ties)
+                        first_ties=p.greedy_ties and not p.inner_random_ties)
             option, name = mach.new + 1 + a, "candidate"
             inner_here.add(s)
             if st is not None and p.restart_at_singular and s not in st.entry_pose:
@@ -923,22 +962,22 @@ def _episode(mach: SOSMachine, st: _State | None, env: Any, reset_seed: int | No
                     st.escapes[s, a] += 1
                     if p.record_on_escape:  # S10: kept if the trial does not fail
                         st.escaped[s] = a
+                        for c in run:  # the robot is out of the states the loop ran
+                            st.escaped_at[c] = (len(starts), n)
             else:
                 target = r if done else r + p.gamma * _value(mach, st, s2, best)
                 st.q[s, option] += p.alpha * (target - st.q[s, option])
             if failed:
-                # S5: charged to the last decision state (or the one charge_steps before)
-                cs, co = s, option
-                saved = (_escapable(mach, st, env, reset_seed, options, starts, poses, n)
-                         if escape and outcome == "failure" else None)
-                if saved is not None:
-                    cs, co = saved
-                elif p.charge_steps > 0:
-                    cs, co = starts[0][1], starts[0][2]
-                    for n0, s0, o0 in reversed(starts):
-                        if n - n0 >= p.charge_steps:
-                            cs, co = s0, o0
-                            break
+                # S5: charged to the last decision (or the one charge_steps before)
+                j = (_escapable(mach, st, env, reset_seed, options, starts, poses, n)
+                     if escape and outcome == "failure" else None)
+                if j is None:
+                    j = len(starts) - 1
+                    if p.charge_steps > 0:
+                        j = next((i for i in range(len(starts) - 1, -1, -1)
+                                  if n - starts[i][0] >= p.charge_steps), 0)
+                _, cs, co = starts[j]
+                st.charged_at = (j, cs, n)
                 if not inner or cs != s:
                     st.failures[cs] += 1
                 st.charged[cs, co] += 1
@@ -950,16 +989,15 @@ def _episode(mach: SOSMachine, st: _State | None, env: Any, reset_seed: int | No
 
 def _escapable(mach: SOSMachine, st: _State, env: Any, reset_seed: int | None,
                options: dict[str, Any] | None, starts: list[tuple[int, int, int]],
-               poses: list[tuple[float, ...]], contact: int) -> tuple[int, int] | None:
-    """``charge_escape``: the (state, option) of the latest decision, begun at most
+               poses: list[tuple[float, ...]], contact: int) -> int | None:
+    """``charge_escape``: the index in ``starts`` of the latest decision, begun at most
     ``escape_lookback`` steps before the collision at step ``contact``, from whose pose some
     candidate (one option's execution, then the greedy policy of ``st``'s values) goes
     ``charge_escape`` steps without a failure; None if none does.  Replays only: nothing
     is learned, and the episode they follow has ended (the environment is reset)."""
     p = mach.params
     for j in range(len(starts) - 1, -1, -1):
-        n0, s0, o0 = starts[j]
-        if contact - n0 > p.escape_lookback:
+        if contact - starts[j][0] > p.escape_lookback:
             break
         opts = {**(options or {}), "start_pose": poses[j][:3]}
         if len(poses[j]) > 3:  # escape_motion="recorded": the speed the robot had there
@@ -969,7 +1007,7 @@ def _escapable(mach: SOSMachine, st: _State, env: Any, reset_seed: int | None,
                                False, q=st.q, new_srus=st.new_srus, pending=set(),
                                q_new=st.q_new, first=a)[0]
             if outcome != "failure":
-                return s0, o0
+                return j
     return None
 
 
@@ -1300,6 +1338,8 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
         reset_seed = int(env_rng.integers(2**31 - 1))
         st.trial = trial
         st.escaped = {}
+        st.escaped_at = {}
+        st.charged_at = None
         st.entry_pose = {}
         before = st.failures.copy()
         opts = options if restart is None else {**(options or {}), "start_pose": restart}
@@ -1333,8 +1373,17 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
             if params.record_on_escape:  # n_new(s): the failed trials of the inner loop in s
                 safe = outcome == "success" or (outcome == "timeout" and
                                                 not params.punish_timeout)
+                if not safe and params.record_safe_steps and s in st.escaped \
+                        and st.charged_at is not None:
+                    (j_out, n_out), (j, cs, n_fail) = st.escaped_at[s], st.charged_at
+                    safe = (j >= j_out and cs != s
+                            and n_fail - n_out >= params.record_safe_steps)
                 if s in st.pending and s in st.escaped and safe:
                     _record(mach, st, s, st.escaped[s])
+                    continue
+                if s not in st.pending:  # inner_chain: a state of a chain
+                    if safe and s in st.escaped and s not in st.new_srus:
+                        _record(mach, st, s, st.escaped[s])
                     continue
                 if not safe:
                     st.inner_failures[s] += 1
