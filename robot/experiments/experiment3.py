@@ -218,7 +218,10 @@ class Exp3Config:
     skills_from: str = "paper"
     #: The values of the synthesized skill that is saved and run greedily
     #: (:meth:`planner.composite.CompositeSkill.from_result`'s ``values``): ``"final"``, the
-    #: values at the end of the test, or ``"pass"``, those the last passing trial started with.
+    #: values at the end of the test, or ``"pass"``, those the last passing trial started with;
+    #: ``"checked"`` (docs/readings/synthesis.md section 13e): the final values if the test
+    #: stopped on a pass that its greedy check (``SOSParams.confirm_runs``) confirmed, else
+    #: those the last passing trial started with.
     composite_values: str = "final"
 
     @classmethod
@@ -259,7 +262,7 @@ EXP3_CONSTRAINTS: Mapping[str, object] = MappingProxyType({
     "max_steps": [None, Interval(int, 1, None)],
     "sos_params": params_of(SOSParams),
     "passes_to_stop": Interval(int, 1, None),
-    "composite_values": Options("final", "pass"),
+    "composite_values": Options("final", "pass", "checked"),
     "skills_from": Options("paper", "learned"),
 })
 
@@ -329,8 +332,11 @@ def _sos_test(skills: tuple[Skill, ...], env_kwargs: Mapping[str, object], seed:
 
 def _composite(r: SOSResult, config: Exp3Config) -> CompositeSkill:
     """A test's synthesized skill, with the values ``config.composite_values`` names."""
-    return CompositeSkill.from_result(r, "obstacle_pass",
-                                      config.composite_values if r.success else "final")
+    values = config.composite_values
+    if values == "checked":
+        confirmed = bool(r.confirmations) and r.confirmations[-1][1] >= r.params.confirm_runs
+        values = "final" if confirmed else "pass"
+    return CompositeSkill.from_result(r, "obstacle_pass", values if r.success else "final")
 
 
 def _composite_run(r: SOSResult, config: Exp3Config, seed: int) -> dict[str, object]:

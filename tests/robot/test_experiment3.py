@@ -348,3 +348,23 @@ def test_paper_inputs_refined_as_named():
         assert "--seed 1 --quick --refine-params default --out" in text, stem
         assert "--refine-params" not in own[stem], stem
         assert text.split("\n\n", 1)[1] == own[stem].split("\n\n", 1)[1], stem
+
+
+@pytest.mark.parametrize("confirm_runs", [3, 0])
+def test_composite_values_checked_keeps_the_final_values_only_of_a_confirmed_pass(
+        tmp_path, confirm_runs):
+    """``composite_values="checked"``: the final values when the greedy check confirmed the
+    pass that stopped the test, else those the last passing trial started with."""
+    from planner.composite import CompositeSkill, load_composite
+
+    c = Exp3Config(n_tests=1, max_trials=30, composite_values="checked",
+                   sos_params=replace(experiment3.default_sos_params(),
+                                      confirm_runs=confirm_runs))
+    result = run_experiment3(c, tmp_path, seed=0, skills=example_skills())
+    r = result.reported_result
+    assert r.success and bool(r.confirmations) == (confirm_runs > 0)
+    want = "final" if confirm_runs else "pass"
+    saved = load_composite(tmp_path / "obstacle_pass.composite")
+    assert saved == CompositeSkill.from_result(r, "obstacle_pass", want)
+    if not confirm_runs:  # the two differ: the test is not vacuous
+        assert saved != CompositeSkill.from_result(r, "obstacle_pass", "final")
