@@ -222,7 +222,7 @@ class Exp3Config:
     #: ``"checked"`` (docs/readings/synthesis.md section 13e): the final values if the test
     #: stopped on a pass that its greedy check (``SOSParams.confirm_runs``) confirmed, else
     #: those the last passing trial started with.
-    composite_values: str = "final"
+    composite_values: str = "checked"
 
     @classmethod
     def quick(cls) -> Exp3Config:

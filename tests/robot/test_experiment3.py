@@ -205,7 +205,7 @@ def test_default_readings_fit_the_obstacle_task():
     # the readings that make the saved skill's greedy runs do what the passing trials did
     assert p.q_init == 0.0 and p.greedy_ties and p.keep_option and p.min_segment_steps == 5
     assert p.charge_steps == 20 and p.restart_at_singular and p.record_on_escape
-    assert c.passes_to_stop == 2 and c.composite_values == "final" and p.confirm_runs == 3
+    assert c.passes_to_stop == 2 and c.composite_values == "checked" and p.confirm_runs == 3
     env = obstacle_env(**c.obstacle_env)
     try:
         from planner.sos import check_skills
