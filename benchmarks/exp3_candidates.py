@@ -24,8 +24,8 @@ from pathlib import Path
 
 from planner.binding import episode_outcome
 from planner.sos import SOSMachine, SOSParams
-from robot.experiments.experiment3 import STATE_GRID, example_skills, obstacle_env, paper_skills
-from rulebase import SkillGraph, load_skill
+from robot.experiments.experiment3 import STATE_GRID, obstacle_env, skill_files
+from rulebase import SkillGraph
 
 
 def _floats(text: str, n: int | None = None) -> list[float]:
@@ -76,10 +76,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--then", choices=("hallway", "circle"), default="hallway")
     p.add_argument("--max-steps", type=int, default=1500)
     args = p.parse_args(argv)
-    hallway, circle = example_skills()
-    hallway, circle = paper_skills(
-        hallway if args.hallway is None else load_skill(args.hallway),
-        circle if args.circle is None else load_skill(args.circle))
+    hallway, circle = skill_files(args.hallway, args.circle)
     print(json.dumps(args.world), f"pose {args.pose}, then {args.then}")
     for k in args.steps:
         runs = candidate_runs(args.world, hallway, circle, args.pose, k, args.then,

@@ -25,14 +25,8 @@ from pathlib import Path
 import numpy as np
 
 from robot.experiments import experiment3
-from robot.experiments.experiment3 import (
-    Exp3Config,
-    default_sos_params,
-    example_skills,
-    paper_skills,
-)
+from robot.experiments.experiment3 import Exp3Config, default_sos_params, skill_files
 from robot.experiments.params import ObstacleEnvParams
-from rulebase import load_skill
 from rulebase.files import write_text
 
 
@@ -84,10 +78,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--sos", type=json.loads, default=None)
     p.add_argument("--json", type=Path, default=None)
     args = p.parse_args(argv)
-    hallway, circle = example_skills()
-    hallway, circle = paper_skills(
-        hallway if args.hallway is None else load_skill(args.hallway),
-        circle if args.circle is None else load_skill(args.circle))
+    hallway, circle = skill_files(args.hallway, args.circle)
     f = screen(args.world, hallway, circle, tests=args.tests, seed=args.seed, sos=args.sos)
     print(json.dumps(args.world), json.dumps(args.sos or {}),
           f"hallway={args.hallway or 'example'}")

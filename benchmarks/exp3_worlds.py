@@ -143,16 +143,16 @@ def main(argv: list[str] | None = None) -> int:
         ex_hallway, ex_circle = paper_skills(
             load_skill(args.folder / "experiment1" / "final_8.rules"),
             load_skill(args.folder / "experiment2" / "circle_008_refined.rules"))
-    circle_file = ex_circle if args.circle is None else load_skill(args.circle)
+    circle_skill = ex_circle if args.circle is None else load_skill(args.circle)
     pairs = {}
     for item in args.hallway:
         label, sep, path = item.partition("=")
         if not sep or not label or not path:
             p.error(f"--hallway: expected LABEL=FILE, but got {item!r}")
-        pairs[label] = paper_skills(load_skill(Path(path)), circle_file)
+        pairs[label] = paper_skills(load_skill(Path(path)), circle_skill)
     if not pairs:
         pairs["example" if args.folder is None else str(args.folder)] = paper_skills(
-            ex_hallway, circle_file)
+            ex_hallway, circle_skill)
     results = []
     for world in args.worlds:
         print(json.dumps(world), flush=True)

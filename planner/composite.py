@@ -145,12 +145,17 @@ class CompositeSkill:
         one is left to the learned skills).  ``values="final"`` takes the values at the end
         of the run (:attr:`~planner.sos.SOSResult.q`); ``"pass"`` the values the last
         passing trial started with (:attr:`~planner.sos.SOSResult.q_pass`; the new SRUs'
-        option keeps its final value), the policy that passed.
+        option keeps its final value), the policy that passed; ``"checked"`` the final values
+        if the run stopped on a pass its greedy check confirmed
+        (:attr:`~planner.sos.SOSResult.confirmed`), else those of ``"pass"``.
         """
         from .sos import policy_rows
 
-        if values not in ("final", "pass"):
-            raise ValueError(f"values: expected 'final' or 'pass', but got {values!r}")
+        if values not in ("final", "pass", "checked"):
+            raise ValueError(f"values: expected 'final' or 'pass', or 'checked', but got "
+                             f"{values!r}")
+        if values == "checked":
+            values = "final" if result.confirmed else "pass"
         q = result.q
         if values == "pass":
             if result.q_pass is None:

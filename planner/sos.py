@@ -572,6 +572,13 @@ class SOSResult:
         return next((t for t, o in enumerate(self.outcomes, 1)
                      if o == "success" and t not in skip), None)
 
+    @property
+    def confirmed(self) -> bool:
+        """Whether the run stopped on a pass that its greedy check
+        (:attr:`SOSParams.confirm_runs`) confirmed: its last check passed every run."""
+        return bool(self.confirmations) and \
+            self.confirmations[-1][1] >= self.params.confirm_runs
+
     def policy(self) -> dict[str, str]:
         """The greedy option per visited state: ``{state node id: option name}`` (the
         targets of the ``greedy`` edges of :attr:`graph`)."""
@@ -900,7 +907,10 @@ def _episode(mach: SOSMachine, st: _State | None, env: Any, reset_seed: int | No
         inner = p.create_srus and first is None and (
             s in pend or (chain and bool(run) and s not in news
                           and float(qt[s, mach.applicable(s, best)].max()) < 0.0))
-        run = [*run, s] if inner else []
+        if inner:
+            run.append(s)
+        else:
+            run.clear()
         if first is not None:  # a replay of charge_escape: the candidate given
             option, name, first = mach.new + 1 + first, "candidate", None
         elif inner:

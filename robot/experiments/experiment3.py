@@ -123,7 +123,7 @@ from .stages import (
 
 __all__ = ["EXAMPLE_SKILLS", "STATE_GRID", "Exp3Config", "Experiment3Result", "example_skills",
            "learn_skills", "obstacle_env", "option_runs", "paper_skills", "planned_stages",
-           "replay_options", "run", "stage_seeds", "write"]
+           "replay_options", "run", "skill_files", "stage_seeds", "write"]
 
 #: The shipped example rule files (``rulebase/examples/``) of the paper's inputs, experiment
 #: 1's refined 8-SRU hallway skill and experiment 2's refined 8-SRU circle skill, that
@@ -221,7 +221,7 @@ class Exp3Config:
     #: values at the end of the test, or ``"pass"``, those the last passing trial started with;
     #: ``"checked"`` (docs/readings/synthesis.md section 13e): the final values if the test
     #: stopped on a pass that its greedy check (``SOSParams.confirm_runs``) confirmed, else
-    #: those the last passing trial started with.
+    #: those the last passing trial started with (``SOSResult.confirmed``).
     composite_values: str = "checked"
 
     @classmethod
@@ -313,11 +313,20 @@ def paper_skills(hallway: Skill, circle: Skill) -> tuple[Skill, Skill]:
 def example_skills() -> tuple[Skill, Skill]:
     """The shipped examples of the paper's inputs (:data:`EXAMPLE_SKILLS`), as
     :func:`paper_skills` names them."""
+    return skill_files()
+
+
+def skill_files(hallway: str | Path | None = None,
+                circle: str | Path | None = None) -> tuple[Skill, Skill]:
+    """The paper's inputs read from rule files (``fuzzy-skills reproduce``'s
+    ``experiment3/hallway.rules``, ``circle.rules`` or any skill file), the shipped example
+    (:data:`EXAMPLE_SKILLS`) where a file is None, as :func:`paper_skills` names them."""
     from rulebase import load_skill
     from rulebase.io import example_path
 
-    return paper_skills(*(load_skill(example_path(EXAMPLE_SKILLS[k]))
-                          for k in ("hallway", "circle")))
+    files = {"hallway": hallway, "circle": circle}
+    return paper_skills(*(load_skill(example_path(EXAMPLE_SKILLS[k]) if files[k] is None
+                                     else files[k]) for k in ("hallway", "circle")))
 
 
 def _sos_test(skills: tuple[Skill, ...], env_kwargs: Mapping[str, object], seed: int,
@@ -332,11 +341,8 @@ def _sos_test(skills: tuple[Skill, ...], env_kwargs: Mapping[str, object], seed:
 
 def _composite(r: SOSResult, config: Exp3Config) -> CompositeSkill:
     """A test's synthesized skill, with the values ``config.composite_values`` names."""
-    values = config.composite_values
-    if values == "checked":
-        confirmed = bool(r.confirmations) and r.confirmations[-1][1] >= r.params.confirm_runs
-        values = "final" if confirmed else "pass"
-    return CompositeSkill.from_result(r, "obstacle_pass", values if r.success else "final")
+    return CompositeSkill.from_result(r, "obstacle_pass",
+                                      config.composite_values if r.success else "final")
 
 
 def _composite_run(r: SOSResult, config: Exp3Config, seed: int) -> dict[str, object]:
