@@ -503,6 +503,9 @@ class SOSResult:
     confirmations : tuple of (int, int)
         With ``confirm_runs``: per check, the trial after which it was made and how many
         of its greedy runs passed.
+    charged_states : tuple of (int or None)
+        Per trial, the state its failure was charged to (S5's ``s``; None for a trial that
+        did not fail).
     q_pass : ndarray of shape (n_states, n_skills + 1), or None
         ``Q(s, m)`` at the start of the last trial that passed from the environment's start
         (the values whose greedy choices that trial made, outside exploration), None if no
@@ -553,6 +556,7 @@ class SOSResult:
     restarted: tuple[int, ...] = ()
     q_pass: FloatArray | None = None
     confirmations: tuple[tuple[int, int], ...] = ()
+    charged_states: tuple[int | None, ...] = ()
 
     @property
     def trials(self) -> int:
@@ -1343,6 +1347,7 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
     restarted: list[int] = []
     confirm_rng: np.random.Generator | None = None  # the reset seeds of confirm_runs
     confirmations: list[tuple[int, int]] = []
+    charged_states: list[int | None] = []
     _check_state_access(env, params)
     for trial in range(1, max_trials + 1):
         reset_seed = int(env_rng.integers(2**31 - 1))
@@ -1362,6 +1367,7 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
         outcomes.append(outcome)
         steps.append(n)
         sequences.append(tuple(seq))
+        charged_states.append(None if st.charged_at is None else int(st.charged_at[1]))
         # S5: a state whose failure count reached n_accept becomes singular
         if params.create_srus:
             for s in np.flatnonzero((st.failures >= params.n_accept) & (st.failures > before)):
@@ -1471,6 +1477,7 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
         restarted=tuple(restarted),
         q_pass=q_pass,
         confirmations=tuple(confirmations),
+        charged_states=tuple(charged_states),
     )
 
 

@@ -649,6 +649,16 @@ def test_restart_at_singular_puts_the_robot_back_in_s_new():
     assert r.new_sru_trials[0] < plain.new_sru_trials[0]
 
 
+def test_charged_states_name_where_each_failed_trial_was_charged():
+    kw = {**KW, "max_trials": 30, "seed": 1, "stop_at_success": False}
+    r = synthesize([EAST, NORTH], PoseTrackEnv(), params=SOSParams(create_srus=False), **kw)
+    assert len(r.charged_states) == r.trials
+    assert [c is None for c in r.charged_states] == [o == "success" for o in r.outcomes]
+    counts = np.bincount([c for c in r.charged_states if c is not None],
+                         minlength=len(r.states))
+    assert np.array_equal(counts, r.failures) and counts.sum() > 0
+
+
 ESCAPE = {"create_srus": False, "charge_escape": 6, "escape_lookback": 20}
 
 

@@ -149,3 +149,23 @@ def test_exp3_candidates_runs_each_candidate_then_the_skill(capsys):
     with pytest.raises(SystemExit):
         bench.main(["--pose", "8,0", "{}"])
     assert "expected 3 numbers, but got '8,0'" in capsys.readouterr().err
+
+
+def test_exp3_trace_is_the_experiments_test_trial_by_trial(capsys):
+    """benchmarks/exp3_trace.py: test K of experiment 3, its trials as the experiment ran
+    them, one line each."""
+    from robot.experiments import experiment3
+    from robot.experiments.experiment3 import Exp3Config, example_skills
+
+    bench = _load("exp3_trace")
+    world = {"width": 2.5, "obstacle_y": -0.4}
+    lines, r = bench.trace(world, *example_skills(), seed=0, test=1)
+    ran = experiment3.run(Exp3Config(n_tests=2), seed=0, skills=example_skills()).tests[1]
+    assert r.outcomes == ran.outcomes and r.steps == ran.steps
+    assert len(lines) == r.trials + 2
+    for line, outcome, n in zip(lines, r.outcomes, r.steps, strict=False):
+        assert line.split()[2:4] == [outcome, str(n)]
+    assert lines[-2].startswith("singular:") and lines[-1].startswith("new SRUs:")
+    with pytest.raises(SystemExit):
+        bench.main(["--test", "-1", "{}"])
+    assert "--test: expected a test index >= 0, but got -1" in capsys.readouterr().err
