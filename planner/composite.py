@@ -166,7 +166,8 @@ class CompositeSkill:
 
         new = result.new_skill
         names = result.option_nodes()
-        rows = policy_rows(result.states, result.options, q, result.visits, result.new_states)
+        rows = policy_rows(result.states, result.options, q, result.visits, result.new_states,
+                           result.params.bind_new_srus)
         policy = {result.states[s]: {names[o]: float(q[s, o]) for o in opts}
                   for s, opts in rows.items()}
         new_states = {} if new is None else {

@@ -187,6 +187,8 @@ _SOS_CONSTRAINTS: dict[str, Any] = {
     "record_safe_steps": Interval(int, 0, None),
     "inner_chain": Boolean(),
     "inner_random_ties": Boolean(),
+    "bind_new_srus": Boolean(),
+    "restart_new_singular": Boolean(),
     "keep_option": Boolean(),
     "greedy_ties": Boolean(),
     "restart_at_singular": Boolean(),
@@ -299,6 +301,19 @@ class SOSParams:
         (docs/readings/synthesis.md section 13): at random while learning, whatever
         ``greedy_ties`` (the candidates of equal value are tried in a random order, drawn
         from the stream of the choices).
+    bind_new_srus : bool
+        False: in a state with a new SRU, the new SRU is one more option of the outer loop,
+        chosen by its ``Q(s, new)`` beside the learned skills.  True (S12's "the policy of
+        Q(s, m) is the new skill, and N(s, a) is the set of new SRUs",
+        docs/readings/synthesis.md section 14): a state's new SRU acts there whenever the
+        robot is in it, while learning and in the greedy run; ``Q(s, m)`` chooses among
+        the learned skills in the other states.
+    restart_new_singular : bool
+        With ``restart_at_singular``.  False: a trial starts in ``s_new`` only after one in
+        which the inner loop acted there.  True (S5's "s_new <- s and go to S6", then S7's
+        "s <- s_new", docs/readings/synthesis.md section 14): the trial after the one in
+        which a state became singular also starts in it, at the robot's pose at the
+        decision the failure was charged to.
     keep_option : bool
         True: at a decision the running learned skill keeps control unless another
         applicable option has a strictly larger ``Q(s, m)`` (ties, such as in a state never
@@ -382,6 +397,8 @@ class SOSParams:
     record_safe_steps: int = 0
     inner_chain: bool = False
     inner_random_ties: bool = False
+    bind_new_srus: bool = False
+    restart_new_singular: bool = False
     keep_option: bool = False
     greedy_ties: bool = False
     restart_at_singular: bool = False
@@ -586,7 +603,8 @@ class SOSResult:
     def policy(self) -> dict[str, str]:
         """The greedy option per visited state: ``{state node id: option name}`` (the
         targets of the ``greedy`` edges of :attr:`graph`)."""
-        rows = policy_rows(self.states, self.options, self.q, self.visits, self.new_states)
+        rows = policy_rows(self.states, self.options, self.q, self.visits, self.new_states,
+                           self.params.bind_new_srus)
         return {self.states[s]: self.options[max(opts, key=lambda o: self.q[s, o])]
                 for s, opts in rows.items()}
 
@@ -826,6 +844,7 @@ class _State:
         # escape; the (decision index, state, step) of the trial's charged failure
         self.escaped_at: dict[int, tuple[int, int]] = {}
         self.charged_at: tuple[int, int, int] | None = None
+        self.charged_pose: tuple[float, ...] | None = None  # restart_new_singular
         self.entry_pose: dict[int, tuple[float, ...]] = {}  # this trial's pose entering s
         self.visits = np.zeros((S, M + 1 + A), dtype=np.intp)
         self.escapes = np.zeros((S, A), dtype=np.intp)
@@ -868,7 +887,7 @@ def _value(mach: SOSMachine, st: _State, s: int, best: FloatArray) -> float:
         return float(st.q_new[s].max())
     allowed = mach.applicable(s, best)
     if s in st.new_srus:
-        allowed = [*allowed, mach.new]
+        allowed = [mach.new] if mach.params.bind_new_srus else [*allowed, mach.new]
     return float(st.q[s, allowed].max())
 
 
@@ -901,6 +920,10 @@ def _episode(mach: SOSMachine, st: _State | None, env: Any, reset_seed: int | No
     # motion the robot held there: (x, y, theta[, speed, turn_rate])
     poses: list[tuple[float, ...]] = []
     motion = escape and p.escape_motion == "recorded"
+    # restart_new_singular: the pose at each decision, for S7 after S5
+    dposes: list[tuple[float, ...]] | None = (
+        [] if st is not None and learn and p.restart_at_singular and p.restart_new_singular
+        else None)
     last_option: int | None = None
     chain = st is not None and learn and p.inner_chain and p.record_on_escape
     run: list[int] = []  # the states of the inner loop's decisions since it took control
@@ -932,7 +955,7 @@ def _episode(mach: SOSMachine, st: _State | None, env: Any, reset_seed: int | No
         else:
             allowed = mach.applicable(s, best)
             if s in news:
-                allowed = [*allowed, mach.new]
+                allowed = [mach.new] if p.bind_new_srus else [*allowed, mach.new]
             m = _choose(qt[s], allowed, eps, rng,
                         last_option if p.keep_option else None, p.greedy_ties)
             option, name = m, mach.option_names[m]
@@ -941,6 +964,8 @@ def _episode(mach: SOSMachine, st: _State | None, env: Any, reset_seed: int | No
                 st.switches.setdefault((last_option, m), []).append(float(qt[s, m]))
         decisions.append(s)
         starts.append((n, s, option))
+        if dposes is not None:
+            dposes.append(tuple(float(v) for v in getattr(env, "unwrapped", env).pose))
         if escape:
             base = getattr(env, "unwrapped", env)
             poses.append(tuple(float(v) for v in (*base.pose, *(base.motion if motion else ()))))
@@ -992,6 +1017,8 @@ def _episode(mach: SOSMachine, st: _State | None, env: Any, reset_seed: int | No
                                   if n - starts[i][0] >= p.charge_steps), 0)
                 _, cs, co = starts[j]
                 st.charged_at = (j, cs, n)
+                if dposes is not None:
+                    st.charged_pose = dposes[j]
                 if not inner or cs != s:
                     st.failures[cs] += 1
                 st.charged[cs, co] += 1
@@ -1092,19 +1119,23 @@ def state_nodes(states: Sequence[str], grid: Sequence[tuple[Any, ...]] | None = 
 
 
 def policy_rows(states: Sequence[str], options: Sequence[str], q: FloatArray,
-                visits: IntArray, new_states: Sequence[int]
+                visits: IntArray, new_states: Sequence[int], bind_new: bool = False
                 ) -> dict[int, list[int]]:
     """The (state, option) pairs of a learned policy: ``{state row: [option columns]}``.
 
     A state's options are those taken there at least once (``visits[s, o] > 0`` among the
     ``len(options)`` option columns), and the new SRUs' option (the last column) in the
-    states of :attr:`SOSResult.new_states`; states with none are left out.  The greedy
-    option of a row is its first of largest ``q``.
+    states of :attr:`SOSResult.new_states` (with ``bind_new``, that option alone:
+    :attr:`SOSParams.bind_new_srus`); states with none are left out.  The greedy option of
+    a row is its first of largest ``q``.
     """
     n_opt = len(options)
     news = set(new_states)
     out: dict[int, list[int]] = {}
     for s in range(len(states)):
+        if bind_new and s in news:
+            out[s] = [n_opt - 1]
+            continue
         seen = [o for o in range(n_opt) if visits[s, o] > 0 or (o == n_opt - 1 and s in news)]
         if seen:
             out[s] = seen
@@ -1202,7 +1233,7 @@ def _graph(mach: SOSMachine, st: _State, new_skill: Skill | None) -> SkillGraph:
                                          "failures": int(st.charged[s, o])})
                              for o in opts}
             for s, opts in policy_rows(mach.states, mach.option_names, st.q, st.visits,
-                                       new_states).items()}
+                                       new_states, mach.params.bind_new_srus).items()}
     singular = {s for s, _ in st.singular}
     state_attrs = [(node, {"failures": int(st.failures[s]), "singular": s in singular,
                            "inner_trials": int(st.inner_trials[s])})
@@ -1355,6 +1386,7 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
         st.escaped = {}
         st.escaped_at = {}
         st.charged_at = None
+        st.charged_pose = None
         st.entry_pose = {}
         before = st.failures.copy()
         opts = options if restart is None else {**(options or {}), "start_pose": restart}
@@ -1369,6 +1401,7 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
         sequences.append(tuple(seq))
         charged_states.append(None if st.charged_at is None else int(st.charged_at[1]))
         # S5: a state whose failure count reached n_accept becomes singular
+        s5_pose: tuple[float, ...] | None = None  # restart_new_singular: S7 after S6
         if params.create_srus:
             for s in np.flatnonzero((st.failures >= params.n_accept) & (st.failures > before)):
                 s = int(s)
@@ -1382,6 +1415,8 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
                     continue
                 st.pending.add(s)
                 st.singular.append((s, trial))
+                if st.charged_at is not None and st.charged_at[1] == s:
+                    s5_pose = st.charged_pose
                 log.info("SOS trial %d: state %s is singular", trial, mach.states[s])
         # S10: inner trials counted; at n_accept_new, record the new SRU or give up (S11)
         for s in sorted(inner_here):
@@ -1427,6 +1462,8 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
             back = [s for s in st.entry_pose if s in st.pending]
             if back:
                 restart = st.entry_pose[back[-1]]
+            elif s5_pose is not None:
+                restart = s5_pose
         if from_start:
             run = run + 1 if outcome == "success" else 0
             if outcome == "success":

@@ -18,6 +18,7 @@ import pytest
 from gymnasium import spaces
 from toyenv import BandEnv, drifting_skill
 
+from planner.composite import CompositeSkill
 from planner.sos import NEW_OPTION, SOSParams, candidate_actions, run_policy, synthesize
 from rulebase import SRU, Gaussian, Skill, SkillGraph, Variable
 
@@ -657,6 +658,45 @@ def test_charged_states_name_where_each_failed_trial_was_charged():
     counts = np.bincount([c for c in r.charged_states if c is not None],
                          minlength=len(r.states))
     assert np.array_equal(counts, r.failures) and counts.sum() > 0
+
+
+def test_restart_new_singular_starts_the_next_trial_in_the_state_just_singular():
+    kw = {**KW, "max_trials": 90, "seed": 1, "stop_at_success": False}
+    env = PoseTrackEnv()
+    r = synthesize([EAST, NORTH], env, params=SOSParams(
+        restart_at_singular=True, restart_new_singular=True), **kw)
+    late = synthesize([EAST, NORTH], PoseTrackEnv(),
+                      params=SOSParams(restart_at_singular=True), **kw)
+    (t_sing,) = r.singular_trials
+    assert r.singular_states == late.singular_states and t_sing == late.singular_trials[0]
+    # S5 -> S6 -> S7: the next trial starts in s_new, not only after the inner loop acted
+    assert r.restarted[0] == t_sing + 1 and late.restarted[0] > t_sing + 1
+    start = env.starts[t_sing]
+    assert 1.5 < start[0] < 2.6 and 1.5 < start[1] < 2.6
+    assert r.first_success not in r.restarted
+
+
+def test_restart_new_singular_needs_restart_at_singular():
+    kw = {**KW, "max_trials": 30, "seed": 1, "stop_at_success": False}
+    r = synthesize([EAST, NORTH], PoseTrackEnv(),
+                   params=SOSParams(restart_new_singular=True), **kw)
+    assert r.singular_states and not r.restarted
+
+
+@pytest.mark.parametrize("bind", [False, True])
+def test_bind_new_srus_gives_a_state_with_a_new_sru_to_it(bind):
+    kw = {**KW, "seed": 1, "stop_at_success": False}
+    short, long = (synthesize([EAST, NORTH], PoseTrackEnv(), max_trials=m,
+                              params=SOSParams(bind_new_srus=bind), **kw) for m in (32, 90))
+    (s,) = long.new_states
+    assert short.new_states == (s,) and short.new_sru_trials == (32,)
+    learned = slice(0, len(long.skills))
+    grew = (long.visits[s, learned] > short.visits[s, learned]).any()
+    # bound: the learned skills are not taken in s after its new SRU was recorded
+    assert grew != bind
+    assert long.policy()[long.states[s]] == NEW_OPTION
+    rows = CompositeSkill.from_result(long).policy[long.states[s]]
+    assert (list(rows) == [long.option_nodes()[-1]]) == bind
 
 
 ESCAPE = {"create_srus": False, "charge_escape": 6, "escape_lookback": 20}
