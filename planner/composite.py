@@ -33,8 +33,9 @@ Text (``.composite``): a header, the skills as ``.rules`` blocks (``begin skill`
 ``states sru`` takes the skills' SRUs as states; ``applicable all`` makes every skill
 applicable everywhere, ``applicable owner`` only where it owns the state's SRU, and
 ``applicable 0.5`` also where its strongest SRU fires at least 0.5; ``keep_option yes``
-(optional) keeps the running skill on ties.  The skill blocks are the options, then the new
-skill (``new_skill none``: no new SRUs).  Numbers are written
+(optional) keeps the running skill on ties; ``bind_new_srus yes`` (optional) runs a state's
+new SRU wherever it has one, the learned skills not being options there.  The skill blocks
+are the options, then the new skill (``new_skill none``: no new SRUs).  Numbers are written
 with ``repr``, so a file read back gives an equal value.  JSON (``.composite.json``): the
 same content in one object with ``"format": "fuzzy-skills-composite"``.
 """
@@ -120,6 +121,9 @@ class CompositeSkill:
         ``Q`` of an option never taken in a state.
     keep_option : bool
         As :class:`planner.sos.SOSParams`: on ties the running learned skill keeps control.
+    bind_new_srus : bool
+        As :class:`planner.sos.SOSParams`: in a state with a new SRU, that SRU acts, and the
+        learned skills are not options there.
     """
 
     name: str
@@ -133,6 +137,7 @@ class CompositeSkill:
     max_segment_steps: int = 50
     q_init: float = 0.01
     keep_option: bool = False
+    bind_new_srus: bool = False
 
     @classmethod
     def from_result(cls, result: SOSResult, name: str = "composite",
@@ -175,7 +180,7 @@ class CompositeSkill:
         p = result.params
         return cls(name, result.skills, new, new_states, policy, p.state_grid,
                               p.applicable_firing, p.min_segment_steps, p.max_segment_steps,
-                              p.q_init, p.keep_option)
+                              p.q_init, p.keep_option, p.bind_new_srus)
 
     def __post_init__(self) -> None:
         from .sos import SOSParams  # the parameters' checks (grid, firing, segments)
@@ -203,9 +208,10 @@ class CompositeSkill:
             raise ValueError(f"CompositeSkill q_init: expected a finite number, "
                              f"but got {self.q_init!r}")
         object.__setattr__(self, "q_init", float(self.q_init))
-        if not isinstance(self.keep_option, bool):
-            raise TypeError(f"CompositeSkill keep_option: expected a bool, but got "
-                            f"{self.keep_option!r}")
+        for flag in ("keep_option", "bind_new_srus"):
+            if not isinstance(getattr(self, flag), bool):
+                raise TypeError(f"CompositeSkill {flag}: expected a bool, but got "
+                                f"{getattr(self, flag)!r}")
         states = set(self.state_ids())
         policy: dict[str, dict[str, float]] = {}
         for s, row in dict(self.policy).items():
@@ -335,6 +341,8 @@ class CompositeSkill:
         lines.append(f"q_init {self.q_init!r}")
         if self.keep_option:
             lines.append("keep_option yes")
+        if self.bind_new_srus:
+            lines.append("bind_new_srus yes")
         lines.append("options " + " ".join(sk.name for sk in self.skills))
         lines.append("new_skill " + ("none" if self.new_skill is None else self.new_skill.name))
         for sk in (*self.skills, *(() if self.new_skill is None else (self.new_skill,))):
@@ -370,6 +378,7 @@ class CompositeSkill:
             "max_segment_steps": self.max_segment_steps,
             "q_init": self.q_init,
             "keep_option": self.keep_option,
+            "bind_new_srus": self.bind_new_srus,
             "policy": {s: dict(row) for s, row in self.policy.items()},
         }
 
@@ -414,7 +423,7 @@ class CompositeSkill:
                        obj["policy"], None if grid is None else tuple(tuple(e) for e in grid),
                        obj.get("applicable_firing"), obj["min_segment_steps"],
                        obj["max_segment_steps"], obj["q_init"],
-                       obj.get("keep_option", False))
+                       obj.get("keep_option", False), obj.get("bind_new_srus", False))
         except (ValueError, TypeError) as exc:
             raise FormatError(f"invalid composite skill: {exc}") from None
 
@@ -547,7 +556,7 @@ def _parse_text(text: str) -> CompositeSkill:
                 raise RuleSyntaxError(exc.msg, exc.line + start, exc.column, exc.text) from None
             i += 1
         elif word in ("composite", "states", "applicable", "segment", "q_init", "options",
-                      "new_skill", "keep_option"):
+                      "new_skill", "keep_option", "bind_new_srus"):
             if word in head:
                 raise RuleSyntaxError(f"expected one {word!r} line, but got another", ln, 1, raw)
             if not rest:
@@ -631,13 +640,7 @@ def _parse_text(text: str) -> CompositeSkill:
     q_init = 0.01
     if "q_init" in head:
         q_init = _num(head["q_init"][0], head["q_init"][1], head["q_init"][2], "q_init")
-    keep = False
-    if "keep_option" in head:
-        kv, kln, kraw = head["keep_option"]
-        if kv not in ("yes", "no"):
-            raise RuleSyntaxError(f"expected 'keep_option yes' or 'keep_option no', but got "
-                                  f"{kv!r}", kln, 1, kraw)
-        keep = kv == "yes"
+    keep, bind = (_yes_no(head, word) for word in ("keep_option", "bind_new_srus"))
     opts, ln, raw = head["options"]
     options = opts.split()
     new_name, nln, nraw = head["new_skill"]
@@ -649,9 +652,20 @@ def _parse_text(text: str) -> CompositeSkill:
     new_skill = None if new_name == "none" else skills.pop()
     try:
         return CompositeSkill(name, tuple(skills), new_skill, new_states, policy, grid, firing,
-                              seg_min, seg_max, q_init, keep)
+                              seg_min, seg_max, q_init, keep, bind)
     except (ValueError, TypeError) as exc:
         raise RuleSyntaxError(f"expected a valid composite skill, but {exc}", 1, 1) from None
+
+
+def _yes_no(head: dict[str, tuple[str, int, str]], word: str) -> bool:
+    """The value of an optional ``<word> yes|no`` header line (no line: False)."""
+    if word not in head:
+        return False
+    value, ln, raw = head[word]
+    if value not in ("yes", "no"):
+        raise RuleSyntaxError(f"expected '{word} yes' or '{word} no', but got {value!r}", ln,
+                              1, raw)
+    return value == "yes"
 
 
 def _as_array(x: Any) -> FloatArray:
@@ -722,7 +736,8 @@ class CompositePolicy:
         if self.option is None or (s != self.state and self.k >= seg_min) or self.k >= seg_max:
             allowed = m.applicable(s, best)
             if s in self.new_action:
-                allowed = [*allowed, m.n_skills]
+                allowed = ([m.n_skills] if self.composite.bind_new_srus
+                           else [*allowed, m.n_skills])
             if not allowed:
                 allowed = list(range(m.n_skills))
             v = self.q[s, allowed]

@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 import pytest
-from test_sos import EAST, GRID, KW, NORTH, TrackEnv, on_track
+from test_sos import EAST, GRID, KW, NORTH, PoseTrackEnv, TrackEnv, on_track
 
 from planner.composite import (
     CompositeSkill,
@@ -193,6 +193,33 @@ def test_keep_option_keeps_the_running_skill_on_ties(tmp_path):
     kept = [count_switches(c.run(TrackEnv(), seed=k, **KW)[2]) for k in range(4)]
     free = [count_switches(loose.run(TrackEnv(), seed=k, **KW)[2]) for k in range(4)]
     assert sum(kept) <= sum(free)
+
+
+def test_bind_new_srus_composite_runs_the_new_sru_as_the_run_did(tmp_path):
+    """A composite of a run with ``bind_new_srus`` runs a state's new SRU there, as the
+    run's own greedy replay does, though its ``Q`` is below the learned skills' defaults."""
+    r = synthesize([EAST, NORTH], PoseTrackEnv(), max_trials=90, seed=1, stop_at_success=False,
+                   params=SOSParams(bind_new_srus=True), **KW)
+    (s,) = r.new_states
+    c = CompositeSkill.from_result(r)
+    assert c.bind_new_srus and "bind_new_srus yes" in c.to_text()
+    node = r.states[s]
+    assert list(c.policy[node]) == ["new_srus"] and c.policy[node]["new_srus"] < c.q_init
+    for suffix in (".composite", ".composite.json"):
+        assert load_composite(c.save(tmp_path / f"b{suffix}")) == c
+    used = False
+    for seed in range(4):
+        outcome, steps, decisions = c.run(PoseTrackEnv(), seed=seed, **KW)
+        ref = run_policy(r, PoseTrackEnv(), seed=seed, **KW)
+        assert (outcome, steps) == (ref.outcome, ref.steps)
+        merged = [d for i, d in enumerate(decisions) if i == 0 or decisions[i - 1] != d]
+        assert tuple(merged) == tuple("new_srus" if o == "new" else o for o in ref.sequence)
+        assert len(decisions) == len(ref.states)
+        used = used or "new_srus" in decisions
+    assert used
+    with pytest.raises(RuleSyntaxError, match="expected 'bind_new_srus yes' or 'bind_new_srus "
+                       "no', but got 'maybe'"):
+        CompositeSkill.from_text(c.to_text().replace("bind_new_srus yes", "bind_new_srus maybe"))
 
 
 @pytest.mark.parametrize(("keep", "second"), [(True, "north"), (False, "east")])
