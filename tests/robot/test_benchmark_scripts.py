@@ -169,3 +169,16 @@ def test_exp3_trace_is_the_experiments_test_trial_by_trial(capsys):
     with pytest.raises(SystemExit):
         bench.main(["--test", "-1", "{}"])
     assert "--test: expected a test index >= 0, but got -1" in capsys.readouterr().err
+
+
+def test_full_run_inputs_are_8_sru_hallway_and_circle_skills():
+    """benchmarks/data/full_runs: each seed's experiment-3 inputs load as the paper's sizes,
+    an 8-SRU hallway skill and an 8-SRU circle skill."""
+    from robot.experiments.experiment3 import skill_files
+
+    runs = sorted((BENCH / "data" / "full_runs").glob("seed_*"))
+    assert len(runs) >= 2
+    for run in runs:
+        hallway, circle = skill_files(run / "hallway.rules", run / "circle.rules")
+        assert (hallway.name, hallway.n_srus, circle.name, circle.n_srus) == (
+            "hallway", 8, "circle", 8), run
