@@ -26,7 +26,6 @@ from dataclasses import replace
 from typing import Any
 
 import planner.sos as sos
-from planner import sweep_seeds
 from robot.experiments import experiment3 as e3
 from robot.experiments.params import ObstacleEnvParams
 
@@ -54,9 +53,8 @@ def main() -> None:
     c = e3.Exp3Config(obstacle_env=ObstacleEnvParams(**world),
                       sos_params=replace(e3.default_sos_params(), **over))
     skills = e3.example_skills()
-    seeds = sweep_seeds(int(e3.stage_seeds(0)[2]), c.n_tests)
-    kw = {"max_trials": c.max_trials, "params": c.sos_params, "options": dict(c.options),
-          "max_steps": c.max_steps, "passes_to_stop": c.passes_to_stop}
+    seeds = e3.sos_test_seeds(c)
+    kw = e3.sos_kwargs(c)
     for t in tests:
         log.clear()
         r = e3._sos_test(skills, dict(c.obstacle_env), seeds[t], kw)

@@ -30,7 +30,6 @@ from dataclasses import replace
 
 import numpy as np
 
-from planner import sweep_seeds
 from planner.composite import CompositeSkill, compress_decisions, count_switches
 from planner.sos import synthesize
 from robot.experiments import experiment3 as e3
@@ -51,11 +50,10 @@ def main() -> None:
     ap.add_argument("--config", default="{}", help="Exp3Config changes (JSON)")
     a = ap.parse_args()
     c = e3.Exp3Config(**json.loads(a.config))
-    params = replace(c.sos_params, **json.loads(a.params))
+    c = replace(c, n_tests=a.tests, sos_params=replace(c.sos_params, **json.loads(a.params)))
     hallway, circle = e3.example_skills()
-    _s_skills, s_eval, s_tests = e3.stage_seeds(a.seed)
-    kw = {"max_trials": c.max_trials, "params": params, "options": dict(c.options),
-          "max_steps": c.max_steps, "passes_to_stop": c.passes_to_stop}
+    s_eval = e3.stage_seeds(a.seed)[1]
+    kw = e3.sos_kwargs(c)
     others = [int(x) for x in np.random.default_rng(12345).integers(2**31 - 1, size=10)]
 
     def run(comp: CompositeSkill, seed: int) -> dict[str, object]:
@@ -69,7 +67,7 @@ def main() -> None:
         return {"o": out[0], "n": n, "sw": count_switches(dec), "x": round(x, 2),
                 "y": round(y, 2), "seq": compress_decisions(dec)}
 
-    for i, ts in enumerate(sweep_seeds(int(s_tests), a.tests)):
+    for i, ts in enumerate(e3.sos_test_seeds(c, a.seed)):
         env = e3.obstacle_env(**c.obstacle_env)
         try:
             r = synthesize([hallway, circle], env, seed=ts, **kw)

@@ -23,33 +23,29 @@ import json
 from dataclasses import replace
 from pathlib import Path
 
-from planner.sos import synthesize
-from planner.sweep import sweep_seeds
+from planner.sos import SOSResult, synthesize
 from robot.experiments.experiment3 import (
     Exp3Config,
     default_sos_params,
     obstacle_env,
     skill_files,
-    stage_seeds,
+    sos_kwargs,
+    sos_test_seeds,
 )
 from robot.experiments.params import ObstacleEnvParams
 
 
 def trace(world: dict, hallway, circle, *, seed: int, test: int, sos: dict | None = None
-          ) -> tuple[list[str], object]:
+          ) -> tuple[list[str], SOSResult]:
     """The lines of test ``test`` at ``seed`` in ``world``, and its :class:`SOSResult`."""
-    config = Exp3Config(obstacle_env=ObstacleEnvParams(**world),
+    config = Exp3Config(n_tests=test + 1, obstacle_env=ObstacleEnvParams(**world),
                         sos_params=replace(default_sos_params(), **(sos or {})))
-    _, _, s_tests = stage_seeds(seed)
-    test_seed = sweep_seeds(int(s_tests), test + 1)[test]
     env = obstacle_env(**config.obstacle_env)
     ends: list[tuple[float, ...]] = []
     try:
         result = synthesize(
-            [hallway, circle], env, seed=test_seed, max_trials=config.max_trials,
-            params=config.sos_params, options=dict(config.options),
-            max_steps=config.max_steps, passes_to_stop=config.passes_to_stop,
-            callback=lambda *_: ends.append(tuple(env.unwrapped.pose)))
+            [hallway, circle], env, seed=sos_test_seeds(config, seed)[test],
+            callback=lambda *_: ends.append(tuple(env.unwrapped.pose)), **sos_kwargs(config))
     finally:
         env.close()
     restarted = set(result.restarted)

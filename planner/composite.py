@@ -734,10 +734,7 @@ class CompositePolicy:
         seg_max = m.params.max_segment_steps
         seg_min = min(m.params.min_segment_steps, seg_max)
         if self.option is None or (s != self.state and self.k >= seg_min) or self.k >= seg_max:
-            allowed = m.applicable(s, best)
-            if s in self.new_action:
-                allowed = ([m.n_skills] if self.composite.bind_new_srus
-                           else [*allowed, m.n_skills])
+            allowed = m.options(s, best, s in self.new_action, self.composite.bind_new_srus)
             if not allowed:
                 allowed = list(range(m.n_skills))
             v = self.q[s, allowed]

@@ -798,6 +798,15 @@ class SOSMachine:
             return list(range(self.n_skills))
         return sorted(out)
 
+    def options(self, s: int, best: FloatArray, has_new: bool, bind: bool) -> list[int]:
+        """The options of the outer loop in state ``s``: the applicable skills, and the new
+        SRUs' option where ``s`` has a new SRU (with ``bind``, that option alone:
+        :attr:`SOSParams.bind_new_srus`)."""
+        if has_new and bind:
+            return [self.new]
+        allowed = self.applicable(s, best)
+        return [*allowed, self.new] if has_new else allowed
+
     def skill_action(self, m: int, x: FloatArray) -> FloatArray:
         b = self.bindings[m]
         return b.clip(b.policy(x))
@@ -885,9 +894,7 @@ def _value(mach: SOSMachine, st: _State, s: int, best: FloatArray) -> float:
     """``V(s)``: the best value among the options available in ``s`` at this observation."""
     if s in st.pending:
         return float(st.q_new[s].max())
-    allowed = mach.applicable(s, best)
-    if s in st.new_srus:
-        allowed = [mach.new] if mach.params.bind_new_srus else [*allowed, mach.new]
+    allowed = mach.options(s, best, s in st.new_srus, mach.params.bind_new_srus)
     return float(st.q[s, allowed].max())
 
 
@@ -953,9 +960,7 @@ def _episode(mach: SOSMachine, st: _State | None, env: Any, reset_seed: int | No
                 st.obs_sum[s] += x
                 st.obs_n[s] += 1
         else:
-            allowed = mach.applicable(s, best)
-            if s in news:
-                allowed = [mach.new] if p.bind_new_srus else [*allowed, mach.new]
+            allowed = mach.options(s, best, s in news, p.bind_new_srus)
             m = _choose(qt[s], allowed, eps, rng,
                         last_option if p.keep_option else None, p.greedy_ties)
             option, name = m, mach.option_names[m]

@@ -123,7 +123,8 @@ from .stages import (
 
 __all__ = ["EXAMPLE_SKILLS", "STATE_GRID", "Exp3Config", "Experiment3Result", "example_skills",
            "learn_skills", "obstacle_env", "option_runs", "paper_skills", "planned_stages",
-           "replay_options", "run", "skill_files", "stage_seeds", "write"]
+           "replay_options", "run", "skill_files", "sos_kwargs", "sos_test_seeds", "stage_seeds",
+           "write"]
 
 #: The shipped example rule files (``rulebase/examples/``) of the paper's inputs, experiment
 #: 1's refined 8-SRU hallway skill and experiment 2's refined 8-SRU circle skill, that
@@ -327,6 +328,19 @@ def skill_files(hallway: str | Path | None = None,
     files = {"hallway": hallway, "circle": circle}
     return paper_skills(*(load_skill(example_path(EXAMPLE_SKILLS[k]) if files[k] is None
                                      else files[k]) for k in ("hallway", "circle")))
+
+
+def sos_test_seeds(config: Exp3Config, seed: int = 0) -> list[int]:
+    """The seed of each SOS test of :func:`run` at ``seed`` (test ``i`` takes entry ``i``)."""
+    return sweep_seeds(int(stage_seeds(seed)[2]), config.n_tests)
+
+
+def sos_kwargs(config: Exp3Config) -> dict[str, object]:
+    """The keyword arguments of :func:`planner.sos.synthesize` in every SOS test of
+    :func:`run` (all but the skills, the environment and the seed)."""
+    return {"max_trials": config.max_trials, "params": config.sos_params,
+            "options": dict(config.options), "max_steps": config.max_steps,
+            "passes_to_stop": config.passes_to_stop}
 
 
 def _sos_test(skills: tuple[Skill, ...], env_kwargs: Mapping[str, object], seed: int,
@@ -643,7 +657,7 @@ def run(config: Exp3Config, *, seed: int = 0, executor: cf.Executor | None = Non
     """
     seed = check_run(config, Exp3Config, seed)
     tick = progress or no_progress
-    s_skills, s_eval, s_tests = stage_seeds(seed)
+    s_skills, s_eval, _ = stage_seeds(seed)
     if started is not None and config.skills_from != "learned":
         raise ValueError(f"started: expected None with skills_from={config.skills_from!r} "
                          f"(start() submits nothing then), but got {started!r}")
@@ -666,12 +680,10 @@ def run(config: Exp3Config, *, seed: int = 0, executor: cf.Executor | None = Non
     finally:
         probe.close()
     # 2. the SOS tests
-    kwargs = {"max_trials": config.max_trials, "params": config.sos_params,
-              "options": dict(config.options), "max_steps": config.max_steps,
-              "passes_to_stop": config.passes_to_stop}
+    kwargs = sos_kwargs(config)
     ex = executor if executor is not None else InlineExecutor()
     futures = {ex.submit(_sos_test, (hallway, circle), dict(config.obstacle_env), s, kwargs): i
-               for i, s in enumerate(sweep_seeds(int(s_tests), config.n_tests))}
+               for i, s in enumerate(sos_test_seeds(config, seed))}
     results: dict[int, SOSResult] = {}
     for fut in cf.as_completed(futures):
         results[futures[fut]] = fut.result()
