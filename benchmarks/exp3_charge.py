@@ -37,17 +37,13 @@ def main() -> None:
     orig = sos._escapable
 
     def wrap(mach, st, env, reset_seed, options, starts, poses, contact):  # type: ignore[no-untyped-def]
-        r = orig(mach, st, env, reset_seed, options, starts, poses, contact)
-        j = None
-        if r is not None:
-            j = next(k for k in range(len(starts) - 1, -1, -1)
-                     if (starts[k][1], starts[k][2]) == r)
+        j = orig(mach, st, env, reset_seed, options, starts, poses, contact)
         log.append((st.trial, contact, contact - starts[-1][0],
                     None if j is None else contact - starts[j][0],
-                    mach.states[starts[-1][1]], None if r is None else mach.states[r[0]],
+                    mach.states[starts[-1][1]], None if j is None else mach.states[starts[j][1]],
                     [round(v, 2) for v in poses[-1]],
                     None if j is None else [round(v, 2) for v in poses[j]]))
-        return r
+        return j
 
     sos._escapable = wrap
     c = e3.Exp3Config(obstacle_env=ObstacleEnvParams(**world),

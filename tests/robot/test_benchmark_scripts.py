@@ -182,3 +182,19 @@ def test_full_run_inputs_are_8_sru_hallway_and_circle_skills():
         hallway, circle = skill_files(run / "hallway.rules", run / "circle.rules")
         assert (hallway.name, hallway.n_srus, circle.name, circle.n_srus) == (
             "hallway", 8, "circle", 8), run
+
+
+def test_exp3_charge_logs_where_each_collision_is_charged(monkeypatch, capsys):
+    """benchmarks/exp3_charge.py: per collision, the steps back of the last decision and of
+    the one charged (the latest from which a candidate escapes)."""
+    from planner import sos
+
+    bench = _load("exp3_charge")
+    monkeypatch.setattr(sos, "_escapable", sos._escapable)  # the script wraps it: restored after
+    monkeypatch.setattr("sys.argv", ["exp3_charge", '{"width": 2.5, "obstacle_y": -0.4}',
+                                     '{"charge_escape": 30}', "1"])
+    bench.main()
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith("test 1 trials ")
+    n = int(re.search(r"collisions (\d+) without an escape", out[1]).group(1))
+    assert n > 0 and len(out) == 2 + n
