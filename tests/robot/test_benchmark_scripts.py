@@ -198,3 +198,25 @@ def test_exp3_charge_logs_where_each_collision_is_charged(monkeypatch, capsys):
     assert out[0].startswith("test 1 trials ")
     n = int(re.search(r"collisions (\d+) without an escape", out[1]).group(1))
     assert n > 0 and len(out) == 2 + n
+
+
+def test_hallway_probe_tells_a_skill_that_takes_the_turn_from_one_that_does_not(capsys):
+    """benchmarks/hallway_probe.py: seed 0's full-run hallway skill takes the end's right
+    turn from a start in the 2 m hallway, seed 1's runs into the end wall."""
+    bench = _load("hallway_probe")
+    data = BENCH / "data" / "full_runs"
+    bench.main([str(data / "seed_0" / "hallway.rules"), str(data / "seed_1" / "hallway.rules"),
+                "--width", "2.0", "--ys", "0", "--headings", "0", "--x", "14"])
+    out = capsys.readouterr().out.splitlines()
+    heads = [line for line in out if not line.startswith("  ")]
+    assert "seed_0" in heads[0] and " 1 of 1 pass" in heads[0]
+    assert "seed_1" in heads[1] and " 0 of 1 pass" in heads[1]
+    assert re.search(r"fail \(collision\) at \(19\.\d\d, [+-]\d\.\d\d\); y held [+-]0\.\d\d$",
+                     out[3])
+
+
+def test_hallway_probe_rejects_a_hold_x_before_the_start(capsys):
+    bench = _load("hallway_probe")
+    with pytest.raises(SystemExit):
+        bench.main(["x.rules", "--x", "16"])
+    assert "--hold-x: expected more than --x (16.0), but got 15.0" in capsys.readouterr().err
