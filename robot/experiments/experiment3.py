@@ -29,12 +29,11 @@ says what each measured):
   2 (``Exp3Config.skills_from="paper"``): experiment 1's final 8 SRUs, learned in its
   straight hallway (they never met the turn at the end), and experiment 2's refined circle
   skill, which keeps 0.8 m from the edge of a circle of radius 1 m;
-- the obstacle hallway is widened for them from experiment 1's 2 m, not the skills
-  retuned: 2.5 m wide, the obstacle (radius 0.45 m) 0.4 m right of the centre line
-  (``Exp3Config.obstacle_env``), so that the circle skill's orbit fits in the 1.2 m on its
-  left, and the hallway skill, which meets the walls it knows up to a 3 m hallway, runs into
-  the obstacle when alone (measured with the shipped example skills; another hallway skill
-  may pass it alone);
+- the obstacle hallway is experiment 1's 2 m hallway, with the right turn at its end, and
+  the obstacle (radius 0.45 m) moved against its right wall, 0.55 m right of the centre
+  line (``Exp3Config.obstacle_env``), so that the circle skill's orbit fits in the 1.1 m on
+  its left, and the hallway skill meets the walls it was refined between; alone, it runs
+  into the obstacle;
 - with ``skills_from="learned"`` (:meth:`Exp3Config.learned`: the 3 m hallway, the obstacle
   centred), the hallway skill is learned from experiment 1's demonstrator (the rule graded
   as a person steers) in the hallway where it is used, the obstacle task's without the
@@ -53,6 +52,10 @@ says what each measured):
   pass's) and then only once the values learned pass 3 greedy runs from the start, each
   with a fresh reset seed, as the saved skill runs them (``confirm_runs``; synthesis.md
   section 10: the task passed "with the learned new skill");
+- S5-S12 as synthesis.md sections 13-15 read them (:func:`default_sos_params`): a state is
+  singular after 5 failures charged to it once each learned skill has had one there, the
+  trial after S5 starts where the singular state was entered, the new SRU is recorded once
+  the robot has kept safe 60 steps after it, and it then acts alone in its state;
 - every trial starts at the hallway's default pose (x = 1 m, on the centre line, heading
   along it);
 - a test is one call of :func:`planner.sos.synthesize` with the seed
@@ -134,10 +137,11 @@ EXAMPLE_SKILLS: Mapping[str, str] = MappingProxyType(
     {"hallway": "experiment3_hallway", "circle": "experiment3_circle"})
 
 #: The grid of the SOS states: the distance to the obstacle's edge in 0.5 m cells up to 4 m,
-#: the heading relative to its edge in 45-degree cells, and each wall near (< 0.3 m), close
-#: (< 0.6 m) or farther.
+#: the heading relative to its edge in 45-degree cells, each wall near (< 0.3 m), close
+#: (< 0.6 m) or farther, and the way ahead (the laser's centre beam) in 0.8 m cells up to
+#: 3.2 m, so that the end wall is a state (docs/readings/synthesis.md sections 13 and 15).
 STATE_GRID = (("obstacle_distance", 8, 0.0, 4.0), ("obstacle_heading", 8),
-              ("right_wall", 3, 0.0, 0.9), ("left_wall", 3, 0.0, 0.9))
+              ("right_wall", 3, 0.0, 0.9), ("left_wall", 3, 0.0, 0.9), ("centre", 4, 0.0, 3.2))
 
 
 def default_sos_params() -> SOSParams:
@@ -147,11 +151,19 @@ def default_sos_params() -> SOSParams:
     run at least 5 control steps, a failure charged to the decision 20 steps before it, and
     S7 and S10 as written (``restart_at_singular``, ``record_on_escape``), and a test that
     would stop goes on unless the values learned pass 3 greedy runs from the start
-    (``confirm_runs``, docs/readings/synthesis.md section 10)."""
+    (``confirm_runs``, docs/readings/synthesis.md section 10).  A state is singular after 5
+    failures (``n_accept``) once every learned skill has had a failure charged there
+    (``direct_fail``); the inner loop breaks ties among its candidates at random
+    (``inner_random_ties``), records the new SRU once the robot has kept safe for 60 steps
+    (``record_safe_steps``), and restarts the trial after S5 where the singular state was
+    entered (``restart_new_singular``); a new SRU then acts alone in its state
+    (``bind_new_srus``; sections 13-15)."""
     return SOSParams(state_grid=STATE_GRID, applicable_firing=None, epsilon=0.01,
                      give_up=False, q_init=0.0, greedy_ties=True, keep_option=True,
                      min_segment_steps=5, charge_steps=20, restart_at_singular=True,
-                     record_on_escape=True, confirm_runs=3)
+                     record_on_escape=True, confirm_runs=3, n_accept=5, direct_fail=True,
+                     inner_random_ties=True, record_safe_steps=60, restart_new_singular=True,
+                     bind_new_srus=True)
 
 
 @dataclass(frozen=True)
@@ -191,12 +203,12 @@ class Exp3Config:
     #: Keyword arguments of the circle skill's :class:`rulebase.SkillLearner`.
     circle_learner: LearnerParams = field(
         default_factory=lambda: LearnerParams(overlap=1.0))
-    #: Keyword arguments of :class:`robot.envs.HallwayObstacleEnv`: 2.5 m wide, the
-    #: obstacle 0.4 m right of the centre line, so that the circle skill's orbit fits
-    #: beside it on the left and experiment 1's hallway skill still meets its walls
-    #: (docs/readings/experiment3.md, "The paper's inputs"; :meth:`learned`: 3 m, centred).
+    #: Keyword arguments of :class:`robot.envs.HallwayObstacleEnv`: experiment 1's 2 m
+    #: hallway, with the obstacle against its right wall (0.55 m right of the centre line),
+    #: so that the circle skill's orbit fits beside it on the left
+    #: (docs/readings/synthesis.md section 15; :meth:`learned`: 3 m, centred).
     obstacle_env: ObstacleEnvParams = field(
-        default_factory=lambda: ObstacleEnvParams(width=2.5, obstacle_y=-0.4))
+        default_factory=lambda: ObstacleEnvParams(width=2.0, obstacle_y=-0.55))
     #: ``reset`` options of every trial.
     options: ResetOptions = field(
         default_factory=lambda: ResetOptions(start_angle_deg=0.0))
@@ -805,7 +817,7 @@ def write(result: Experiment3Result, out: Path) -> None:
     """Write experiment 3's files into ``out``: the skills (``hallway.rules``,
     ``circle.rules``), the reported test's new SRUs (``new_srus.rules``, when there are any),
     its synthesized skill (``obstacle_pass.composite`` and ``.composite.json``, which
-    ``fuzzy-skills simulate FILE --task obstacle --width 2.5 --obstacle-y -0.4`` runs greedily in
+    ``fuzzy-skills simulate FILE --task obstacle --width 2.0 --obstacle-y -0.55`` runs greedily in
     the default world), its skill graph, the
     figures (``figures/sos_learning.png``: every test's trials and the trials to pass;
     ``figures/skill_graph.png``: the skill graph, its greedy policy on the grid's cells;

@@ -929,6 +929,14 @@ def alone_line(part: Mapping[str, Any]) -> str | None:
             "(`docs/readings/experiment3.md`, \"A world for any hallway skill\").")
 
 
+def _world_flags(r: Experiment3Result) -> str:
+    """The ``fuzzy-skills simulate`` flags of experiment 3's world (``--width``,
+    ``--obstacle-y``; its other fields have no flag)."""
+    world = r.config.obstacle_env.as_dict()
+    return "".join(f" --{flag} {world[key]:g}" for key, flag in
+                   (("width", "width"), ("obstacle_y", "obstacle-y")) if key in world)
+
+
 def _report_experiment3(r: Experiment3Result) -> list[str]:
     part = r.summary()
     s, rep = part["summary"], part["reported_test"]
@@ -964,8 +972,8 @@ def _report_experiment3(r: Experiment3Result) -> list[str]:
         "Files: `experiment3/` holds the skills (`hallway.rules`, `circle.rules`), the new SRUs "
         "(`new_srus.rules`, when there are any), the reported test's synthesized skill "
         "(`obstacle_pass.composite`, `obstacle_pass.composite.json`: `fuzzy-skills simulate "
-        "experiment3/obstacle_pass.composite --task obstacle --width 2.5 --obstacle-y -0.4` "
-        "runs it greedily in the default world), "
+        f"experiment3/obstacle_pass.composite --task obstacle{_world_flags(r)}` "
+        "runs it greedily in the experiment's world), "
         "the reported test's skill graph (`skill_graph.graphml`, node-link "
         "`skill_graph.json`): the grid's cells as state nodes with their bounds and failure "
         "counts, an edge from each visited cell to each option taken there with its learned "

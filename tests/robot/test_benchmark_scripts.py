@@ -119,8 +119,8 @@ def test_exp3_screen_reports_the_experiments_tests(tmp_path):
 
     bench = _load("exp3_screen")
     out = tmp_path / "screen.json"
-    world = {"width": 2.5, "obstacle_y": -0.4}
-    sos = {"record_safe_steps": 0}  # the default's value: the experiment's own figures
+    world = dict(Exp3Config().obstacle_env)  # the default world and value: the experiment's
+    sos = {"record_safe_steps": 60}  # own figures
     assert bench.main(["--tests", "1", "--seed", "0", "--json", str(out), "--sos",
                        json.dumps(sos), json.dumps(world)]) == 0
     f = json.loads(out.read_text())
@@ -158,7 +158,7 @@ def test_exp3_trace_is_the_experiments_test_trial_by_trial(capsys):
     from robot.experiments.experiment3 import Exp3Config, example_skills
 
     bench = _load("exp3_trace")
-    world = {"width": 2.5, "obstacle_y": -0.4}
+    world = dict(Exp3Config().obstacle_env)  # the experiment's
     lines, r = bench.trace(world, *example_skills(), seed=0, test=1)
     ran = experiment3.run(Exp3Config(n_tests=2), seed=0, skills=example_skills()).tests[1]
     assert r.outcomes == ran.outcomes and r.steps == ran.steps

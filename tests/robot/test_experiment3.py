@@ -190,9 +190,9 @@ def test_the_hallway_skill_is_demonstrated_in_the_obstacle_tasks_hallway(monkeyp
 
 def test_default_readings_fit_the_obstacle_task():
     c = Exp3Config()
-    # the paper's inputs, in the hallway widened so that the circle skill's orbit fits
+    # the paper's inputs, in experiment 1's hallway with the obstacle at its right wall
     assert c.skills_from == "paper"
-    assert c.obstacle_env.as_dict() == {"width": 2.5, "obstacle_y": -0.4}
+    assert c.obstacle_env.as_dict() == {"width": 2.0, "obstacle_y": -0.55}
     learned = Exp3Config.learned()
     assert learned.skills_from == "learned" and learned.obstacle_env.as_dict() == {"width": 3.0}
     assert -90.0 in c.circle_angles
@@ -206,6 +206,9 @@ def test_default_readings_fit_the_obstacle_task():
     assert p.q_init == 0.0 and p.greedy_ties and p.keep_option and p.min_segment_steps == 5
     assert p.charge_steps == 20 and p.restart_at_singular and p.record_on_escape
     assert c.passes_to_stop == 2 and c.composite_values == "checked" and p.confirm_runs == 3
+    # the readings of S5-S12 of synthesis.md sections 13-15
+    assert p.n_accept == 5 and p.direct_fail and p.inner_random_ties
+    assert p.record_safe_steps == 60 and p.restart_new_singular and p.bind_new_srus
     env = obstacle_env(**c.obstacle_env)
     try:
         from planner.sos import check_skills
@@ -213,7 +216,7 @@ def test_default_readings_fit_the_obstacle_task():
         states = check_skills(example_skills(), env, params=p)
     finally:
         env.close()
-    assert len(states) == 8 * 8 * 3 * 3 and states[0] == "grid/0,0,0,0"
+    assert len(states) == 8 * 8 * 3 * 3 * 4 and states[0] == "grid/0,0,0,0,0"
 
 
 @pytest.mark.slow
