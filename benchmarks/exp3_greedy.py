@@ -1,7 +1,8 @@
 """Experiment 3: why a test that passed gives a saved synthesized skill that fails greedily.
 
 Runs the first ``--tests`` tests of experiment 3's full configuration at ``--seed`` on the
-shipped example skills (:func:`robot.experiments.experiment3.example_skills`), with
+hallway skill of ``--hallway FILE`` and the circle skill of ``--circle FILE`` (default: the
+shipped examples, :func:`robot.experiments.experiment3.skill_files`), with
 :func:`robot.experiments.experiment3.default_sos_params` changed by ``--params`` (a JSON
 object of :class:`planner.sos.SOSParams` fields) and :class:`Exp3Config` changed by
 ``--config`` (e.g. ``{"passes_to_stop": 3}``).  For each passing test, its synthesized skill
@@ -27,6 +28,7 @@ from __future__ import annotations
 import argparse
 import json
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
@@ -48,10 +50,12 @@ def main() -> None:
     ap.add_argument("--tests", type=int, default=20)
     ap.add_argument("--params", default="{}", help="SOSParams changes (JSON)")
     ap.add_argument("--config", default="{}", help="Exp3Config changes (JSON)")
+    ap.add_argument("--hallway", type=Path, default=None, help="hallway skill file")
+    ap.add_argument("--circle", type=Path, default=None, help="circle skill file")
     a = ap.parse_args()
     c = e3.Exp3Config(**json.loads(a.config))
     c = replace(c, n_tests=a.tests, sos_params=replace(c.sos_params, **json.loads(a.params)))
-    hallway, circle = e3.example_skills()
+    hallway, circle = e3.skill_files(a.hallway, a.circle)
     s_eval = e3.stage_seeds(a.seed)[1]
     kw = e3.sos_kwargs(c)
     others = [int(x) for x in np.random.default_rng(12345).integers(2**31 - 1, size=10)]

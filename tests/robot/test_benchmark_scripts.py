@@ -220,3 +220,24 @@ def test_hallway_probe_rejects_a_hold_x_before_the_start(capsys):
     with pytest.raises(SystemExit):
         bench.main(["x.rules", "--x", "16"])
     assert "--hold-x: expected more than --x (16.0), but got 15.0" in capsys.readouterr().err
+
+
+def test_exp3_greedy_runs_the_given_skills_tests(monkeypatch, capsys):
+    """benchmarks/exp3_greedy.py --hallway/--circle: the experiment's test on those skill
+    files, its saved skill run greedily from 12 reset seeds."""
+    import json
+
+    from robot.experiments import experiment3
+    from robot.experiments.experiment3 import Exp3Config, skill_files
+
+    files = [str(BENCH / "data" / "full_runs" / "seed_0" / f"{k}.rules")
+             for k in ("hallway", "circle")]
+    bench = _load("exp3_greedy")
+    monkeypatch.setattr("sys.argv", ["exp3_greedy", "--tests", "1", "--hallway", files[0],
+                                     "--circle", files[1]])
+    bench.main()
+    row = json.loads(capsys.readouterr().out.splitlines()[0])
+    ran = experiment3.run(Exp3Config(n_tests=1), seed=0, skills=skill_files(*files)).tests[0]
+    assert row["test"] == 0 and row["first"] == ran.first_success and row["trials"] == ran.trials
+    assert ran.success and row["eval_final"]["o"] in "sft"  # outcomes by first letter
+    assert len(row["others_final"]) == len(row["others_pass"]) == 10
