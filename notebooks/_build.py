@@ -272,8 +272,8 @@ saved, loaded, drawn and run.
 The two skills are the paper's inputs, as experiment 3 takes them when it runs alone: the
 shipped examples of experiment 1's final 8-SRU hallway skill, learned and refined in a straight
 hallway (it has never seen the obstacle), and experiment 2's refined 8-SRU circle skill
-(`experiment3.example_skills()`). The world is experiment 3's: a 2.5 m hallway with the
-obstacle 0.4 m right of the centre line (`docs/readings/experiment3.md`).
+(`experiment3.example_skills()`). The world is experiment 3's: experiment 1's 2 m hallway
+with the obstacle against its right wall (`docs/readings/synthesis.md`, section 15).
 `SMALL = True` keeps every step short (the tests run this notebook).""",
     ),
     (
