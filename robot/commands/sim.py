@@ -126,7 +126,7 @@ def _straight(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def _width(args: argparse.Namespace) -> dict[str, Any]:
-    """``--width``: the hallway's width (m) of a hallway task (experiment 3's is 2.5 m)."""
+    """``--width``: the hallway's width (m) of a hallway task (experiment 3's is 2 m)."""
     if args.width is None:
         return {}
     if args.task not in ("hallway", "hallway-obstacle", "obstacle"):
@@ -137,7 +137,7 @@ def _width(args: argparse.Namespace) -> dict[str, Any]:
 
 def _obstacle_y(args: argparse.Namespace) -> dict[str, Any]:
     """``--obstacle-y``: the obstacle's offset (m) from the hallway's centre line, +y to the
-    left (the obstacle task; experiment 3's is -0.4)."""
+    left (the obstacle task; experiment 3's is -0.55)."""
     if args.obstacle_y is None:
         return {}
     if args.task not in ("hallway-obstacle", "obstacle"):
@@ -339,11 +339,11 @@ def register(subparsers: Any) -> None:
     p.add_argument("--straight", action="store_true",
                    help="experiment 1's hallway: no right turn at the end, turning back fails")
     p.add_argument("--width", type=positive_float, default=None,
-                   help="the hallway's width in metres (hallway tasks; default 2, "
-                        "experiment 3's obstacle hallway is 2.5)")
+                   help="the hallway's width in metres (hallway tasks; default 2, as "
+                        "experiment 3's obstacle hallway)")
     p.add_argument("--obstacle-y", type=finite_float, default=None,
                    help="the obstacle's offset in metres from the hallway's centre line, "
-                        "+ to the left (obstacle task; default 0, experiment 3's is -0.4)")
+                        "+ to the left (obstacle task; default 0, experiment 3's is -0.55)")
     p.add_argument("--mcap", default=None, help="write the run to this MCAP file")
     p.add_argument("--png", default=None, help="draw the trajectory over the map")
     p.add_argument("--rosbag", metavar="DIR", default=None,
