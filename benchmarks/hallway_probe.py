@@ -22,17 +22,15 @@ import sys
 
 import numpy as np
 
+from robot.commands._args import angle_list, finite_float
 from robot.envs import HallwayPassEnv
 from robot.simulate import run_episode
 from rulebase import load_skill
 
 
-def _floats(text: str) -> list[float]:
-    try:
-        return [float(v) for v in text.split(",")]
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected comma-separated numbers, but got {text!r}") from None
+def _metres(text: str) -> list[float]:
+    """Comma-separated finite numbers (m)."""
+    return [finite_float(v) for v in text.split(",")]
 
 
 def hold_y(x: np.ndarray, y: np.ndarray, at: float) -> float | None:
@@ -57,7 +55,7 @@ def probe(path: str, *, width: float, turn_length: float, x0: float, ys: list[fl
             for h in headings:
                 r = run_episode(skill, env, seed=seed,
                                 options={"start_pose": (x0, y0, math.radians(h))})
-                px, py = r.trajectory.x, r.trajectory.pose[:, 1]
+                px, py = r.trajectory.x, r.trajectory.y
                 rows.append({"y": y0, "heading": h, "success": r.success, "reason": r.reason,
                              "end": (float(px[-1]), float(py[-1])),
                              "hold": hold_y(px, py, hold_x)})
@@ -73,9 +71,9 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--turn-length", type=float, default=4.0,
                     help="the end's right turn, m (4; 0: open end)")
     ap.add_argument("--x", type=float, default=11.0, help="start x, m (11)")
-    ap.add_argument("--ys", type=_floats, default=[-0.6, 0.0, 0.3, 0.6],
+    ap.add_argument("--ys", type=_metres, default=[-0.6, 0.0, 0.3, 0.6],
                     help="start y values, m (-0.6,0,0.3,0.6)")
-    ap.add_argument("--headings", type=_floats, default=[-20.0, 0.0, 20.0, 35.0],
+    ap.add_argument("--headings", type=angle_list, default=[-20.0, 0.0, 20.0, 35.0],
                     help="start headings, degrees (-20,0,20,35)")
     ap.add_argument("--hold-x", type=float, default=15.0,
                     help="where the held lateral position is read, m (15)")

@@ -119,8 +119,8 @@ def test_exp3_screen_reports_the_experiments_tests(tmp_path):
 
     bench = _load("exp3_screen")
     out = tmp_path / "screen.json"
-    world = dict(Exp3Config().obstacle_env)  # the default world and value: the experiment's
-    sos = {"record_safe_steps": 60}  # own figures
+    world = dict(Exp3Config().obstacle_env)  # the default world and (below) the default's
+    sos = {"record_safe_steps": 60}  # value: the experiment's own figures
     assert bench.main(["--tests", "1", "--seed", "0", "--json", str(out), "--sos",
                        json.dumps(sos), json.dumps(world)]) == 0
     f = json.loads(out.read_text())
