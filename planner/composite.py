@@ -150,9 +150,10 @@ class CompositeSkill:
         one is left to the learned skills).  ``values="final"`` takes the values at the end
         of the run (:attr:`~planner.sos.SOSResult.q`); ``"pass"`` the values the last
         passing trial started with (:attr:`~planner.sos.SOSResult.q_pass`; the new SRUs'
-        option keeps its final value), the policy that passed; ``"checked"`` the final values
-        if the run stopped on a pass its greedy check confirmed
-        (:attr:`~planner.sos.SOSResult.confirmed`), else those of ``"pass"``.
+        option keeps its final value), the policy that passed; ``"checked"`` the values the
+        greedy check confirmed if the run stopped on a confirmed pass
+        (:attr:`~planner.sos.SOSResult.confirmed`; the final values, or those of ``"pass"``
+        as :attr:`~planner.sos.SOSParams.confirm_values` says), else those of ``"pass"``.
         """
         from .sos import policy_rows
 
@@ -160,7 +161,7 @@ class CompositeSkill:
             raise ValueError(f"values: expected 'final' or 'pass', or 'checked', but got "
                              f"{values!r}")
         if values == "checked":
-            values = "final" if result.confirmed else "pass"
+            values = result.params.confirm_values if result.confirmed else "pass"
         q = result.q
         if values == "pass":
             if result.q_pass is None:

@@ -56,7 +56,8 @@ Readings of the paper taken here; each is a decision record in ``docs/readings/s
   failed after the inner loop acted in a singular state is followed by one from the pose
   where the robot entered it; its success is not a pass.  With ``confirm_greedy`` the trials
   after a pass run without exploration until one does not pass (a pass confirmed greedily);
-  with ``confirm_runs`` a test stops only once the values learned pass that many greedy runs.
+  with ``confirm_runs`` a test stops only once the values learned pass that many greedy runs
+  (with ``confirm_values="pass"``, the values the pass started with).
 - *Greedy runs* [9]: ``greedy_ties`` breaks ties while learning as the greedy run does, so
   that a trial without exploration is the greedy run of the values it started with
   (:attr:`SOSResult.q_pass`).  Outcomes:
@@ -194,6 +195,7 @@ _SOS_CONSTRAINTS: dict[str, Any] = {
     "restart_at_singular": Boolean(),
     "confirm_greedy": Boolean(),
     "confirm_runs": Interval(int, 0, None),
+    "confirm_values": Options("final", "pass"),
     "charge_escape": Interval(int, 0, None),
     "escape_lookback": Interval(int, 1, None),
     "escape_motion": Options("rest", "recorded"),
@@ -348,6 +350,12 @@ class SOSParams:
         singular state still without a new SRU left to the learned skills); the test
         stops only if all ``k`` pass, else the trials go on and the check is made again
         after the next pass (:attr:`SOSResult.confirmations`).
+    confirm_values : {"final", "pass"}
+        The values the check of ``confirm_runs`` runs: ``"final"``, those learned so far;
+        ``"pass"`` (a pass confirmed by the policy that made it, docs/readings/synthesis.md
+        section 16), those the passing trial that prompted the check started with
+        (:attr:`SOSResult.q_pass`; the new SRUs and their values as they are at its end),
+        the values a saved skill takes with ``values="checked"``.
     charge_escape : int
         0: a failure is charged as ``charge_steps`` says.  ``H > 0`` (a failure charged
         where an action could still have saved the robot, docs/readings/synthesis.md
@@ -404,6 +412,7 @@ class SOSParams:
     restart_at_singular: bool = False
     confirm_greedy: bool = False
     confirm_runs: int = 0
+    confirm_values: str = "final"
     charge_escape: int = 0
     escape_lookback: int = 50
     escape_motion: str = "rest"
@@ -1477,9 +1486,13 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
                 and not terminated:
             if confirm_rng is None:
                 confirm_rng = np.random.default_rng(ss.spawn(1)[0])
+            q_check = st.q
+            if params.confirm_values == "pass":  # the new SRUs' values as they are now
+                q_check = q_start.copy()
+                q_check[:, -1] = st.q[:, -1]
             passed = sum(
                 _episode(mach, None, env, int(confirm_rng.integers(2**31 - 1)), options,
-                         max_steps, None, False, q=st.q, new_srus=st.new_srus,
+                         max_steps, None, False, q=q_check, new_srus=st.new_srus,
                          pending=set(), q_new=st.q_new)[0] == "success"
                 for _ in range(params.confirm_runs))
             confirmations.append((trial, passed))

@@ -600,6 +600,44 @@ def test_confirm_runs_stops_once_the_values_pass_that_many_greedy_runs(seed, rea
         ["success"] * k
 
 
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_confirm_values_pass_checks_each_pass_on_the_values_it_started_with(seed):
+    from planner.composite import CompositeSkill
+
+    k = 3
+    readings = {"epsilon": 0.0, "epsilon_new": 0.0, "record_on_escape": True}
+    r = synthesize([EAST, NORTH], TrackEnv(), max_trials=90, seed=seed,
+                   params=SOSParams(**readings, confirm_runs=k, confirm_values="pass"),
+                   passes_to_stop=1, **KW)
+    assert r.success and r.confirmed and r.confirmations[-1] == (r.trials, k)
+    # with passes_to_stop=1, a check after every pass from the start, from the first
+    passes = [t for t, o in enumerate(r.outcomes, 1) if o == "success" and t not in r.restarted]
+    assert [t for t, _ in r.confirmations] == passes
+    assert all(n < k for _, n in r.confirmations[:-1])
+    # the saved skill ("checked") holds the values the last pass started with, and its
+    # greedy runs with the check's reset seeds are the check's runs
+    saved = CompositeSkill.from_result(r, "track", "checked")
+    assert saved == CompositeSkill.from_result(r, "track", "pass")
+    rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(3)[2])
+    seeds = [int(rng.integers(2**31 - 1)) for _ in range(k * len(r.confirmations))][-k:]
+    c = CompositeSkill.from_text(saved.to_text())
+    assert [c.run(TrackEnv(), seed=sd, stimulus_names=NAMES)[0] for sd in seeds] == \
+        ["success"] * k
+
+
+def test_confirm_values_without_confirm_runs_changes_nothing():
+    kw = {"max_trials": 90, "seed": 0, "passes_to_stop": 2, **KW}
+    a = synthesize([EAST, NORTH], TrackEnv(), params=SOSParams(**GREEDY), **kw)
+    b = synthesize([EAST, NORTH], TrackEnv(),
+                   params=SOSParams(**GREEDY, confirm_values="pass"), **kw)
+    assert (a.outcomes, a.steps, a.confirmations) == (b.outcomes, b.steps, ())
+
+
+def test_confirm_values_is_checked():
+    with pytest.raises(ValueError, match="confirm_values"):
+        SOSParams(confirm_values="start")
+
+
 def test_confirm_runs_off_is_the_plain_stop():
     a = synthesize([EAST, NORTH], TrackEnv(), max_trials=90, seed=0,
                    params=SOSParams(**GREEDY), **KW)
