@@ -121,15 +121,23 @@ def test_exp3_screen_reports_the_experiments_tests(tmp_path):
     out = tmp_path / "screen.json"
     world = dict(Exp3Config().obstacle_env)  # the default world and (below) the default's
     sos = {"record_safe_steps": 60}  # value: the experiment's own figures
+    config = {"max_trials": 40}  # an Exp3Config field replaced
     assert bench.main(["--tests", "1", "--seed", "0", "--json", str(out), "--sos",
-                       json.dumps(sos), json.dumps(world)]) == 0
+                       json.dumps(sos), "--config", json.dumps(config),
+                       json.dumps(world)]) == 0
     f = json.loads(out.read_text())
-    assert f["sos"] == sos
-    r = experiment3.run(Exp3Config(n_tests=1), seed=0, skills=example_skills()).tests[0]
+    assert f["sos"] == sos and f["config"] == config
+    result = experiment3.run(Exp3Config(n_tests=1, max_trials=40), seed=0,
+                             skills=example_skills())
+    r = result.tests[0]
     assert f["first_success"] == [r.first_success] and f["trials_run"] == [len(r.outcomes)]
     assert f["passes"] == int(r.success) and f["greedy_of"] == int(r.success)
     assert f["singular_tests"] == int(bool(r.singular_states))
     assert f["new_sru_tests"] == int(bool(r.new_states))
+    assert f["new_sru_tests_by_30"] == int(bool(r.new_sru_trials) and
+                                           min(r.new_sru_trials) <= 30)
+    assert f["greedy_failed_tests"] == [i for i, g in result.composite_runs
+                                        if g["outcome"] != "success"]
 
 
 def test_exp3_candidates_runs_each_candidate_then_the_skill(capsys):
