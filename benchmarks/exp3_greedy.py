@@ -44,6 +44,24 @@ def trial_reset_seeds(test_seed: int, n: int) -> list[int]:
     return [int(rng.integers(2**31 - 1)) for _ in range(n)]
 
 
+def other_seeds() -> list[int]:
+    """The 10 fixed reset seeds of the greedy runs besides the evaluation seed."""
+    return [int(x) for x in np.random.default_rng(12345).integers(2**31 - 1, size=10)]
+
+
+def greedy_run(comp: CompositeSkill, c: e3.Exp3Config, seed: int) -> dict[str, object]:
+    """One greedy run of ``comp`` in ``c``'s world from reset seed ``seed``: its outcome's
+    first letter, steps, switches, the pose where it ended and the compressed decisions."""
+    env = e3.obstacle_env(**c.obstacle_env)
+    try:
+        out, n, dec = comp.run(env, seed=seed, options=dict(c.options), max_steps=c.max_steps)
+        x, y, _th = (float(v) for v in env.unwrapped.pose)
+    finally:
+        env.close()
+    return {"o": out[0], "n": n, "sw": count_switches(dec), "x": round(x, 2),
+            "y": round(y, 2), "seq": compress_decisions(dec)}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seed", type=int, default=0)
@@ -58,18 +76,10 @@ def main() -> None:
     hallway, circle = e3.skill_files(a.hallway, a.circle)
     s_eval = e3.stage_seeds(a.seed)[1]
     kw = e3.sos_kwargs(c)
-    others = [int(x) for x in np.random.default_rng(12345).integers(2**31 - 1, size=10)]
+    others = other_seeds()
 
     def run(comp: CompositeSkill, seed: int) -> dict[str, object]:
-        env = e3.obstacle_env(**c.obstacle_env)
-        try:
-            out, n, dec = comp.run(env, seed=seed, options=dict(c.options),
-                                   max_steps=c.max_steps)
-            x, y, _th = (float(v) for v in env.unwrapped.pose)
-        finally:
-            env.close()
-        return {"o": out[0], "n": n, "sw": count_switches(dec), "x": round(x, 2),
-                "y": round(y, 2), "seq": compress_decisions(dec)}
+        return greedy_run(comp, c, seed)
 
     for i, ts in enumerate(e3.sos_test_seeds(c, a.seed)):
         env = e3.obstacle_env(**c.obstacle_env)

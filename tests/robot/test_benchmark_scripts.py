@@ -249,3 +249,34 @@ def test_exp3_greedy_runs_the_given_skills_tests(monkeypatch, capsys):
     assert row["test"] == 0 and row["first"] == ran.first_success and row["trials"] == ran.trials
     assert ran.success and row["eval_final"]["o"] in "sft"  # outcomes by first letter
     assert len(row["others_final"]) == len(row["others_pass"]) == 10
+
+
+def test_exp3_passes_runs_each_pass_policy_before_and_after_its_updates(capsys):
+    """benchmarks/exp3_passes.py: per pass from the start, the saved skill with the values
+    at its end and at its start, from the evaluation seed and others; the values at the
+    start of the test's last pass are its saved skill's "pass" values."""
+    import json
+
+    from planner.composite import CompositeSkill
+    from robot.experiments import experiment3
+    from robot.experiments.experiment3 import Exp3Config, example_skills
+
+    bench = _load("exp3_passes")
+    greedy = _load("exp3_greedy")
+    config = {"max_trials": 30}
+    assert bench.main(["--seed", "0", "--test", "0", "--others", "2", "--config",
+                       json.dumps(config)]) == 0
+    out = capsys.readouterr().out.splitlines()
+    c = Exp3Config(n_tests=1, max_trials=30)
+    r = experiment3.run(c, seed=0, skills=example_skills()).tests[0]
+    passes = [t for t, o in enumerate(r.outcomes, 1) if o == "success" and t not in r.restarted]
+    assert r.success and out[0].startswith(f"seed 0, test 0: passes from the start {passes}")
+    rows = [line.split() for line in out[1:]]
+    assert [(int(t), v) for t, v, *_ in rows] == [(t, v) for t in passes
+                                                  for v in ("final", "pass")]
+    assert all(len(o) == 1 and len(rest) == 2 for _, _, o, rest in rows)
+    comp = CompositeSkill.from_result(r, "p", "pass")
+    seed = int(experiment3.stage_seeds(0)[1])
+    assert rows[-1][2] == greedy.greedy_run(comp, c, seed)["o"]
+    with pytest.raises(SystemExit):
+        bench.main(["--test", "-1"])
