@@ -1161,8 +1161,8 @@ def policy_graph(graph: SkillGraph,
                  new_skill: Skill | None = None,
                  new_states: Mapping[str, tuple[str, Mapping[str, Any]]] | None = None,
                  state_attrs: Iterable[tuple[str, Mapping[str, Any]]] = (),
-                 switches: Iterable[tuple[str, str, float, Mapping[str, Any]]] = ()
-                 ) -> SkillGraph:
+                 switches: Iterable[tuple[str, str, float, Mapping[str, Any]]] = (),
+                 bound: Iterable[str] = ()) -> SkillGraph:
     """The skill graph of a learned policy (docs/readings/synthesis.md section 12).
 
     :attr:`SOSResult.graph` and :meth:`planner.composite.CompositeSkill.graph` are this
@@ -1186,7 +1186,15 @@ def policy_graph(graph: SkillGraph,
         Scalar attributes set on state nodes (:meth:`rulebase.SkillGraph.with_states`).
     switches : iterable of (skill, skill, q, attrs)
         ``transition`` edges skill -> skill, ``role="switch"``.
+    bound : iterable of str
+        States whose new SRU acts alone (:attr:`SOSParams.bind_new_srus`): the edge to the
+        new SRUs' option is the greedy one, whatever the values the learned skills' edges
+        there keep.
     """
+    bound = set(bound)
+    if bound and new_skill is None:
+        raise ValueError(f"policy_graph: expected a new skill for the bound states, but got "
+                         f"None for {sorted(bound)[:3]}")
     g = graph
     if new_skill is not None:
         g = g.add_skill(new_skill)
@@ -1195,7 +1203,13 @@ def policy_graph(graph: SkillGraph,
     for s, row in rows.items():
         if not row:
             continue
-        greedy = max(row, key=lambda o: row[o][0])  # the first of largest q
+        if s in bound:
+            if new_skill.name not in row:
+                raise ValueError(f"policy_graph: expected an edge to {new_skill.name!r} in "
+                                 f"the bound state {s!r}, but its options are {list(row)}")
+            greedy = new_skill.name
+        else:
+            greedy = max(row, key=lambda o: row[o][0])  # the first of largest q
         for o, (qv, attrs) in row.items():
             edges.append((s, o, qv, {"role": "policy", **attrs, "greedy": o == greedy}))
     for sru, (s, attrs) in (new_states or {}).items():
@@ -1237,7 +1251,9 @@ def q_from_graph(graph: SkillGraph, options: Sequence[str], q_init: float) -> Fl
 
 
 def _graph(mach: SOSMachine, st: _State, new_skill: Skill | None) -> SkillGraph:
-    """:attr:`SOSResult.graph` (:func:`policy_graph` of the learning state)."""
+    """:attr:`SOSResult.graph` (:func:`policy_graph` of the learning state): every value
+    learned, the learned skills' in a state bound to its new SRU too, so that
+    :func:`q_from_graph` gives ``Q`` back."""
     names = mach.option_names
     if new_skill is not None:
         names = (*names[:-1], new_skill.name)
@@ -1247,7 +1263,8 @@ def _graph(mach: SOSMachine, st: _State, new_skill: Skill | None) -> SkillGraph:
                                          "failures": int(st.charged[s, o])})
                              for o in opts}
             for s, opts in policy_rows(mach.states, mach.option_names, st.q, st.visits,
-                                       new_states, mach.params.bind_new_srus).items()}
+                                       new_states).items()}
+    bound = [mach.states[s] for s in new_states] if mach.params.bind_new_srus else []
     singular = {s for s, _ in st.singular}
     state_attrs = [(node, {"failures": int(st.failures[s]), "singular": s in singular,
                            "inner_trials": int(st.inner_trials[s])})
@@ -1257,7 +1274,7 @@ def _graph(mach: SOSMachine, st: _State, new_skill: Skill | None) -> SkillGraph:
         for sru, (s, a, t) in zip(new_skill.srus, st.new_order, strict=True)}
     switches = [(names[a], names[b], float(np.mean(qs)), {"count": len(qs)})
                 for (a, b), qs in sorted(st.switches.items())]
-    return policy_graph(mach.graph, rows, new_skill, born, state_attrs, switches)
+    return policy_graph(mach.graph, rows, new_skill, born, state_attrs, switches, bound)
 
 
 # --------------------------------------------------------------------------- public

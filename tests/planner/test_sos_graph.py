@@ -159,3 +159,25 @@ def test_policy_graph_needs_the_new_skill_for_new_srus():
                      switches=[("east", "east", 2.0, {"count": 1})])
     assert h.graph.edges["east/e1", "east"] == {"kind": "transition", "q": -1.0,
                                                 "role": "policy", "greedy": True}
+
+
+def test_a_state_bound_to_its_new_sru_keeps_its_values_on_the_graph():
+    """With ``bind_new_srus``, the learned skills' values in a state with a new SRU stay on
+    its edges (read back as ``Q``), and the new SRU's edge is its greedy one."""
+    from test_sos import PoseTrackEnv
+
+    from planner.sos import synthesize
+
+    r = synthesize([EAST, NORTH], PoseTrackEnv(), max_trials=90,
+                   params=SOSParams(bind_new_srus=True), **{**KW, "seed": 1,
+                                                            "stop_at_success": False})
+    (s,) = r.new_states
+    learned = [o for o in range(len(r.skills)) if r.visits[s, o] > 0]
+    assert learned and (r.q[s, learned] != r.params.q_init).any()  # values to keep
+    np.testing.assert_array_equal(r.values_from_graph(), r.q)
+    out = {v: d for _, v, d in r.graph.graph.out_edges(r.states[s], data=True)
+           if d.get("role") == "policy"}
+    names = r.option_nodes()
+    assert set(out) == {names[o] for o in learned} | {names[-1]}
+    assert [v for v, d in out.items() if d["greedy"]] == [names[-1]]
+    assert r.policy()[r.states[s]] == NEW_OPTION
