@@ -47,15 +47,17 @@ says what each measured):
 - so that the saved synthesized skill, run greedily, does what the passing trials did
   (docs/readings/synthesis.md section 9): ``q_init=0``, ``greedy_ties`` and ``keep_option``,
   ``min_segment_steps=5``, ``charge_steps=20``, S7 and S10 as written
-  (``restart_at_singular``, ``record_on_escape``), and a test runs until two consecutive
-  trials pass (``Exp3Config.passes_to_stop``; its trials to pass are still its first
-  pass's) and then only once the values learned pass 3 greedy runs from the start, each
-  with a fresh reset seed, as the saved skill runs them (``confirm_runs``; synthesis.md
-  section 10: the task passed "with the learned new skill");
+  (``restart_at_singular``, ``record_on_escape``), and a test stops at a pass
+  (``Exp3Config.passes_to_stop`` 1, S12) only once the values that pass started with pass 3
+  greedy runs from the start, each with a fresh reset seed, as the saved skill runs them
+  (``confirm_runs``, ``confirm_values="pass"``; synthesis.md sections 10 and 16: the task
+  passed "with the learned new skill"); its trials to pass are still its first pass's;
 - S5-S12 as synthesis.md sections 13-15 read them (:func:`default_sos_params`): a state is
   singular after 5 failures charged to it once each learned skill has had one there, the
   trial after S5 starts where the singular state was entered, the new SRU is recorded once
-  the robot has kept safe 60 steps after it, and it then acts alone in its state;
+  the robot has kept safe 60 steps after it, with the states the robot passed through from
+  there to safety (S10's "set of new SRUs", ``inner_chain``), and it then acts alone in its
+  state;
 - every trial starts at the hallway's default pose (x = 1 m, on the centre line, heading
   along it);
 - a test is one call of :func:`planner.sos.synthesize` with the seed
@@ -150,19 +152,22 @@ def default_sos_params() -> SOSParams:
     ties broken in learning as in the greedy run, the running skill kept on ties, options
     run at least 5 control steps, a failure charged to the decision 20 steps before it, and
     S7 and S10 as written (``restart_at_singular``, ``record_on_escape``), and a test that
-    would stop goes on unless the values learned pass 3 greedy runs from the start
-    (``confirm_runs``, docs/readings/synthesis.md section 10).  A state is singular after 5
+    would stop goes on unless the values its pass started with pass 3 greedy runs from the
+    start (``confirm_runs``, ``confirm_values="pass"``, docs/readings/synthesis.md sections
+    10 and 16).  A state is singular after 5
     failures (``n_accept``) once every learned skill has had a failure charged there
     (``direct_fail``); the inner loop breaks ties among its candidates at random
     (``inner_random_ties``), records the new SRU once the robot has kept safe for 60 steps
-    (``record_safe_steps``), and restarts the trial after S5 where the singular state was
-    entered (``restart_new_singular``); a new SRU then acts alone in its state
-    (``bind_new_srus``; sections 13-15)."""
+    (``record_safe_steps``) with new SRUs in the states it went through from there
+    (``inner_chain``), and restarts the trial after S5 where the singular state was entered
+    (``restart_new_singular``); a new SRU then acts alone in its state (``bind_new_srus``;
+    sections 13-16)."""
     return SOSParams(state_grid=STATE_GRID, applicable_firing=None, epsilon=0.01,
                      give_up=False, q_init=0.0, greedy_ties=True, keep_option=True,
                      min_segment_steps=5, charge_steps=20, restart_at_singular=True,
-                     record_on_escape=True, confirm_runs=3, n_accept=5, direct_fail=True,
-                     inner_random_ties=True, record_safe_steps=60, restart_new_singular=True,
+                     record_on_escape=True, confirm_runs=3, confirm_values="pass",
+                     n_accept=5, direct_fail=True, inner_random_ties=True,
+                     record_safe_steps=60, inner_chain=True, restart_new_singular=True,
                      bind_new_srus=True)
 
 
@@ -221,8 +226,9 @@ class Exp3Config:
     #: The SOS parameters (:func:`default_sos_params`).
     sos_params: SOSParams = field(default_factory=default_sos_params)
     #: A test stops once this many consecutive trials passed
-    #: (:func:`planner.sos.synthesize`'s ``passes_to_stop``; 1: at the first pass, S12).
-    passes_to_stop: int = 2
+    #: (:func:`planner.sos.synthesize`'s ``passes_to_stop``; 1: at a pass, S12, which with
+    #: ``SOSParams.confirm_runs`` is a pass its greedy check confirmed).
+    passes_to_stop: int = 1
     #: Where the skills come from when :func:`run` is not given them: ``"paper"``, the
     #: paper's inputs, experiment 1's refined 8-SRU hallway skill and experiment 2's
     #: refined 8-SRU circle skill (:func:`robot.experiments.report.reproduce` hands over
@@ -232,9 +238,10 @@ class Exp3Config:
     #: The values of the synthesized skill that is saved and run greedily
     #: (:meth:`planner.composite.CompositeSkill.from_result`'s ``values``): ``"final"``, the
     #: values at the end of the test, or ``"pass"``, those the last passing trial started with;
-    #: ``"checked"`` (docs/readings/synthesis.md section 13e): the final values if the test
-    #: stopped on a pass that its greedy check (``SOSParams.confirm_runs``) confirmed, else
-    #: those the last passing trial started with (``SOSResult.confirmed``).
+    #: ``"checked"`` (docs/readings/synthesis.md section 13e): the values the greedy check
+    #: (``SOSParams.confirm_runs``, ``confirm_values``) confirmed if the test stopped on a
+    #: confirmed pass, else those the last passing trial started with
+    #: (``SOSResult.confirmed``).
     composite_values: str = "checked"
 
     @classmethod

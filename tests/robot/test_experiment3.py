@@ -205,10 +205,12 @@ def test_default_readings_fit_the_obstacle_task():
     # the readings that make the saved skill's greedy runs do what the passing trials did
     assert p.q_init == 0.0 and p.greedy_ties and p.keep_option and p.min_segment_steps == 5
     assert p.charge_steps == 20 and p.restart_at_singular and p.record_on_escape
-    assert c.passes_to_stop == 2 and c.composite_values == "checked" and p.confirm_runs == 3
+    assert c.passes_to_stop == 1 and c.composite_values == "checked" and p.confirm_runs == 3
+    assert p.confirm_values == "pass"  # the check runs the policy that passed (section 16)
     # the readings of S5-S12 of synthesis.md sections 13-15
     assert p.n_accept == 5 and p.direct_fail and p.inner_random_ties
     assert p.record_safe_steps == 60 and p.restart_new_singular and p.bind_new_srus
+    assert p.inner_chain
     env = obstacle_env(**c.obstacle_env)
     try:
         from planner.sos import check_skills
@@ -353,21 +355,25 @@ def test_paper_inputs_refined_as_named():
         assert text.split("\n\n", 1)[1] == own[stem].split("\n\n", 1)[1], stem
 
 
-@pytest.mark.parametrize("confirm_runs", [3, 0])
-def test_composite_values_checked_keeps_the_final_values_only_of_a_confirmed_pass(
-        tmp_path, confirm_runs):
-    """``composite_values="checked"``: the final values when the greedy check confirmed the
-    pass that stopped the test, else those the last passing trial started with."""
+@pytest.mark.parametrize(("confirm_runs", "confirm_values"), [(3, "final"), (3, "pass"),
+                                                            (0, "final")])
+def test_composite_values_checked_keeps_the_values_the_check_confirmed(
+        tmp_path, confirm_runs, confirm_values):
+    """``composite_values="checked"``: the values the greedy check confirmed (the final
+    values, or with ``confirm_values="pass"`` those the passing trial started with) when it
+    confirmed the pass that stopped the test, else those the last passing trial started
+    with."""
     from planner.composite import CompositeSkill, load_composite
 
     c = Exp3Config(n_tests=1, max_trials=30, composite_values="checked",
                    sos_params=replace(experiment3.default_sos_params(),
-                                      confirm_runs=confirm_runs))
+                                      confirm_runs=confirm_runs,
+                                      confirm_values=confirm_values))
     result = run_experiment3(c, tmp_path, seed=0, skills=example_skills())
     r = result.reported_result
     assert r.success and bool(r.confirmations) == (confirm_runs > 0)
-    want = "final" if confirm_runs else "pass"
+    want = confirm_values if confirm_runs else "pass"
     saved = load_composite(tmp_path / "obstacle_pass.composite")
     assert saved == CompositeSkill.from_result(r, "obstacle_pass", want)
-    if not confirm_runs:  # the two differ: the test is not vacuous
+    if want == "pass":  # the two differ: the test is not vacuous
         assert saved != CompositeSkill.from_result(r, "obstacle_pass", "final")
