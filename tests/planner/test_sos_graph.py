@@ -159,6 +159,20 @@ def test_policy_graph_needs_the_new_skill_for_new_srus():
                      switches=[("east", "east", 2.0, {"count": 1})])
     assert h.graph.edges["east/e1", "east"] == {"kind": "transition", "q": -1.0,
                                                 "role": "policy", "greedy": True}
+    with pytest.raises(ValueError, match="expected a new skill for the bound states"):
+        policy_graph(g, {"east/e1": {"east": (-1.0, {})}}, bound=["east/e1"])
+
+
+def test_policy_graph_needs_the_new_sru_edge_in_a_bound_state(on_grid):
+    r = on_grid
+    assert r.new_skill is not None
+    g = SkillGraph.from_skills(EAST, NORTH)
+    with pytest.raises(ValueError, match="expected an edge to 'new_srus' in the bound state"):
+        policy_graph(g, {"east/e1": {"east": (5.0, {})}}, r.new_skill, bound=["east/e1"])
+    h = policy_graph(g, {"east/e1": {"east": (5.0, {}), r.new_skill.name: (-1.0, {})}},
+                     r.new_skill, bound=["east/e1"])
+    greedy = {v: d["greedy"] for _, v, d in h.graph.out_edges("east/e1", data=True)}
+    assert greedy == {"east": False, r.new_skill.name: True}  # bound, whatever the values
 
 
 def test_a_state_bound_to_its_new_sru_keeps_its_values_on_the_graph():
