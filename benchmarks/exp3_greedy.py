@@ -78,9 +78,6 @@ def main() -> None:
     kw = e3.sos_kwargs(c)
     others = other_seeds()
 
-    def run(comp: CompositeSkill, seed: int) -> dict[str, object]:
-        return greedy_run(comp, c, seed)
-
     for i, ts in enumerate(e3.sos_test_seeds(c, a.seed)):
         env = e3.obstacle_env(**c.obstacle_env)
         try:
@@ -98,9 +95,10 @@ def main() -> None:
             for values in ("final", "pass"):
                 comp = CompositeSkill.from_text(
                     CompositeSkill.from_result(r, "p", values).to_text())
-                row[f"eval_{values}"] = run(comp, int(s_eval))
-                row[f"lastpass_seed_{values}"] = run(comp, rs[passes[-1] - 1])["o"]
-                row[f"others_{values}"] = "".join(str(run(comp, s)["o"]) for s in others)
+                row[f"eval_{values}"] = greedy_run(comp, c, int(s_eval))
+                row[f"lastpass_seed_{values}"] = greedy_run(comp, c, rs[passes[-1] - 1])["o"]
+                row[f"others_{values}"] = "".join(str(greedy_run(comp, c, s)["o"])
+                                                  for s in others)
         print(json.dumps(row), flush=True)
 
 

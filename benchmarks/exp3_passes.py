@@ -57,7 +57,7 @@ def pass_lines(c: e3.Exp3Config, hallway, circle, *, seed: int, test: int,
     lines = [f"seed {seed}, test {test}: passes from the start {passes}, "
              f"checks {[list(x) for x in full.confirmations]}"]
     for t in passes:
-        r = upto(t)
+        r = full if t == full.trials else upto(t)  # a test that stopped at this pass
         for values in ("final", "pass"):
             comp = CompositeSkill.from_text(CompositeSkill.from_result(r, "p", values).to_text())
             outs = [greedy_run(comp, c, s)["o"] for s in (s_eval, *others)]

@@ -2,7 +2,8 @@
 states, new SRUs and where, greedy passes of the saved synthesized skills.
 
 Runs :func:`robot.experiments.experiment3.run` with ``Exp3Config(n_tests=N,
-obstacle_env=ObstacleEnvParams(**world))`` (every other field the default) on the hallway
+obstacle_env=ObstacleEnvParams(**world))`` (every other field the default unless
+``--config`` names it) on the hallway
 skill of ``--hallway FILE`` (default: the shipped example) and the circle skill of
 ``--circle FILE`` (default: the shipped example), with ``--sos JSON`` fields of
 :func:`~robot.experiments.experiment3.default_sos_params` and ``--config JSON`` fields of

@@ -155,7 +155,7 @@ class CompositeSkill:
         (:attr:`~planner.sos.SOSResult.confirmed`; the final values, or those of ``"pass"``
         as :attr:`~planner.sos.SOSParams.confirm_values` says), else those of ``"pass"``.
         """
-        from .sos import policy_rows
+        from .sos import pass_values, policy_rows
 
         if values not in ("final", "pass", "checked"):
             raise ValueError(f"values: expected 'final' or 'pass', or 'checked', but got "
@@ -167,8 +167,7 @@ class CompositeSkill:
             if result.q_pass is None:
                 raise ValueError("values='pass': expected a run with a passing trial, "
                                  "but no trial passed")
-            q = result.q_pass.copy()
-            q[:, -1] = result.q[:, -1]
+            q = pass_values(result.q_pass, result.q)
 
         new = result.new_skill
         names = result.option_nodes()

@@ -100,8 +100,8 @@ from .binding import (
 )
 
 __all__ = ["NEW_OPTION", "PolicyRun", "SOSMachine", "SOSParams", "SOSResult",
-           "candidate_actions", "check_skills", "policy_graph", "policy_rows", "q_from_graph",
-           "run_policy", "state_nodes", "synthesize"]
+           "candidate_actions", "check_skills", "pass_values", "policy_graph", "policy_rows",
+           "q_from_graph", "run_policy", "state_nodes", "synthesize"]
 
 log = logging.getLogger(__name__)
 
@@ -1132,6 +1132,16 @@ def state_nodes(states: Sequence[str], grid: Sequence[tuple[Any, ...]] | None = 
     return out
 
 
+def pass_values(q_pass: FloatArray, q: FloatArray) -> FloatArray:
+    """The values of a pass: ``Q(s, m)`` as the passing trial started with them (``q_pass``),
+    the new SRUs' option (the last column) as it is in ``q`` (the check of
+    ``confirm_values="pass"`` and :meth:`planner.composite.CompositeSkill.from_result`'s
+    ``values="pass"``)."""
+    out = q_pass.copy()
+    out[:, -1] = q[:, -1]
+    return out
+
+
 def policy_rows(states: Sequence[str], options: Sequence[str], q: FloatArray,
                 visits: IntArray, new_states: Sequence[int], bind_new: bool = False
                 ) -> dict[int, list[int]]:
@@ -1503,10 +1513,7 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
                 and not terminated:
             if confirm_rng is None:
                 confirm_rng = np.random.default_rng(ss.spawn(1)[0])
-            q_check = st.q
-            if params.confirm_values == "pass":  # the new SRUs' values as they are now
-                q_check = q_start.copy()
-                q_check[:, -1] = st.q[:, -1]
+            q_check = pass_values(q_start, st.q) if params.confirm_values == "pass" else st.q
             passed = sum(
                 _episode(mach, None, env, int(confirm_rng.integers(2**31 - 1)), options,
                          max_steps, None, False, q=q_check, new_srus=st.new_srus,
