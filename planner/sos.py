@@ -890,9 +890,11 @@ def _no_escape(mach: SOSMachine, st: _State, s: int, trial: int, params: SOSPara
 
 
 def _record(mach: SOSMachine, st: _State, s: int, a: int) -> None:
-    """S10: the new SRU of state ``s`` takes candidate ``a``."""
+    """S10: the new SRU of state ``s`` takes candidate ``a`` (a state with a new SRU that
+    became singular again gets a new one in its place, recorded at this trial)."""
     st.pending.discard(s)
     st.new_srus[s] = a
+    st.new_order = [entry for entry in st.new_order if entry[0] != s]
     st.new_order.append((s, a, st.trial))
     st.q[s, mach.new] = st.q_new[s, a]
     log.info("SOS trial %d: new SRU in state %s, action %s", st.trial, mach.states[s],

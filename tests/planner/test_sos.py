@@ -483,6 +483,26 @@ def test_inner_chain_is_checked():
         SOSParams(inner_chain=1)
 
 
+def test_a_state_recorded_again_keeps_one_new_sru():
+    # a state whose new SRU (a chain's) failed until it was singular again gets its second
+    # new SRU in place of the first: one per state, the trial and action of the second
+    from planner.sos import SOSMachine, _as_graph, _new_skill, _record, _State
+
+    p = SOSParams(record_on_escape=True, inner_chain=True)
+    mach = SOSMachine(_as_graph([EAST, NORTH]), TrackEnv(), NAMES, p)
+    st = _State(mach, p)
+    st.obs_n[:] = 1
+    st.trial = 4
+    _record(mach, st, 2, 5)
+    _record(mach, st, 3, 1)
+    st.trial, st.q_new[2, 7] = 9, -3.0
+    st.pending.add(2)
+    _record(mach, st, 2, 7)
+    assert st.new_order == [(3, 1, 4), (2, 7, 9)] and st.new_srus == {2: 7, 3: 1}
+    assert 2 not in st.pending and st.q[2, mach.new] == -3.0
+    assert len(_new_skill(mach, st, "new").srus) == 2
+
+
 @pytest.mark.parametrize("random_ties", [False, True])
 def test_inner_random_ties_tries_the_candidates_out_of_index_order(random_ties):
     p = SOSParams(record_on_escape=True, greedy_ties=True, epsilon_new=0.0, q_init=0.0,
