@@ -187,6 +187,7 @@ _SOS_CONSTRAINTS: dict[str, Any] = {
     "record_on_escape": Boolean(),
     "record_safe_steps": Interval(int, 0, None),
     "inner_chain": Boolean(),
+    "chain_states": Options("negative", "charged"),
     "inner_random_ties": Boolean(),
     "bind_new_srus": Boolean(),
     "restart_new_singular": Boolean(),
@@ -297,6 +298,14 @@ class SOSParams:
         learned skill that has not failed there), until it reaches a state where one has
         not; each state of such a chain that a candidate left gets its new SRU when the
         head's would (the same test of "does not fail the task").
+    chain_states : {"negative", "charged"}
+        With ``inner_chain``, which states the chain goes on in.  ``"negative"``: those
+        where every applicable learned skill has a negative ``Q(s, m)`` (a skill never taken
+        there, at ``q_init``, puts ``s`` in its ``I``).  ``"charged"``
+        (docs/readings/synthesis.md section 17): those where no applicable learned skill has
+        been taken without a failure charged to ``(s, m)``, the test of ``direct_fail``
+        (``s`` is in ``I(m)`` once ``m`` was taken there and no failure was charged to it;
+        a state no skill was taken in is in no skill's ``I``).
     inner_random_ties : bool
         False: the inner loop breaks ties of ``Q_new`` as ``greedy_ties`` says (with it, the
         first candidate: untried candidates are tried in index order).  True
@@ -404,6 +413,7 @@ class SOSParams:
     record_on_escape: bool = False
     record_safe_steps: int = 0
     inner_chain: bool = False
+    chain_states: str = "negative"
     inner_random_ties: bool = False
     bind_new_srus: bool = False
     restart_new_singular: bool = False
@@ -909,6 +919,15 @@ def _value(mach: SOSMachine, st: _State, s: int, best: FloatArray) -> float:
     return float(st.q[s, allowed].max())
 
 
+def _chain_goes_on(mach: SOSMachine, st: _State, s: int, best: FloatArray) -> bool:
+    """``inner_chain``: whether the inner loop keeps control in state ``s`` (no applicable
+    learned skill has ``s`` in its ``I``, as :attr:`SOSParams.chain_states` reads it)."""
+    skills = mach.applicable(s, best)
+    if mach.params.chain_states == "charged":
+        return not any(st.visits[s, m] > 0 and st.charged[s, m] == 0 for m in skills)
+    return float(st.q[s, skills].max()) < 0.0
+
+
 def _episode(mach: SOSMachine, st: _State | None, env: Any, reset_seed: int | None,
              options: dict[str, Any] | None, max_steps: int | None,
              rng: np.random.Generator | None, learn: bool, q: FloatArray | None = None,
@@ -951,7 +970,7 @@ def _episode(mach: SOSMachine, st: _State | None, env: Any, reset_seed: int | No
         # ---- decide (S3 outer, S8 inner) -------------------------------------------
         inner = p.create_srus and first is None and (
             s in pend or (chain and bool(run) and s not in news
-                          and float(qt[s, mach.applicable(s, best)].max()) < 0.0))
+                          and _chain_goes_on(mach, st, s, best)))
         if inner:
             run.append(s)
         else:

@@ -481,6 +481,23 @@ def test_inner_chain_records_the_actions_from_s_new_to_safety():
 def test_inner_chain_is_checked():
     with pytest.raises(ValueError, match="inner_chain"):
         SOSParams(inner_chain=1)
+    with pytest.raises(ValueError, match="chain_states"):
+        SOSParams(chain_states="visited")
+
+
+@pytest.mark.parametrize("chain_states", ["negative", "charged"])
+def test_chain_states_reads_which_states_are_in_no_skills_i(chain_states):
+    # from the diagonal the chain enters east/e2, where no learned skill had been taken:
+    # "negative" hands it to the skills (their Q there is q_init, not negative), "charged"
+    # keeps it (a state no skill was taken in is in no skill's I)
+    r = on_track(params=SOSParams(record_on_escape=True, inner_chain=True,
+                                  chain_states=chain_states))
+    e2, m = r.states.index("east/e2"), len(r.options)
+    by_skills, by_candidates = r.visits[e2, :m].sum(), r.visits[e2, m:].sum()
+    if chain_states == "negative":
+        assert by_skills > 0 and by_candidates == 0
+    else:
+        assert by_skills == 0 and by_candidates > 0
 
 
 def test_a_state_recorded_again_keeps_one_new_sru():
