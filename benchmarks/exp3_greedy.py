@@ -11,7 +11,8 @@ object of :class:`planner.sos.SOSParams` fields) and :class:`Exp3Config` changed
 
 - with experiment 3's evaluation seed (the figure ``summary.json`` reports);
 - with the reset seed of the test's last passing trial (the noise it passed under);
-- with 10 other reset seeds (fixed: ``default_rng(12345)``).
+- with 10 other reset seeds (fixed: ``default_rng(12345)``), and where those that did not
+  pass ended (``others_ends_*``, ``[x, y]`` in m).
 
 One JSON line per test: the first pass, the trials run, the last outcomes, the checks of
 ``confirm_runs`` (trial, greedy runs passed), and per greedy run its outcome, steps,
@@ -97,8 +98,10 @@ def main() -> None:
                     CompositeSkill.from_result(r, "p", values).to_text())
                 row[f"eval_{values}"] = greedy_run(comp, c, int(s_eval))
                 row[f"lastpass_seed_{values}"] = greedy_run(comp, c, rs[passes[-1] - 1])["o"]
-                row[f"others_{values}"] = "".join(str(greedy_run(comp, c, s)["o"])
-                                                  for s in others)
+                runs = [greedy_run(comp, c, s) for s in others]
+                row[f"others_{values}"] = "".join(str(g["o"]) for g in runs)
+                row[f"others_ends_{values}"] = [[g["x"], g["y"]] for g in runs
+                                                if g["o"] != "s"]
         print(json.dumps(row), flush=True)
 
 

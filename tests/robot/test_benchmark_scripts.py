@@ -249,6 +249,10 @@ def test_exp3_greedy_runs_the_given_skills_tests(monkeypatch, capsys):
     assert row["test"] == 0 and row["first"] == ran.first_success and row["trials"] == ran.trials
     assert ran.success and row["eval_final"]["o"] in "sft"  # outcomes by first letter
     assert len(row["others_final"]) == len(row["others_pass"]) == 10
+    for values in ("final", "pass"):  # an end [x, y] per run that did not pass
+        ends = row[f"others_ends_{values}"]
+        assert len(ends) == 10 - row[f"others_{values}"].count("s")
+        assert all(len(e) == 2 and 0.0 <= e[0] <= 20.0 for e in ends)
 
 
 def test_exp3_passes_runs_each_pass_policy_before_and_after_its_updates(capsys):
