@@ -22,7 +22,7 @@ import sys
 
 import numpy as np
 
-from robot.commands._args import angle_list, finite_float
+from robot.commands._args import angle_list, finite_float, positive_float
 from robot.envs import HallwayPassEnv
 from robot.simulate import run_episode
 from rulebase import load_skill
@@ -67,15 +67,15 @@ def probe(path: str, *, width: float, turn_length: float, x0: float, ys: list[fl
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("rules", nargs="+", help="hallway skill files (.rules)")
-    ap.add_argument("--width", type=float, default=2.5, help="hallway width, m (2.5)")
-    ap.add_argument("--turn-length", type=float, default=4.0,
+    ap.add_argument("--width", type=positive_float, default=2.5, help="hallway width, m (2.5)")
+    ap.add_argument("--turn-length", type=finite_float, default=4.0,
                     help="the end's right turn, m (4; 0: open end)")
-    ap.add_argument("--x", type=float, default=11.0, help="start x, m (11)")
+    ap.add_argument("--x", type=finite_float, default=11.0, help="start x, m (11)")
     ap.add_argument("--ys", type=_metres, default=[-0.6, 0.0, 0.3, 0.6],
                     help="start y values, m (-0.6,0,0.3,0.6)")
     ap.add_argument("--headings", type=angle_list, default=[-20.0, 0.0, 20.0, 35.0],
                     help="start headings, degrees (-20,0,20,35)")
-    ap.add_argument("--hold-x", type=float, default=15.0,
+    ap.add_argument("--hold-x", type=finite_float, default=15.0,
                     help="where the held lateral position is read, m (15)")
     ap.add_argument("--seed", type=int, default=0, help="the episodes' reset seed (0)")
     args = ap.parse_args(argv)

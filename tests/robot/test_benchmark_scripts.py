@@ -230,6 +230,16 @@ def test_hallway_probe_rejects_a_hold_x_before_the_start(capsys):
     assert "--hold-x: expected more than --x (16.0), but got 15.0" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize(("flag", "value", "expected"), [
+    ("--x", "nan", "a finite number"), ("--hold-x", "inf", "a finite number"),
+    ("--turn-length", "nan", "a finite number"), ("--width", "0", "a finite number > 0")])
+def test_hallway_probe_rejects_numbers_that_are_not_finite(capsys, flag, value, expected):
+    bench = _load("hallway_probe")
+    with pytest.raises(SystemExit):
+        bench.main(["x.rules", flag, value])
+    assert f"argument {flag}: expected {expected}, but got '{value}'" in capsys.readouterr().err
+
+
 def test_exp3_greedy_runs_the_given_skills_tests(monkeypatch, capsys):
     """benchmarks/exp3_greedy.py --hallway/--circle: the experiment's test on those skill
     files, its saved skill run greedily from 12 reset seeds."""
