@@ -2,7 +2,8 @@
 
 Runs each skill file (``.rules``, :func:`rulebase.load_skill`) greedily in
 :class:`robot.envs.HallwayPassEnv` (``--width`` m wide, a right turn of ``--turn-length`` m at
-its end, 0 for an open end) from every start pose ``(--x, y, heading)`` with ``y`` in ``--ys``
+its end, 0 for an open end; ``--heading-axis`` its ``heading_axis``) from every start pose
+``(--x, y, heading)`` with ``y`` in ``--ys``
 (m, + is left of the centre line) and heading in ``--headings`` (degrees, + is to the left),
 and prints one line per start: the outcome, the end's reason, where the run ended, and the
 lateral position the skill holds (``y`` where the robot crosses ``--hold-x``; ``-`` if it
@@ -45,10 +46,11 @@ def hold_y(x: np.ndarray, y: np.ndarray, at: float) -> float | None:
 
 
 def probe(path: str, *, width: float, turn_length: float, x0: float, ys: list[float],
-          headings: list[float], hold_x: float, seed: int) -> list[dict]:
+          headings: list[float], hold_x: float, seed: int,
+          heading_axis: str = "first_leg") -> list[dict]:
     """One row per start pose of the skill in ``path``."""
     skill = load_skill(path)
-    env = HallwayPassEnv(width=width, turn_length=turn_length)
+    env = HallwayPassEnv(width=width, turn_length=turn_length, heading_axis=heading_axis)
     rows = []
     try:
         for y0 in ys:
@@ -78,12 +80,16 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--hold-x", type=finite_float, default=15.0,
                     help="where the held lateral position is read, m (15)")
     ap.add_argument("--seed", type=int, default=0, help="the episodes' reset seed (0)")
+    ap.add_argument("--heading-axis", choices=("first_leg", "segment"), default="first_leg",
+                    help="what the heading stimulus is relative to (first_leg; segment: the "
+                         "turn leg's direction in the leg)")
     args = ap.parse_args(argv)
     if not args.x < args.hold_x:
         ap.error(f"--hold-x: expected more than --x ({args.x}), but got {args.hold_x}")
     for path in args.rules:
         rows = probe(path, width=args.width, turn_length=args.turn_length, x0=args.x,
-                     ys=args.ys, headings=args.headings, hold_x=args.hold_x, seed=args.seed)
+                     ys=args.ys, headings=args.headings, hold_x=args.hold_x, seed=args.seed,
+                     heading_axis=args.heading_axis)
         n = sum(r["success"] for r in rows)
         holds = [r["hold"] for r in rows if r["hold"] is not None]
         held = f"{np.mean(holds):+.2f} m (sd {np.std(holds):.2f})" if holds else "-"

@@ -476,6 +476,14 @@ class RobotEnv(gymnasium.Env):
         return np.zeros(len(rngs))
 
 
+def _heading_axis(value: Any, owner: str) -> str:
+    """The ``heading_axis`` argument, checked."""
+    if value not in ("first_leg", "segment"):
+        raise ValueError(f"{owner} heading_axis: expected 'first_leg' or 'segment', but got "
+                         f"{value!r}")
+    return str(value)
+
+
 class _HallwayBase(RobotEnv):
     """The hallway tasks' machinery.
 
@@ -487,6 +495,11 @@ class _HallwayBase(RobotEnv):
     """
 
     perceived_heading: float = 0.0
+    #: What the ``heading`` stimulus is relative to: ``"first_leg"``, the corridor's +x
+    #: everywhere; ``"segment"``, the part of the hallway the robot is in (the turn leg's
+    #: -90 degrees once its centre is past the corridor's right wall,
+    #: :meth:`robot.world.HallwaySpec.segment_axis`).
+    heading_axis: str = "first_leg"
     _option_keys = frozenset({"start_angle_deg", "start_x", "start_y", "start_pose",
                               "start_speed", "start_turn_rate"})
     #: Heading (rad, from the hallway's first leg) beyond which the robot has turned back
@@ -506,6 +519,10 @@ class _HallwayBase(RobotEnv):
         heading = pose[:, 2] + self._heading_noise(rngs)
         if len(heading) == 1:  # the heading with its noise, as a recording carries it
             self.perceived_heading = float(heading[0])
+        if self.heading_axis == "segment":
+            h = self.world.hallway
+            assert h is not None
+            heading = heading - h.segment_axis(pose[:, 0], pose[:, 1])
         return hallway_stimuli_many(ranges, heading, 0.0, self.caster.spec.max_range)
 
     def _judge(self, x: float, y: float, theta: float) -> tuple[bool, bool, str]:
@@ -537,6 +554,9 @@ class HallwayPassEnv(_HallwayBase):
         Default None: it may turn as it likes, and fails only by a collision or by leaving
         the hallway.  A robot that turns round on the spot neither collides nor passes, so
         a learner rewarded only for not failing can settle there until the time limit.
+    heading_axis : {"first_leg", "segment"}
+        What the ``heading`` stimulus is relative to: the corridor's direction everywhere
+        (default), or in the turn leg the leg's (:attr:`heading_axis`).
     **world : Any
         Passed to :func:`robot.world.hallway_world` (length, width, doors, ...).
     """
@@ -551,8 +571,10 @@ class HallwayPassEnv(_HallwayBase):
         laser: LaserSpec | None = None,
         heading_noise: float = 0.005,
         turn_back_deg: float | None = None,
+        heading_axis: str = "first_leg",
         **world: Any,
     ) -> None:
+        self.heading_axis = _heading_axis(heading_axis, "HallwayPassEnv")
         if turn_back_deg is not None:
             t = turn_back_deg
             if isinstance(t, bool) or not isinstance(t, (int, float, np.number)) or not (
@@ -578,7 +600,8 @@ class HallwayObstacleEnv(_HallwayBase):
 
     Stimuli: the hallway's four, then the orbit skills' two about the obstacle
     (``obstacle_distance, obstacle_heading``), so that both learned skills can run on it.
-    ``**world`` goes to :func:`robot.world.hallway_obstacle_world`.
+    ``heading_axis`` is :class:`HallwayPassEnv`'s; ``**world`` goes to
+    :func:`robot.world.hallway_obstacle_world`.
     """
 
     task = "hallway-obstacle"
@@ -591,8 +614,10 @@ class HallwayObstacleEnv(_HallwayBase):
         laser: LaserSpec | None = None,
         heading_noise: float = 0.005,
         clockwise: bool = True,
+        heading_axis: str = "first_leg",
         **world: Any,
     ) -> None:
+        self.heading_axis = _heading_axis(heading_axis, "HallwayObstacleEnv")
         super().__init__(
             hallway_obstacle_world(**world),
             render_mode,

@@ -101,6 +101,16 @@ class HallwaySpec:
             return x >= self.length - self.finish_depth
         return x > self.length - self.width and y < -0.5 * self.width - self.finish_depth
 
+    def segment_axis(self, x: Any, y: Any) -> FloatArray:
+        """The direction (rad) of the part of the hallway each centre ``(x, y)`` is in: 0 in
+        the corridor (its end's square included), -pi/2 once past the corridor's right wall
+        into the turn leg (``y < -width / 2`` there)."""
+        x, y = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
+        if self.straight:
+            return np.zeros(np.broadcast(x, y).shape)
+        leg = (x > self.length - self.width) & (y < -0.5 * self.width)
+        return np.where(leg, -0.5 * math.pi, 0.0)
+
     def inside(self, x: float, y: float) -> bool:
         """True if ``(x, y)`` lies in the corridor or the turn leg (door recesses excluded)."""
         half = 0.5 * self.width

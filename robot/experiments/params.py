@@ -228,6 +228,7 @@ class HallwayParams(Part):
     finish_depth: float | Unset = UNSET
     time_limit: float | Unset = UNSET
     heading_noise: float | Unset = UNSET
+    heading_axis: str | Unset = UNSET
 
 
 @dataclass(frozen=True, repr=False)
@@ -279,6 +280,7 @@ class ResetOptions(Part):
 _HALLWAY: Mapping[str, Any] = {
     "length": _POSITIVE, "width": _POSITIVE, "turn_length": _NONNEG, "finish_depth": _NONNEG,
     "time_limit": _POSITIVE, "heading_noise": _NONNEG,
+    "heading_axis": Options("first_leg", "segment"),
 }
 
 #: Each part's declared constraints (of the fields set).

@@ -12,6 +12,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import robot
+from robot.envs import HallwayObstacleEnv, HallwayPassEnv
 from rulebase import Variable
 
 IDS = sorted(robot.ENV_IDS)
@@ -161,3 +162,53 @@ def test_trajectory_is_recorded():
     # accelerating from rest at 1.5 m/s^2 to 0.5 m/s: 0.15, 0.3, 0.45, 0.5, 0.5 m/s
     assert tr.path_length == pytest.approx(0.19)
     assert np.array_equal(tr.column("speed"), tr.actions[:, 1])
+
+
+@pytest.mark.parametrize("cls", [HallwayPassEnv, HallwayObstacleEnv])
+def test_heading_axis_segment_reads_the_heading_along_the_turn_leg(cls):
+    # heading down the turn leg (-90 degrees): "first_leg" perceives a robot turned right
+    # by 90 degrees, "segment" one heading along its hallway; elsewhere they are the same
+    first, seg = cls(width=2.0), cls(width=2.0, heading_axis="segment")
+    assert (first.heading_axis, seg.heading_axis) == ("first_leg", "segment")
+    for pose, axis in (((19.0, -1.5, -math.pi / 2), -math.pi / 2),
+                       ((19.0, -0.5, -math.pi / 2), 0.0),  # the end's square: the corridor's
+                       ((6.0, 0.0, 0.3), 0.0)):
+        a, _ = first.reset(seed=3, options={"start_pose": pose})
+        b, _ = seg.reset(seed=3, options={"start_pose": pose})
+        assert np.array_equal(np.delete(a, 3), np.delete(b, 3))
+        assert b[3] == pytest.approx(a[3] - axis, abs=1e-6)
+    assert b[3] == a[3]  # in the corridor: bit for bit
+    a, _ = first.reset(seed=3, options={"start_pose": (19.0, -1.5, -math.pi / 2)})
+    b, _ = seg.reset(seed=3, options={"start_pose": (19.0, -1.5, -math.pi / 2)})
+    assert a[3] == pytest.approx(-math.pi / 2, abs=0.03) and b[3] == pytest.approx(0.0, abs=0.03)
+    assert first.perceived_heading == seg.perceived_heading  # the pose's, as recorded
+
+
+def test_heading_axis_is_checked():
+    for cls in (HallwayPassEnv, HallwayObstacleEnv):
+        with pytest.raises(ValueError, match=f"{cls.__name__} heading_axis: expected "
+                           "'first_leg' or 'segment', but got 'leg'"):
+            cls(heading_axis="leg")
+    from robot.experiments.params import ObstacleEnvParams
+
+    with pytest.raises(ValueError, match="heading_axis"):
+        ObstacleEnvParams(heading_axis="leg")
+    assert ObstacleEnvParams(heading_axis="segment").heading_axis == "segment"
+
+
+def test_heading_axis_segment_rows_step_as_their_single_envs():
+    from robot.vector_env import RobotVectorEnv
+
+    make = lambda: HallwayObstacleEnv(width=2.0, obstacle_y=-0.55,  # noqa: E731
+                                      heading_axis="segment")
+    twins = [make() for _ in range(3)]
+    vec = RobotVectorEnv.from_envs([make() for _ in range(3)])
+    poses = [(18.8, -0.6, -1.2), (19.2, -0.9, -1.5), (19.0, -1.3, -1.7)]
+    obs, _ = vec.reset_rows([0, 1, 2], [4, 5, 6], [{"start_pose": p} for p in poses])
+    for i, p in enumerate(poses):
+        assert np.array_equal(obs[i], twins[i].reset(seed=4 + i, options={"start_pose": p})[0])
+    act = np.array([[0.0, 0.3]] * 3, dtype=np.float32)
+    for _ in range(15):
+        obs = vec.step(act)[0]
+        for i in range(3):
+            assert np.array_equal(obs[i], twins[i].step(act[i])[0])

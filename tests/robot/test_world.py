@@ -83,3 +83,13 @@ def test_space_holds_static_geometry_with_small_slop():
     assert space.collision_slop == pytest.approx(0.001)
     assert len(space.shapes) == len(w.segments) + 1
     assert w.target == ("circle", 0)
+
+
+def test_segment_axis_is_the_turn_legs_direction_past_the_corridors_right_wall():
+    from robot.world import HallwaySpec
+
+    h = HallwaySpec(length=20.0, width=2.0, turn_length=4.0)
+    x, y = np.array([19.0, 19.0, 19.0, 17.5, 10.0]), np.array([-1.2, -1.0, 0.5, -1.2, 0.0])
+    assert h.segment_axis(x, y).tolist() == [-0.5 * np.pi, 0.0, 0.0, 0.0, 0.0]
+    assert h.segment_axis(19.0, -3.0) == -0.5 * np.pi
+    assert not HallwaySpec(turn_length=0.0).segment_axis(x, y).any()  # a straight hallway
