@@ -146,6 +146,17 @@ def _obstacle_y(args: argparse.Namespace) -> dict[str, Any]:
     return {"obstacle_y": float(args.obstacle_y)}
 
 
+def _heading_axis(args: argparse.Namespace) -> dict[str, Any]:
+    """``--heading-axis``: what a hallway task's heading stimulus is relative to
+    (:attr:`robot.envs.HallwayPassEnv.heading_axis`; experiment 3's is ``segment``)."""
+    if args.heading_axis is None:
+        return {}
+    if args.task not in ("hallway", "hallway-obstacle", "obstacle"):
+        raise ValueError(f"--heading-axis: expected --task hallway, hallway-obstacle or "
+                         f"obstacle, but got {args.task!r}")
+    return {"heading_axis": args.heading_axis}
+
+
 def _simulate(args: argparse.Namespace) -> int:
 
     from ..envs import make_env
@@ -173,6 +184,7 @@ def _simulate(args: argparse.Namespace) -> int:
     kwargs.update(_straight(args))
     kwargs.update(_width(args))
     kwargs.update(_obstacle_y(args))
+    kwargs.update(_heading_axis(args))
     env = make_env(args.task, **kwargs)
     # the task observes the skill's stimuli and takes its responses
     controller = skill.policy_for(env) if hasattr(skill, "policy_for") else skill
@@ -344,6 +356,10 @@ def register(subparsers: Any) -> None:
     p.add_argument("--obstacle-y", type=finite_float, default=None,
                    help="the obstacle's offset in metres from the hallway's centre line, "
                         "+ to the left (obstacle task; default 0, experiment 3's is -0.55)")
+    p.add_argument("--heading-axis", choices=("first_leg", "segment"), default=None,
+                   help="the heading stimulus relative to the corridor everywhere "
+                        "(first_leg, the default) or to the part of the hallway the robot "
+                        "is in (segment: the turn leg's direction there; experiment 3's)")
     p.add_argument("--mcap", default=None, help="write the run to this MCAP file")
     p.add_argument("--png", default=None, help="draw the trajectory over the map")
     p.add_argument("--rosbag", metavar="DIR", default=None,

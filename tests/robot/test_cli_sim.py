@@ -230,3 +230,30 @@ def test_simulate_obstacle_y_moves_the_obstacle(capsys):
     assert runs["0"]["reason"] == "collision" and runs["0.9"]["progress"] > 11.0, runs
     assert main(["simulate", str(example_path("hallway_refined_8")), "--obstacle-y", "1"]) == 2
     assert "--obstacle-y: expected --task hallway-obstacle or obstacle" in capsys.readouterr().err
+
+
+def test_simulate_heading_axis_goes_to_the_environment(capsys, monkeypatch):
+    """``--heading-axis``: the hallway task's ``heading_axis`` (experiment 3's world takes
+    ``segment``); without it the environment's default; refused on a task without a
+    hallway."""
+    import robot.envs
+    from rulebase.io import example_path
+
+    made = []
+    real = robot.envs.make_env
+
+    def spy(task, **kwargs):
+        env = real(task, **kwargs)
+        made.append(env.unwrapped.heading_axis)
+        return env
+
+    monkeypatch.setattr(robot.envs, "make_env", spy)
+    path = str(example_path("hallway_refined_8"))
+    for extra in ([], ["--heading-axis", "segment"], ["--heading-axis", "first_leg"]):
+        assert main(["simulate", path, "--task", "obstacle", "--seconds", "2", "--json",
+                     *extra]) in (0, 1)  # 1: the run did not pass in 2 s
+        assert "reason" in json.loads(capsys.readouterr().out)
+    assert made == ["first_leg", "segment", "first_leg"]
+    assert main(["simulate", path, "--task", "circle", "--heading-axis", "segment"]) == 2
+    assert "--heading-axis: expected --task hallway, hallway-obstacle or obstacle" in \
+        capsys.readouterr().err
