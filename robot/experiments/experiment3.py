@@ -34,6 +34,9 @@ says what each measured):
   line (``Exp3Config.obstacle_env``), so that the circle skill's orbit fits in the 1.1 m on
   its left, and the hallway skill meets the walls it was refined between; alone, it runs
   into the obstacle;
+- in the turn leg the heading stimulus is relative to the leg, "the orientation relative
+  to the hallway" (``heading_axis="segment"``, docs/readings/synthesis.md section 18), so
+  that after the right turn the hallway skill is in its possible initial states again;
 - with ``skills_from="learned"`` (:meth:`Exp3Config.learned`: the 3 m hallway, the obstacle
   centred), the hallway skill is learned from experiment 1's demonstrator (the rule graded
   as a person steers) in the hallway where it is used, the obstacle task's without the
@@ -211,9 +214,12 @@ class Exp3Config:
     #: Keyword arguments of :class:`robot.envs.HallwayObstacleEnv`: experiment 1's 2 m
     #: hallway, with the obstacle against its right wall (0.55 m right of the centre line),
     #: so that the circle skill's orbit fits beside it on the left
-    #: (docs/readings/synthesis.md section 15; :meth:`learned`: 3 m, centred).
+    #: (docs/readings/synthesis.md section 15), and the heading perceived relative to the
+    #: turn leg once the robot is in it (``heading_axis="segment"``, section 18;
+    #: :meth:`learned`: 3 m, centred, the heading relative to the corridor).
     obstacle_env: ObstacleEnvParams = field(
-        default_factory=lambda: ObstacleEnvParams(width=2.0, obstacle_y=-0.55))
+        default_factory=lambda: ObstacleEnvParams(width=2.0, obstacle_y=-0.55,
+                                                  heading_axis="segment"))
     #: ``reset`` options of every trial.
     options: ResetOptions = field(
         default_factory=lambda: ResetOptions(start_angle_deg=0.0))
@@ -824,8 +830,8 @@ def write(result: Experiment3Result, out: Path) -> None:
     """Write experiment 3's files into ``out``: the skills (``hallway.rules``,
     ``circle.rules``), the reported test's new SRUs (``new_srus.rules``, when there are any),
     its synthesized skill (``obstacle_pass.composite`` and ``.composite.json``, which
-    ``fuzzy-skills simulate FILE --task obstacle --width 2.0 --obstacle-y -0.55`` runs greedily in
-    the default world), its skill graph, the
+    ``fuzzy-skills simulate FILE --task obstacle --width 2.0 --obstacle-y -0.55
+    --heading-axis segment`` runs greedily in the default world), its skill graph, the
     figures (``figures/sos_learning.png``: every test's trials and the trials to pass;
     ``figures/skill_graph.png``: the skill graph, its greedy policy on the grid's cells;
     ``figures/replay.png``: the greedy replay's path coloured by option) and the MCAP log of

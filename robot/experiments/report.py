@@ -931,10 +931,13 @@ def alone_line(part: Mapping[str, Any]) -> str | None:
 
 def _world_flags(r: Experiment3Result) -> str:
     """The ``fuzzy-skills simulate`` flags of experiment 3's world (``--width``,
-    ``--obstacle-y``; its other fields have no flag)."""
+    ``--obstacle-y``, ``--heading-axis``; its other fields have no flag)."""
     world = r.config.obstacle_env.as_dict()
-    return "".join(f" --{flag} {world[key]:g}" for key, flag in
-                   (("width", "width"), ("obstacle_y", "obstacle-y")) if key in world)
+    flags = "".join(f" --{flag} {world[key]:g}" for key, flag in
+                    (("width", "width"), ("obstacle_y", "obstacle-y")) if key in world)
+    if "heading_axis" in world:
+        flags += f" --heading-axis {world['heading_axis']}"
+    return flags
 
 
 def _report_experiment3(r: Experiment3Result) -> list[str]:

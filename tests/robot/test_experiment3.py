@@ -192,7 +192,8 @@ def test_default_readings_fit_the_obstacle_task():
     c = Exp3Config()
     # the paper's inputs, in experiment 1's hallway with the obstacle at its right wall
     assert c.skills_from == "paper"
-    assert c.obstacle_env.as_dict() == {"width": 2.0, "obstacle_y": -0.55}
+    assert c.obstacle_env.as_dict() == {"width": 2.0, "obstacle_y": -0.55,
+                                        "heading_axis": "segment"}
     learned = Exp3Config.learned()
     assert learned.skills_from == "learned" and learned.obstacle_env.as_dict() == {"width": 3.0}
     assert -90.0 in c.circle_angles

@@ -252,3 +252,21 @@ def test_stage_hook_sees_every_stage_then_the_files(tmp_path, monkeypatch):
                      stage_hook=lambda e, s, n: calls.append((e, s, n)))
     assert calls == [("fake", "a", 1), ("fake", "a", 1), ("fake", "end of run", 1), ("write",),
                      ("fake", "files", 1), ("reproduce", "summary and report", 1)]
+
+
+def test_experiment3_simulate_flags_name_its_world():
+    """The report's ``fuzzy-skills simulate`` command carries experiment 3's world: the
+    default's width, obstacle offset and heading axis; a world without them, no flag."""
+    from types import SimpleNamespace
+
+    from robot.experiments.experiment3 import Exp3Config
+    from robot.experiments.params import ObstacleEnvParams
+    from robot.experiments.report import _world_flags
+
+    def flags(env):
+        return _world_flags(SimpleNamespace(config=SimpleNamespace(obstacle_env=env)))
+
+    assert flags(Exp3Config().obstacle_env) == \
+        " --width 2 --obstacle-y -0.55 --heading-axis segment"
+    assert flags(ObstacleEnvParams()) == ""
+    assert flags(Exp3Config.learned().obstacle_env) == " --width 3"
