@@ -491,7 +491,9 @@ class _HallwayBase(RobotEnv):
     ----------
     perceived_heading : float
         The heading (rad, unwrapped) the last observation's ``heading`` stimulus was
-        computed from: the pose's heading plus the heading noise.
+        computed from: the pose's heading plus the heading noise (with
+        ``heading_axis="segment"`` the stimulus is this less the turn leg's direction in
+        the leg; a recording's odometry carries this, relative to the corridor).
     """
 
     perceived_heading: float = 0.0
