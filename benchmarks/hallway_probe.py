@@ -26,6 +26,7 @@ import numpy as np
 from robot.commands._args import angle_list, finite_float, positive_float
 from robot.envs import HallwayPassEnv
 from robot.simulate import run_episode
+from robot.world import HEADING_AXES
 from rulebase import load_skill
 
 
@@ -80,7 +81,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--hold-x", type=finite_float, default=15.0,
                     help="where the held lateral position is read, m (15)")
     ap.add_argument("--seed", type=int, default=0, help="the episodes' reset seed (0)")
-    ap.add_argument("--heading-axis", choices=("first_leg", "segment"), default="first_leg",
+    ap.add_argument("--heading-axis", choices=HEADING_AXES, default="first_leg",
                     help="what the heading stimulus is relative to (first_leg; segment: the "
                          "turn leg's direction in the leg)")
     args = ap.parse_args(argv)

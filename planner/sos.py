@@ -919,12 +919,18 @@ def _value(mach: SOSMachine, st: _State, s: int, best: FloatArray) -> float:
     return float(st.q[s, allowed].max())
 
 
+def _charged_where_taken(st: _State, s: int, skills: Sequence[int]) -> bool:
+    """Whether every one of ``skills`` taken in state ``s`` has had a failure charged to
+    ``(s, m)`` (``direct_fail``'s test; ``chain_states="charged"``)."""
+    return all(st.charged[s, m] > 0 for m in skills if st.visits[s, m] > 0)
+
+
 def _chain_goes_on(mach: SOSMachine, st: _State, s: int, best: FloatArray) -> bool:
     """``inner_chain``: whether the inner loop keeps control in state ``s`` (no applicable
     learned skill has ``s`` in its ``I``, as :attr:`SOSParams.chain_states` reads it)."""
     skills = mach.applicable(s, best)
     if mach.params.chain_states == "charged":
-        return not any(st.visits[s, m] > 0 and st.charged[s, m] == 0 for m in skills)
+        return _charged_where_taken(st, s, skills)
     return float(st.q[s, skills].max()) < 0.0
 
 
@@ -1469,12 +1475,13 @@ def synthesize(skills: Sequence[Skill] | SkillGraph, env: Any, *, max_trials: in
                 s = int(s)
                 if s in st.pending or any(s == t for t, _ in st.singular):
                     continue
-                tried = st.visits[s, :mach.n_skills] > 0
                 if params.all_fail and params.direct_fail:
-                    if not (st.charged[s, :mach.n_skills][tried] > 0).all():
+                    if not _charged_where_taken(st, s, range(mach.n_skills)):
                         continue
-                elif params.all_fail and not (st.q[s, :mach.n_skills][tried] < 0).all():
-                    continue
+                elif params.all_fail:
+                    tried = st.visits[s, :mach.n_skills] > 0
+                    if not (st.q[s, :mach.n_skills][tried] < 0).all():
+                        continue
                 st.pending.add(s)
                 st.singular.append((s, trial))
                 if st.charged_at is not None and st.charged_at[1] == s:

@@ -72,7 +72,14 @@ from .laser import (
 )
 from .pioneer import PioneerSpec, Simulator, responses_for
 from .trajectory import Trajectory, TrajectoryRecorder
-from .world import World, circle_world, ellipse_world, hallway_obstacle_world, hallway_world
+from .world import (
+    HEADING_AXES,
+    World,
+    circle_world,
+    ellipse_world,
+    hallway_obstacle_world,
+    hallway_world,
+)
 
 __all__ = [
     "ENV_IDS",
@@ -478,7 +485,7 @@ class RobotEnv(gymnasium.Env):
 
 def _heading_axis(value: Any, owner: str) -> str:
     """The ``heading_axis`` argument, checked."""
-    if value not in ("first_leg", "segment"):
+    if value not in HEADING_AXES:
         raise ValueError(f"{owner} heading_axis: expected 'first_leg' or 'segment', but got "
                          f"{value!r}")
     return str(value)

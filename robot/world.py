@@ -33,6 +33,7 @@ from rulebase.validation import as_finite_float
 
 __all__ = [
     "DEFAULT_DOORS",
+    "HEADING_AXES",
     "WALL_TYPE",
     "HallwaySpec",
     "World",
@@ -54,6 +55,12 @@ DEFAULT_DOORS: tuple[tuple[str, float, float, float], ...] = (
 )
 
 Segment = tuple[float, float, float, float]
+
+
+#: What a hallway task's ``heading`` stimulus may be relative to
+#: (:attr:`robot.envs.HallwayPassEnv.heading_axis`): the corridor everywhere, or the part of
+#: the hallway the robot is in (:meth:`HallwaySpec.segment_axis`).
+HEADING_AXES: tuple[str, ...] = ("first_leg", "segment")
 
 
 @dataclass(frozen=True, slots=True)

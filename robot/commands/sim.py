@@ -18,6 +18,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from ..world import HEADING_AXES
 from ._args import (
     angle_list,
     check_outputs,
@@ -125,13 +126,18 @@ def _straight(args: argparse.Namespace) -> dict[str, Any]:
     return dict(HALLWAY_WORLD)
 
 
+def _hallway_only(args: argparse.Namespace, flag: str) -> None:
+    """Refuse ``flag`` on a task without a hallway."""
+    if args.task not in ("hallway", "hallway-obstacle", "obstacle"):
+        raise ValueError(f"{flag}: expected --task hallway, hallway-obstacle or obstacle, "
+                         f"but got {args.task!r}")
+
+
 def _width(args: argparse.Namespace) -> dict[str, Any]:
     """``--width``: the hallway's width (m) of a hallway task (experiment 3's is 2 m)."""
     if args.width is None:
         return {}
-    if args.task not in ("hallway", "hallway-obstacle", "obstacle"):
-        raise ValueError(f"--width: expected --task hallway, hallway-obstacle or obstacle, "
-                         f"but got {args.task!r}")
+    _hallway_only(args, "--width")
     return {"width": float(args.width)}
 
 
@@ -151,9 +157,7 @@ def _heading_axis(args: argparse.Namespace) -> dict[str, Any]:
     (:attr:`robot.envs.HallwayPassEnv.heading_axis`; experiment 3's is ``segment``)."""
     if args.heading_axis is None:
         return {}
-    if args.task not in ("hallway", "hallway-obstacle", "obstacle"):
-        raise ValueError(f"--heading-axis: expected --task hallway, hallway-obstacle or "
-                         f"obstacle, but got {args.task!r}")
+    _hallway_only(args, "--heading-axis")
     return {"heading_axis": args.heading_axis}
 
 
@@ -356,7 +360,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("--obstacle-y", type=finite_float, default=None,
                    help="the obstacle's offset in metres from the hallway's centre line, "
                         "+ to the left (obstacle task; default 0, experiment 3's is -0.55)")
-    p.add_argument("--heading-axis", choices=("first_leg", "segment"), default=None,
+    p.add_argument("--heading-axis", choices=HEADING_AXES, default=None,
                    help="the heading stimulus relative to the corridor everywhere "
                         "(first_leg, the default) or to the part of the hallway the robot "
                         "is in (segment: the turn leg's direction there; experiment 3's)")

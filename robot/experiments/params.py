@@ -30,6 +30,8 @@ from rulebase.constraints import Boolean, Custom, Interval, Options, ParameterEr
 from rulebase.inference import AND_OPS
 from rulebase.learning import METHODS
 
+from ..world import HEADING_AXES
+
 __all__ = [
     "UNSET",
     "CircleEnvParams",
@@ -280,7 +282,7 @@ class ResetOptions(Part):
 _HALLWAY: Mapping[str, Any] = {
     "length": _POSITIVE, "width": _POSITIVE, "turn_length": _NONNEG, "finish_depth": _NONNEG,
     "time_limit": _POSITIVE, "heading_noise": _NONNEG,
-    "heading_axis": Options("first_leg", "segment"),
+    "heading_axis": Options(*HEADING_AXES),
 }
 
 #: Each part's declared constraints (of the fields set).
