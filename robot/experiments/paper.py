@@ -38,7 +38,9 @@ class Experiment1Paper:
         the first trial"); at 60 degrees only 128 passes ("when the number of SRUs was less
         than 128 ... the robot still could not pass").
     refinement_8 : mapping of float to (float, float)
-        Start angle (degrees) -> mean and variance of the trials the 8 SRUs took to pass.
+        Start angle (degrees) -> mean and standard deviation of the trials the 8 SRUs took
+        to pass (the paper's "trials on the variance", read as a standard deviation:
+        docs/readings/refinement.md section 19).
     refinement_8_rate : float
         The achievement rate of those tests (each of the 100 finished the task).
     insufficient : tuple of int
@@ -90,8 +92,9 @@ class Experiment3Paper:
         The first and the last trial that created new SRUs.
     robot_tests, robot_max_trials : int
         The robot's tests and their trials at most.
-    robot_trials_mean, robot_trials_var : float
-        Mean and variance of the trials the robot took to succeed.
+    robot_trials_mean, robot_trials_sd : float
+        Mean and standard deviation of the trials the robot took to succeed (the paper's
+        "trials on the variance", read as in ``Experiment1Paper.refinement_8``).
     achievement_rate : float
     candidates : int
         Candidate new SRUs of a singular state.
@@ -102,7 +105,7 @@ class Experiment3Paper:
     robot_tests: int
     robot_max_trials: int
     robot_trials_mean: float
-    robot_trials_var: float
+    robot_trials_sd: float
     achievement_rate: float
     candidates: int
 
@@ -111,7 +114,7 @@ class Experiment3Paper:
         return {"simulation_sequencing_trials": self.simulation_sequencing_trials,
                 "new_sru_trials": list(self.new_sru_trials),
                 "robot_trials_mean": self.robot_trials_mean,
-                "robot_trials_var": self.robot_trials_var,
+                "robot_trials_sd": self.robot_trials_sd,
                 "candidates": self.candidates}
 
 
@@ -151,7 +154,7 @@ PAPER = Paper(
         robot_tests=20,
         robot_max_trials=20,
         robot_trials_mean=35.0,
-        robot_trials_var=3.4,
+        robot_trials_sd=3.4,
         achievement_rate=1.0,
         candidates=16,
     ),

@@ -355,8 +355,9 @@ VERDICT_RULE = (
     "Verdicts: a row with a figure of the paper says whether ours **matches** it or "
     "**differs** (and how). A count, a level, a pass or fail and an achievement rate match "
     "when they are equal; a mean of trials matches when it lies within the paper's mean "
-    "+- 2 standard deviations (the square root of the paper's variance) and, where at least "
-    "two tests passed, its variance lies within a factor of 4 of the paper's; trials that "
+    "+- 2 standard deviations (the paper's \"trials on the variance\", read as a standard "
+    "deviation: docs/readings/refinement.md section 19) and, where at least two tests "
+    "passed, its standard deviation lies within a factor of 2 of the paper's; trials that "
     "created new SRUs match when every one lies in the paper's range. Rows without a figure "
     "of the paper have no verdict (\"-\").")
 
@@ -397,17 +398,19 @@ def verdict_equal(ours: object, paper: object, what: str = "") -> str:
 
 
 def verdict_trials(mean: float | None, var: float | None, passed: int,
-                   paper_mean: float, paper_var: float) -> str:
-    """:data:`VERDICT_RULE` for a mean (variance) of trials against the paper's."""
+                   paper_mean: float, paper_sd: float) -> str:
+    """:data:`VERDICT_RULE` for our mean (variance) of trials against the paper's mean
+    (standard deviation)."""
     if passed == 0 or mean is None:
         return "differs: no test passed"
-    sd = math.sqrt(paper_var)
-    lo, hi = paper_mean - 2.0 * sd, paper_mean + 2.0 * sd
+    lo, hi = paper_mean - 2.0 * paper_sd, paper_mean + 2.0 * paper_sd
     how = []
     if not lo <= mean <= hi:
         how.append(f"mean {mean:.2f} outside the paper's {lo:.2f}-{hi:.2f}")
-    if passed >= 2 and var is not None and not paper_var / 4.0 <= var <= 4.0 * paper_var:
-        how.append(f"variance {var:.2f}, the paper's {paper_var:g}")
+    if passed >= 2 and var is not None:
+        sd = math.sqrt(var)
+        if not paper_sd / 2.0 <= sd <= 2.0 * paper_sd:
+            how.append(f"standard deviation {sd:.2f}, the paper's {paper_sd:g}")
     return "matches" if not how else "differs: " + "; ".join(how)
 
 
@@ -472,10 +475,10 @@ def refinement_table(rows: Sequence[RefinementRow]) -> list[str]:
         f = row.figures
         paper, verdict = "-", "-"
         if row.srus == 8 and row.start_angle_deg in p.refinement_8:
-            m, v = p.refinement_8[row.start_angle_deg]
-            paper = f"{p.refinement_8_rate:.2f}, {m} ({v})"
+            m, sd = p.refinement_8[row.start_angle_deg]
+            paper = f"{p.refinement_8_rate:.2f}, {m} (sd {sd})"
             verdict = _join(verdict_equal(f.achievement_rate, p.refinement_8_rate, "rate"),
-                            verdict_trials(f.trials_mean, f.trials_var, _passes(f), m, v))
+                            verdict_trials(f.trials_mean, f.trials_var, _passes(f), m, sd))
         elif row.srus in p.insufficient:
             paper = "insufficient (no test passes within 100 trials)"
             verdict = ("matches" if _passes(f) == 0 else
@@ -802,9 +805,9 @@ def sos_table(part: Mapping[str, Any]) -> list[str]:
         f"{_fmt(s['achievement_rate'])} ({_count(passed, n)}) | "
         f"{verdict_equal(s['achievement_rate'], paper.achievement_rate, 'rate')} |",
         f"| trials to succeed, mean (variance) | robot {paper.robot_trials_mean} "
-        f"({paper.robot_trials_var}); simulation about "
+        f"(sd {paper.robot_trials_sd}); simulation about "
         f"{paper.simulation_sequencing_trials} | {_mean_var(mean, var, passed)} | "
-        + verdict_trials(mean, var, passed, paper.robot_trials_mean, paper.robot_trials_var)
+        + verdict_trials(mean, var, passed, paper.robot_trials_mean, paper.robot_trials_sd)
         + " |",
         f"| tests with a singular state | - | {_count(singular, n)} | - |",
         f"| tests that created new SRUs | - | {_count(created, n)} | - |",

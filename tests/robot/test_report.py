@@ -79,16 +79,23 @@ def test_refinement_rows_have_verdicts_by_the_stated_rule():
         RefinementRow(4, 30.0, _tests(6, 40, (20, 25, 30, 22, 24, 24), 6)),
         RefinementRow(2, 30.0, _tests(6, 40, (40,) * 6, 0)),
     ])
-    assert _row(table, ["8", "30 deg"])[-2:] == ["1.00, 8.21 (1.31)", "matches"]
+    assert _row(table, ["8", "30 deg"])[-2:] == ["1.00, 8.21 (sd 1.31)", "matches"]
     v = _row(table, ["8", "60 deg"])[-1]
-    assert v.startswith("differs: mean 17.83 outside the paper's 9.49-14.75; variance")
+    assert v.startswith("differs: mean 17.83 outside the paper's 8.66-15.58; standard deviation")
     assert _row(table, ["4", "30 deg"])[-1] == ("differs: ours refine (6 of 6 tests pass "
                                                 "within 40 trials)")
     two = _row(table, ["2", "30 deg"])
     assert two[3:5] == ["0.00 (0 of 6)", "- (-)"] and two[-1] == "matches"
-    # the rule itself: inside mean +- 2 sd, variance within a factor of 4
-    assert verdict_trials(12.12 + 2 * 1.73 ** 0.5 - 0.01, 1.73, 5, 12.12, 1.73) == "matches"
-    assert verdict_trials(12.12, 1.73 * 4.1, 5, 12.12, 1.73).startswith("differs: variance")
+    # the rule itself: the paper's spread is a standard deviation (refinement.md 19); inside
+    # its mean +- 2 of them, our standard deviation within a factor of 2 of it
+    assert verdict_trials(12.12 + 2 * 1.73 - 0.01, 1.73 ** 2, 5, 12.12, 1.73) == "matches"
+    assert verdict_trials(12.12 + 2 * 1.73 + 0.01, 1.73 ** 2, 5, 12.12, 1.73).startswith(
+        "differs: mean")
+    assert verdict_trials(12.12, (2.01 * 1.73) ** 2, 5, 12.12, 1.73) == (
+        "differs: standard deviation 3.48, the paper's 1.73")
+    assert verdict_trials(12.12, (1.99 * 1.73) ** 2, 5, 12.12, 1.73) == "matches"
+    assert verdict_trials(12.12, (0.49 * 1.73) ** 2, 5, 12.12, 1.73).startswith(
+        "differs: standard deviation")
     assert verdict_trials(None, None, 0, 12.12, 1.73) == "differs: no test passed"
 
 
