@@ -4,7 +4,7 @@ environment) against one at a time, and the speed-up of ``planner.run_tests`` wi
 workers over 1.
 
 Run: ``/work/venv/bin/python benchmarks/refinement.py [--tests N] [--seed S] [--batched-only]``;
-``--rules FILE --task TASK [--params experiment2] [--angle DEG] [--trials T]`` gives the
+``--rules FILE --task TASK [--angle DEG] [--trials T]`` gives the
 batched rows alone for a skill of a reproduce run (e.g. experiment 2's
 ``circle_shared.rules`` on ``circle``: its verification's sweep) on a task of
 :func:`robot.envs.make_env`.
@@ -160,8 +160,6 @@ def main() -> None:
                     help="only the hallway's batched rows")
     ap.add_argument("--rules", default=None, help="batched rows of this skill (with --task)")
     ap.add_argument("--task", default="circle", help="make_env's task for --rules")
-    ap.add_argument("--params", default="default", choices=["default", "experiment2"],
-                    help="RefineParams() or experiment 2's default_refine_params()")
     ap.add_argument("--angle", type=float, default=None, help="start_angle_deg for --rules")
     ap.add_argument("--trials", type=int, default=100, help="max_trials for --rules")
     ap.add_argument("--chunks", type=int, nargs="+", default=[1, 4, 8, 16])
@@ -169,14 +167,9 @@ def main() -> None:
     if args.rules:
         from robot.experiments.stages import task_env
 
-        params = None
-        if args.params == "experiment2":
-            from robot.experiments.experiment2 import default_refine_params
-
-            params = default_refine_params()
         opts = None if args.angle is None else {"start_angle_deg": args.angle}
         batched(Path(args.rules).stem[:8], load_skill(args.rules), task_env(args.task),
-                args.tests, args.trials, args.seed, opts, tuple(args.chunks), params)
+                args.tests, args.trials, args.seed, opts, tuple(args.chunks))
         return
     if args.batched_only:
         env = make_hallway()

@@ -12,8 +12,9 @@ paper's inputs").  The shipped ones were made, and are remade, with::
 (``--quick``: experiments 1 and 2 on their quick settings, without it their full ones;
 ``--workers N``: where their tests run, which does not change the skills).  A slow test
 checks that the shipped files are what this command makes.  ``--refine-params default``
-makes both experiments refine with ``RefineParams()`` instead of their own sets (their
-``default_refine_params()``), to make the skills experiment 3's world is checked on
+makes experiment 1 refine with ``RefineParams()`` instead of its own set
+(``experiment1.default_refine_params()``; experiment 2 refines with ``RefineParams()``
+either way), to make the skills experiment 3's world is checked on
 (docs/readings/experiment3.md, "A world for any hallway skill"); the shipped files are not
 made so.
 """
@@ -35,7 +36,7 @@ from .experiment3 import EXAMPLE_SKILLS, paper_skills
 
 __all__ = ["REFINE_CHOICES", "example_texts", "main", "paper_inputs", "write_examples"]
 
-#: What ``refine`` may name: each experiment's own refinement set, or ``RefineParams()``.
+#: What ``refine`` may name: experiment 1's own refinement set, or ``RefineParams()``.
 REFINE_CHOICES = ("own", "default")
 
 
@@ -44,8 +45,8 @@ def paper_inputs(seed: int = 0, *, quick: bool = False,
                  refine: str = "own") -> tuple[Skill, Skill]:
     """Experiment 1's final 8-SRU hallway skill and experiment 2's refined circle skill
     (named as :func:`robot.experiments.experiment3.paper_skills` names them), from runs of
-    both at ``seed`` (their full settings, or ``quick()``'s), refined with each
-    experiment's own set (``refine="own"``) or with ``RefineParams()`` (``"default"``).
+    both at ``seed`` (their full settings, or ``quick()``'s), experiment 1 refined with its
+    own set (``refine="own"``) or with ``RefineParams()`` (``"default"``).
 
     Raises
     ------
@@ -60,7 +61,6 @@ def paper_inputs(seed: int = 0, *, quick: bool = False,
     c2 = experiment2.Exp2Config.quick() if quick else experiment2.Exp2Config()
     if refine == "default":
         c1 = replace(c1, refine_params=RefineParams())
-        c2 = replace(c2, refine_params=RefineParams())
     r1 = experiment1.run(c1, seed=seed, executor=executor)
     if r1.final_skill is None:
         raise RuntimeError(f"experiment 1 at seed {seed}: expected a final 8-SRU skill, but "
@@ -122,7 +122,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--quick", action="store_true")
     p.add_argument("--workers", type=int, default=None)
     p.add_argument("--refine-params", choices=REFINE_CHOICES, default="own",
-                   help="each experiment's own refinement set (the shipped files) or "
+                   help="experiment 1's own refinement set (the shipped files) or "
                         "RefineParams()")
     p.add_argument("--out", type=Path, required=True)
     args = p.parse_args(argv)

@@ -34,9 +34,8 @@ Readings of the paper taken here (docs/readings/experiment2.md):
   (the smaller on a tie);
 - every trial of a refinement or verification test starts from a random pose drawn from the
   trial's seed (the environments' default), not from one fixed pose;
-- the AHC's parameters are :func:`default_refine_params`: not experiment 1's (this one has
-  an actor trace, explores both responses with white noise at the paper's exploration, and
-  caps no update);
+- the AHC's parameters are the library's default, ``RefineParams()`` (experiment2.md, "One
+  parameter set");
 - the threshold table counts the greedy one-to-one candidates of the two refined skills
   before verification, at every 0.01 from the highest ``S_rule`` down to 0 and at the
   paper's four thresholds.
@@ -100,7 +99,6 @@ __all__ = [
     "Exp2Config",
     "Experiment2Result",
     "Levels",
-    "default_refine_params",
     "demonstrator",
     "planned_stages",
     "run",
@@ -116,14 +114,6 @@ TASKS = ("ellipse", "circle")
 #: Scale of the smaller ellipse and circle of the paper's Fig. 16(e)-(h) (the "smaller
 #: circle" of :class:`robot.envs.CircleTravelEnv`).
 SMALLER_SCALE = 0.6
-
-
-def default_refine_params() -> RefineParams:
-    """Experiment 2's AHC parameters: the paper's rates, gamma and exploration, with the
-    clipped reference, stimulus terms in the critic (7), natural-gradient premise steps, an
-    actor trace of 0.9, the critic's lambda 0.8 and beta 0.5 (docs/readings/experiment2.md)."""
-    return replace(RefineParams.paper(), clipped_reference=True, critic_terms=7,
-                   premise_step="natural", actor_trace=0.9, lam=0.8, beta=0.5)
 
 
 @dataclass(frozen=True)
@@ -169,7 +159,7 @@ class Exp2Config:
     demonstrator : OrbitDemonstratorParams
         Parameters of :class:`robot.demonstrators.OrbitFollower` (a dict is built into one).
     refine_params : RefineParams or None
-        The AHC's parameters (None: ``RefineParams()``); default :func:`default_refine_params`.
+        The AHC's parameters (None: ``RefineParams()``); default ``RefineParams()``.
     method : {"lin-lee", "exact"}
         ``|A n B|`` of ``S_rule``.
     verify_thresholds : tuple of float or None
@@ -191,7 +181,7 @@ class Exp2Config:
     max_steps: int | None = None
     learner: LearnerParams = field(default_factory=LearnerParams)
     demonstrator: OrbitDemonstratorParams = field(default_factory=OrbitDemonstratorParams)
-    refine_params: RefineParams | None = field(default_factory=default_refine_params)
+    refine_params: RefineParams | None = field(default_factory=RefineParams)
     method: str = "lin-lee"
     verify_thresholds: tuple[float, ...] | None = None
     rematch: bool = False

@@ -88,3 +88,11 @@ def test_the_serialised_config_holds_the_fields_given(kind):
         v = getattr(kind.quick(), f.name)
         if isinstance(v, Part):
             assert d[f.name] == v.as_dict()
+
+
+def test_experiment2_refines_with_the_librarys_default():
+    # experiment2.md "One parameter set": no options of its own, full and quick alike
+    from planner import RefineParams
+
+    assert Exp2Config().refine_params == RefineParams()
+    assert Exp2Config.quick().refine_params == RefineParams()
