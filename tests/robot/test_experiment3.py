@@ -326,20 +326,30 @@ def test_the_shipped_examples_are_what_their_command_makes():
     """The example skills of experiment 3's inputs are what ``python -m
     robot.experiments.examples --seed 0 --quick`` makes from experiments 1 and 2 as they are
     now: a change to those experiments that changes their skills shows here, so the examples
-    cannot silently fall behind the code."""
+    cannot silently fall behind the code.  The comments, variables and SRUs must be the same
+    and the parameters equal within 1e-3: the files' last digits depend on the processor
+    (numpy's SIMD kernels differ in the last bit and the learning carries that on: on a
+    machine with AVX-512 the parameters differ from the shipped ones by up to 4e-5)."""
     from robot.experiments.examples import example_texts, paper_inputs
     from robot.experiments.experiment3 import EXAMPLE_SKILLS
     from rulebase.io import example_path
+    from rulebase.text import parse_skill
 
     hallway, circle = paper_inputs(0, quick=True)
     texts = example_texts(hallway, circle, seed=0, quick=True)
     for key in ("hallway", "circle"):
         stem = EXAMPLE_SKILLS[key]
-        assert example_path(stem).read_text() == texts[stem], stem
+        shipped, made = example_path(stem).read_text(), texts[stem]
+        comments = [[ln for ln in t.splitlines() if ln.startswith("#")] for t in (shipped, made)]
+        assert comments[0] == comments[1], stem
+        a, b = parse_skill(shipped), parse_skill(made)
+        assert a.with_arrays(b.arrays()) == b, stem
+        for x, y in zip(a.arrays(), b.arrays(), strict=True):
+            np.testing.assert_allclose(x, y, rtol=1e-3, atol=1e-3, err_msg=stem)
 
 
 def test_paper_inputs_refined_as_named():
-    """``paper_inputs`` refines with each experiment's own set or ``RefineParams()``, and
+    """``paper_inputs`` refines experiment 1 with its own set or ``RefineParams()``, and
     names anything else with the choices; the files made with ``RefineParams()`` say so in
     the command of their header."""
     from robot.experiments.examples import REFINE_CHOICES, example_texts, paper_inputs
