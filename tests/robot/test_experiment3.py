@@ -327,9 +327,9 @@ def test_the_shipped_examples_are_what_their_command_makes():
     robot.experiments.examples --seed 0 --quick`` makes from experiments 1 and 2 as they are
     now: a change to those experiments that changes their skills shows here, so the examples
     cannot silently fall behind the code.  The comments, variables and SRUs must be the same
-    and the parameters equal within 1e-3: the files' last digits depend on the processor
-    (numpy's SIMD kernels differ in the last bit and the learning carries that on: on a
-    machine with AVX-512 the parameters differ from the shipped ones by up to 4e-5)."""
+    and the parameters equal within 1e-3, not to the last digit: the learning carries a
+    difference in the last bit of a floating-point kernel on to later digits, and which bit
+    that is depends on the processor and the numpy build."""
     from robot.experiments.examples import example_texts, paper_inputs
     from robot.experiments.experiment3 import EXAMPLE_SKILLS
     from rulebase.io import example_path
